@@ -39,7 +39,7 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
     stand = int(round(s.behaviours.stand_still_s / s.sim.dt))
     shortest = math.nan
     if path_ratio and s.env.kind == "literal":
-        from hcnm_lab.engine.paths import shortest_path_length
+        from hcnm_lab.planning import shortest_path_length
 
         shortest = shortest_path_length(scene, engine.inflate)
     return World(engine, sensor, space, learner, max(stand, 1), shortest)

@@ -16,10 +16,10 @@ import numpy as np
 import shapely
 from shapely.validation import explain_validity
 
-from hcnm_lab.engine.paths import path_exists
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.world import make_polygon
 from hcnm_lab.errors import ConfigError, UnknownNameError
+from hcnm_lab.planning import path_exists
 from hcnm_lab.registry import SCENARIOS
 from hcnm_lab.schema import EnvCfg
 

@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
-from hcnm_lab.engine.paths import shortest_path_length
 from hcnm_lab.engine.scenarios import build_scene
+from hcnm_lab.planning import shortest_path_length
 from hcnm_lab.schema import EnvCfg
 from hcnm_lab.validate import validate_scene_config
 

@@ -401,7 +401,7 @@ def _shortest_round_s(g: pd.DataFrame, uri: str | None) -> float:
     """Seconds one round takes along the shortest collision-free path at ``robot.speed``
     (a lower bound on any convergence time), from one run's logged config."""
     try:
-        from hcnm_lab.engine.paths import shortest_path_length
+        from hcnm_lab.planning import shortest_path_length
 
         rid = str(g["run_id"].iloc[0])
         cfg = run_config(rid, uri)

@@ -193,7 +193,7 @@ def _differing(a: dict[str, str], b: dict[str, str], limit: int = 6) -> str:
 
 
 def consistent(runs: pd.DataFrame) -> pd.DataFrame:
-    """One configuration and one run per seed in each scene/learner/phase group.
+    """One configuration and one run per seed in each scene/learner/phase/robot group.
 
     Runs of one group can come from sweeps made with different code or settings (a
     learner tuned in between): pooling them would count one seed twice and mix two
@@ -243,6 +243,11 @@ def consistent(runs: pd.DataFrame) -> pd.DataFrame:
         problems.append(f"groups differ in the shared setting {k}: {parts}")
     if len(split) > 8:
         problems.append(f"... and {len(split) - 8} more shared settings differ between groups")
+    # a scene run with several robots (+experiment=fish) is reported per robot:
+    # "fishpond (disk)" and "fishpond (fish)" are two rows, never one pooled row
+    robots = out.groupby("scene")["robot"].nunique()
+    multi = out["scene"].isin(robots[robots > 1].index) & (out["robot"] != "")
+    out.loc[multi, "scene"] = out.loc[multi, "scene"] + " (" + out.loc[multi, "robot"] + ")"
     out = out.sort_values(["scene", "learner", "phase", "seed"]).reset_index(drop=True)
     attrs.update(n_duplicates=attrs.get("n_duplicates", 0) + n_dup,
                  n_other_config=attrs.get("n_other_config", 0) + n_other, problems=problems)

@@ -37,6 +37,9 @@ def test_the_fish_sweep_report_ends_in_fig18(tmp_path):
     assert "| particle (robot=disk) | 2 |" in md
     assert "| robotic fish (robot=fish) | 2 |" in md
     assert "report section" not in md  # no section failed
+    # the summary tables keep the robots apart too: one table each, 2 runs, never 4
+    assert "### fishpond (disk)" in md and "### fishpond (fish)" in md
+    assert "| HCNM | 4 |" not in md
     png = tmp_path / "report" / FIGURE
     assert png.read_bytes()[:8] == PNG_MAGIC and png.stat().st_size > 1000
 

@@ -9,7 +9,7 @@ does not define it further. Here it is, per round, in metres:
                                of arc length, of the distance to the robot's track ]
 
 The ideal path is the shortest collision-free polyline from start to goal for a disk of
-radius ``body_radius + d_s`` (:func:`hcnm_lab.engine.paths.shortest_path`, the path
+radius ``body_radius + d_s`` (:func:`hcnm_lab.planning.shortest_path`, the path
 whose length is the denominator of ``path_ratio``); the robot's position is the disk's
 centre or the fish's body centre, and its track the polyline through those positions.
 The first term is how far the robot strayed from the ideal path; the second how much of
@@ -79,7 +79,7 @@ def ideal_path(world) -> np.ndarray:
     Raises:
         ValueError: The scene has no collision-free path.
     """
-    from hcnm_lab.engine.paths import shortest_path
+    from hcnm_lab.planning import shortest_path
 
     path = shortest_path(world.engine.scene, world.engine.inflate)
     if path is None:

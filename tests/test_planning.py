@@ -1,12 +1,12 @@
-"""Shortest collision-free paths on the visibility graph (hcnm_lab.engine.paths)."""
+"""Shortest collision-free paths on the visibility graph (hcnm_lab.planning)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from hcnm_lab.engine.paths import path_exists, shortest_path, shortest_path_length
 from hcnm_lab.engine.world import Scene, make_polygon
+from hcnm_lab.planning import path_exists, shortest_path, shortest_path_length
 
 INFLATE = 0.35  # robot radius 0.25 + d_s 0.1
 

@@ -1,4 +1,8 @@
-"""Shortest collision-free paths: the denominator of ``path_ratio`` (SPEC section 6).
+"""Shortest collision-free paths: the denominator of ``path_ratio`` (SPEC section 6) and
+the check that a scene's goal can be reached at all (:mod:`hcnm_lab.validate`).
+
+A measurement of the scene, not part of the simulation, so it lives outside the engine
+(which imports simpy, shapely and numpy only) and may use scipy's graph search.
 
 The robot's centre must stay in the free region of the obstacles inflated by the body
 radius plus d_s (:meth:`Scene.free_region`). The shortest path in a polygonal region bends
