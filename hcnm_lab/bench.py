@@ -125,9 +125,37 @@ def _one_run(args: tuple[str, str, int, list[str]]) -> dict[str, Any]:
             "wall_s": time.perf_counter() - t0}
 
 
+def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
+    """Compose and validate every (scene, learner) config once, before any run.
+
+    Raises:
+        SystemExit: One line naming what is wrong (an unknown scene or learner, a bad
+            override), instead of a worker's traceback for each of the runs.
+    """
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.errors import UserError
+
+    for sc in scenes:
+        for le in learners:
+            ov = [f"env={sc}", f"learner={le}", "tracking=none", *extra]
+            try:
+                settings_from(compose(ov))
+            except (UserError, HydraException, OmegaConfBaseException) as e:
+                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                hint = ""
+                if "=" in sc or "=" in le:
+                    hint = ("; config overrides go before --scenes/--learners, or after "
+                            "'--'")
+                raise SystemExit(f"bench: env={sc} learner={le}: {first}{hint}") from None
+
+
 def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str],
              jobs: int, seed_offset: int = 0) -> list[dict[str, Any]]:
     """Run every (scene, learner, seed) and summarise per scene and learner."""
+    check_configs(scenes, learners, extra)
     tasks = [(sc, le, sd, extra) for sc in scenes for le in learners
              for sd in range(seed_offset, seed_offset + seeds)]
     if jobs > 1:

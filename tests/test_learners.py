@@ -121,6 +121,66 @@ def test_hrlm_epsilon_decays_per_decision(cfg_for):
     assert L.schedule_value() == pytest.approx(0.125)
 
 
+@pytest.mark.parametrize("learner", ["hcnm", "cnm"])
+def test_collisions_in_a_row_lift_the_temperature_floor(cfg_for, learner):
+    w = world(cfg_for, f"learner={learner}", "learner.t_min=0.03",
+              "learner.collision_reheat=1.2", "learner.reheat_max=1.0")
+    L = w.learner
+    obs = perception(w, far_readings())
+    L.t_step = 10_000  # cooled far below the floor
+    assert L.kt() == pytest.approx(0.03)
+    hit, free = Outcome(3, collided=True, obstacle="static"), Outcome(3)
+    for _ in range(3):
+        L.learn(L.act(obs), hit, obs, 0.3, 3)
+    assert L.kt() == pytest.approx(0.03 * 1.2**3)
+    for _ in range(100):
+        L.learn(L.act(obs), hit, obs, 0.3, 3)
+    assert L.kt() == pytest.approx(1.0)  # capped at reheat_max
+    L.learn(L.act(obs), free, obs, 0.3, 3)  # one behaviour without a collision ends it
+    assert L.kt() == pytest.approx(0.03)
+    for _ in range(5):
+        L.learn(L.act(obs), hit, obs, 0.3, 3)
+    L.begin_round()  # and so does a new round
+    assert L.kt() == pytest.approx(0.03)
+    L.begin_round(greedy=True)
+    assert L.kt() == 0.0
+    # the floor only ever rises: while the schedule is hotter it is the schedule's
+    L.begin_round()
+    L.t_step = 0
+    L.learn(L.act(obs), hit, obs, 0.3, 3)
+    assert L.kt() == pytest.approx(L.params.kb_t0 * L.params.cooling ** L.t_step)
+
+
+def test_collision_reheat_1_is_the_plain_schedule(cfg_for):
+    w = world(cfg_for, "learner=hcnm", "learner.collision_reheat=1.0")
+    L = w.learner
+    obs = perception(w, far_readings())
+    L.t_step = 10_000
+    for _ in range(50):
+        L.learn(L.act(obs), Outcome(3, collided=True, obstacle="static"), obs, 0.3, 3)
+    assert L.kt() == pytest.approx(L.params.t_min)
+
+
+def test_hrlm_collisions_in_a_row_lift_the_epsilon_floor(cfg_for):
+    w = world(cfg_for, "learner=hrlm", "learner.eps_min=0.01", "learner.collision_reheat=1.5",
+              "learner.reheat_max=0.5")
+    L = w.learner
+    obs = perception(w, far_readings())
+    L.decisions = 100_000  # decayed to eps_min
+    assert L.epsilon() == pytest.approx(0.01)
+    hit = Outcome(3, collided=True, obstacle="static")
+    for _ in range(4):
+        L.learn(L.act(obs), hit, obs, 0.3, 3)
+    assert L.epsilon() == pytest.approx(0.01 * 1.5**4)
+    for _ in range(50):
+        L.learn(L.act(obs), hit, obs, 0.3, 3)
+    assert L.epsilon() == pytest.approx(0.5)
+    L.learn(L.act(obs), Outcome(3), obs, 0.3, 3)
+    assert L.epsilon() == pytest.approx(0.01)
+    L.begin_round(greedy=True)
+    assert L.epsilon() == 0.0
+
+
 @pytest.mark.parametrize("learner", ["hcnm", "cnm", "hrlm"])
 def test_save_load_round_trip(cfg_for, tmp_path, learner):
     w = world(cfg_for, f"learner={learner}", "env=static", *SHORT)

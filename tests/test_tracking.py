@@ -83,6 +83,20 @@ def test_resolve_uri_makes_sqlite_paths_absolute(tmp_path, monkeypatch):
     assert store.resolve_uri("http://a:2", "http://h:1") == "http://a:2"
 
 
+@pytest.mark.parametrize(("given", "expected"), [(None, "true"), ("false", "false")])
+def test_mlflow_telemetry_is_off_unless_the_environment_says_otherwise(given, expected):
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_DISABLE_TELEMETRY"}
+    if given is not None:
+        env["MLFLOW_DISABLE_TELEMETRY"] = given
+    code = ("import hcnm_lab.tracking, os, mlflow.telemetry.utils as u; "
+            "print(os.environ['MLFLOW_DISABLE_TELEMETRY'], u.is_telemetry_disabled())")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120, check=True).stdout.split()
+    assert out[0] == expected
+    if expected == "true":  # (MLflow itself also stays quiet under pytest and CI)
+        assert out[1] == "True"
+
+
 def test_trajectory_parquet_joins_decisions(tmp_path):
     # tick, x, y, heading, decision index, collision
     traj = np.array([[0, 1.0, 1.0, 0.0, -1, 0], [1, 1.1, 1.0, 0.0, 0, 0],

@@ -5,7 +5,9 @@ Each node keeps, per conditioning state, a probability vector P over its childre
 (initially 1/r) and a value vector V (Def. 3). After a behaviour, every node on its path
 gets the operant update L (Boltzmann or linear) with delta = phi(t) - phi(t+1); the leaf's
 value smooths delta (Eqs. 10-11) and each parent's entry is the max of its child node's
-values (Eq. 12). Selection is the Metropolis criterion (Eq. 8) under isometric cooling.
+values (Eq. 12). Selection is the Metropolis criterion (Eq. 8) under isometric cooling,
+floored at ``t_min``; a run of collisions in a row lifts the floor (``collision_reheat``,
+an addition to the paper: see conf/learner/hcnm.yaml).
 """
 
 from __future__ import annotations
@@ -38,7 +40,9 @@ class HCNMParams:
     kb_t0: float = 10000.0
     cooling: float = 0.9
     steps_per_temperature: int = 10
-    t_min: float = 0.03
+    t_min: float = 0.05
+    collision_reheat: float = 1.2
+    reheat_max: float = 1.0
     p_min: float = 0.001
     p_max: float = 0.999
     beta: float = 0.5
@@ -71,13 +75,17 @@ class HCNM(Learner):
         self.V = [np.full((n.n_cond, len(n.names)), float(params.v_init)) for n in self.h.nodes]
         self.tried = [np.zeros((n.n_cond, len(n.names))) for n in self.h.nodes]
         self.t_step = 0
+        self.streak = 0  # collisions in a row, for collision_reheat
 
     def kt(self) -> float:
-        """K_B T now: 0 in greedy rounds, else lambda^n T_0 (floored)."""
+        """K_B T now: 0 in greedy rounds, else lambda^n T_0, floored at t_min; during a
+        run of c collisions in a row the floor is t_min * collision_reheat^c."""
         if self.greedy:
             return 0.0
         p = self.params
-        return temperature(p.kb_t0, p.cooling, self.t_step, p.t_min)
+        floor = p.t_min * p.collision_reheat ** min(self.streak, 200)
+        return temperature(p.kb_t0, p.cooling, self.t_step,
+                           max(p.t_min, min(floor, p.reheat_max)))
 
     def schedule_value(self) -> float:
         p = self.params
@@ -100,6 +108,7 @@ class HCNM(Learner):
                ticks: int) -> None:
         p = self.params
         kt = self.kt()
+        self.streak = self.streak + 1 if outcome.collided else 0
         # Operant update L on every node of the path (Eqs. 7-8).
         for node, cond, k in dec.steps:
             row = self.P[node][cond]
@@ -117,6 +126,10 @@ class HCNM(Learner):
                                                         strict=True):
             self.V[pnode][pcond][pk] = self.V[cnode][ccond].max()
             self.tried[pnode][pcond][pk] = 1.0
+
+    def begin_round(self, greedy: bool = False) -> None:
+        super().begin_round(greedy)
+        self.streak = 0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:
         return {"P": self.P, "V": self.V, "tried": self.tried}

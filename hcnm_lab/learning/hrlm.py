@@ -5,7 +5,8 @@ the reward r (the same orientation improvement delta as HCNM; ``goal_reward`` on
 ``collision_reward`` on a collision), and every entry on its path moves toward
 r + g^tau max_a' Q(s', a') at the next decision's Level-1 node (MAXQ-0 style: Level-2
 entries from the leaf's return, Level-1 entries from the same return). Exploration is
-epsilon-greedy with epsilon_n = max(eps_min, eps_0 * decay^n).
+epsilon-greedy with epsilon_n = max(eps_min, eps_0 * decay^n); a run of collisions in a
+row lifts the floor eps_min as HCNM's reheating lifts its temperature floor.
 """
 
 from __future__ import annotations
@@ -30,8 +31,10 @@ class HRLMParams:
     alpha: float = 0.05
     discount: float = 0.9
     eps0: float = 1.0
-    eps_decay: float = 0.995
+    eps_decay: float = 0.99
     eps_min: float = 0.01
+    collision_reheat: float = 1.2
+    reheat_max: float = 1.0
     q_init: float = 0.0
     goal_reward: float = 1.0
     collision_reward: float = -1.0
@@ -48,10 +51,16 @@ class HRLM(Learner):
     def __init__(self, params: HRLMParams, *args, **kwargs):
         super().__init__(params, *args, **kwargs)
         self.Q = [np.full((n.n_cond, len(n.names)), float(params.q_init)) for n in self.h.nodes]
+        self.streak = 0  # collisions in a row, for collision_reheat
 
     def epsilon(self) -> float:
-        """Exploration rate now (0 in greedy rounds)."""
-        return 0.0 if self.greedy else self.schedule_value()
+        """Exploration rate now: 0 in greedy rounds, else the schedule's, at least
+        eps_min * collision_reheat^c (at most reheat_max) after c collisions in a row."""
+        if self.greedy:
+            return 0.0
+        p = self.params
+        lifted = min(p.eps_min * p.collision_reheat ** min(self.streak, 200), p.reheat_max)
+        return max(self.schedule_value(), lifted)
 
     def schedule_value(self) -> float:
         p = self.params
@@ -74,6 +83,7 @@ class HRLM(Learner):
     def update(self, dec: Decision, delta: float, outcome: Outcome, obs_after: Perception,
                ticks: int) -> None:
         p = self.params
+        self.streak = self.streak + 1 if outcome.collided else 0
         if outcome.arrived:
             target = p.goal_reward
         else:
@@ -85,6 +95,10 @@ class HRLM(Learner):
         for node, cond, k in dec.steps:
             q = self.Q[node][cond]
             q[k] = (1.0 - p.alpha) * q[k] + p.alpha * target
+
+    def begin_round(self, greedy: bool = False) -> None:
+        super().begin_round(greedy)
+        self.streak = 0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:
         return {"Q": self.Q}

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from hcnm_lab.errors import UserError
+from hcnm_lab.tracking import store
 
 #: Environment variable naming the store when ``--tracking-uri`` is not given.
 ENV_URI = "MLFLOW_TRACKING_URI"
@@ -57,7 +58,6 @@ class ReportError(UserError):
 def resolve_uri(uri: str | None = None) -> str:
     """``uri``, else ``$MLFLOW_TRACKING_URI``, else the writer's default
     (``sqlite:///<cwd>/mlflow.db``); a relative SQLite path is made absolute."""
-    from hcnm_lab.tracking import store
 
     return store.resolve_uri(uri or os.environ.get(ENV_URI) or None)
 
