@@ -7,7 +7,11 @@ learning rounds of each learner in ``mixed`` (engine, sensing and learner togeth
 
 ``python -m hcnm_lab.bench learning [--seeds N] [--scenes ...] [--learners ...] [--json]``:
 full runs (default ``max_rounds`` = 10), one JSON line per scene and learner with the
-share of runs that converged, the median converged round and the mean convergence time.
+share of runs that converged, the median converged round and the mean convergence time,
+the share whose greedy evaluation round reached the goal, and two counts over learning
+rounds 4 and later of all runs: ``late_collisions`` and ``lock_rounds`` (rounds with more
+than 100 collisions, the mark of a lock). Config overrides go before the options or after
+``--``; every config is composed and validated once before any run.
 
 ``python -m hcnm_lab.bench tune --learners hrlm --grid learner.alpha=0.05,0.1 ...``: the
 same for every combination of the grid's values (the documented tuning sweeps).
@@ -26,6 +30,8 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+
+from hcnm_lab.tracking.console import NullWriter
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
@@ -116,13 +122,35 @@ def _one_run(args: tuple[str, str, int, list[str]]) -> dict[str, Any]:
                    *extra])
     s = settings_from(cfg)
     w = build_world(s, record=True)
+    counts = _Collisions()
     t0 = time.perf_counter()
-    summ = run_rounds(w, s.max_rounds, s.eval_rounds)
+    summ = run_rounds(w, s.max_rounds, s.eval_rounds, counts)
+    late = [c for i, c in enumerate(counts.learning, 1) if i >= LATE_ROUND]
     return {"scene": scene, "learner": learner, "seed": seed,
             "converged_round": summ["run/converged_round"],
             "convergence_time_s": summ["run/convergence_time_s"],
             "eval_success": summ.get("eval/success", math.nan),
+            "late_collisions": sum(late),
+            "lock_rounds": sum(c > LOCK_COLLISIONS for c in late),
             "wall_s": time.perf_counter() - t0}
+
+
+#: Learning rounds from this one on count as "late" (learning should have settled).
+LATE_ROUND = 4
+#: A late round with more collisions than this is counted as a lock.
+LOCK_COLLISIONS = 100
+
+
+class _Collisions(NullWriter):
+    """A writer that keeps each learning round's collision count (and logs nothing)."""
+
+    def __init__(self):
+        super().__init__(progress=False)
+        self.learning: list[float] = []
+
+    def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
+        if "round/collisions" in records:
+            self.learning.append(records["round/collisions"])
 
 
 def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
@@ -175,6 +203,8 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
                 "median_converged_round": statistics.median(conv) if conv else None,
                 "mean_convergence_time_s": round(statistics.fmean(times), 1) if times else None,
                 "eval_success_share": round(statistics.fmean(r["eval_success"] for r in rs), 3),
+                "late_collisions": int(sum(r["late_collisions"] for r in rs)),
+                "lock_rounds": int(sum(r["lock_rounds"] for r in rs)),
                 "mean_wall_s": round(statistics.fmean(r["wall_s"] for r in rs), 2),
             })
     return out

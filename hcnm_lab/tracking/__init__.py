@@ -4,9 +4,9 @@ Writers are chosen by ``tracking.name`` from :data:`hcnm_lab.registry.TRACKERS` 
 built at the edge (the app); the runner only calls ``log_round`` and ``log_summary``.
 
 Importing this package turns MLflow's anonymous usage telemetry off unless the
-environment already says otherwise (``MLFLOW_DISABLE_TELEMETRY=false`` keeps it on):
-MLflow 3 starts a client on import that calls home from a thread and, at exit, waits up
-to a second for each of its threads, about 0.7 s of every short job's wall time here.
+environment already says otherwise (``MLFLOW_DISABLE_TELEMETRY=false`` keeps it on): a
+sweep of hundreds of jobs on cluster nodes should not call home from each of them. (It
+is not a speed-up: fresh 10-round runs took 4.74 s with it off and 4.75 s with it on.)
 """
 
 import os
