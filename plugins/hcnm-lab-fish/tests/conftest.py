@@ -13,7 +13,6 @@ matplotlib.use("Agg")
 
 import pytest  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
 PLUGIN_DISTS = ("hcnm-lab-fish",)
 
 
@@ -51,13 +50,15 @@ def site_without_plugin(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def run_without_plugin(site_without_plugin):
-    """Run Python ``code`` (argv: ``args``) with the view as the only site directory."""
+def run_without_plugin(site_without_plugin, tmp_path_factory):
+    """Run Python ``code`` (argv: ``args``) with the view as the only site directory, in
+    a scratch directory (a Hydra job's outputs land there, not in the source tree)."""
     boot = "import site, sys; site.addsitedir(sys.argv.pop(1)); del sys.argv[0]\n"
+    cwd = tmp_path_factory.mktemp("run_without_plugin")
 
     def run(code: str, *args: str) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, "-S", "-c", boot + code,
                                str(site_without_plugin), "-c", *args],
-                              capture_output=True, text=True, timeout=120, cwd=HERE)
+                              capture_output=True, text=True, timeout=120, cwd=cwd)
 
     return run

@@ -52,10 +52,10 @@ def test_experiment_preset_is_a_multirun_over_both_robots_and_20_seeds():
 
 
 @pytest.mark.slow
-def test_cli_runs_the_fish_in_the_pond():
+def test_cli_runs_the_fish_in_the_pond(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=fishpond", "robot=fish",
                            "max_rounds=1", "tracking=none"],
-                          capture_output=True, text=True, timeout=300, cwd=HERE)
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 

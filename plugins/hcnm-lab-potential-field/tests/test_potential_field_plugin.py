@@ -4,17 +4,13 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
-
-HERE = Path(__file__).resolve().parent
 
 
-
-def test_cli_runs_the_potential_field():
+def test_cli_runs_the_potential_field(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=static",
                            "learner=potential_field", "max_rounds=1", "eval_rounds=0",
                            "tracking=console"],
-                          capture_output=True, text=True, timeout=300, cwd=HERE)
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "converged in round 1" in proc.stderr + proc.stdout
 
