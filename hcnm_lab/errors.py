@@ -25,3 +25,9 @@ class UnknownNameError(UserError):
 
 class PluginError(UserError):
     """A third-party plugin failed to import or register."""
+
+
+def require(key: str, ok: bool, message: str) -> None:
+    """Raise :class:`ConfigError` (``key``: ``message``) unless ``ok``."""
+    if not ok:
+        raise ConfigError(key, message)

@@ -181,6 +181,28 @@ def test_hrlm_collisions_in_a_row_lift_the_epsilon_floor(cfg_for):
     assert L.epsilon() == 0.0
 
 
+@pytest.mark.parametrize(("learner", "override", "says"), [
+    ("hcnm", "learner.update=foo", "learner.update: must be 'boltzmann' or 'linear'"),
+    ("hcnm", "learner.t_min=0", "learner.t_min: must be in (0, kb_t0]"),
+    ("cnm", "learner.collision_reheat=0.5", "learner.collision_reheat: must be >= 1"),
+    ("hcnm", "learner.p_min=0", "learner.p_min: need 0 < p_min < p_max < 1"),
+    ("hrlm", "learner.alpha=0", "learner.alpha: must be in (0, 1]"),
+    ("hrlm", "learner.reheat_max=2", "learner.reheat_max: must be in [eps_min, 1]"),
+])
+def test_bad_learner_values_are_one_line_config_errors(cfg_for, learner, override, says):
+    with pytest.raises(UserError) as e:
+        settings_from(cfg_for(f"learner={learner}", override))
+    assert str(e.value).startswith(says) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize(("learner", "override"), [("hcnm", "learner.p_min=0.4"),
+                                                   ("cnm", "learner.p_min=0.1")])
+def test_probability_bounds_must_fit_the_tree(cfg_for, learner, override):
+    # 0.4 x 3 behaviours > 1 (HCNM's nodes); 0.1 x 19 > 1 (the single CNM's one node)
+    with pytest.raises(UserError, match=r"learner.p_min: no distribution over \d+ to \d+"):
+        world(cfg_for, f"learner={learner}", override)
+
+
 @pytest.mark.parametrize("learner", ["hcnm", "cnm", "hrlm"])
 def test_save_load_round_trip(cfg_for, tmp_path, learner):
     w = world(cfg_for, f"learner={learner}", "env=static", *SHORT)

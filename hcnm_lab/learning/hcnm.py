@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcnm_lab.engine.sim import Outcome
+from hcnm_lab.errors import require
 from hcnm_lab.learning.base import Decision, Learner
 from hcnm_lab.learning.operant import (
     boltzmann_update,
@@ -51,6 +52,23 @@ class HCNMParams:
     delta_scale: float = 0.05
     init_from: str | None = None
 
+    def __post_init__(self) -> None:
+        """Reject values the equations cannot take, as one-line config errors."""
+        require("learner.update", self.update in ("boltzmann", "linear"),
+                "must be 'boltzmann' or 'linear'")
+        require("learner.structure", self.structure in ("hierarchical", "single"),
+                "must be 'hierarchical' or 'single'")
+        require("learner.kb_t0", self.kb_t0 > 0, "must be > 0")
+        require("learner.cooling", 0 < self.cooling <= 1, "must be in (0, 1]")
+        require("learner.steps_per_temperature", self.steps_per_temperature >= 1, "must be >= 1")
+        require("learner.t_min", 0 < self.t_min <= self.kb_t0, "must be in (0, kb_t0]")
+        require("learner.collision_reheat", self.collision_reheat >= 1, "must be >= 1 (1 turns it off)")
+        require("learner.reheat_max", self.reheat_max >= self.t_min, "must be >= t_min")
+        require("learner.p_min", 0 < self.p_min < self.p_max < 1, "need 0 < p_min < p_max < 1")
+        require("learner.beta", 0 < self.beta <= 1, "must be in (0, 1]")
+        require("learner.eta", 0 < self.eta <= 1, "must be in (0, 1]")
+        require("learner.delta_scale", self.delta_scale > 0, "must be > 0")
+
 
 @dataclass
 class CNMParams(HCNMParams):
@@ -69,8 +87,11 @@ class HCNM(Learner):
 
     def __init__(self, params: HCNMParams, *args, **kwargs):
         super().__init__(params, *args, **kwargs)
-        if params.update not in ("boltzmann", "linear"):
-            raise ValueError("learner.update: must be 'boltzmann' or 'linear'")
+        sizes = {len(n.names) for n in self.h.nodes}
+        require("learner.p_min", max(sizes) * params.p_min <= 1 <= min(sizes) * params.p_max,
+                f"no distribution over {min(sizes)} to {max(sizes)} behaviours fits in "
+                f"[p_min, p_max] = [{params.p_min}, {params.p_max}]; need p_min <= "
+                f"{1 / max(sizes):.4g} and p_max >= {1 / min(sizes):.4g}")
         self.P = [np.full((n.n_cond, len(n.names)), 1.0 / len(n.names)) for n in self.h.nodes]
         self.V = [np.full((n.n_cond, len(n.names)), float(params.v_init)) for n in self.h.nodes]
         self.tried = [np.zeros((n.n_cond, len(n.names))) for n in self.h.nodes]

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcnm_lab.engine.sim import Outcome
+from hcnm_lab.errors import require
 from hcnm_lab.learning.base import Decision, Learner
 from hcnm_lab.registry import LEARNERS
 from hcnm_lab.sensing.states import Perception
@@ -39,6 +40,18 @@ class HRLMParams:
     goal_reward: float = 1.0
     collision_reward: float = -1.0
     init_from: str | None = None
+
+    def __post_init__(self) -> None:
+        """Reject values the update or the schedule cannot take, as one-line config errors."""
+        require("learner.structure", self.structure in ("hierarchical", "single"),
+                "must be 'hierarchical' or 'single'")
+        require("learner.alpha", 0 < self.alpha <= 1, "must be in (0, 1]")
+        require("learner.discount", 0 <= self.discount <= 1, "must be in [0, 1]")
+        require("learner.eps0", 0 <= self.eps0 <= 1, "must be in [0, 1]")
+        require("learner.eps_decay", 0 < self.eps_decay <= 1, "must be in (0, 1]")
+        require("learner.eps_min", 0 <= self.eps_min <= 1, "must be in [0, 1]")
+        require("learner.collision_reheat", self.collision_reheat >= 1, "must be >= 1 (1 turns it off)")
+        require("learner.reheat_max", self.eps_min <= self.reheat_max <= 1, "must be in [eps_min, 1]")
 
 
 @LEARNERS.register("hrlm", params=HRLMParams)
