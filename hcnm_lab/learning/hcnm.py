@@ -100,7 +100,8 @@ class HCNM(Learner):
 
     def kt(self) -> float:
         """K_B T now: 0 in greedy rounds, else lambda^n T_0, floored at t_min; during a
-        run of c collisions in a row the floor is t_min * collision_reheat^c."""
+        run of c collisions in a row the floor is t_min * collision_reheat^c, at most
+        reheat_max. (``learner/temperature`` records the schedule without that lift.)"""
         if self.greedy:
             return 0.0
         p = self.params
