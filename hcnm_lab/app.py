@@ -14,7 +14,7 @@ import signal
 import sys
 import threading
 import traceback
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,23 @@ from omegaconf import DictConfig
 from hcnm_lab.errors import UserError
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+
+
+def compose(overrides: Sequence[str] = ()) -> DictConfig:
+    """The app's config composed with ``overrides``, plugins loaded, without starting a
+    Hydra job (no output folder): for benchmarks, notebooks, tests and the Gymnasium
+    environment. Inside a running Hydra app, that app's config loader is used."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from hcnm_lab.plugins import load_plugins
+
+    load_plugins()
+    if GlobalHydra.instance().is_initialized():
+        return hydra_compose("config", overrides=list(overrides))
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        return hydra_compose("config", overrides=list(overrides))
 
 
 def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:

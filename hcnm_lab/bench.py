@@ -31,23 +31,11 @@ from typing import Any
 
 import numpy as np
 
+from hcnm_lab.app import compose
 from hcnm_lab.tracking.console import NullWriter
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
-
-
-def compose(overrides: list[str]):
-    """The app's config composed with ``overrides`` (no Hydra job, no output folder)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-
-    from hcnm_lab.app import CONF_DIR
-    from hcnm_lab.plugins import load_plugins
-
-    load_plugins()
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return hydra_compose("config", overrides=overrides)
 
 
 def engine_speed(scene: str, ticks: int, seed: int = 0) -> dict[str, Any]:

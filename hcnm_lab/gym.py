@@ -37,6 +37,7 @@ except ModuleNotFoundError as e:  # an optional extra: say how to get it
     raise ModuleNotFoundError(
         "hcnm_lab.gym needs gymnasium: pip install 'hcnm-lab[gym]'", name=e.name) from e
 
+from hcnm_lab.app import compose
 from hcnm_lab.errors import UnknownNameError, UserError
 
 ENV_ID = "hcnm_lab/Nav-v0"
@@ -44,25 +45,6 @@ OBSERVATIONS = ("discrete", "raw")
 RAW_FIELDS = ("static_left", "static_front", "static_right", "dynamic_left",
               "dynamic_front", "dynamic_right", "d_target", "theta", "theta_d",
               "mover_in_range")
-
-
-def compose(overrides: Sequence[str] = ()):
-    """The app's config composed with ``overrides`` (plugins loaded, no Hydra job).
-
-    Inside a running Hydra app the app's own config loader is used.
-    """
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from hcnm_lab.app import CONF_DIR
-    from hcnm_lab.plugins import load_plugins
-
-    load_plugins()
-    if GlobalHydra.instance().is_initialized():
-        return hydra_compose("config", overrides=list(overrides))
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return hydra_compose("config", overrides=list(overrides))
 
 
 def scene_names() -> list[str]:

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 
 import pytest  # noqa: E402
 
-from hcnm_lab.bench import compose  # noqa: E402
+from hcnm_lab.app import compose  # noqa: E402
 
 
 @pytest.fixture

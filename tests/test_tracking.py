@@ -18,11 +18,10 @@ import matplotlib
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from hydra import compose, initialize_config_dir
 from matplotlib.figure import Figure
 from mlflow.tracking import MlflowClient
 
-from hcnm_lab.app import CONF_DIR, run
+from hcnm_lab.app import compose, run
 from hcnm_lab.report.figures import path_figure, probability_figure
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.mlflow_writer import write_trajectory
@@ -34,9 +33,8 @@ SHORT = ["max_rounds=2", "sim.round_time_limit_s=30"]
 
 
 def compose_cfg(*overrides: str):
-    """The app's config with ``overrides`` (Hydra's compose API, no output folder)."""
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose("config", overrides=list(overrides))
+    """The app's config with ``overrides`` (no Hydra job, no output folder)."""
+    return compose(overrides)
 
 
 def free_port() -> int:

@@ -75,6 +75,9 @@ class Learner:
         self._visits: Counter[tuple[int, int]] = Counter()
         self._visits_run: Counter[tuple[int, int]] = Counter()
         self._touched: set[tuple[int, int]] = set()
+        #: Collisions in a row so far this round (learners may lift their exploration
+        #: floor with it: ``collision_reheat``).
+        self.streak = 0
 
     # -- acting ----------------------------------------------------------------------
     def branch_of(self, obs: Perception) -> int:
@@ -126,6 +129,7 @@ class Learner:
         delta = self.reinforcement(dec, outcome, obs_after, duration_s)
         if not self.greedy:
             self.update(dec, delta, outcome, obs_after, ticks)
+            self.streak = self.streak + 1 if outcome.collided else 0
         return delta
 
     # -- for subclasses ----------------------------------------------------------------
@@ -162,6 +166,7 @@ class Learner:
     def begin_round(self, greedy: bool = False) -> None:
         """Start a round; ``greedy`` rounds neither explore nor learn."""
         self.greedy = greedy
+        self.streak = 0
         self._visits.clear()
         self._touched.clear()
 

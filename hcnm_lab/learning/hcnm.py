@@ -96,7 +96,6 @@ class HCNM(Learner):
         self.V = [np.full((n.n_cond, len(n.names)), float(params.v_init)) for n in self.h.nodes]
         self.tried = [np.zeros((n.n_cond, len(n.names))) for n in self.h.nodes]
         self.t_step = 0
-        self.streak = 0  # collisions in a row, for collision_reheat
 
     def kt(self) -> float:
         """K_B T now: 0 in greedy rounds, else lambda^n T_0, floored at t_min; during a
@@ -130,7 +129,6 @@ class HCNM(Learner):
                ticks: int) -> None:
         p = self.params
         kt = self.kt()
-        self.streak = self.streak + 1 if outcome.collided else 0
         # Operant update L on every node of the path (Eqs. 7-8).
         for node, cond, k in dec.steps:
             row = self.P[node][cond]
@@ -148,10 +146,6 @@ class HCNM(Learner):
                                                         strict=True):
             self.V[pnode][pcond][pk] = self.V[cnode][ccond].max()
             self.tried[pnode][pcond][pk] = 1.0
-
-    def begin_round(self, greedy: bool = False) -> None:
-        super().begin_round(greedy)
-        self.streak = 0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:
         return {"P": self.P, "V": self.V, "tried": self.tried}

@@ -64,7 +64,6 @@ class HRLM(Learner):
     def __init__(self, params: HRLMParams, *args, **kwargs):
         super().__init__(params, *args, **kwargs)
         self.Q = [np.full((n.n_cond, len(n.names)), float(params.q_init)) for n in self.h.nodes]
-        self.streak = 0  # collisions in a row, for collision_reheat
 
     def epsilon(self) -> float:
         """Exploration rate now: 0 in greedy rounds, else the schedule's, at least
@@ -96,7 +95,6 @@ class HRLM(Learner):
     def update(self, dec: Decision, delta: float, outcome: Outcome, obs_after: Perception,
                ticks: int) -> None:
         p = self.params
-        self.streak = self.streak + 1 if outcome.collided else 0
         if outcome.arrived:
             target = p.goal_reward
         else:
@@ -108,10 +106,6 @@ class HRLM(Learner):
         for node, cond, k in dec.steps:
             q = self.Q[node][cond]
             q[k] = (1.0 - p.alpha) * q[k] + p.alpha * target
-
-    def begin_round(self, greedy: bool = False) -> None:
-        super().begin_round(greedy)
-        self.streak = 0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:
         return {"Q": self.Q}

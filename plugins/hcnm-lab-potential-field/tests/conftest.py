@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.metadata
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -18,15 +16,10 @@ PLUGIN_DISTS = ("hcnm-lab-potential-field",)
 def compose_cfg():
     """Compose the app's config (plugins loaded) with overrides, tracking off; an
     ``env_file`` replaces the env block with a YAML scene beside the tests."""
-    from hcnm_lab.app import CONF_DIR
-    from hcnm_lab.plugins import load_plugins
-    from hydra import compose, initialize_config_dir
-
-    load_plugins()
+    from hcnm_lab.app import compose
 
     def make(*overrides: str, env_file: str | None = None):
-        with initialize_config_dir(CONF_DIR, version_base="1.3"):
-            cfg = compose("config", overrides=["tracking=none", *overrides])
+        cfg = compose(["tracking=none", *overrides])
         if env_file:
             cfg.env = OmegaConf.load(HERE / env_file)
         return cfg
@@ -36,31 +29,21 @@ def compose_cfg():
 
 @pytest.fixture(scope="session")
 def site_without_plugin(tmp_path_factory) -> Path:
-    """A site-packages view without this plugin's ``.dist-info`` and ``.pth``: to Python
-    started with ``-S`` and this directory as its only site, it is not installed."""
-    view = tmp_path_factory.mktemp("site_without_potential_field")
-    hidden, site_dir = set(), None
-    for name in PLUGIN_DISTS:
-        dist = importlib.metadata.distribution(name)
-        site_dir = Path(dist.locate_file(""))
-        hidden |= {f.parts[0] for f in dist.files or ()}
-    assert site_dir is not None and hidden
-    for entry in site_dir.iterdir():
-        if entry.name not in hidden:
-            (view / entry.name).symlink_to(entry)
-    return view
+    """A site-packages view without this plugin (:func:`hcnm_lab.testing.site_without`)."""
+    from hcnm_lab.testing import site_without
+
+    return site_without(PLUGIN_DISTS, tmp_path_factory.mktemp("site_without_potential_field"))
 
 
 @pytest.fixture(scope="session")
 def run_without_plugin(site_without_plugin, tmp_path_factory):
     """Run Python ``code`` (argv: ``args``) with the view as the only site directory, in
-    a scratch directory (a Hydra job's outputs land there, not in the source tree)."""
-    boot = "import site, sys; site.addsitedir(sys.argv.pop(1)); del sys.argv[0]\n"
+    a scratch directory (:func:`hcnm_lab.testing.run_without`)."""
+    from hcnm_lab.testing import run_without
+
     cwd = tmp_path_factory.mktemp("run_without_plugin")
 
     def run(code: str, *args: str) -> subprocess.CompletedProcess:
-        return subprocess.run([sys.executable, "-S", "-c", boot + code,
-                               str(site_without_plugin), "-c", *args],
-                              capture_output=True, text=True, timeout=120, cwd=cwd)
+        return run_without(site_without_plugin, code, *args, cwd=cwd)
 
     return run

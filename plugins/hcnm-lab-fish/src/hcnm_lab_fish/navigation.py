@@ -87,18 +87,6 @@ def ideal_path(world) -> np.ndarray:
     return path
 
 
-def compose(overrides: Sequence[str]):
-    """The app's config with ``overrides`` (plugins loaded, no Hydra job started)."""
-    from hcnm_lab.app import CONF_DIR
-    from hcnm_lab.plugins import load_plugins
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-
-    load_plugins()
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return hydra_compose("config", overrides=list(overrides))
-
-
 def run_job(overrides: Sequence[str]) -> dict:
     """One job: its rounds' navigation errors and records.
 
@@ -106,6 +94,7 @@ def run_job(overrides: Sequence[str]) -> dict:
         ``nav_error_m`` (one per learning round, then the evaluation rounds), ``success``,
         ``collisions`` per round, ``converged_round`` and the ideal path's length.
     """
+    from hcnm_lab.app import compose
     from hcnm_lab.build import build_world
     from hcnm_lab.config import settings_from
     from hcnm_lab.runner import play_round

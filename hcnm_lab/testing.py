@@ -1,0 +1,43 @@
+"""Helpers for plugin tests: run Python as if a plugin were not installed.
+
+A plugin's tests check that without it the app says which names exist (the plugin's
+names are absent and the error lists the known ones). :func:`site_without` builds a
+site-packages view without the plugin's distributions and :func:`run_without` runs
+Python with that view as its only site directory.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+#: Makes ``sys.argv[1]`` the only site directory, then drops it and the ``-c`` marker.
+_BOOT = "import site, sys; site.addsitedir(sys.argv.pop(1)); del sys.argv[0]\n"
+
+
+def site_without(dists: Sequence[str], view: Path) -> Path:
+    """Fill ``view`` with symlinks to every entry of site-packages except those of the
+    distributions ``dists`` (their ``.dist-info``, so their entry points are gone, and
+    their ``.pth``, so nothing of them can be imported). Returns ``view``."""
+    hidden, site_dir = set(), None
+    for name in dists:
+        dist = importlib.metadata.distribution(name)
+        site_dir = Path(dist.locate_file(""))
+        hidden |= {f.parts[0] for f in dist.files or ()}
+    if site_dir is None or not hidden:
+        raise ValueError(f"site_without: no installed files for {list(dists)}")
+    for entry in site_dir.iterdir():
+        if entry.name not in hidden:
+            (view / entry.name).symlink_to(entry)
+    return view
+
+
+def run_without(site: Path, code: str, *args: str, cwd: Path,
+                timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run Python ``code`` (argv: ``args``) started with ``-S`` and ``site`` as its only
+    site directory, in ``cwd`` (a Hydra job's outputs land there)."""
+    return subprocess.run([sys.executable, "-S", "-c", _BOOT + code, str(site), "-c", *args],
+                          capture_output=True, text=True, timeout=timeout, cwd=cwd)
