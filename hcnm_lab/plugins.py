@@ -69,5 +69,5 @@ def describe() -> str:
     for kind, reg in ALL.items():
         items = ", ".join(f"{e.name}" + ("" if e.source == "hcnm_lab" else f" [{e.source}]")
                           for e in reg)
-        lines.append(f"  {kind}: {items}")
+        lines.append(f"  {kind}: {items or '(none)'}")
     return "\n".join(lines)
