@@ -75,6 +75,7 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
     if s.resume:
         done = writer.finished_run()
         if done is not None:
+            writer.close()  # nothing was started: this only frees the writer
             print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
                   file=sys.stderr)
             return done
@@ -106,6 +107,8 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
                         print(f"warning: learner state not saved: {type(e).__name__}: {e}",
                               file=sys.stderr)
                 writer.close(status)
+                if writer.run_id:  # a background writer learns it on the way
+                    job["run_id"] = writer.run_id
 
 
 def _in_main_thread() -> bool:

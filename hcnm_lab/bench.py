@@ -15,6 +15,10 @@ than 100 collisions, the mark of a lock). Config overrides go before the options
 
 ``python -m hcnm_lab.bench tune --learners hrlm --grid learner.alpha=0.05,0.1 ...``: the
 same for every combination of the grid's values (the documented tuning sweeps).
+
+``python -m hcnm_lab.bench tracking [--repeats N] [--uri URI]``: what MLflow logging
+costs a whole 10-round ``mixed`` run, against ``tracking=none``, with the background
+helper and inline (one JSON line per mode: median wall time, overhead).
 """
 
 from __future__ import annotations
@@ -25,8 +29,10 @@ import math
 import os
 import statistics
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -214,6 +220,34 @@ def tune(grid: list[str], seeds: int, scenes: list[str], learners: list[str],
     return rows
 
 
+def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
+                  extra: list[str] | None = None) -> list[dict[str, Any]]:
+    """Wall time of a whole 10-round run (compose, build, rounds, logging) in ``scene``,
+    in this process after one warm-up run each, with ``tracking=none`` and with
+    ``tracking=mlflow`` into ``uri`` (background helper, and inline). The modes take
+    turns, so drift on the machine hits them alike; the median of ``repeats`` is kept.
+
+    Rows: ``mode``, ``median_s``, ``runs``, and ``overhead`` (fraction over ``none``)."""
+    from hcnm_lab.app import run
+
+    modes = {"none": ["tracking=none"],
+             "mlflow": ["tracking=mlflow", f"tracking.uri={uri}"],
+             "mlflow_inline": ["tracking=mlflow", f"tracking.uri={uri}",
+                               "tracking.background=false"]}
+    base = [f"env={scene}", "max_rounds=10", "tracking.progress=false", *(extra or [])]
+    times: dict[str, list[float]] = {m: [] for m in modes}
+    for i in range(repeats + 1):
+        for m, ov in modes.items():
+            t0 = time.perf_counter()
+            run(compose([*base, *ov]))
+            if i:  # the first round of runs warms caches and imports
+                times[m].append(time.perf_counter() - t0)
+    none = float(np.median(times["none"]))
+    return [{"mode": m, "scene": scene, "runs": len(ts), "median_s": round(float(np.median(ts)), 4),
+             "overhead": round(float(np.median(ts)) / none - 1.0, 4)}
+            for m, ts in times.items()]
+
+
 def main(argv: list[str] | None = None) -> None:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
@@ -255,6 +289,18 @@ def main(argv: list[str] | None = None) -> None:
                       f"eval_success={r['eval_success_share']:.0%}")
         print(f"# {len(rows)} rows in {time.perf_counter() - t0:.1f} s wall, "
               f"{a.jobs} jobs", file=sys.stderr)
+        return
+    if argv and argv[0] == "tracking":
+        p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench tracking")
+        p.add_argument("--repeats", type=int, default=10)
+        p.add_argument("--uri", default=None,
+                       help="store to log to (default: a fresh SQLite file, removed after)")
+        p.add_argument("overrides", nargs="*")
+        a = p.parse_args(argv[1:])
+        with tempfile.TemporaryDirectory(prefix="hcnm-bench-") as d:
+            uri = a.uri or f"sqlite:///{Path(d) / 'mlflow.db'}"
+            for r in tracking_cost(a.repeats, uri, extra=a.overrides):
+                print(json.dumps(r), flush=True)
         return
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench")
     p.add_argument("--ticks", type=int, default=100_000)

@@ -121,6 +121,7 @@ class TrackingCfg:
     artifacts: bool = True
     figures: bool = True
     progress: bool | None = None
+    background: bool = True
 
 
 @dataclass

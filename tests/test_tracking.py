@@ -129,6 +129,64 @@ def test_figures_are_plain_figures(tmp_path):
     assert (tmp_path / "p.png").stat().st_size > 1000
 
 
+def _pixels(path) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGBA"))
+
+
+def test_run_figures_draw_the_plain_figures_pixel_for_pixel(tmp_path):
+    """Drawn in stages while a run goes (and on a layout reused from an earlier run),
+    the figures are the plain renders of the same data; a run that ends early is drawn
+    the plain way."""
+    from hcnm_lab.build import build_world
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.report.figures import RunFigures
+    from hcnm_lab.tracking.mlflow_writer import behaviour_paths, figure_scene
+
+    load_plugins()
+    world = build_world(settings_from(compose_cfg("env=mixed")), path_ratio=False)
+    scene, paths = figure_scene(world.engine.scene), behaviour_paths(world.learner)
+    rng = np.random.default_rng(0)
+    steps = [(1, False), (2, False), (3, True)]
+
+    def rounds(shift):
+        out = []
+        for step, ev in steps:
+            n = 40
+            t = np.column_stack([np.arange(n), 1.5 + shift + np.cumsum(rng.random(n)) * 0.2,
+                                 1.5 + np.cumsum(rng.random(n)) * 0.2, np.zeros(n),
+                                 np.zeros(n), rng.random(n) < 0.1])
+            probs = None if ev else {sub: {p: float(rng.random()) for p in ps}
+                                     for sub, ps in paths.items()}
+            out.append((step, ev, t, probs, None if ev else {"static": f"state {step}"}))
+        return out
+
+    for run_no, shift in enumerate((0.0, 1.0)):  # the second run reuses the layout
+        data = rounds(shift)
+        figs = RunFigures(scene, paths, steps, title=f"run {run_no}")
+        for step, ev, t, probs, states in data:
+            figs.add(step, ev, t, probs, states)
+        out = tmp_path / f"staged{run_no}"
+        assert [f.name for f in figs.save(out)] == ["paths.png", "path_probabilities.png"]
+        path_figure(scene, [t for _, _, t, _, _ in data], labels=["round 1", "round 2",
+                    "eval 3"], evaluation=[False, False, True],
+                    title=f"run {run_no}").savefig(tmp_path / "plain_paths.png", dpi=80)
+        hist = [d for d in data if not d[1]]
+        probability_figure([d[3] for d in hist], rounds=[1, 2], states=[d[4] for d in hist],
+                           title=f"run {run_no}").savefig(tmp_path / "plain_probs.png", dpi=80)
+        assert np.array_equal(_pixels(out / "paths.png"), _pixels(tmp_path / "plain_paths.png"))
+        assert np.array_equal(_pixels(out / "path_probabilities.png"),
+                              _pixels(tmp_path / "plain_probs.png"))
+    short = RunFigures(scene, paths, steps, title="cut short")
+    step, ev, t, probs, states = rounds(0.0)[0]
+    short.add(step, ev, t, probs, states)
+    files = short.save(tmp_path / "short")
+    path_figure(scene, [t], title="cut short").savefig(tmp_path / "plain_short.png", dpi=80)
+    assert np.array_equal(_pixels(files[0]), _pixels(tmp_path / "plain_short.png"))
+
+
 # -- one run into a fresh SQLite store ----------------------------------------------------
 def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
@@ -165,6 +223,75 @@ def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     assert table.column_names == ["time_s", "x", "y", "heading", "subtask", "behaviour",
                                   "collision"]
     assert set(table.column("subtask").to_pylist()) <= {"", "static", "dynamic", "target"}
+
+
+def test_background_and_inline_writers_store_the_same_run(tmp_path):
+    """The helper process changes when the store calls happen, not what is stored."""
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    runs = {}
+    for background in ("true", "false"):
+        cfg = compose_cfg("env=mixed", "seed=5", *SHORT, f"tracking.uri={uri}",
+                          "tracking.progress=false", f"tracking.experiment=bg-{background}",
+                          f"tracking.background={background}")
+        run(cfg)
+        runs[background] = only_run(uri, f"bg-{background}")
+    (c, a), (_, b) = runs["true"], runs["false"]
+    assert a.info.status == b.info.status == "FINISHED"
+
+    def results(metrics):  # wall times differ from run to run; NaN is NaN
+        return {k: "nan" if math.isnan(v) else v for k, v in metrics.items()
+                if "wall_time" not in k}
+
+    assert results(a.data.metrics) == results(b.data.metrics)
+    assert len(a.data.metrics) > 40
+    differ = ("tracking.background", "tracking.experiment")
+    assert {k: v for k, v in a.data.params.items() if k not in differ} == \
+        {k: v for k, v in b.data.params.items() if k not in differ}
+    for key in ("round/collisions", "paths/static/a3"):
+        ha = [(m.step, m.value) for m in c.get_metric_history(a.info.run_id, key)]
+        assert ha == [(m.step, m.value) for m in c.get_metric_history(b.info.run_id, key)]
+
+    def files(r, path=None):
+        out = set()
+        for f in c.list_artifacts(r.info.run_id, path):
+            out |= files(r, f.path) if f.is_dir else {f.path}
+        return out
+
+    assert files(a) == files(b) and "figures/paths.png" in files(a)
+
+
+def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path):
+    """SIGKILL cannot be caught by the run; its helper process sees the pipe close and
+    ends the MLflow run as KILLED, with every round it was sent."""
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         f"tracking.uri={uri}", "tracking.progress=true", "hydra.run.dir=out"],
+        cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while True:
+            line = proc.stderr.readline()
+            assert line or proc.poll() is None
+            if line.split()[:2] == ["3", "learn"]:
+                break
+            assert time.monotonic() < deadline
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    deadline = time.monotonic() + 60
+    while True:
+        c, r = only_run(uri, "hcnm-mixed")
+        if r.info.status != "RUNNING" or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    assert r.info.status == "KILLED"
+    steps = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
+    assert len(steps) >= 3 and steps == list(range(1, len(steps) + 1))
+    trajs = {a.path for a in c.list_artifacts(r.info.run_id, "trajectories")}
+    assert {f"trajectories/round_{i:03d}.parquet" for i in (1, 2, 3)} <= trajs
 
 
 def test_resume_skips_an_identical_finished_run(tmp_path, capsys):

@@ -6,3 +6,6 @@ experiment: null     # null -> derived: the experiment preset's name, else hcnm-
 artifacts: true
 figures: true
 progress: null       # null -> on for single runs, off in sweeps
+# true: a helper process does the logging while the run simulates (one per Python
+# process, reused by its runs); false: the run's own thread waits for every store call.
+background: true

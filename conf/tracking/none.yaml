@@ -5,3 +5,4 @@ experiment: null
 artifacts: false
 figures: false
 progress: false
+background: false

@@ -5,24 +5,37 @@
 evolve over the rounds (Figs. 6, 9). Both take plain data and return a
 :class:`matplotlib.figure.Figure` built without ``pyplot``, so nothing global (open
 figures, the pyplot backend) survives a call; ``fig.savefig(path)`` renders with Agg.
+:class:`RunFigures` draws the same two figures for a run in progress: all but the data
+when the run starts, the data when it ends.
 """
 
 from __future__ import annotations
 
+import functools
+import io
 import math
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib import colormaps
+from matplotlib.axis import Axis
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.spines import Spine
 from matplotlib.ticker import MaxNLocator
+from PIL import Image
 
 #: Colour of collision marks and of the goal region.
 COLLISION_COLOR = "#d62728"
 GOAL_COLOR = "#2ca02c"
+#: Inches added to the path figure's width for the legend beside the arena.
+LEGEND_WIDTH_IN = 1.9
 
 
 def _xy_collision(traj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,6 +90,49 @@ def draw_scene(ax: Any, scene: Any) -> None:
     ax.set_ylabel("y (m)")
 
 
+def _path_axes(scene: Any, labels: Sequence[str], evaluation: Sequence[bool], *,
+               title: str | None, size: float, collision_entry: bool
+               ) -> tuple[Figure, list[tuple[Line2D, Line2D]]]:
+    """The path figure without data: the scene, an empty line and an empty collision
+    marker series per round (early rounds light, late rounds dark, evaluation black),
+    and the legend."""
+    aspect = float(scene.height) / float(scene.width)
+    fig = Figure(figsize=(size + LEGEND_WIDTH_IN, size * aspect + 0.6))
+    ax = fig.add_subplot()
+    draw_scene(ax, scene)
+    cmap = colormaps["viridis"]
+    learn = [i for i, e in enumerate(evaluation) if not e]
+    rounds = []
+    for i, name in enumerate(labels):
+        if evaluation[i]:
+            color, lw, z = "black", 1.8, 4
+        else:
+            k = learn.index(i)
+            color, lw, z = cmap(0.15 + 0.75 * k / max(len(learn) - 1, 1)), 1.0, 3
+        (line,) = ax.plot([], [], color=color, lw=lw, zorder=z, label=name)
+        (hits,) = ax.plot([], [], ls="", marker="x", color=COLLISION_COLOR, ms=4, mew=1.0,
+                          zorder=6)
+        rounds.append((line, hits))
+    if title:
+        ax.set_title(title)
+    handles, names = ax.get_legend_handles_labels()
+    if len(names) > 14 and learn:  # many rounds: keep first, last and the markers readable
+        keep = [j for j, nm in enumerate(names)
+                if not nm.startswith("round ") or nm in (labels[learn[0]], labels[learn[-1]])]
+        handles, names = [handles[j] for j in keep], [names[j] for j in keep]
+    if collision_entry:
+        handles.append(Line2D([], [], ls="", marker="x", color=COLLISION_COLOR, ms=4, mew=1.0))
+        names.append("collision")
+    # beside the arena, not over it: nothing of the scene or the paths is hidden
+    ax.legend(handles, names, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              borderaxespad=0.0, fontsize=7)
+    # fixed margins: tight_layout would draw the figure twice
+    width = size + LEGEND_WIDTH_IN
+    fig.subplots_adjust(left=0.6 / width, right=(size - 0.15) / width, bottom=0.09,
+                        top=0.93 if title else 0.97)
+    return fig, rounds
+
+
 def path_figure(scene: Any, trajectories: Sequence[Any], *,
                 labels: Sequence[str] | None = None,
                 evaluation: Sequence[bool] | None = None,
@@ -96,38 +152,68 @@ def path_figure(scene: Any, trajectories: Sequence[Any], *,
     Returns:
         The figure; early rounds are light, late rounds dark.
     """
-    fig = Figure(figsize=(size, size * float(scene.height) / float(scene.width) + 0.6))
-    ax = fig.add_subplot()
-    draw_scene(ax, scene)
     n = len(trajectories)
-    labels = list(labels) if labels is not None else [f"round {i + 1}" for i in range(n)]
-    evaluation = list(evaluation) if evaluation is not None else [False] * n
-    cmap = colormaps["viridis"]
-    learn = [i for i in range(n) if not evaluation[i]]
-    hit_label = "collision"
-    for i, traj in enumerate(trajectories):
-        x, y, hit = _xy_collision(traj)
-        if evaluation[i]:
-            color, lw, z = "black", 1.8, 4
-        else:
-            k = learn.index(i)
-            color, lw, z = cmap(0.15 + 0.75 * k / max(len(learn) - 1, 1)), 1.0, 3
-        ax.plot(x, y, color=color, lw=lw, zorder=z, label=labels[i])
-        if hit.any():
-            ax.plot(x[hit], y[hit], ls="", marker="x", color=COLLISION_COLOR, ms=4,
-                    mew=1.0, zorder=6, label=hit_label)
-            hit_label = None
-    if title:
-        ax.set_title(title)
-    handles, names = ax.get_legend_handles_labels()
-    if len(names) > 14:  # many rounds: keep first, last and the markers readable
-        keep = [j for j, nm in enumerate(names)
-                if not nm.startswith("round ") or nm in (labels[0], labels[learn[-1]])]
-        handles, names = [handles[j] for j in keep], [names[j] for j in keep]
-    ax.legend(handles, names, loc="upper left", fontsize=7, framealpha=0.85)
-    # fixed margins: tight_layout would draw the figure twice
-    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.09, top=0.93 if title else 0.97)
+    data = [_xy_collision(t) for t in trajectories]
+    fig, rounds = _path_axes(
+        scene, list(labels) if labels is not None else [f"round {i + 1}" for i in range(n)],
+        list(evaluation) if evaluation is not None else [False] * n, title=title, size=size,
+        collision_entry=any(hit.any() for _, _, hit in data))
+    for (line, hits), (x, y, hit) in zip(rounds, data, strict=True):
+        line.set_data(x, y)
+        hits.set_data(x[hit], y[hit])
     return fig
+
+
+def _probability_axes(paths: Mapping[str, Sequence[str]], first_round: int,
+                      last_round: int, *, title: str | None
+                      ) -> tuple[Figure, dict[tuple[str, str], Line2D], dict[str, Any]]:
+    """The probability figure without data: a panel per sub-task with an empty line per
+    behaviour path and its legend; returns the lines by (sub-task, path) and the panel
+    titles by sub-task."""
+    n = max(len(paths), 1)
+    fig = Figure(figsize=(4.2 * n, 4.1))
+    lines: dict[tuple[str, str], Line2D] = {}
+    heads: dict[str, Any] = {}
+    if not paths:
+        ax = fig.add_subplot()
+        ax.text(0.5, 0.5, "no decisions recorded", ha="center", va="center")
+        ax.set_axis_off()
+        return fig, lines, heads
+    first = None
+    for j, (sub, names) in enumerate(paths.items()):
+        ax = fig.add_subplot(1, n, j + 1, sharey=first)
+        first = first or ax
+        for p in names:
+            (lines[sub, p],) = ax.plot([], [], marker="o", ms=3, lw=1.2, label=p)
+        heads[sub] = ax.set_title(sub, fontsize=9)
+        ax.set_xlabel("round")
+        ax.set_xlim(first_round - 0.5, last_round + 0.5)
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=True))
+        if j == 0:
+            ax.set_ylabel("path probability (Eq. 4)")
+            ax.set_ylim(-0.03, 1.03)
+            ax.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
+        else:
+            ax.tick_params(labelleft=False)
+        ax.grid(alpha=0.3)
+        # under the panel, not over its lines
+        ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=3,
+                  handlelength=1.2, labelspacing=0.2, columnspacing=1.0)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.subplots_adjust(left=0.2 / n + 0.02, right=0.99, bottom=0.3,
+                        top=0.83 if title else 0.88, wspace=0.08)
+    return fig, lines, heads
+
+
+def _fill_probabilities(lines: Mapping[tuple[str, str], Line2D], heads: Mapping[str, Any],
+                        history: Sequence[Mapping[str, Mapping[str, float]]],
+                        xs: Sequence[int], states: Sequence[Mapping[str, str]] | None) -> None:
+    for (sub, p), line in lines.items():
+        line.set_data(xs, [float(h.get(sub, {}).get(p, math.nan)) for h in history])
+    for sub, head in heads.items():
+        last = next((s.get(sub) for s in reversed(states or []) if s.get(sub)), None)
+        head.set_text(sub if last is None else f"{sub}\n{last}")
 
 
 def probability_figure(history: Sequence[Mapping[str, Mapping[str, float]]], *,
@@ -149,41 +235,235 @@ def probability_figure(history: Sequence[Mapping[str, Mapping[str, float]]], *,
         One panel per sub-task, one line per behaviour path.
     """
     xs = list(rounds) if rounds is not None else list(range(1, len(history) + 1))
-    subtasks: list[str] = []
+    paths: dict[str, list[str]] = {}
     for h in history:
-        subtasks += [s for s in h if s not in subtasks]
-    n = max(len(subtasks), 1)
-    fig = Figure(figsize=(4.2 * n, 3.6))
-    if not subtasks:
-        ax = fig.add_subplot()
-        ax.text(0.5, 0.5, "no decisions recorded", ha="center", va="center")
-        ax.set_axis_off()
-        return fig
-    first = None
-    for j, sub in enumerate(subtasks):
-        ax = fig.add_subplot(1, n, j + 1, sharey=first)
-        first = first or ax
-        paths: list[str] = []
-        for h in history:
-            paths += [p for p in h.get(sub, {}) if p not in paths]
-        for p in paths:
-            ys = [float(h.get(sub, {}).get(p, math.nan)) for h in history]
-            ax.plot(xs, ys, marker="o", ms=3, lw=1.2, label=p)
-        last = next((s.get(sub) for s in reversed(states or []) if s.get(sub)), None)
-        ax.set_title(sub if last is None else f"{sub}\n{last}", fontsize=9)
-        ax.set_xlabel("round")
-        ax.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=True))
-        if j == 0:
-            ax.set_ylabel("path probability (Eq. 4)")
-            ax.set_ylim(-0.03, 1.03)
-            ax.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
-        else:
-            ax.tick_params(labelleft=False)
-        ax.grid(alpha=0.3)
-        # a fixed corner: "best" would try every placement against every line
-        ax.legend(fontsize=6, loc="upper left", handlelength=1.2, labelspacing=0.2)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.subplots_adjust(left=0.2 / n + 0.02, right=0.99, bottom=0.14,
-                        top=0.8 if title else 0.86, wspace=0.08)
+        for sub, probs in h.items():
+            have = paths.setdefault(sub, [])
+            have += [p for p in probs if p not in have]
+    fig, lines, heads = _probability_axes(paths, min(xs, default=1), max(xs, default=1),
+                                          title=title)
+    _fill_probabilities(lines, heads, history, xs, states)
     return fig
+
+
+class RunFigures:
+    """A run's two figures, drawn while it goes.
+
+    Everything but the data (scene, axes, ticks, grid, legends) is drawn when the run
+    starts; each round is drawn over that as soon as nothing below it can still change;
+    what is left when the run ends (the evaluation rounds, the markers above them) takes
+    a few milliseconds instead of the whole figure. Matplotlib's own blitting (animated
+    artists, ``copy_from_bbox``, ``draw_artist``) does it, in the order a plain draw
+    would, so the pixels are those of :func:`path_figure` and :func:`probability_figure`
+    (a test compares them). A run that ends with other rounds than announced
+    (interrupted, failed) is drawn the plain way.
+
+    Args:
+        scene: The scene (see :func:`draw_scene`).
+        paths: Sub-task -> its behaviour paths, in legend order.
+        steps: (step, evaluation) of every round the run will play.
+        title: Title of both figures.
+        dpi: Resolution of the saved PNGs.
+    """
+
+    def __init__(self, scene: Any, paths: Mapping[str, Sequence[str]],
+                 steps: Sequence[tuple[int, bool]], *, title: str | None = None,
+                 dpi: float = 80):
+        self.scene, self.title, self.dpi = scene, title, dpi
+        self.steps = [(int(s), bool(e)) for s, e in steps]
+        self.paths = {k: list(v) for k, v in paths.items()}
+        self._learning = [s for s, e in self.steps if not e]
+        self._key = (_scene_key(scene), tuple((k, tuple(v)) for k, v in self.paths.items()),
+                     tuple(self.steps), float(dpi))
+        # the runs of a sweep share a layout: drawn once per process, reused when free
+        self._d = _LAYOUTS.pop(self._key, None) or _Layout(scene, self.paths, self.steps, dpi)
+        self._d.reset(title or "")
+        self._added: list[tuple[int, bool]] = []
+        self._xyh: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._history: list[tuple[int, Mapping, Mapping]] = []
+
+    def add(self, step: int, evaluation: bool, trajectory: Any,
+            probs: Mapping[str, Mapping[str, float]] | None = None,
+            states: Mapping[str, str] | None = None) -> None:
+        """One finished round: its trajectory (see :func:`path_figure`) and, for a
+        learning round, its path probabilities and the states they are for."""
+        i = len(self._added)
+        self._added.append((int(step), bool(evaluation)))
+        x, y, hit = _xy_collision(trajectory)
+        self._xyh.append((x, y, hit))
+        if probs and not evaluation:
+            self._history.append((int(step), dict(probs), dict(states or {})))
+        if not self._on_plan():
+            return
+        d = self._d
+        line, hits = d.rounds[i]
+        line.set_data(x, y)
+        hits.set_data(x[hit], y[hit])
+        d.layers[0].final([line, hits])
+        if [s for s, e in self._added if not e] == self._learning:
+            _fill_probabilities(d.lines, d.heads, *self._probability_data())
+            d.layers[1].final([*d.lines.values(), *d.heads.values()])
+
+    def save(self, out: str | Path) -> list[Path]:
+        """Write ``paths.png`` and ``path_probabilities.png`` to folder ``out``."""
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        files = [out / "paths.png", out / "path_probabilities.png"]
+        if self._on_plan() and self._added == self.steps:
+            for path, layer in zip(files, self._d.layers, strict=True):
+                layer.save(path)
+            _LAYOUTS[self._key] = self._d
+            while len(_LAYOUTS) > MAX_LAYOUTS:
+                _LAYOUTS.pop(next(iter(_LAYOUTS)))
+            return files
+        path_figure(self.scene, [{"x": x, "y": y, "collision": h} for x, y, h in self._xyh],
+                    labels=[_label(s, e) for s, e in self._added],
+                    evaluation=[e for _, e in self._added],
+                    title=self.title).savefig(files[0], dpi=self.dpi)
+        hist, xs, states = self._probability_data()
+        if not hist:
+            return files[:1]
+        probability_figure(hist, rounds=xs, states=states,
+                           title=self.title).savefig(files[1], dpi=self.dpi)
+        return files
+
+    def _on_plan(self) -> bool:
+        """The rounds so far are the announced ones, with no unannounced path."""
+        return (self._added == self.steps[:len(self._added)]
+                and all(set(probs) <= set(self.paths.get(sub, ())) for _, h, _ in
+                        self._history for sub, probs in h.items()))
+
+    def _probability_data(self) -> tuple[list[Mapping], list[int], list[Mapping]]:
+        return ([h for _, h, _ in self._history], [s for s, _, _ in self._history],
+                [st for _, _, st in self._history])
+
+
+class _Layout:
+    """The two figures of :class:`RunFigures` without a run's data, ready to draw on;
+    their titles are drawn with the data, so runs of one scene and plan share them."""
+
+    def __init__(self, scene: Any, paths: Mapping[str, Sequence[str]],
+                 steps: Sequence[tuple[int, bool]], dpi: float):
+        learning = [s for s, e in steps if not e]
+        path_fig, self.rounds = _path_axes(
+            scene, [_label(s, e) for s, e in steps], [e for _, e in steps],
+            title=" ", size=6.0, collision_entry=True)
+        prob_fig, self.lines, self.heads = _probability_axes(
+            paths, min(learning, default=1), max(learning, default=1), title=" ")
+        self.titles = [path_fig.axes[0].title, prob_fig.suptitle(" ", fontsize=10)]
+        self.layers = [
+            _Layer(path_fig, [a for r in self.rounds for a in r], self.titles[:1], dpi),
+            _Layer(prob_fig, list(self.lines.values()),
+                   [*self.heads.values(), *self.titles[1:]], dpi)]
+
+    def reset(self, title: str) -> None:
+        """Back to no data, with ``title`` on both figures."""
+        for layer, t in zip(self.layers, self.titles, strict=True):
+            layer.reset()
+            t.set_text(title)
+            layer.final([t])
+
+
+#: Layouts kept for reuse (a few scenes' worth).
+MAX_LAYOUTS = 4
+_LAYOUTS: dict[tuple, _Layout] = {}
+
+
+def _scene_key(scene: Any) -> tuple:
+    """What the figures show of a scene, as a hashable value."""
+    return (float(scene.width), float(scene.height),
+            tuple(p.wkb for p in scene.obstacles), tuple(map(float, scene.start)),
+            tuple(map(float, scene.goal)), float(getattr(scene, "goal_tolerance", 0) or 0),
+            tuple((np.asarray(d.waypoints, dtype=float).tobytes(), float(d.radius),
+                   getattr(d, "mode", "")) for d in getattr(scene, "dynamic", []) or []))
+
+
+def _label(step: int, evaluation: bool) -> str:
+    return f"{'eval' if evaluation else 'round'} {step}"
+
+
+class _Layer:
+    """One figure drawn in stages: the artists over the data are held back and drawn,
+    in ``zorder``, as far as the first one that may still change (see
+    :class:`RunFigures`)."""
+
+    def __init__(self, fig: Figure, data: Sequence[Any], changing: Sequence[Any],
+                 dpi: float):
+        self.fig = fig
+        self.canvas = FigureCanvasAgg(fig)
+        fig.set_dpi(dpi)
+        self.held = _held_back(fig, data, changing, self.canvas.get_renderer())
+        self.pending = {id(a) for a in (*data, *changing)}
+        self.all = set(self.pending)
+        for a in self.held:
+            a.set_animated(True)
+        self.canvas.draw()
+        self.empty = self.canvas.copy_from_bbox(fig.bbox)
+        self.reset()
+
+    png: Future | None = None
+
+    def reset(self) -> None:
+        """Back to the drawing without the held-back artists."""
+        self.background, self.drawn, self.png = self.empty, 0, None
+        self.pending = set(self.all)
+        self._advance()
+
+    def final(self, artists: Sequence[Any]) -> None:
+        """These artists will not change any more: draw what can be drawn."""
+        self.pending -= {id(a) for a in artists}
+        self._advance()
+
+    def save(self, path: Path) -> None:
+        """Draw the rest and write the PNG."""
+        self.pending.clear()
+        self._advance()
+        path.write_bytes(self.png.result())
+
+    def _advance(self) -> None:
+        k = self.drawn
+        while k < len(self.held) and id(self.held[k]) not in self.pending:
+            k += 1
+        if k > self.drawn:
+            self.canvas.restore_region(self.background)
+            for a in self.held[self.drawn:k]:
+                self.fig.draw_artist(a)
+            self.drawn = k
+            self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        if self.drawn == len(self.held) and not self.pending and self.png is None:
+            # complete: encode now, on a thread (zlib lets go of the GIL), while the run
+            # may still be going
+            pixels = Image.fromarray(np.array(self.canvas.buffer_rgba()))
+            self.png = _encoder().submit(_png, pixels)
+
+
+@functools.cache
+def _encoder() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(1, thread_name_prefix="hcnm-png")
+
+
+def _png(image: Image.Image) -> bytes:
+    out = io.BytesIO()
+    image.save(out, format="png")
+    return out.getvalue()
+
+
+def _held_back(fig: Figure, data: Sequence[Any], changing: Sequence[Any],
+               renderer: Any) -> list[Any]:
+    """What a staged draw of ``fig`` holds back, in drawing order: the ``data`` artists,
+    the ``changing`` ones (text that depends on the data), and every other artist of
+    their axes at or above their lowest ``zorder`` that overlaps the axes (markers,
+    arrows). Not the axes' spines and axis: ticks and grid lie under the data in a plain
+    draw too; nor a legend beside the axes."""
+    held: list[Any] = list(changing)
+    for ax in fig.axes:
+        mine = [a for a in data if a.axes is ax]
+        if not mine:
+            continue
+        z = min(a.get_zorder() for a in mine)
+        box = ax.get_window_extent(renderer)
+        held += [a for a in ax.get_children()
+                 if a.get_zorder() >= z and a is not ax.patch and a not in held
+                 and not isinstance(a, Axis | Spine)
+                 and (a in mine or a.get_window_extent(renderer).overlaps(box))]
+    return sorted(held, key=lambda a: a.get_zorder())  # stable, like Axes.draw

@@ -2,16 +2,15 @@
 
 Params are the resolved config flattened to dotted keys; every round's records go in one
 ``log_batch`` with ``step`` = round number, as the round ends, so an interrupted run keeps
-every finished round. Artifacts (trajectories as Parquet, figures, learner state, the
-resolved config, Hydra's ``.hydra/`` folder, a traceback on failure) are written to a
-staging folder while the run goes and uploaded when it ends, whatever its status; if the
-upload fails the folder is kept and named.
+every finished round. Artifacts are written to a staging folder as the run goes; each
+round's trajectory is uploaded as soon as it is written, the rest (figures, learner
+state, resolved config, Hydra's ``.hydra/`` folder, a traceback on failure) when the run
+ends, whatever its status; if the upload fails the folder is kept and named.
 
-The per-round store calls and Parquet writes run on one background thread (in order), so
-the simulation does not wait for SQLite's disk syncs or a server's round trips; a failed
-call stops the run at the next round (FAILED), and :meth:`MlflowWriter.close` waits for
-every pending call before it ends the run, so a run's status is final only when all its
-rounds are stored.
+:class:`MlflowWriter` makes the store calls itself, in the thread that calls it. By
+default (``tracking.background=true``) it runs in a helper process instead
+(:mod:`hcnm_lab.tracking.background`), so the simulation never waits for the store; the
+run is described by a :class:`RunSpec`, built without importing MLflow.
 
 Layout of a run's artifacts::
 
@@ -30,13 +29,15 @@ Until uploaded they sit in ``<job output dir>/mlflow_artifacts/<run id>/``.
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import shutil
 import sys
 import tempfile
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -49,8 +50,6 @@ from hcnm_lab.tracking.console import NullWriter
 default_uri = store.default_uri
 flatten = store.flatten
 
-#: Store calls queued at most before a round waits for the oldest to finish.
-MAX_PENDING = 8
 #: Keys of the ``job`` dict that route a job or come back from it (not tags); ``run_id``
 #: is filled in by :func:`hcnm_lab.app.run`, so a job of several runs (the phases of an
 #: experiment) must not tag the next run with the previous one's id.
@@ -58,57 +57,82 @@ ROUTING_KEYS = ("tracking_uri", "experiment_id", "parent_run_id", "output_dir", 
                 "save_state")
 
 
-class MlflowWriter(NullWriter):
-    """Logs one run: params, per-round metrics, summary, artifacts, final status.
+@dataclass
+class RunSpec:
+    """Everything a writer needs to log one run, as plain data.
 
-    Args:
-        client: An ``MlflowClient`` for the store.
-        experiment_id: Where the run goes.
-        run_name: Its display name.
-        tags: Run tags (``mlflow.parentRunId`` nests it under a sweep's parent run).
-        params: Flattened resolved config.
-        config_yaml: The resolved config as YAML (logged as ``config.yaml``).
+    Attributes:
+        uri: The store.
+        experiment: Experiment name (found or created when the writer opens), unless
+            ``experiment_id`` is given (a sweep's job: the sweep made it).
+        run_name, tags: The run's display name and tags.
+        config: The resolved config as plain data (logged flattened as params, and as
+            ``config.yaml``).
         dt: Seconds per tick (trajectory times are derived from integer ticks).
         output_dir: The Hydra job's output folder (holds ``.hydra/`` and the staging
             folder); None stages in a temporary folder.
-        artifacts: Log artifacts at all; figures: render the two figures.
-        progress: Print a line per round and the summary.
+        artifacts, figures: Log artifacts at all; draw the two figures.
+        steps: (step, evaluation) of every round the run will play (the figures are
+            laid out for them before the first round).
     """
 
-    def __init__(self, client: Any, experiment_id: str, *, run_name: str,
-                 tags: dict[str, str], params: dict[str, Any], config_yaml: str, dt: float,
-                 output_dir: str | None = None, artifacts: bool = True, figures: bool = True,
-                 progress: bool = True, uri: str = ""):
+    uri: str
+    experiment: str | None
+    experiment_id: str | None
+    run_name: str
+    tags: dict[str, str]
+    config: dict[str, Any]
+    dt: float
+    output_dir: str | None = None
+    artifacts: bool = True
+    figures: bool = True
+    steps: list[tuple[int, bool]] = field(default_factory=list)
+
+
+class MlflowWriter(NullWriter):
+    """Logs one run: params, per-round metrics, summary, artifacts, final status.
+
+    Call :meth:`open` first (it finds the experiment). Each round's metrics are logged
+    when the round is handed over, or, with ``defer=True``, at the next :meth:`flush`
+    (the helper process flushes whenever it has nothing else queued, so rounds that
+    arrive together share one call).
+
+    Raises:
+        Exception: A store call failed (the run then fails: FAILED).
+    """
+
+    def __init__(self, spec: RunSpec, *, progress: bool = False, defer: bool = False):
         super().__init__(progress=progress)
-        self.client = client
-        self.uri = uri
-        self.experiment_id = experiment_id
-        self.run_name = run_name
-        self.tags = tags
-        self.params = params
-        self.config_yaml = config_yaml
-        self.dt = float(dt)
-        self.output_dir = Path(output_dir) if output_dir else None
-        self.artifacts = artifacts
-        self.figures = figures
+        self.spec = spec
+        self.uri = spec.uri
+        self.defer = defer
+        self.client: Any = None
+        self.experiment_id = spec.experiment_id
         self.run_id: str | None = None
-        self.scene: Any = None
         self.rounds = 0
+        self.problems: list[str] = []
         self._staging: Path | None = None
-        self._paths: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self._evaluation: list[bool] = []
-        self._probs: list[dict[str, dict[str, float]]] = []
-        self._states: list[dict[str, str]] = []
-        self._steps: list[int] = []
+        self._batch: list[Any] = []
         self._last_step = 0
-        self._pool: ThreadPoolExecutor | None = None
-        self._pending: list[Future] = []
+        self._figures: Any = None
 
     # -- before the run ------------------------------------------------------------
+    def open(self) -> None:
+        """Connect to the store and find (or create) the experiment.
+
+        Raises:
+            UserError: The store is unreachable or refuses (one line naming the URI).
+        """
+        if self.experiment_id:  # a sweep job: the parent checked the store
+            self.client = store.client(self.uri)
+        else:
+            self.client, self.experiment_id = store.open_experiment(
+                self.uri, str(self.spec.experiment))
+
     def finished_run(self) -> dict[str, Any] | None:
         """For ``resume=true``: the summary of a FINISHED run with this exact config in
         the experiment, or None."""
-        h = self.tags.get("config_hash")
+        h = self.spec.tags.get("config_hash")
         if not h:
             return None
         runs = self.client.search_runs(
@@ -128,14 +152,15 @@ class MlflowWriter(NullWriter):
         """Create the MLflow run and log the params and the resolved config."""
         from mlflow.entities import Param
 
-        run = self.client.create_run(self.experiment_id, tags=self.tags,
-                                     run_name=self.run_name)
+        run = self.client.create_run(self.experiment_id, tags=self.spec.tags,
+                                     run_name=self.spec.run_name)
         self.run_id = run.info.run_id
-        items = [Param(k[:250], store.param_value(v)) for k, v in self.params.items()]
+        items = [Param(k[:250], store.param_value(v))
+                 for k, v in store.flatten(self.spec.config).items()]
         for i in range(0, len(items), store.MAX_PARAMS_PER_BATCH):
             self.client.log_batch(self.run_id, params=items[i:i + store.MAX_PARAMS_PER_BATCH])
-        if self.artifacts:
-            (self.staging / "config.yaml").write_text(self.config_yaml)
+        if self.spec.artifacts:
+            (self.staging / "config.yaml").write_text(_yaml(self.spec.config))
 
     @property
     def staging(self) -> Path:
@@ -143,107 +168,94 @@ class MlflowWriter(NullWriter):
         ``<output dir>/mlflow_artifacts/<run id>``, one per run, since one job can hold
         several runs (an experiment's phases)."""
         if self._staging is None:
-            if self.output_dir is not None:
-                self._staging = self.output_dir / "mlflow_artifacts" / str(self.run_id)
+            if self.spec.output_dir is not None:
+                self._staging = Path(self.spec.output_dir) / "mlflow_artifacts" / str(self.run_id)
                 self._staging.mkdir(parents=True, exist_ok=True)
             else:
                 self._staging = Path(tempfile.mkdtemp(prefix="hcnm-run-"))
         return self._staging
 
     def bind(self, world: Any) -> None:
-        """Keep the scene for the path figure."""
-        self.scene = world.engine.scene
+        """Lay out the figures for the run's scene and behaviour paths."""
+        self.bind_scene(figure_scene(world.engine.scene), behaviour_paths(world.learner))
+
+    def bind_scene(self, scene: Any, paths: dict[str, list[str]]) -> None:
+        """:meth:`bind` from plain data (see :func:`figure_scene`)."""
+        if not (self.spec.artifacts and self.spec.figures):
+            return
+        from hcnm_lab.report.figures import RunFigures
+
+        try:
+            self._figures = RunFigures(scene, paths, self.spec.steps, title=self.spec.run_name)
+        except Exception as e:  # a figure must not cost the run its status
+            self.problems.append(f"figures: {type(e).__name__}: {e}")
 
     # -- during the run ------------------------------------------------------------
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
-        """All of the round's records (and its path probabilities) in one batch; its
-        trajectory to Parquet. Both are queued for the background thread.
-
-        Raises:
-            Exception: A previous round's store call failed (the run then fails).
-        """
+        """The round's records (and its path probabilities) as one batch; its
+        trajectory to Parquet, uploaded at once; its path drawn into the figures."""
         from mlflow.entities import Metric
 
-        self._raise_failed()
         ts = int(time.time() * 1000)
-        metrics = [Metric(store.metric_key(k), float(v), ts, step)
-                   for k, v in records.items() if _is_number(v)]
-        for sub, probs in (getattr(result, "path_probs", None) or {}).items():
-            metrics += [Metric(store.metric_key(f"paths/{sub}/{p}"), float(q), ts, step)
-                        for p, q in probs.items()]
-        self._submit(self._log_metrics, metrics)
+        self._batch += [Metric(store.metric_key(k), float(v), ts, step)
+                        for k, v in records.items() if _is_number(v)]
+        evaluation = bool(getattr(result, "evaluation", False))
+        probs = getattr(result, "path_probs", None) or {}
+        if not evaluation:  # a greedy round learns nothing: its P is the last round's
+            for sub, ps in probs.items():
+                self._batch += [Metric(store.metric_key(f"paths/{sub}/{p}"), float(q), ts,
+                                       step) for p, q in ps.items()]
         self.rounds += 1
         self._last_step = step
-        evaluation = bool(getattr(result, "evaluation", False))
+        if not self.defer:
+            self.flush()
         traj = getattr(result, "trajectory", None)
-        if traj is not None and len(traj):
+        if traj is not None and len(traj) and self.spec.artifacts:
             tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
-            self._paths.append((tr[:, 1], tr[:, 2], tr[:, 5] != 0))
-            self._evaluation.append(evaluation)
-            self._steps.append(step)
-            if self.artifacts:
-                name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
-                self._submit(write_trajectory, self.staging / "trajectories" / name, tr,
-                             list(getattr(result, "decisions", [])), self.dt)
-        self._probs.append(dict(getattr(result, "path_probs", None) or {}))
-        self._states.append(dict(getattr(result, "states", None) or {}))
+            name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
+            path = self.staging / "trajectories" / name
+            write_trajectory(path, tr, list(getattr(result, "decisions", [])), self.spec.dt)
+            self.client.log_artifact(self.run_id, str(path), "trajectories")
+            path.unlink()  # stored: what stays in staging is what is left to upload
+            if self._figures is not None:
+                try:
+                    self._figures.add(step, evaluation, tr, probs,
+                                      getattr(result, "states", None))
+                except Exception as e:
+                    self.problems.append(f"figures: {type(e).__name__}: {e}")
+                    self._figures = None
         super().log_round(step, records, result)
 
-    def _log_metrics(self, metrics: list[Any]) -> None:
-        # one call per round; MLflow takes at most 1000 metrics per call
-        for i in range(0, len(metrics), store.MAX_METRICS_PER_BATCH):
-            self.client.log_batch(self.run_id,
-                                  metrics=metrics[i:i + store.MAX_METRICS_PER_BATCH])
-
-    def _submit(self, fn: Any, *args: Any) -> None:
-        if self._pool is None:
-            self._pool = ThreadPoolExecutor(1, thread_name_prefix="hcnm-mlflow")
-        # back-pressure: rounds faster than the store must not pile up unboundedly (an
-        # interrupted run would then wait for the whole backlog)
-        while len(self._pending) >= MAX_PENDING:
-            self._pending.pop(0).result()
-        self._pending.append(self._pool.submit(fn, *args))
-
-    def _raise_failed(self) -> None:
-        done = [f for f in self._pending if f.done()]
-        self._pending = [f for f in self._pending if not f.done()]
-        for f in done:
-            f.result()  # re-raises the store's error
-
-    def _drain(self) -> list[str]:
-        """Wait for every queued call; their errors as lines."""
-        problems = []
-        for f in self._pending:
-            try:
-                f.result()
-            except Exception as e:
-                problems.append(f"queued store call: {type(e).__name__}: {e}")
-        self._pending = []
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
-            self._pool = None
-        return problems
+    def flush(self) -> None:
+        """Log the metrics handed over since the last call, in one call (MLflow takes
+        at most 1000 metrics per call)."""
+        batch, self._batch = self._batch, []
+        for i in range(0, len(batch), store.MAX_METRICS_PER_BATCH):
+            self.client.log_batch(self.run_id, metrics=batch[i:i + store.MAX_METRICS_PER_BATCH])
 
     def log_summary(self, summary: dict[str, Any]) -> None:
         """``run/*`` summary metrics, and the mean of the evaluation rounds as
         ``eval_mean/*`` (the per-round ``eval/*`` history is already logged)."""
         from mlflow.entities import Metric
 
-        self._raise_failed()
         ts = int(time.time() * 1000)
-        metrics = []
         for k, v in summary.items():
-            if not _is_number(v):
-                continue
-            key = k if k.startswith("run/") else "eval_mean/" + k.split("/", 1)[-1]
-            metrics.append(Metric(store.metric_key(key), float(v), ts, self._last_step))
-        self._submit(self._log_metrics, metrics)
+            if _is_number(v):
+                key = k if k.startswith("run/") else "eval_mean/" + k.split("/", 1)[-1]
+                self._batch.append(Metric(store.metric_key(key), float(v), ts,
+                                          self._last_step))
+        if not self.defer:
+            self.flush()
         super().log_summary(summary)
 
     def log_learner_state(self, learner: Any) -> None:
-        """The learner's state as ``learner_state.json`` (its own ``save``)."""
-        if self.artifacts and self.run_id is not None:
-            learner.save(self.staging / "learner_state.json")
+        """The learner's state as ``learner_state.json`` (``init_from`` can load it)."""
+        self.log_learner_data(learner.state_dict())
+
+    def log_learner_data(self, data: dict[str, Any]) -> None:
+        """:meth:`log_learner_state` from the learner's ``state_dict()``."""
+        if self.spec.artifacts and self.run_id is not None:
+            (self.staging / "learner_state.json").write_text(json.dumps(data))
 
     def log_error(self, text: str) -> None:
         """A failure's traceback, logged as ``error.txt`` whatever ``artifacts`` says."""
@@ -252,29 +264,35 @@ class MlflowWriter(NullWriter):
 
     # -- after the run ---------------------------------------------------------------
     def close(self, status: str = "FINISHED") -> None:
-        """Render the figures, upload the artifacts, and end the run with ``status``
+        """Log what is left, upload the artifacts, and end the run with ``status``
         (FINISHED, FAILED or KILLED). Problems are reported, never raised over the
         run's own outcome."""
         if self.run_id is None:
             return
-        problems = self._drain()
-        store_failed = bool(problems)
-        if self.artifacts and self.figures and self._paths:
+        problems = self.problems
+        try:
+            self.flush()
+            store_failed = False
+        except Exception as e:
+            problems.append(f"metrics: {type(e).__name__}: {e}")
+            store_failed = True
+        if self._figures is not None:
             try:
-                self._render_figures()
-            except Exception as e:  # a figure must not cost the run its status
+                self._figures.save(self.staging / "figures")
+            except Exception as e:
                 problems.append(f"figures: {type(e).__name__}: {e}")
         # a store that already failed would make every further call wait out its
         # retries: keep the artifacts on disk and only try to set the status
         uploaded = not store_failed
-        if uploaded and self._staging is not None and any(self._staging.iterdir()):
+        if uploaded and self._staging is not None and any(f.is_file() for f in self._staging.rglob("*")):
             try:
                 self.client.log_artifacts(self.run_id, str(self._staging))
             except Exception as e:
                 uploaded = False
                 problems.append(f"artifact upload: {type(e).__name__}: {e}")
-        hydra_dir = self.output_dir / ".hydra" if self.output_dir else None
-        if uploaded and self.artifacts and hydra_dir is not None and hydra_dir.is_dir():
+        hydra_dir = Path(self.spec.output_dir) / ".hydra" if self.spec.output_dir else None
+        if (uploaded and self.spec.artifacts and hydra_dir is not None
+                and hydra_dir.is_dir()):
             try:
                 self.client.log_artifacts(self.run_id, str(hydra_dir), "hydra")
             except Exception as e:
@@ -285,7 +303,7 @@ class MlflowWriter(NullWriter):
             problems.append(f"set status {status}: {type(e).__name__}: {e}")
         if uploaded and self._staging is not None:
             shutil.rmtree(self._staging, ignore_errors=True)
-            if self.output_dir is not None:
+            if self.spec.output_dir is not None:
                 with contextlib.suppress(OSError):  # other runs' kept artifacts stay
                     self._staging.parent.rmdir()
         if status == "KILLED":
@@ -295,25 +313,24 @@ class MlflowWriter(NullWriter):
             kept = "" if uploaded else f"; artifacts kept in {self._staging}"
             print(f"warning: mlflow run {self.run_id} ({self.uri}): {p}{kept}", file=sys.stderr)
 
-    def _render_figures(self) -> None:
-        from hcnm_lab.report.figures import path_figure, probability_figure
 
-        out = self.staging / "figures"
-        out.mkdir(parents=True, exist_ok=True)
-        if self.scene is not None:
-            labels = [f"{'eval' if e else 'round'} {s}"
-                      for s, e in zip(self._steps, self._evaluation, strict=True)]
-            trajs = [{"x": x, "y": y, "collision": c} for x, y, c in self._paths]
-            fig = path_figure(self.scene, trajs, labels=labels, evaluation=self._evaluation,
-                              title=self.run_name)
-            fig.savefig(out / "paths.png", dpi=80)
-        learn = [i for i, p in enumerate(self._probs) if p]
-        if learn:
-            fig = probability_figure([self._probs[i] for i in learn],
-                                     rounds=[i + 1 for i in learn],
-                                     states=[self._states[i] for i in learn],
-                                     title=self.run_name)
-            fig.savefig(out / "path_probabilities.png", dpi=80)
+
+def figure_scene(scene: Any) -> SimpleNamespace:
+    """What the figures draw of a scene, as plain data (picklable, engine-free): size,
+    static obstacles, start, goal, and each mover's path, radius and mode."""
+    return SimpleNamespace(
+        width=scene.width, height=scene.height, obstacles=list(scene.obstacles),
+        start=tuple(scene.start), goal=tuple(scene.goal),
+        goal_tolerance=float(getattr(scene, "goal_tolerance", 0.0) or 0.0),
+        dynamic=[SimpleNamespace(waypoints=np.asarray(d.waypoints, dtype=float),
+                                 radius=float(d.radius), mode=getattr(d, "mode", ""))
+                 for d in getattr(scene, "dynamic", []) or []])
+
+
+def behaviour_paths(learner: Any) -> dict[str, list[str]]:
+    """Sub-task -> its behaviour paths (Eq. 4), in the learner's order."""
+    h = learner.h
+    return {br.name: [name for name, _ in h.paths(b)] for b, br in enumerate(h.branches)}
 
 
 def _yaml(data: dict[str, Any]) -> str:
@@ -353,24 +370,12 @@ def write_trajectory(path: Path, traj: np.ndarray, decisions: list[tuple], dt: f
     pq.write_table(table, path)
 
 
-@TRACKERS.register("mlflow")
-def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> MlflowWriter:
-    """Every round of every run to MLflow (embedded SQLite unless tracking.uri is set).
-
-    Raises:
-        UserError: The store is unreachable (one line naming the URI), before any
-            simulation.
-    """
+def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec:
+    """The :class:`RunSpec` of a run from its settings, config and job routing."""
     from omegaconf import OmegaConf
 
     job = dict(job or {})
     t = settings.tracking
-    uri = store.resolve_uri(t.uri, job.get("tracking_uri"))
-    if job.get("experiment_id"):  # a sweep job: the parent checked the store
-        c, exp_id = store.client(uri), job["experiment_id"]
-    else:
-        name = store.experiment_name(t.experiment, settings.experiment.name, settings.env.name)
-        c, exp_id = store.open_experiment(uri, name)
     container = OmegaConf.to_container(cfg, resolve=True) if cfg is not None else {}
     tags = store.base_tags()
     tags.update({"learner": settings.learner.name, "scene": settings.env.name,
@@ -378,12 +383,38 @@ def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> Ml
     tags.update({k: v for k, v in job.items() if k not in ROUTING_KEYS})
     if job.get("parent_run_id"):
         tags["mlflow.parentRunId"] = job["parent_run_id"]
-    progress = t.progress if t.progress is not None else not job.get("sweep_id")
     name = f"{settings.learner.name}-{settings.env.name}-s{settings.seed}"
     if job.get("job_num"):
         name += f"-j{job['job_num']}"
-    return MlflowWriter(
-        c, exp_id, run_name=name, tags=store.clip_tags(tags), params=store.flatten(container),
-        config_yaml=_yaml(container) if cfg is not None else "",
-        dt=settings.sim.dt, output_dir=job.get("output_dir"), artifacts=bool(t.artifacts),
-        figures=bool(t.figures), progress=bool(progress), uri=uri)
+    m, e = int(settings.max_rounds), int(settings.eval_rounds)
+    return RunSpec(
+        uri=store.resolve_uri(t.uri, job.get("tracking_uri")),
+        experiment=store.experiment_name(t.experiment, settings.experiment.name,
+                                         settings.env.name),
+        experiment_id=job.get("experiment_id") or None,
+        run_name=name, tags=store.clip_tags(tags), config=container, dt=settings.sim.dt,
+        output_dir=job.get("output_dir"), artifacts=bool(t.artifacts),
+        figures=bool(t.figures),
+        steps=[(i, False) for i in range(1, m + 1)] + [(m + i, True) for i in range(1, e + 1)])
+
+
+@TRACKERS.register("mlflow")
+def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> NullWriter:
+    """Every round of every run to MLflow (embedded SQLite unless tracking.uri is set),
+    from a helper process unless ``tracking.background=false``.
+
+    Raises:
+        UserError: The store is unreachable (one line naming the URI), before any
+            simulation.
+    """
+    spec = run_spec(settings, cfg, job)
+    store.check_reachable(spec.uri)
+    t = settings.tracking
+    progress = bool(t.progress if t.progress is not None else not (job or {}).get("sweep_id"))
+    if t.background:
+        from hcnm_lab.tracking.background import BackgroundWriter
+
+        return BackgroundWriter(spec, progress=progress)
+    writer = MlflowWriter(spec, progress=progress)
+    writer.open()
+    return writer
