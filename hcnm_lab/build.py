@@ -24,12 +24,15 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
                     recovery=s.sim.recovery)
     sensor = Sensor(scene, robot.body_radius, s.subtasks.sensor_range,
                     s.subtasks.front_half_deg, s.subtasks.side_deg,
-                    collision_inflate=engine.inflate)
+                    collision_inflate=engine.inflate,
+                    mover_side_deg=s.subtasks.mover_side_deg, robot_speed=s.robot.speed,
+                    course_horizon_s=s.subtasks.course_horizon_s)
     space = StateSpace(s.subtasks)
     o = s.orientation
     orient = Orientation(o.gamma, o.zeta, o.w_head, o.w_obs, o.w_danger,
                          max(scene.start_goal_distance, 1e-9), s.subtasks.d_m, s.robot.d_s,
-                         math.radians(s.subtasks.theta_ds_deg), space.d_near_static)
+                         math.radians(s.subtasks.theta_ds_deg), space.d_near_static,
+                         space.danger)
     lp = s.learner
     hierarchy = build_hierarchy(s.behaviours.subtasks, space, lp.structure,
                                 getattr(lp, "condition_on_state", True))

@@ -176,6 +176,14 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
                               f"{sub.d_near_static}")
     if not sub.front_half_deg < sub.side_deg < 180:
         raise ConfigError("subtasks.side_deg", "must lie between front_half_deg and 180")
+    if sub.danger not in ("heading", "course"):
+        raise ConfigError("subtasks.danger", f"must be 'heading' or 'course'; got {sub.danger!r}")
+    _positive("subtasks.course_horizon_s", sub.course_horizon_s)
+    if sub.course_clearance < 0:
+        raise ConfigError("subtasks.course_clearance", f"must be >= 0; got {sub.course_clearance}")
+    if sub.mover_side_deg is not None and not sub.front_half_deg < sub.mover_side_deg <= 180:
+        raise ConfigError("subtasks.mover_side_deg",
+                          "must lie between front_half_deg and 180 (or be null: side_deg)")
     robot = _entry_params(ROBOTS, cfg.get("robot"), "robot")
     learner = _entry_params(LEARNERS, cfg.get("learner"), "learner")
     tracking = typed(TrackingCfg, cfg.get("tracking"), "tracking")

@@ -94,8 +94,12 @@ class SubtasksCfg:
     d_near_static: float | None = None
     target_near: float = 1.0
     theta_ds_deg: float = 60.0
+    danger: str = "heading"
+    course_clearance: float = 0.3
+    course_horizon_s: float = 5.0
     front_half_deg: float = 30.0
     side_deg: float = 90.0
+    mover_side_deg: float | None = None
     walls_are_obstacles: bool = True
 
 

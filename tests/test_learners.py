@@ -15,10 +15,11 @@ from hcnm_lab.learning.base import Decision
 from hcnm_lab.registry import LEARNERS
 from hcnm_lab.runner import play_round, run_rounds
 from hcnm_lab.sensing.sensor import Readings
-from hcnm_lab.sensing.states import STATIC, TARGET
+from hcnm_lab.sensing.states import DYNAMIC, STATIC, TARGET
 
 SCENES = ["static", "dynamic", "mixed", "utrap"]
 SHORT = ["sim.round_time_limit_s=20", "max_rounds=2"]
+FAR3 = (2.0, 2.0, 2.0)
 
 
 def world(cfg_for, *ov):
@@ -255,3 +256,19 @@ def test_whole_learning_run_is_deterministic(cfg_for):
     other = world(cfg_for, "learner=hcnm", "env=mixed", "seed=4", *SHORT)
     t_other = play_round(other).trajectory
     assert t_other.shape != runs[0][0][0].shape or not np.array_equal(t_other, runs[0][0][0])
+
+
+def test_danger_course_option_drives_state_and_error_alike(cfg_for):
+    """``subtasks.danger: course``: theta_d reads danger when the closest approach is
+    below ``course_clearance``, whatever the headings; the error's danger term follows."""
+    w = world(cfg_for, "env=dynamic", "subtasks.danger=course")
+    near = (2.0, 0.5, 2.0)
+    crossing_but_clear = Readings(FAR3, near, 5.0, 0.0, math.pi / 2, 0.6)
+    parallel_but_closing = Readings(FAR3, near, 5.0, 0.0, 0.0, 0.1)
+    assert not w.space.danger(crossing_but_clear)
+    assert w.space.danger(parallel_but_closing)
+    o = w.learner.orient
+    gap = o.error(DYNAMIC, parallel_but_closing) - o.error(DYNAMIC, crossing_but_clear)
+    assert gap == pytest.approx(o.w_danger)
+    paper = world(cfg_for, "env=dynamic")
+    assert paper.space.danger(crossing_but_clear) and not paper.space.danger(parallel_but_closing)

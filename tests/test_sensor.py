@@ -122,3 +122,33 @@ def test_sectors_match_shapely_reference(x, y, h):
     want = _reference(sc, x, y, h, 0.25, 3.0)
     # The reference wedge is a 64-gon: its chord error is below 1e-3 at these ranges.
     assert got == pytest.approx(want, abs=2e-3)
+
+
+MOVER = [{"path": [[0.5, 0.5], [0.5, 1.5]], "radius": 0.25, "speed": 0.2}]
+
+
+def test_mover_behind_is_seen_only_with_mover_side_deg_180():
+    sc = scene(dynamic_obstacles=MOVER)
+    b = math.radians(135)  # behind-left, centre 0.8 m away: clearance 0.3
+    pos = np.array([[3.0 + 0.8 * math.cos(b), 3.0 + 0.8 * math.sin(b)]])
+    paper = Sensor(sc, 0.25).read(3.0, 3.0, 0.0, pos, np.zeros(1))
+    rear = Sensor(sc, 0.25, mover_side_deg=180.0).read(3.0, 3.0, 0.0, pos, np.zeros(1))
+    assert paper.dynamic == (2.0, 2.0, 2.0)
+    assert rear.dynamic[0] == pytest.approx(0.3) and rear.dynamic[1:] == (2.0, 2.0)
+    # Static sectors keep side_deg.
+    assert rear.static == paper.static
+
+
+def test_cpa_head_on_and_parallel():
+    sc = scene(dynamic_obstacles=MOVER)
+    s = Sensor(sc, 0.25, robot_speed=0.2, course_horizon_s=5.0)
+    # Head-on along the x axis, 1.5 m apart: they would meet (clearance 0 - 0.5 < 0).
+    head_on = s.read(2.0, 1.0, 0.0, np.array([[3.5, 1.0]]), np.array([math.pi]))
+    assert head_on.cpa == pytest.approx(-0.5)
+    # Side by side 1 m apart, same heading and speed: the clearance stays 0.5.
+    parallel = s.read(2.0, 1.0, 0.0, np.array([[2.0, 2.0]]), np.array([0.0]))
+    assert parallel.cpa == pytest.approx(0.5)
+    # Moving apart: the closest approach is now.
+    apart = s.read(2.0, 1.0, 0.0, np.array([[3.5, 1.0]]), np.array([0.0]))
+    assert apart.cpa == pytest.approx(1.0)
+    assert Sensor(sc, 0.25).read(2.0, 1.0, 0.0, np.array([[9.0, 9.0]]), np.zeros(1)).cpa is None

@@ -13,6 +13,16 @@ d_m: 0.9                 # m, maximum safe distance (Sec. 4.2.1): sector N when 
 d_near_static: 0.5
 target_near: 1.0         # m; d_r_tar is N when <= this
 theta_ds_deg: 60.0       # Eq. 23: danger when |theta_d| >= this
+danger: heading          # theta_d feature: heading (Eq. 23) | course (on a collision course)
+course_clearance: 0.3    # m; course: danger when the closest approach's clearance is below
+course_horizon_s: 5.0    # s; course: how far ahead the closest approach is looked for
 front_half_deg: 30.0     # front sector |angle| <= 30 deg
 side_deg: 90.0           # side sectors 30..90 deg
+# Options, off (not adopted): measured on seeds 200-299, converged in mixed / dynamic
+# (default 90 / 94% HCNM, 69 / 82% HRLM). Movers in mixed mostly hit from behind-left,
+# outside the 90-degree sectors; sensing them there keeps the robot in dynamic avoidance,
+# where it dithers on the danger flag: mover_side_deg 180 HCNM 22 / 91% (static 98%,
+# utrap 98%), HRLM 36 / 83%; 120 HCNM 77 / 94%. danger: course HCNM 74 / 93%, HRLM
+# 62 / 83%; with mover_side_deg 180 HCNM 19 / 91%.
+mover_side_deg: null     # side sectors for movers (null: side_deg); 180 senses a mover behind
 walls_are_obstacles: true

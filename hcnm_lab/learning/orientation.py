@@ -8,6 +8,7 @@ e_goal = d_goal / d_0 + w_head * |theta| / pi, plus obstacle terms per sub-task.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from hcnm_lab.sensing.sensor import Readings
@@ -25,6 +26,8 @@ class Orientation:
         d_m, d_s: Maximum safe and minimum dangerous distances.
         d_m_static: The static obstacles' safe distance (default d_m), the same threshold
             that makes a static sector N.
+        danger: The theta_d feature as the state space computes it (default: Eq. 23 with
+            ``theta_ds``), so the error's danger term is the state's.
     """
 
     gamma: float
@@ -37,6 +40,7 @@ class Orientation:
     d_s: float
     theta_ds: float = math.radians(60.0)
     d_m_static: float | None = None
+    danger: Callable[[Readings], bool] | None = None
 
     def error(self, kind: int, r: Readings) -> float:
         """e for sub-task ``kind`` (0 static, 1 dynamic, 2 target) at readings ``r``."""
@@ -46,7 +50,10 @@ class Orientation:
             e += self.w_obs * self._obs(min(r.static), d_m)
         elif kind == DYNAMIC:
             e += self.w_obs * self._obs(min(r.dynamic), self.d_m)
-            if r.theta_d is not None and abs(r.theta_d) >= self.theta_ds:
+            if self.danger is not None:
+                if self.danger(r):
+                    e += self.w_danger
+            elif r.theta_d is not None and abs(r.theta_d) >= self.theta_ds:
                 e += self.w_danger
         return e
 

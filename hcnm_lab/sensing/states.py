@@ -70,6 +70,10 @@ class StateSpace:
         self.target_near = float(cfg.target_near)
         self.theta_zero = math.radians(cfg.theta_zero_deg)
         self.theta_ds = math.radians(cfg.theta_ds_deg)
+        if cfg.danger not in ("heading", "course"):
+            raise ValueError("subtasks.danger: must be 'heading' or 'course'")
+        self.danger_mode = cfg.danger
+        self.course_clearance = float(cfg.course_clearance)
         if cfg.theta not in ("signed", "binary"):
             raise ValueError("subtasks.theta: must be 'signed' or 'binary'")
         self.n_theta = 3 if cfg.theta == "signed" else 2
@@ -91,7 +95,7 @@ class StateSpace:
             theta = 0 if abs(th) <= self.theta_zero else (1 if th > 0 else 2)
         else:  # the paper's {zero, not zero}
             theta = 0 if abs(th) <= self.theta_zero else 1
-        danger = int(r.theta_d is not None and abs(r.theta_d) >= self.theta_ds)
+        danger = int(self.danger(r))
         return {
             "s_l": int(r.static[0] <= ds), "s_f": int(r.static[1] <= ds),
             "s_r": int(r.static[2] <= ds),
@@ -100,6 +104,16 @@ class StateSpace:
             "theta_d": danger, "tar": int(r.d_target <= self.target_near),
             "theta": theta,
         }
+
+    def danger(self, r: Readings) -> bool:
+        """The theta_d feature: with ``danger: heading`` (Eq. 23) the directions of
+        motion differ by at least theta_ds; with ``course`` the nearest mover would come
+        within ``course_clearance`` over the horizon if both kept going."""
+        if r.theta_d is None:
+            return False
+        if self.danger_mode == "course":
+            return r.cpa is not None and r.cpa < self.course_clearance
+        return abs(r.theta_d) >= self.theta_ds
 
     def state(self, f: dict[str, int], space: str) -> int:
         """The integer state of ``space`` (a sub-task name or ``all``) for features ``f``."""
