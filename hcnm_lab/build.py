@@ -26,7 +26,8 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
                     s.subtasks.front_half_deg, s.subtasks.side_deg,
                     collision_inflate=engine.inflate,
                     mover_side_deg=s.subtasks.mover_side_deg, robot_speed=s.robot.speed,
-                    course_horizon_s=s.subtasks.course_horizon_s)
+                    course_horizon_s=(s.subtasks.course_horizon_s
+                                      if s.subtasks.danger == "course" else None))
     space = StateSpace(s.subtasks)
     o = s.orientation
     orient = Orientation(o.gamma, o.zeta, o.w_head, o.w_obs, o.w_danger,

@@ -67,14 +67,15 @@ class Sensor:
             so a mover behind the robot is sensed (an option; the paper's sectors end at
             90 degrees).
         robot_speed: The robot's nominal speed (m/s), for :attr:`Readings.cpa`.
-        course_horizon_s: How far ahead :attr:`Readings.cpa` looks (s).
+        course_horizon_s: How far ahead :attr:`Readings.cpa` looks (s); None leaves
+            ``cpa`` None (only ``subtasks.danger: course`` needs it).
     """
 
     def __init__(self, scene: Scene, body_radius: float, sensor_range: float = 2.0,
                  front_half_deg: float = 30.0, side_deg: float = 90.0,
                  collision_inflate: float | None = None,
                  mover_side_deg: float | None = None, robot_speed: float = 0.2,
-                 course_horizon_s: float = 5.0):
+                 course_horizon_s: float | None = 5.0):
         self.scene = scene
         self.r = float(body_radius)
         self.range = float(sensor_range)
@@ -91,7 +92,7 @@ class Sensor:
         self._dyn_r = np.array([d.radius for d in scene.dynamic], dtype=float)
         self._dyn_v = np.array([d.speed for d in scene.dynamic], dtype=float)
         self._v = float(robot_speed)
-        self._horizon = float(course_horizon_s)
+        self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
         self._s = np.empty(3)
         self._d = np.empty(3)
@@ -128,10 +129,12 @@ class Sensor:
             if clear[k] <= self.range:
                 hk = float(dyn_heading[k])
                 theta_d = wrap_angle(hk - heading)
-                cpa = self._cpa(float(dyn_xy[k, 0]) - x, float(dyn_xy[k, 1]) - y,
-                                self._dyn_v[k] * math.cos(hk) - self._v * math.cos(heading),
-                                self._dyn_v[k] * math.sin(hk) - self._v * math.sin(heading),
-                                float(self._dyn_r[k]))
+                if self._horizon is not None:
+                    cpa = self._cpa(
+                        float(dyn_xy[k, 0]) - x, float(dyn_xy[k, 1]) - y,
+                        self._dyn_v[k] * math.cos(hk) - self._v * math.cos(heading),
+                        self._dyn_v[k] * math.sin(hk) - self._v * math.sin(heading),
+                        float(self._dyn_r[k]))
         return Readings(static, dyn, math.hypot(dx, dy), theta, theta_d, cpa)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
