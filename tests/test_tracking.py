@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -278,15 +279,19 @@ def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path):
             assert time.monotonic() < deadline
         proc.kill()
         proc.wait(timeout=30)
+        # the helper holds the stderr pipe too: its end (EOF) means it is done
+        rest, deadline = "", time.monotonic() + 60
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+            chunk = proc.stderr.readline() if ready else None
+            if chunk == "":
+                break
+            rest += chunk or ""
     finally:
         if proc.poll() is None:
             proc.kill()
-    deadline = time.monotonic() + 60
-    while True:
-        c, r = only_run(uri, "hcnm-mixed")
-        if r.info.status != "RUNNING" or time.monotonic() > deadline:
-            break
-        time.sleep(0.2)
+    assert "ended as KILLED" in rest, rest[-2000:]
+    c, r = only_run(uri, "hcnm-mixed")
     assert r.info.status == "KILLED"
     steps = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
     assert len(steps) >= 3 and steps == list(range(1, len(steps) + 1))

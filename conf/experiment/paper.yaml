@@ -26,12 +26,6 @@ defaults:
 experiment:
   name: paper
 
-tracking:
-  # Each run's two PNGs added 1.5 s to a 6.9 s utrap run here (about 3 minutes over the
-  # study on 2 cores); the report redraws them for its representative seeds from the
-  # trajectory artifacts, which are still logged.
-  figures: false
-
 hydra:
   mode: MULTIRUN
   launcher:

@@ -364,8 +364,8 @@ class _Layout:
             layer.final([t])
 
 
-#: Layouts kept for reuse (a few scenes' worth).
-MAX_LAYOUTS = 4
+#: Layouts kept for reuse (scenes x learners of a sweep).
+MAX_LAYOUTS = 16
 _LAYOUTS: dict[tuple, _Layout] = {}
 
 

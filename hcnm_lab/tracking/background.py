@@ -11,11 +11,12 @@ worker's runs share it; each run gets a new writer, so nothing of a run is kept)
 What the run can rely on:
 
 - Order: the helper handles calls in the order they were made.
-- Errors: a store error (or the helper's death) is raised in the run at the next round,
-  so the run ends FAILED, as it would with ``tracking.background=false``. A store that
-  cannot be opened (a deleted experiment, a file that is not a database) is raised at
-  the end of the first round at the latest; an unreachable server is found before any
-  simulation, in the run's own process.
+- Errors: a store error (or the helper's death) is raised in the run at the end of the
+  round during which the helper reported it, so the run ends FAILED, as it would with
+  ``tracking.background=false``. That includes a store that cannot be opened (a deleted
+  experiment, a file that is not a database): the run simulates while the helper
+  imports MLflow and opens the store (about 2 s in a fresh process). An unreachable
+  server is found before any simulation, in the run's own process.
 - The end: :meth:`BackgroundWriter.close` returns once the run's final status is in
   the store, with every round and artifact uploaded.
 - Interruptions: the helper lives in its own session, so Ctrl-C reaches only the run,
@@ -74,7 +75,8 @@ class _Helper:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "hcnm_lab.tracking.background", str(down_r),
                  str(up_w)],
-                pass_fds=(down_r, up_w), stdin=subprocess.DEVNULL, env=env,
+                pass_fds=(down_r, up_w), stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL, env=env,
                 start_new_session=True)
         finally:
             os.close(down_r)
@@ -119,7 +121,7 @@ class BackgroundWriter(NullWriter):
         self.uri = spec.uri
         self.run_id: str | None = None
         self._helper: _Helper | None = _Helper.take()
-        self._opened = self._closed = False
+        self._closed = False
         self._error: BaseException | None = None
         self._reply: list[Any] = []
         self._send("open", spec)
@@ -160,24 +162,20 @@ class BackgroundWriter(NullWriter):
             except (OSError, EOFError):
                 self._lost()
                 return
-            if kind == "opened":
-                self._opened = True
-            elif kind == "run_id":
+            if kind == "run_id":
                 self.run_id = rest[0]
             elif kind == "reply":
                 self._reply.append(rest[0])
             elif kind == "closed":
                 self._closed = True
             elif kind == "user_error":
-                self._opened = True
                 self._error = self._error or UserError(rest[0])
             elif kind == "error":
                 self._error = self._error or TrackingError(rest[0])
 
     def _check(self) -> None:
-        """Raise what went wrong in the helper so far; before the first round's records
-        go, wait until the store is open."""
-        self._pump(None if self._opened else lambda: self._opened)
+        """Raise what went wrong in the helper so far (without waiting for it)."""
+        self._pump()
         if self._error is not None:
             raise self._error
 
@@ -268,7 +266,6 @@ def serve(down: Connection, up: Connection) -> None:
                 writer = None
                 writer = MlflowWriter(args[0], defer=True)
                 writer.open()
-                tell(("opened",))
             elif op == "close":
                 w, writer = writer, None
                 if w is not None:
@@ -306,6 +303,10 @@ def _main(argv: list[str]) -> None:
     import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
 
     serve(down, up)
+    # every run it served is ended and stored: skip the interpreter's teardown of
+    # MLflow and SQLAlchemy (a few tenths of a second a caller may be waiting on)
+    sys.stderr.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":
