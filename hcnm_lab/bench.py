@@ -224,10 +224,14 @@ def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
                   extra: list[str] | None = None) -> list[dict[str, Any]]:
     """Wall time of a whole 10-round run (compose, build, rounds, logging) in ``scene``,
     in this process after one warm-up run each, with ``tracking=none`` and with
-    ``tracking=mlflow`` into ``uri`` (background helper, and inline). The modes take
-    turns, so drift on the machine hits them alike; the median of ``repeats`` is kept.
+    ``tracking=mlflow`` into ``uri``: with the background helper (the default), taking
+    turns with ``none`` so that drift on the machine hits both alike, then inline
+    (``tracking.background=false``, which loads MLflow into this process). Garbage is
+    collected before each run; the median of ``repeats`` is kept.
 
     Rows: ``mode``, ``median_s``, ``runs``, and ``overhead`` (fraction over ``none``)."""
+    import gc
+
     from hcnm_lab.app import run
 
     modes = {"none": ["tracking=none"],
@@ -236,12 +240,14 @@ def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
                                "tracking.background=false"]}
     base = [f"env={scene}", "max_rounds=10", "tracking.progress=false", *(extra or [])]
     times: dict[str, list[float]] = {m: [] for m in modes}
-    for i in range(repeats + 1):
-        for m, ov in modes.items():
-            t0 = time.perf_counter()
-            run(compose([*base, *ov]))
-            if i:  # the first round of runs warms caches and imports
-                times[m].append(time.perf_counter() - t0)
+    for group in (("none", "mlflow"), ("mlflow_inline",)):
+        for i in range(repeats + 1):
+            for m in group:
+                gc.collect()
+                t0 = time.perf_counter()
+                run(compose([*base, *modes[m]]))
+                if i:  # the first round of runs warms caches and imports
+                    times[m].append(time.perf_counter() - t0)
     none = float(np.median(times["none"]))
     return [{"mode": m, "scene": scene, "runs": len(ts), "median_s": round(float(np.median(ts)), 4),
              "overhead": round(float(np.median(ts)) / none - 1.0, 4)}

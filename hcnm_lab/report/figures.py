@@ -29,6 +29,7 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.spines import Spine
 from matplotlib.ticker import MaxNLocator
+from matplotlib.transforms import Bbox
 from PIL import Image
 
 #: Colour of collision marks and of the goal region.
@@ -211,9 +212,19 @@ def _fill_probabilities(lines: Mapping[tuple[str, str], Line2D], heads: Mapping[
                         xs: Sequence[int], states: Sequence[Mapping[str, str]] | None) -> None:
     for (sub, p), line in lines.items():
         line.set_data(xs, [float(h.get(sub, {}).get(p, math.nan)) for h in history])
+    _set_heads(heads, states)
+
+
+def _set_heads(heads: Mapping[str, Any], states: Sequence[Mapping[str, str]] | None) -> bool:
+    """Each panel's title: its sub-task and the last state given for it. True if any
+    title changed."""
+    changed = False
     for sub, head in heads.items():
         last = next((s.get(sub) for s in reversed(states or []) if s.get(sub)), None)
-        head.set_text(sub if last is None else f"{sub}\n{last}")
+        text = sub if last is None else f"{sub}\n{last}"
+        changed |= head.get_text() != text
+        head.set_text(text)
+    return changed
 
 
 def probability_figure(history: Sequence[Mapping[str, Mapping[str, float]]], *,
@@ -300,9 +311,12 @@ class RunFigures:
         line.set_data(x, y)
         hits.set_data(x[hit], y[hit])
         d.layers[0].final([line, hits])
+        hist, xs, states_so_far = self._probability_data()
+        if _set_heads(d.heads, states_so_far):  # drawn now, not all at the last round
+            d.layers[1].retext()
         if [s for s, e in self._added if not e] == self._learning:
-            _fill_probabilities(d.lines, d.heads, *self._probability_data())
-            d.layers[1].final([*d.lines.values(), *d.heads.values()])
+            _fill_probabilities(d.lines, d.heads, hist, xs, states_so_far)
+            d.layers[1].final(list(d.lines.values()))
 
     def save(self, out: str | Path) -> list[Path]:
         """Write ``paths.png`` and ``path_probabilities.png`` to folder ``out``."""
@@ -354,14 +368,14 @@ class _Layout:
         self.layers = [
             _Layer(path_fig, [a for r in self.rounds for a in r], self.titles[:1], dpi),
             _Layer(prob_fig, list(self.lines.values()),
-                   [*self.heads.values(), *self.titles[1:]], dpi)]
+                   [self.titles[1], *self.heads.values()], dpi)]
 
     def reset(self, title: str) -> None:
         """Back to no data, with ``title`` on both figures."""
+        _set_heads(self.heads, None)
         for layer, t in zip(self.layers, self.titles, strict=True):
-            layer.reset()
             t.set_text(title)
-            layer.final([t])
+            layer.reset()
 
 
 #: Layouts kept for reuse (scenes x learners of a sweep).
@@ -383,30 +397,45 @@ def _label(step: int, evaluation: bool) -> str:
 
 
 class _Layer:
-    """One figure drawn in stages: the artists over the data are held back and drawn,
-    in ``zorder``, as far as the first one that may still change (see
-    :class:`RunFigures`)."""
+    """One figure drawn in stages (see :class:`RunFigures`).
 
-    def __init__(self, fig: Figure, data: Sequence[Any], changing: Sequence[Any],
+    The ``data`` artists, and what lies over them, are held back and drawn in
+    ``zorder`` as far as the first one that may still change. The ``texts`` (titles
+    over the axes, which may change with every round) live in the strip above the
+    axes, where nothing else is drawn: they are drawn again over a clean copy of that
+    strip whenever they change, so the last round only draws what it changed."""
+
+    def __init__(self, fig: Figure, data: Sequence[Any], texts: Sequence[Any],
                  dpi: float):
-        self.fig = fig
+        self.fig, self.texts = fig, list(texts)
         self.canvas = FigureCanvasAgg(fig)
         fig.set_dpi(dpi)
-        self.held = _held_back(fig, data, changing, self.canvas.get_renderer())
-        self.pending = {id(a) for a in (*data, *changing)}
-        self.all = set(self.pending)
-        for a in self.held:
+        self.held = _held_back(fig, data, self.canvas.get_renderer())
+        self.all = {id(a) for a in data}
+        for a in (*self.held, *self.texts):
             a.set_animated(True)
         self.canvas.draw()
         self.empty = self.canvas.copy_from_bbox(fig.bbox)
+        top = max(ax.bbox.y1 for ax in fig.axes) + 2  # clear of the top spines
+        self.strip = self.canvas.copy_from_bbox(
+            Bbox.from_extents(fig.bbox.x0, top, fig.bbox.x1, fig.bbox.y1))
         self.reset()
 
     png: Future | None = None
 
     def reset(self) -> None:
-        """Back to the drawing without the held-back artists."""
+        """Back to the drawing without the held-back artists; the texts as they are."""
         self.background, self.drawn, self.png = self.empty, 0, None
         self.pending = set(self.all)
+        self.retext()
+
+    def retext(self) -> None:
+        """Draw the texts again, as they are now."""
+        self.canvas.restore_region(self.background)
+        self.canvas.restore_region(self.strip)
+        for t in self.texts:
+            self.fig.draw_artist(t)
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self._advance()
 
     def final(self, artists: Sequence[Any]) -> None:
@@ -444,18 +473,17 @@ def _encoder() -> ThreadPoolExecutor:
 
 def _png(image: Image.Image) -> bytes:
     out = io.BytesIO()
-    image.save(out, format="png")
+    image.save(out, format="png", compress_level=3)  # 30% faster than 6, 4% larger
     return out.getvalue()
 
 
-def _held_back(fig: Figure, data: Sequence[Any], changing: Sequence[Any],
-               renderer: Any) -> list[Any]:
-    """What a staged draw of ``fig`` holds back, in drawing order: the ``data`` artists,
-    the ``changing`` ones (text that depends on the data), and every other artist of
-    their axes at or above their lowest ``zorder`` that overlaps the axes (markers,
-    arrows). Not the axes' spines and axis: ticks and grid lie under the data in a plain
-    draw too; nor a legend beside the axes."""
-    held: list[Any] = list(changing)
+def _held_back(fig: Figure, data: Sequence[Any], renderer: Any) -> list[Any]:
+    """What a staged draw of ``fig`` holds back, in drawing order: the ``data`` artists
+    and every other artist of their axes at or above their lowest ``zorder`` that
+    overlaps the axes (markers, arrows). Not the axes' spines and axis: ticks and grid
+    lie under the data in a plain draw too; nor a legend beside the axes, nor a title
+    above them."""
+    held: list[Any] = []
     for ax in fig.axes:
         mine = [a for a in data if a.axes is ax]
         if not mine:
