@@ -303,10 +303,16 @@ def main(argv: list[str] | None = None) -> None:
                        help="store to log to (default: a fresh SQLite file, removed after)")
         p.add_argument("overrides", nargs="*")
         a = p.parse_args(argv[1:])
+        here = os.getcwd()
         with tempfile.TemporaryDirectory(prefix="hcnm-bench-") as d:
             uri = a.uri or f"sqlite:///{Path(d) / 'mlflow.db'}"
-            for r in tracking_cost(a.repeats, uri, extra=a.overrides):
-                print(json.dumps(r), flush=True)
+            os.chdir(d)  # MLflow puts a new experiment's artifacts in ./mlruns
+            try:
+                rows = tracking_cost(a.repeats, uri, extra=a.overrides)
+            finally:
+                os.chdir(here)
+        for r in rows:
+            print(json.dumps(r), flush=True)
         return
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench")
     p.add_argument("--ticks", type=int, default=100_000)

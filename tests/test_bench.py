@@ -49,3 +49,14 @@ def test_learning_rejects_bad_input_in_one_line_before_any_run(argv, says):
         main(["learning", "--seeds", "1", "--scenes", "static", "--jobs", "1", *argv])
     msg = str(e.value)
     assert msg.startswith("bench: ") and says in msg and "\n" not in msg
+
+
+def test_tracking_cost_times_each_mode_and_leaves_nothing_behind(capsys, tmp_path,
+                                                                  monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    main(["tracking", "--repeats", "1", "--", "max_rounds=2", "sim.round_time_limit_s=20"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["mode"] for r in rows] == ["none", "mlflow", "mlflow_inline"]
+    assert all(r["runs"] == 1 and r["median_s"] > 0 for r in rows)
+    assert rows[0]["overhead"] == 0.0
+    assert list(tmp_path.iterdir()) == []  # store and artifacts were in a temporary folder

@@ -261,6 +261,23 @@ def test_background_and_inline_writers_store_the_same_run(tmp_path):
     assert files(a) == files(b) and "figures/paths.png" in files(a)
 
 
+def test_the_helper_works_where_the_run_does(tmp_path, monkeypatch):
+    """One helper serves the runs of its process wherever each was started: the default
+    store and MLflow's ./mlruns artifact root follow the run's working directory."""
+    for name in ("first", "second"):
+        d = tmp_path / name
+        d.mkdir()
+        monkeypatch.chdir(d)
+        run(compose_cfg("max_rounds=1", "sim.round_time_limit_s=20", "tracking.progress=false"))
+        c, r = only_run(f"sqlite:///{d / 'mlflow.db'}", "hcnm-mixed")
+        assert r.info.status == "FINISHED"
+        assert r.info.artifact_uri.removeprefix("file://").startswith(str(d / "mlruns"))
+    (tmp_path / "first").rename(tmp_path / "gone")  # a helper must not need it any more
+    monkeypatch.chdir(tmp_path / "second")
+    run(compose_cfg("max_rounds=1", "sim.round_time_limit_s=20", "tracking.progress=false",
+                    "seed=1"))
+
+
 def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path):
     """SIGKILL cannot be caught by the run; its helper process sees the pipe close and
     ends the MLflow run as KILLED, with every round it was sent."""

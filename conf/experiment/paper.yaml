@@ -11,11 +11,10 @@
 #   python -m hcnm_lab -m +experiment=transfer seed='range(20)' hydra/launcher=joblib \
 #       hydra.launcher.n_jobs=2
 #   python -m hcnm_lab.report --experiment paper --experiment transfer --out report/
-# Measured on this 2-core machine (2026-12-13, commit 401f264 plus uncommitted tracking
-# edits, other jobs running: load
-# average 1.9-3.0): 182 s for these 240 runs, 33 s for the 20 transfer jobs (both
-# phases), 14 s for the report: 3.8 minutes in all. An earlier run of the same command
-# on older learner code and a busier machine (load 4-7.6) took 416 s + 66 s.
+# Measured on this 2-core machine (2026-12-13, nothing else running, figures on):
+# 157 s for these 240 runs, 29 s for the 20 transfer jobs (both phases), 15 s for the
+# report (python -m hcnm_lab.study: 201 s in all); 106 s for the 240 runs with
+# tracking=none.
 #
 # Every run logs to the MLflow experiment "paper" (sqlite:///mlflow.db in the directory
 # you ran from unless tracking.uri is set). Any key can still be overridden on the

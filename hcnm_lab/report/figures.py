@@ -292,6 +292,7 @@ class RunFigures:
         self._added: list[tuple[int, bool]] = []
         self._xyh: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._history: list[tuple[int, Mapping, Mapping]] = []
+        self._planned = True
 
     def add(self, step: int, evaluation: bool, trajectory: Any,
             probs: Mapping[str, Mapping[str, float]] | None = None,
@@ -304,7 +305,11 @@ class RunFigures:
         self._xyh.append((x, y, hit))
         if probs and not evaluation:
             self._history.append((int(step), dict(probs), dict(states or {})))
-        if not self._on_plan():
+        # still the announced rounds, with no unannounced path?
+        self._planned = (self._planned and i < len(self.steps) and self._added[i] == self.steps[i]
+                         and all(set(ps) <= set(self.paths.get(sub, ()))
+                                 for sub, ps in (probs or {}).items()))
+        if not self._planned:
             return
         d = self._d
         line, hits = d.rounds[i]
@@ -314,7 +319,7 @@ class RunFigures:
         hist, xs, states_so_far = self._probability_data()
         if _set_heads(d.heads, states_so_far):  # drawn now, not all at the last round
             d.layers[1].retext()
-        if [s for s, e in self._added if not e] == self._learning:
+        if not evaluation and step == self._learning[-1]:  # the last learning round
             _fill_probabilities(d.lines, d.heads, hist, xs, states_so_far)
             d.layers[1].final(list(d.lines.values()))
 
@@ -323,7 +328,7 @@ class RunFigures:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         files = [out / "paths.png", out / "path_probabilities.png"]
-        if self._on_plan() and self._added == self.steps:
+        if self._planned and self._added == self.steps:
             for path, layer in zip(files, self._d.layers, strict=True):
                 layer.save(path)
             _LAYOUTS[self._key] = self._d
@@ -340,12 +345,6 @@ class RunFigures:
         probability_figure(hist, rounds=xs, states=states,
                            title=self.title).savefig(files[1], dpi=self.dpi)
         return files
-
-    def _on_plan(self) -> bool:
-        """The rounds so far are the announced ones, with no unannounced path."""
-        return (self._added == self.steps[:len(self._added)]
-                and all(set(probs) <= set(self.paths.get(sub, ())) for _, h, _ in
-                        self._history for sub, probs in h.items()))
 
     def _probability_data(self) -> tuple[list[Mapping], list[int], list[Mapping]]:
         return ([h for _, h, _ in self._history], [s for s, _, _ in self._history],

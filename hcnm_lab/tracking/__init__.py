@@ -2,11 +2,15 @@
 
 Writers are chosen by ``tracking.name`` from :data:`hcnm_lab.registry.TRACKERS` and
 built at the edge (the app); the runner only calls ``log_round`` and ``log_summary``.
+``mlflow_writer`` logs one run to MLflow; by default it does so from a helper process
+(``background``), so the simulation never waits for the store; ``store`` names and finds
+runs; ``sweep`` is the multirun callback (the parent run, the failure count).
 
 Importing this package turns MLflow's anonymous usage telemetry off unless the
 environment already says otherwise (``MLFLOW_DISABLE_TELEMETRY=false`` keeps it on): a
 sweep of hundreds of jobs on cluster nodes should not call home from each of them. (It
-is not a speed-up: fresh 10-round runs took 4.74 s with it off and 4.75 s with it on.)
+is not a speed-up: fresh 10-round runs took 4.74 s with it off and 4.75 s with it on,
+measured before the helper process.)
 """
 
 import os

@@ -264,6 +264,7 @@ def serve(down: Connection, up: Connection) -> None:
         try:
             if op == "open":
                 writer = None
+                os.chdir(args[0].cwd)  # the run's, which may have moved since the last
                 writer = MlflowWriter(args[0], defer=True)
                 writer.open()
             elif op == "close":

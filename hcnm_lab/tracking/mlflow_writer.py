@@ -31,6 +31,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -74,6 +75,8 @@ class RunSpec:
         artifacts, figures: Log artifacts at all; draw the two figures.
         steps: (step, evaluation) of every round the run will play (the figures are
             laid out for them before the first round).
+        cwd: The run's working directory (relative paths, such as MLflow's default
+            artifact root ``./mlruns``, are taken from it wherever the writer runs).
     """
 
     uri: str
@@ -87,6 +90,7 @@ class RunSpec:
     artifacts: bool = True
     figures: bool = True
     steps: list[tuple[int, bool]] = field(default_factory=list)
+    cwd: str = field(default_factory=os.getcwd)
 
 
 class MlflowWriter(NullWriter):
