@@ -104,12 +104,13 @@ def _path_axes(scene: Any, labels: Sequence[str], evaluation: Sequence[bool], *,
     cmap = colormaps["viridis"]
     learn = [i for i, e in enumerate(evaluation) if not e]
     rounds = []
+    k = 0  # learning rounds so far
     for i, name in enumerate(labels):
         if evaluation[i]:
             color, lw, z = "black", 1.8, 4
         else:
-            k = learn.index(i)
             color, lw, z = cmap(0.15 + 0.75 * k / max(len(learn) - 1, 1)), 1.0, 3
+            k += 1
         (line,) = ax.plot([], [], color=color, lw=lw, zorder=z, label=name)
         (hits,) = ax.plot([], [], ls="", marker="x", color=COLLISION_COLOR, ms=4, mew=1.0,
                           zorder=6)
@@ -159,10 +160,17 @@ def path_figure(scene: Any, trajectories: Sequence[Any], *,
         scene, list(labels) if labels is not None else [f"round {i + 1}" for i in range(n)],
         list(evaluation) if evaluation is not None else [False] * n, title=title, size=size,
         collision_entry=any(hit.any() for _, _, hit in data))
-    for (line, hits), (x, y, hit) in zip(rounds, data, strict=True):
-        line.set_data(x, y)
-        hits.set_data(x[hit], y[hit])
+    for artists, xyh in zip(rounds, data, strict=True):
+        _set_round(artists, *xyh)
     return fig
+
+
+def _set_round(artists: tuple[Line2D, Line2D], x: np.ndarray, y: np.ndarray,
+               hit: np.ndarray) -> None:
+    """A round's path and its collision marks."""
+    line, hits = artists
+    line.set_data(x, y)
+    hits.set_data(x[hit], y[hit])
 
 
 def _probability_axes(paths: Mapping[str, Sequence[str]], first_round: int,
@@ -207,12 +215,11 @@ def _probability_axes(paths: Mapping[str, Sequence[str]], first_round: int,
     return fig, lines, heads
 
 
-def _fill_probabilities(lines: Mapping[tuple[str, str], Line2D], heads: Mapping[str, Any],
-                        history: Sequence[Mapping[str, Mapping[str, float]]],
-                        xs: Sequence[int], states: Sequence[Mapping[str, str]] | None) -> None:
+def _set_lines(lines: Mapping[tuple[str, str], Line2D],
+               history: Sequence[Mapping[str, Mapping[str, float]]], xs: Sequence[int]) -> None:
+    """Each behaviour path's probability over the rounds (NaN where it is missing)."""
     for (sub, p), line in lines.items():
         line.set_data(xs, [float(h.get(sub, {}).get(p, math.nan)) for h in history])
-    _set_heads(heads, states)
 
 
 def _set_heads(heads: Mapping[str, Any], states: Sequence[Mapping[str, str]] | None) -> bool:
@@ -253,7 +260,8 @@ def probability_figure(history: Sequence[Mapping[str, Mapping[str, float]]], *,
             have += [p for p in probs if p not in have]
     fig, lines, heads = _probability_axes(paths, min(xs, default=1), max(xs, default=1),
                                           title=title)
-    _fill_probabilities(lines, heads, history, xs, states)
+    _set_lines(lines, history, xs)
+    _set_heads(heads, states)
     return fig
 
 
@@ -291,7 +299,10 @@ class RunFigures:
         self._d.reset(title or "")
         self._added: list[tuple[int, bool]] = []
         self._xyh: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self._history: list[tuple[int, Mapping, Mapping]] = []
+        # learning rounds with probabilities: their steps, probabilities and states
+        self._xs: list[int] = []
+        self._probs: list[Mapping[str, Mapping[str, float]]] = []
+        self._states: list[Mapping[str, str]] = []
         self._planned = True
 
     def add(self, step: int, evaluation: bool, trajectory: Any,
@@ -301,10 +312,12 @@ class RunFigures:
         learning round, its path probabilities and the states they are for."""
         i = len(self._added)
         self._added.append((int(step), bool(evaluation)))
-        x, y, hit = _xy_collision(trajectory)
-        self._xyh.append((x, y, hit))
+        xyh = _xy_collision(trajectory)
+        self._xyh.append(xyh)
         if probs and not evaluation:
-            self._history.append((int(step), dict(probs), dict(states or {})))
+            self._xs.append(int(step))
+            self._probs.append(dict(probs))
+            self._states.append(dict(states or {}))
         # still the announced rounds, with no unannounced path?
         self._planned = (self._planned and i < len(self.steps) and self._added[i] == self.steps[i]
                          and all(set(ps) <= set(self.paths.get(sub, ()))
@@ -312,15 +325,12 @@ class RunFigures:
         if not self._planned:
             return
         d = self._d
-        line, hits = d.rounds[i]
-        line.set_data(x, y)
-        hits.set_data(x[hit], y[hit])
-        d.layers[0].final([line, hits])
-        hist, xs, states_so_far = self._probability_data()
-        if _set_heads(d.heads, states_so_far):  # drawn now, not all at the last round
+        _set_round(d.rounds[i], *xyh)
+        d.layers[0].final(d.rounds[i])
+        if _set_heads(d.heads, self._states):  # drawn now, not all at the last round
             d.layers[1].retext()
         if not evaluation and step == self._learning[-1]:  # the last learning round
-            _fill_probabilities(d.lines, d.heads, hist, xs, states_so_far)
+            _set_lines(d.lines, self._probs, self._xs)
             d.layers[1].final(list(d.lines.values()))
 
     def save(self, out: str | Path) -> list[Path]:
@@ -339,16 +349,11 @@ class RunFigures:
                     labels=[_label(s, e) for s, e in self._added],
                     evaluation=[e for _, e in self._added],
                     title=self.title).savefig(files[0], dpi=self.dpi)
-        hist, xs, states = self._probability_data()
-        if not hist:
+        if not self._probs:
             return files[:1]
-        probability_figure(hist, rounds=xs, states=states,
+        probability_figure(self._probs, rounds=self._xs, states=self._states,
                            title=self.title).savefig(files[1], dpi=self.dpi)
         return files
-
-    def _probability_data(self) -> tuple[list[Mapping], list[int], list[Mapping]]:
-        return ([h for _, h, _ in self._history], [s for s, _, _ in self._history],
-                [st for _, _, st in self._history])
 
 
 class _Layout:

@@ -117,7 +117,6 @@ class BackgroundWriter(NullWriter):
 
     def __init__(self, spec: Any, *, progress: bool = False):
         super().__init__(progress=progress)
-        self.spec = spec
         self.uri = spec.uri
         self.run_id: str | None = None
         self._helper: _Helper | None = _Helper.take()

@@ -122,16 +122,17 @@ class MlflowWriter(NullWriter):
 
     # -- before the run ------------------------------------------------------------
     def open(self) -> None:
-        """Connect to the store and find (or create) the experiment.
+        """Connect to the store and find (or create) the experiment. The store's
+        reachability was checked where the run was configured (:func:`mlflow_writer`).
 
         Raises:
-            UserError: The store is unreachable or refuses (one line naming the URI).
+            UserError: The store refuses (one line naming the URI).
         """
         if self.experiment_id:  # a sweep job: the parent checked the store
             self.client = store.client(self.uri)
         else:
             self.client, self.experiment_id = store.open_experiment(
-                self.uri, str(self.spec.experiment))
+                self.uri, str(self.spec.experiment), probe=False)
 
     def finished_run(self) -> dict[str, Any] | None:
         """For ``resume=true``: the summary of a FINISHED run with this exact config in

@@ -86,15 +86,17 @@ def client(uri: str) -> Any:
     return MlflowClient(tracking_uri=uri)
 
 
-def open_experiment(uri: str, name: str) -> tuple[Any, str]:
-    """A client for ``uri`` and the id of experiment ``name`` (created if missing).
+def open_experiment(uri: str, name: str, probe: bool = True) -> tuple[Any, str]:
+    """A client for ``uri`` and the id of experiment ``name`` (created if missing);
+    ``probe=False`` when :func:`check_reachable` has just been called.
 
     Raises:
         UserError: The store is unreachable or refuses the URI (one line naming it).
     """
     from mlflow.exceptions import MlflowException
 
-    check_reachable(uri)
+    if probe:
+        check_reachable(uri)
     try:
         c = client(uri)
         return c, experiment_id(c, name)
