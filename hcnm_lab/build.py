@@ -33,7 +33,7 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
     orient = Orientation(o.gamma, o.zeta, o.w_head, o.w_obs, o.w_danger,
                          max(scene.start_goal_distance, 1e-9), s.subtasks.d_m, s.robot.d_s,
                          math.radians(s.subtasks.theta_ds_deg), space.d_near_static,
-                         space.danger)
+                         space.d_near_dynamic, space.danger)
     lp = s.learner
     hierarchy = build_hierarchy(s.behaviours.subtasks, space, lp.structure,
                                 getattr(lp, "condition_on_state", True))

@@ -168,12 +168,18 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
         raise ConfigError("subtasks.theta", f"must be 'signed' or 'binary'; got {sub.theta!r}")
     for k in ("sensor_range", "d_m", "target_near", "front_half_deg", "side_deg"):
         _positive(f"subtasks.{k}", getattr(sub, k))
-    if sub.d_near_static is not None:
-        _positive("subtasks.d_near_static", sub.d_near_static)
-        if sub.d_near_static <= robot_d_s(cfg):
-            raise ConfigError("subtasks.d_near_static",
-                              f"must be greater than robot.d_s ({robot_d_s(cfg)}); got "
-                              f"{sub.d_near_static}")
+    for k in ("d_m", "d_near_static", "d_near_dynamic"):
+        v = getattr(sub, k)
+        if v is None:
+            continue
+        _positive(f"subtasks.{k}", v)
+        if v <= robot_d_s(cfg):
+            raise ConfigError(f"subtasks.{k}",
+                              f"must be greater than robot.d_s ({robot_d_s(cfg)}); got {v}")
+        if v >= sub.sensor_range:
+            # Nothing in range reads as the range, so every sector would read N.
+            raise ConfigError(f"subtasks.{k}", f"must be below subtasks.sensor_range "
+                              f"({sub.sensor_range}); got {v}")
     if not sub.front_half_deg < sub.side_deg < 180:
         raise ConfigError("subtasks.side_deg", "must lie between front_half_deg and 180")
     if sub.danger not in ("heading", "course"):

@@ -92,6 +92,7 @@ class SubtasksCfg:
     sensor_range: float = 2.0
     d_m: float = 0.9
     d_near_static: float | None = None
+    d_near_dynamic: float | None = None
     target_near: float = 1.0
     theta_ds_deg: float = 60.0
     danger: str = "heading"

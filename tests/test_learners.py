@@ -152,6 +152,21 @@ def test_collisions_in_a_row_lift_the_temperature_floor(cfg_for, learner):
     assert L.kt() == pytest.approx(L.params.kb_t0 * L.params.cooling ** L.t_step)
 
 
+def test_mover_threshold_sets_the_state_and_the_error(cfg_for):
+    # A mover 1.2 m ahead (static sectors clear): near under the tuned d_near_dynamic
+    # (1.5 m), far under the paper's d_m (0.9 m, d_near_dynamic=null).
+    r = Readings(FAR3, (2.0, 1.2, 2.0), 5.0, 0.0, 0.0)
+    w = world(cfg_for, "env=mixed")
+    assert w.space.d_near_dynamic == 1.5
+    assert perception(w, r).subtask == DYNAMIC
+    e_goal = 5.0 / w.learner.orient.d_0
+    assert w.learner.orient.error(DYNAMIC, r) == pytest.approx(
+        e_goal + 0.3 * (1.5 - 1.2) / (1.5 - 0.1))
+    paper = world(cfg_for, "env=mixed", "subtasks.d_near_dynamic=null")
+    assert perception(paper, r).subtask == TARGET
+    assert paper.learner.orient.error(DYNAMIC, r) == pytest.approx(e_goal)
+
+
 def test_collision_reheat_1_is_the_plain_schedule(cfg_for):
     w = world(cfg_for, "learner=hcnm", "learner.collision_reheat=1.0")
     L = w.learner

@@ -16,6 +16,10 @@ condition_on_state: true
 # best 0.05/0.99/0.01 .90/.82/.72/.96 (.85); 0.05/0.995/0.01 .92/.76/.72/.96 (.84);
 # the other six .785-.845. Without reheating (1.0) the best of alpha 0.05-0.3 x decay
 # 0.99/0.995 was .765 (at w_obs 1.0, which HRLM liked less than the shared 0.3).
+# Re-checked after subtasks.d_near_dynamic became 1.5, 50 seeds (200-249), dynamic /
+# mixed:  python -m hcnm_lab.bench tune --learners hrlm --seeds 50 --seed-offset 200 \
+#     --scenes dynamic mixed --grid learner.alpha=0.05,0.1 learner.eps_decay=0.99,0.995
+# 0.05/0.99 .80/.82, 0.1/0.99 .80/.82, 0.05/0.995 .82/.74, 0.1/0.995 .74/.82: kept.
 alpha: 0.05          # learning rate
 discount: 0.9        # g per tick; a behaviour of tau ticks discounts by g^tau
 eps0: 1.0

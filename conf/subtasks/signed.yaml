@@ -9,9 +9,16 @@ d_m: 0.9                 # m, maximum safe distance (Sec. 4.2.1): sector N when 
 # Tuned (SPEC: every sector N when <= d_m = 0.9). N threshold of the static sectors and
 # the range of the static e_obs term. At 0.9 the pocket around the static scene's start
 # reads all-N and e_obs punishes every move through its 1.2 m gaps: HCNM converged in
-# 50% of runs there (10 seeds), 95% at 0.5 (20 seeds). Moving obstacles keep d_m = 0.9:
-# at 0.5 they are noticed too late (mixed: 0% converged). Shared by all learners.
+# 50% of runs there (10 seeds), 95% at 0.5 (20 seeds). Moving obstacles: at 0.5 they
+# are noticed too late (mixed: 0% converged); see d_near_dynamic. Shared by all learners.
 d_near_static: 0.5
+# Tuned (SPEC: d_m = 0.9). N threshold of the mover sectors and range of the mover
+# e_obs term. A mover closes at up to 0.4 m/s and leaving its 0.6 m-wide corridor takes
+# the robot ~3-4 s of behaviours, so at 0.9 m it is noticed too late. Converged in mixed /
+# dynamic, 100 seeds each, 0.9 -> 1.5: HCNM 85/92 -> 93/91 (seeds 5000-5099, where 1.2
+# gave 89/95 and 1.8 90/92), 79/91 -> 90/94 (6000-6099), 83/93 -> 94/93 (7000-7099);
+# HRLM 72/85 -> 80/76, 65/76 -> 78/88, 66/84 -> 75/78; CNM 6/2 -> 9/3, 10/4 -> 11/5.
+d_near_dynamic: 1.5
 target_near: 1.0         # m; d_r_tar is N when <= this
 theta_ds_deg: 60.0       # Eq. 23: danger when |theta_d| >= this
 danger: heading          # theta_d feature: heading (Eq. 23) | course (on a collision course)
@@ -19,11 +26,13 @@ course_clearance: 0.3    # m; course: danger when the closest approach's clearan
 course_horizon_s: 5.0    # s; course: how far ahead the closest approach is looked for
 front_half_deg: 30.0     # front sector |angle| <= 30 deg
 side_deg: 90.0           # side sectors 30..90 deg
-# Options, off (not adopted): measured on seeds 200-299, converged in mixed / dynamic
-# (default 90 / 94% HCNM, 69 / 82% HRLM). Movers in mixed mostly hit from behind-left,
-# outside the 90-degree sectors; sensing them there keeps the robot in dynamic avoidance,
-# where it dithers on the danger flag: mover_side_deg 180 HCNM 22 / 91% (static 98%,
-# utrap 98%), HRLM 36 / 83%; 120 HCNM 77 / 94%. danger: course HCNM 74 / 93%, HRLM
-# 62 / 83%; with mover_side_deg 180 HCNM 19 / 91%.
+# Options, off (not adopted): measured on seeds 200-299 with movers N within 0.9 m,
+# converged in mixed / dynamic (then default 90 / 94% HCNM, 69 / 82% HRLM). Movers in
+# mixed mostly hit from behind-left, outside the 90-degree sectors; sensing them there
+# keeps the robot in dynamic avoidance, where it dithers on the danger flag:
+# mover_side_deg 180 HCNM 22 / 91% (static 98%, utrap 98%), HRLM 36 / 83%; 120 HCNM
+# 77 / 94%. danger: course HCNM 74 / 93%, HRLM 62 / 83%; with mover_side_deg 180 HCNM
+# 19 / 91%. With d_near_dynamic 1.5 (seeds 5000-5099, HCNM, default 93 / 91%):
+# mover_side_deg 120 86 / 94%, 180 45 / 95%.
 mover_side_deg: null     # side sectors for movers (null: side_deg); 180 senses a mover behind
 walls_are_obstacles: true

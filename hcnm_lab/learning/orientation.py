@@ -26,6 +26,8 @@ class Orientation:
         d_m, d_s: Maximum safe and minimum dangerous distances.
         d_m_static: The static obstacles' safe distance (default d_m), the same threshold
             that makes a static sector N.
+        d_m_dynamic: The moving obstacles' safe distance (default d_m), the same
+            threshold that makes a mover's sector N.
         danger: The theta_d feature as the state space computes it (default: Eq. 23 with
             ``theta_ds``), so the error's danger term is the state's.
     """
@@ -40,6 +42,7 @@ class Orientation:
     d_s: float
     theta_ds: float = math.radians(60.0)
     d_m_static: float | None = None
+    d_m_dynamic: float | None = None
     danger: Callable[[Readings], bool] | None = None
 
     def error(self, kind: int, r: Readings) -> float:
@@ -49,7 +52,8 @@ class Orientation:
             d_m = self.d_m if self.d_m_static is None else self.d_m_static
             e += self.w_obs * self._obs(min(r.static), d_m)
         elif kind == DYNAMIC:
-            e += self.w_obs * self._obs(min(r.dynamic), self.d_m)
+            d_m = self.d_m if self.d_m_dynamic is None else self.d_m_dynamic
+            e += self.w_obs * self._obs(min(r.dynamic), d_m)
             if self.danger is not None:
                 if self.danger(r):
                     e += self.w_danger

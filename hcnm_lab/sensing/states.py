@@ -67,6 +67,8 @@ class StateSpace:
         self.cfg = cfg
         self.d_m = float(cfg.d_m)
         self.d_near_static = float(cfg.d_m if cfg.d_near_static is None else cfg.d_near_static)
+        self.d_near_dynamic = float(cfg.d_m if cfg.d_near_dynamic is None
+                                    else cfg.d_near_dynamic)
         self.target_near = float(cfg.target_near)
         self.theta_zero = math.radians(cfg.theta_zero_deg)
         self.theta_ds = math.radians(cfg.theta_ds_deg)
@@ -88,8 +90,9 @@ class StateSpace:
 
     def features(self, r: Readings) -> dict[str, int]:
         """Binary features of readings ``r`` (1 = N / near / danger). Static sectors
-        are N within ``d_near_static`` (default d_m), moving ones within d_m."""
-        dm, ds = self.d_m, self.d_near_static
+        are N within ``d_near_static``, moving ones within ``d_near_dynamic`` (both
+        default d_m)."""
+        dm, ds = self.d_near_dynamic, self.d_near_static
         th = r.theta
         if self.n_theta == 3:  # 0 zero, 1 left (counter-clockwise), 2 right
             theta = 0 if abs(th) <= self.theta_zero else (1 if th > 0 else 2)
