@@ -168,15 +168,16 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
         raise ConfigError("subtasks.theta", f"must be 'signed' or 'binary'; got {sub.theta!r}")
     for k in ("sensor_range", "d_m", "target_near", "front_half_deg", "side_deg"):
         _positive(f"subtasks.{k}", getattr(sub, k))
+    for k in ("d_near_static", "d_near_dynamic"):  # d_m: validate_common, below
+        v = getattr(sub, k)
+        if v is not None:
+            _positive(f"subtasks.{k}", v)
+            if v <= robot_d_s(cfg):
+                raise ConfigError(f"subtasks.{k}", f"must be greater than robot.d_s "
+                                  f"({robot_d_s(cfg)}); got {v}")
     for k in ("d_m", "d_near_static", "d_near_dynamic"):
         v = getattr(sub, k)
-        if v is None:
-            continue
-        _positive(f"subtasks.{k}", v)
-        if v <= robot_d_s(cfg):
-            raise ConfigError(f"subtasks.{k}",
-                              f"must be greater than robot.d_s ({robot_d_s(cfg)}); got {v}")
-        if v >= sub.sensor_range:
+        if v is not None and v >= sub.sensor_range:
             # Nothing in range reads as the range, so every sector would read N.
             raise ConfigError(f"subtasks.{k}", f"must be below subtasks.sensor_range "
                               f"({sub.sensor_range}); got {v}")

@@ -16,7 +16,8 @@ d_near_static: 0.5
 # the robot ~3-4 s of behaviours, so at 0.9 m it is noticed too late. Converged in mixed /
 # dynamic, 100 seeds each, 0.9 -> 1.5: HCNM 85/92 -> 93/91 (seeds 5000-5099, where 1.2
 # gave 89/95 and 1.8 90/92), 79/91 -> 90/94 (6000-6099), 83/93 -> 94/93 (7000-7099);
-# HRLM 72/85 -> 80/76, 65/76 -> 78/88, 66/84 -> 75/78; CNM 6/2 -> 9/3, 10/4 -> 11/5.
+# HRLM 72/85 -> 80/76, 65/76 -> 78/88, 66/84 -> 75/78; CNM (6000-, 7000-7099) 6/2 ->
+# 9/3, 10/4 -> 11/5.
 d_near_dynamic: 1.5
 target_near: 1.0         # m; d_r_tar is N when <= this
 theta_ds_deg: 60.0       # Eq. 23: danger when |theta_d| >= this
