@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 from hcnm_lab.sensing.sensor import Readings
-from hcnm_lab.sensing.states import DYNAMIC, STATIC
+from hcnm_lab.sensing.states import DYNAMIC, STATIC, heading_danger
 
 
 @dataclass
@@ -45,19 +46,22 @@ class Orientation:
     d_m_dynamic: float | None = None
     danger: Callable[[Readings], bool] | None = None
 
+    def __post_init__(self) -> None:
+        if self.d_m_static is None:
+            self.d_m_static = self.d_m
+        if self.d_m_dynamic is None:
+            self.d_m_dynamic = self.d_m
+        if self.danger is None:
+            self.danger = partial(heading_danger, theta_ds=self.theta_ds)
+
     def error(self, kind: int, r: Readings) -> float:
         """e for sub-task ``kind`` (0 static, 1 dynamic, 2 target) at readings ``r``."""
         e = r.d_target / self.d_0 + self.w_head * abs(r.theta) / math.pi
         if kind == STATIC:
-            d_m = self.d_m if self.d_m_static is None else self.d_m_static
-            e += self.w_obs * self._obs(min(r.static), d_m)
+            e += self.w_obs * self._obs(min(r.static), self.d_m_static)
         elif kind == DYNAMIC:
-            d_m = self.d_m if self.d_m_dynamic is None else self.d_m_dynamic
-            e += self.w_obs * self._obs(min(r.dynamic), d_m)
-            if self.danger is not None:
-                if self.danger(r):
-                    e += self.w_danger
-            elif r.theta_d is not None and abs(r.theta_d) >= self.theta_ds:
+            e += self.w_obs * self._obs(min(r.dynamic), self.d_m_dynamic)
+            if self.danger(r):
                 e += self.w_danger
         return e
 

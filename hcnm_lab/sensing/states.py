@@ -56,6 +56,12 @@ def encode(f: dict[str, int], names: tuple[str, ...], sizes: dict[str, int]) -> 
     return code
 
 
+def heading_danger(r: Readings, theta_ds: float) -> bool:
+    """Eq. 23: the robot's and the nearest mover's directions of motion differ by at
+    least ``theta_ds`` (radians); False with no mover in range."""
+    return r.theta_d is not None and abs(r.theta_d) >= theta_ds
+
+
 class StateSpace:
     """Discretization and sub-task selection configured by the ``subtasks`` group.
 
@@ -112,11 +118,10 @@ class StateSpace:
         """The theta_d feature: with ``danger: heading`` (Eq. 23) the directions of
         motion differ by at least theta_ds; with ``course`` the nearest mover would come
         within ``course_clearance`` over the horizon if both kept going."""
-        if r.theta_d is None:
-            return False
         if self.danger_mode == "course":
-            return r.cpa is not None and r.cpa < self.course_clearance
-        return abs(r.theta_d) >= self.theta_ds
+            return (r.theta_d is not None and r.cpa is not None
+                    and r.cpa < self.course_clearance)
+        return heading_danger(r, self.theta_ds)
 
     def state(self, f: dict[str, int], space: str) -> int:
         """The integer state of ``space`` (a sub-task name or ``all``) for features ``f``."""

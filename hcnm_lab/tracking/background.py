@@ -281,17 +281,16 @@ def serve(down: Connection, up: Connection) -> None:
                     tell(("run_id", writer.run_id))
             if writer is not None and writer.run_id is not None and not down.poll():
                 writer.flush()
-        except UserError as e:
-            tell(("user_error", str(e)))
-            if op == "open":
-                writer = None
         except Exception as e:
-            first = (str(e).strip().splitlines() or [""])[0]
-            print(f"tracking helper: {op} failed:\n{traceback.format_exc()}",
-                  file=sys.stderr)
-            tell(("error", f"{op}: {type(e).__name__}: {first} ({writer and writer.uri})"))
+            if isinstance(e, UserError):
+                tell(("user_error", str(e)))
+            else:
+                first = (str(e).strip().splitlines() or [""])[0]
+                print(f"tracking helper: {op} failed:\n{traceback.format_exc()}",
+                      file=sys.stderr)
+                tell(("error", f"{op}: {type(e).__name__}: {first} ({writer and writer.uri})"))
             if op == "open":
-                writer = None
+                writer = None  # the run could not be opened
 
 
 def _main(argv: list[str]) -> None:
