@@ -6,15 +6,14 @@ one core, plus the scaled scene (1,000 static and 20 moving obstacles), plus fiv
 learning rounds of each learner in ``mixed`` (engine, sensing and learner together).
 
 ``python -m hcnm_lab.bench learning [--seeds N] [--scenes ...] [--learners ...] [--json]``:
-full runs (default ``max_rounds`` = 10), one JSON line per scene and learner with the
-share of runs that converged, the median converged round and the mean convergence time,
-the share whose greedy evaluation round reached the goal, and two counts over learning
-rounds 4 and later of all runs: ``late_collisions`` and ``lock_rounds`` (rounds with more
+full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (the keys:
+:func:`summarise`): converged share, median converged round, mean convergence time,
+evaluation success and median evaluation collisions, collisions per round, and counts
+over learning rounds 4 and later (``late_collisions``; ``lock_rounds``, rounds with more
 than 100 collisions, the mark of a lock). Config overrides go before the options or after
-``--``; every config is composed and validated once before any run.
-
-``python -m hcnm_lab.bench tune --learners hrlm --grid learner.alpha=0.05,0.1 ...``: the
-same for every combination of the grid's values (the documented tuning sweeps).
+``--``; every config is composed and validated once before any run. Seeds of the tuning
+range (:mod:`hcnm_lab.seedsets`) are refused: a reported number never rests on them.
+Tuning is :mod:`hcnm_lab.tune`.
 
 ``python -m hcnm_lab.bench tracking [--repeats N] [--uri URI]``: what MLflow logging
 costs a whole 10-round ``mixed`` run, against ``tracking=none``, with the background
@@ -106,27 +105,40 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
             "decisions_per_s": round(decisions / secs, 1)}
 
 
-def _one_run(args: tuple[str, str, int, list[str]]) -> dict[str, Any]:
+def one_run(scene: str, learner: str, seed: int, extra: list[str],
+            stop_at_convergence: bool = False) -> dict[str, Any]:
+    """One whole run with ``tracking=none``: what :func:`learning` and the tuner
+    (:mod:`hcnm_lab.tune`) summarise. ``stop_at_convergence`` ends the learning rounds at
+    the converged round and plays no evaluation round (the tuner's objective needs no
+    more, and its runs take half the time)."""
     from hcnm_lab.build import build_world
     from hcnm_lab.config import settings_from
     from hcnm_lab.runner import run_rounds
 
-    scene, learner, seed, extra = args
     cfg = compose([f"env={scene}", f"learner={learner}", f"seed={seed}", "tracking=none",
                    *extra])
     s = settings_from(cfg)
-    w = build_world(s, record=True)
+    w = build_world(s, record=True, path_ratio=not stop_at_convergence)
     counts = _Collisions()
     t0 = time.perf_counter()
-    summ = run_rounds(w, s.max_rounds, s.eval_rounds, counts)
+    summ = run_rounds(w, s.max_rounds, 0 if stop_at_convergence else s.eval_rounds, counts,
+                      stop_at_convergence=stop_at_convergence)
     late = [c for i, c in enumerate(counts.learning, 1) if i >= LATE_ROUND]
     return {"scene": scene, "learner": learner, "seed": seed,
             "converged_round": summ["run/converged_round"],
             "convergence_time_s": summ["run/convergence_time_s"],
+            "time_limit_s": s.max_rounds * s.sim.round_time_limit_s,
             "eval_success": summ.get("eval/success", math.nan),
-            "late_collisions": sum(late),
+            "eval_collisions": summ.get("eval/collisions", math.nan),
+            "eval_path_ratio": summ.get("eval/path_ratio", math.nan),
+            "collisions": sum(counts.learning), "rounds": len(counts.learning),
+            "late_collisions": sum(late), "late_rounds": len(late),
             "lock_rounds": sum(c > LOCK_COLLISIONS for c in late),
             "wall_s": time.perf_counter() - t0}
+
+
+def _one_run(args: tuple[str, str, int, list[str]]) -> dict[str, Any]:
+    return one_run(*args)
 
 
 #: Learning rounds from this one on count as "late" (learning should have settled).
@@ -145,6 +157,39 @@ class _Collisions(NullWriter):
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
         if "round/collisions" in records:
             self.learning.append(records["round/collisions"])
+
+
+def _median(values: list[float]) -> float | None:
+    vals = [v for v in values if not math.isnan(v)]
+    return float(statistics.median(vals)) if vals else None
+
+
+def summarise(rs: list[dict[str, Any]]) -> dict[str, Any]:
+    """One row of :func:`learning` from the :func:`one_run` results of one scene and
+    learner: the converged share, median converged round and mean convergence time
+    (over the runs that converged), the evaluation round's success share and median
+    collisions and path ratio, mean collisions per learning round over all rounds and
+    over rounds 4 and later (None when no run had a round 4), and the lock count."""
+    conv = [r["converged_round"] for r in rs if not math.isnan(r["converged_round"])]
+    times = [r["convergence_time_s"] for r in rs if not math.isnan(r["converged_round"])]
+    evals = [r["eval_success"] for r in rs if not math.isnan(r["eval_success"])]
+    rounds, late_rounds = sum(r["rounds"] for r in rs), sum(r["late_rounds"] for r in rs)
+    return {
+        "runs": len(rs),
+        "converged_share": round(len(conv) / len(rs), 3) if rs else math.nan,
+        "median_converged_round": statistics.median(conv) if conv else None,
+        "mean_convergence_time_s": round(statistics.fmean(times), 1) if times else None,
+        "eval_success": round(statistics.fmean(evals), 3) if evals else None,
+        "eval_collisions_median": _median([r["eval_collisions"] for r in rs]),
+        "eval_path_ratio_median": _median([r["eval_path_ratio"] for r in rs]),
+        "collisions_per_round": (round(sum(r["collisions"] for r in rs) / rounds, 2)
+                                 if rounds else None),
+        "late_collisions_per_round": (round(sum(r["late_collisions"] for r in rs)
+                                            / late_rounds, 2) if late_rounds else None),
+        "late_collisions": int(sum(r["late_collisions"] for r in rs)),
+        "lock_rounds": int(sum(r["lock_rounds"] for r in rs)),
+        "mean_wall_s": round(statistics.fmean(r["wall_s"] for r in rs), 2) if rs else None,
+    }
 
 
 def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
@@ -189,35 +234,8 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
     for sc in scenes:
         for le in learners:
             rs = [r for r in runs if r["scene"] == sc and r["learner"] == le]
-            conv = [r["converged_round"] for r in rs if not math.isnan(r["converged_round"])]
-            times = [r["convergence_time_s"] for r in rs if not math.isnan(r["converged_round"])]
-            out.append({
-                "scene": sc, "learner": le, "runs": len(rs),
-                "converged_share": round(len(conv) / len(rs), 3) if rs else math.nan,
-                "median_converged_round": statistics.median(conv) if conv else None,
-                "mean_convergence_time_s": round(statistics.fmean(times), 1) if times else None,
-                "eval_success_share": round(statistics.fmean(r["eval_success"] for r in rs), 3),
-                "late_collisions": int(sum(r["late_collisions"] for r in rs)),
-                "lock_rounds": int(sum(r["lock_rounds"] for r in rs)),
-                "mean_wall_s": round(statistics.fmean(r["wall_s"] for r in rs), 2),
-            })
+            out.append({"scene": sc, "learner": le, **summarise(rs)})
     return out
-
-
-def tune(grid: list[str], seeds: int, scenes: list[str], learners: list[str],
-         extra: list[str], jobs: int, seed_offset: int = 0) -> list[dict[str, Any]]:
-    """:func:`learning` for every combination of ``grid`` (``key=v1,v2,...`` items)."""
-    import itertools
-
-    axes = []
-    for item in grid:
-        key, _, values = item.partition("=")
-        axes.append([f"{key}={v}" for v in values.split(",")])
-    rows = []
-    for combo in itertools.product(*axes):
-        for r in learning(seeds, scenes, learners, [*extra, *combo], jobs, seed_offset):
-            rows.append({"config": " ".join(combo), **r})
-    return rows
 
 
 def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
@@ -257,20 +275,6 @@ def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
 def main(argv: list[str] | None = None) -> None:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] == "tune":
-        p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench tune")
-        p.add_argument("--grid", nargs="+", required=True, help="key=v1,v2 ...")
-        p.add_argument("--seeds", type=int, default=10)
-        p.add_argument("--seed-offset", type=int, default=0)
-        p.add_argument("--scenes", nargs="+", default=list(SCENES))
-        p.add_argument("--learners", nargs="+", default=["hrlm"])
-        p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
-        p.add_argument("overrides", nargs="*")
-        a = p.parse_args(argv[1:])
-        for r in tune(a.grid, a.seeds, a.scenes, a.learners, a.overrides, a.jobs,
-                      a.seed_offset):
-            print(json.dumps(r), flush=True)
-        return
     if argv and argv[0] == "learning":
         p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench learning")
         p.add_argument("--seeds", type=int, default=20)
@@ -282,6 +286,9 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--json", action="store_true")
         p.add_argument("overrides", nargs="*", help="extra config overrides, e.g. max_rounds=5")
         a = p.parse_args(argv[1:])
+        from hcnm_lab.seedsets import check_report_seeds
+
+        check_report_seeds(range(a.seed_offset, a.seed_offset + a.seeds), "bench")
         t0 = time.perf_counter()
         rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset)
         for r in rows:
@@ -292,7 +299,8 @@ def main(argv: list[str] | None = None) -> None:
                       f"converged={r['converged_share']:.0%} "
                       f"median_round={r['median_converged_round']} "
                       f"mean_time_s={r['mean_convergence_time_s']} "
-                      f"eval_success={r['eval_success_share']:.0%}")
+                      f"eval_success={r['eval_success']} "
+                      f"eval_collisions_median={r['eval_collisions_median']}")
         print(f"# {len(rows)} rows in {time.perf_counter() - t0:.1f} s wall, "
               f"{a.jobs} jobs", file=sys.stderr)
         return

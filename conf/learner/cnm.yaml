@@ -1,7 +1,9 @@
 # Single-structure CNM (Sec. 4.2.2; SPEC 5): one node over every distinct leaf behaviour
-# on the union state space, with HCNM's orientation, update, selection and cooling.
+# on the union state space, with HCNM's orientation, update, selection and cooling; its
+# own tuned values (python -m hcnm_lab.tune learner=cnm; docs/tuning.md).
 defaults:
-  - hcnm
+  - base/cognitive@_here_
   - _self_
+  - optional tuned@_here_: cnm
 name: cnm
 structure: single

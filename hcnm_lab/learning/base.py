@@ -21,7 +21,7 @@ from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import UserError
 from hcnm_lab.learning.behaviours import Behaviour
 from hcnm_lab.learning.hierarchy import Hierarchy
-from hcnm_lab.learning.operant import entropy
+from hcnm_lab.learning.operant import entropy, greedy_tried
 from hcnm_lab.learning.orientation import Orientation
 from hcnm_lab.sensing.states import Perception, StateSpace
 
@@ -75,6 +75,10 @@ class Learner:
         self._visits: Counter[tuple[int, int]] = Counter()
         self._visits_run: Counter[tuple[int, int]] = Counter()
         self._touched: set[tuple[int, int]] = set()
+        #: Evaluation rounds follow the learned policy (``eval_policy: learned``) rather
+        #: than the selection rule at zero temperature; a learner without the key (a
+        #: controller that does not learn) keeps its own rule.
+        self._eval_learned = getattr(params, "eval_policy", "selection") == "learned"
         #: Collisions in a row so far this round (learners may lift their exploration
         #: floor with it: ``collision_reheat``).
         self.streak = 0
@@ -93,7 +97,10 @@ class Learner:
         steps = []
         while True:
             cond = state if node.conditioned else 0
-            k = self.choose(node.id, cond)
+            if self.greedy and self._eval_learned:
+                k = greedy_tried(self.learned(node.id, cond), self.tried[node.id][cond])
+            else:
+                k = self.choose(node.id, cond)
             steps.append((node.id, cond, k))
             self._touched.add((node.id, cond))
             nxt = node.child_nodes[k]
@@ -144,6 +151,12 @@ class Learner:
 
     def policy(self, node: int, cond: int) -> np.ndarray:
         """The probability of each child at ``node`` in state ``cond`` (for Eq. 4)."""
+        raise NotImplementedError
+
+    def learned(self, node: int, cond: int) -> np.ndarray:
+        """What the learner has learned of each child at ``node`` in state ``cond``;
+        the evaluation rounds (``eval_policy: learned``) take the largest among the
+        children tried (``self.tried``)."""
         raise NotImplementedError
 
     def schedule_value(self) -> float:

@@ -31,8 +31,9 @@ from hcnm_lab.sensing.states import Perception
 
 @dataclass
 class HCNMParams:
-    """HCNM's parameters (SPEC section 4); defaults are the paper's or SPEC's values
-    unless conf/learner/hcnm.yaml records a tuned value and why."""
+    """HCNM's parameters (SPEC section 4). The defaults are the untuned ones of
+    conf/learner/base/cognitive.yaml (the paper's values, SPEC's starting values,
+    additions off); the tuned values live in conf/learner/tuned/hcnm.yaml."""
 
     name: str = "hcnm"
     structure: str = "hierarchical"
@@ -40,9 +41,9 @@ class HCNMParams:
     condition_on_state: bool = True
     kb_t0: float = 10000.0
     cooling: float = 0.9
-    steps_per_temperature: int = 10
-    t_min: float = 0.05
-    collision_reheat: float = 1.2
+    steps_per_temperature: int = 1
+    t_min: float = 1e-6
+    collision_reheat: float = 1.0
     reheat_max: float = 1.0
     p_min: float = 0.001
     p_max: float = 0.999
@@ -51,9 +52,19 @@ class HCNMParams:
     eta: float = 0.1
     delta_scale: float = 0.05
     init_from: str | None = None
+    single_error: str = "all"
+    eval_policy: str = "learned"
+    carry: str = "both"
+    restart_temperature: bool = True
 
     def __post_init__(self) -> None:
         """Reject values the equations cannot take, as one-line config errors."""
+        require("learner.single_error", self.single_error in ("all", "dynamic"),
+                "must be 'all' (every sub-task's error terms) or 'dynamic'")
+        require("learner.eval_policy", self.eval_policy in ("learned", "selection"),
+                "must be 'learned' (most probable tried option) or 'selection'")
+        require("learner.carry", self.carry in ("both", "P", "V"),
+                "must be 'both', 'P' or 'V' (what a warm start keeps)")
         require("learner.update", self.update in ("boltzmann", "linear"),
                 "must be 'boltzmann' or 'linear'")
         require("learner.structure", self.structure in ("hierarchical", "single"),
@@ -119,6 +130,11 @@ class HCNM(Learner):
     def policy(self, node: int, cond: int) -> np.ndarray:
         return self.P[node][cond]
 
+    def learned(self, node: int, cond: int) -> np.ndarray:
+        """The operant probabilities P (Eq. 4; Theorem 1: the optimal path's tends to
+        p_max)."""
+        return self.P[node][cond]
+
     def act(self, obs: Perception) -> Decision:
         dec = super().act(obs)
         if not self.greedy and self.decisions % self.params.steps_per_temperature == 0:
@@ -154,10 +170,23 @@ class HCNM(Learner):
         return {"decisions": self.decisions, "t_step": self.t_step}
 
     def warm_start(self, scalars: dict[str, float]) -> None:
-        """Keep P and V; restart the temperature at T_0 with this run's lambda (the
-        paper's transfer from the static to the dynamic scene)."""
-        self.decisions = 0
-        self.t_step = 0
+        """After loading a saved state: keep what ``carry`` says (P, V or both; what is
+        not kept starts afresh) and restart the temperature at T_0 with this run's
+        lambda (the paper's transfer from the static to the dynamic scene), or keep the
+        saved schedule position (``restart_temperature: false``)."""
+        p = self.params
+        if p.carry == "P":
+            for v, t in zip(self.V, self.tried, strict=True):
+                v[...] = p.v_init
+                t[...] = 0.0
+        elif p.carry == "V":
+            for row in self.P:
+                row[...] = 1.0 / row.shape[1]
+        if p.restart_temperature:
+            self.decisions = self.t_step = 0
+        else:
+            self.decisions = int(scalars.get("decisions", 0))
+            self.t_step = int(scalars.get("t_step", 0))
 
 
 @LEARNERS.register("cnm", params=CNMParams)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from hcnm_lab.learning.behaviours import Behaviour
-from hcnm_lab.sensing.states import DYNAMIC, SUBTASKS, StateSpace
+from hcnm_lab.sensing.states import ALL, DYNAMIC, SUBTASKS, StateSpace
 
 
 @dataclass
@@ -81,15 +81,21 @@ class Hierarchy:
 
 
 def build_hierarchy(tables: dict[str, list[Behaviour]], space: StateSpace, structure: str,
-                    condition_on_state: bool) -> Hierarchy:
-    """The node hierarchy for behaviour ``tables`` (one list per sub-task name)."""
+                    condition_on_state: bool, single_error: str = "all") -> Hierarchy:
+    """The node hierarchy for behaviour ``tables`` (one list per sub-task name).
+
+    ``single_error`` is the single structure's error: ``all`` (every sub-task's terms,
+    the error its union state implies; SPEC 5) or ``dynamic`` (the dynamic-avoidance
+    error alone, which says nothing of static obstacles: the earlier reading).
+    """
     if structure == "single":
         seen: dict[tuple, Behaviour] = {}
         for name in SUBTASKS:
             for _, leaf in (x for b in tables[name] for x in b.leaves()):
                 seen.setdefault(leaf.signature(), leaf)
         leaves = list(seen.values())
-        h = Hierarchy("single", [Branch("all", "all", space.size("all"), DYNAMIC, 0)])
+        kind = {"all": ALL, "dynamic": DYNAMIC}[single_error]
+        h = Hierarchy("single", [Branch("all", "all", space.size("all"), kind, 0)])
         h.nodes.append(Node(0, 0, 1, [b.name for b in leaves], [None] * len(leaves), leaves,
                             True, space.size("all")))
         return h

@@ -24,25 +24,29 @@ from hcnm_lab.sensing.states import Perception
 
 @dataclass
 class HRLMParams:
-    """HRLM's parameters; conf/learner/hrlm.yaml records the tuned values and why."""
+    """HRLM's parameters: SPEC 5's untuned values (conf/learner/hrlm.yaml); the tuned
+    ones live in conf/learner/tuned/hrlm.yaml."""
 
     name: str = "hrlm"
     structure: str = "hierarchical"
     condition_on_state: bool = True
-    alpha: float = 0.05
+    alpha: float = 0.1
     discount: float = 0.9
     eps0: float = 1.0
     eps_decay: float = 0.99
     eps_min: float = 0.01
-    collision_reheat: float = 1.2
+    collision_reheat: float = 1.0
     reheat_max: float = 1.0
     q_init: float = 0.0
     goal_reward: float = 1.0
     collision_reward: float = -1.0
     init_from: str | None = None
+    eval_policy: str = "learned"
 
     def __post_init__(self) -> None:
         """Reject values the update or the schedule cannot take, as one-line config errors."""
+        require("learner.eval_policy", self.eval_policy in ("learned", "selection"),
+                "must be 'learned' (largest Q among tried options) or 'selection'")
         require("learner.structure", self.structure in ("hierarchical", "single"),
                 "must be 'hierarchical' or 'single'")
         require("learner.alpha", 0 < self.alpha <= 1, "must be in (0, 1]")
@@ -64,6 +68,7 @@ class HRLM(Learner):
     def __init__(self, params: HRLMParams, *args, **kwargs):
         super().__init__(params, *args, **kwargs)
         self.Q = [np.full((n.n_cond, len(n.names)), float(params.q_init)) for n in self.h.nodes]
+        self.tried = [np.zeros_like(q) for q in self.Q]
 
     def epsilon(self) -> float:
         """Exploration rate now: 0 in greedy rounds, else the schedule's, at least
@@ -92,6 +97,10 @@ class HRLM(Learner):
         best = q == q.max()
         return (1.0 - eps) * best / best.sum() + eps / len(q)
 
+    def learned(self, node: int, cond: int) -> np.ndarray:
+        """The Q-values (the greedy policy is argmax Q)."""
+        return self.Q[node][cond]
+
     def update(self, dec: Decision, delta: float, outcome: Outcome, obs_after: Perception,
                ticks: int) -> None:
         p = self.params
@@ -106,6 +115,7 @@ class HRLM(Learner):
         for node, cond, k in dec.steps:
             q = self.Q[node][cond]
             q[k] = (1.0 - p.alpha) * q[k] + p.alpha * target
+            self.tried[node][cond][k] = 1.0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:
-        return {"Q": self.Q}
+        return {"Q": self.Q, "tried": self.tried}

@@ -80,6 +80,17 @@ def greedy_index(v: np.ndarray, p: np.ndarray) -> int:
     return best
 
 
+def greedy_tried(values: np.ndarray, tried: np.ndarray) -> int:
+    """The learned policy's choice: the option of largest ``values`` among those tried
+    (ties: lower index). A never-tried option is never chosen while any was tried; with
+    none tried, the largest value overall."""
+    best = -1
+    for i in range(len(values)):
+        if tried[i] and (best < 0 or values[i] > values[best]):
+            best = i
+    return best if best >= 0 else int(np.argmax(values))
+
+
 def metropolis_choice(v: np.ndarray, p: np.ndarray, kt: float, u_propose: float,
                       u_accept: float) -> int:
     """Eq. 8 (SA Steps 2-3): propose a_r ~ P; accept it when u < exp((V[r] - V[g])/K_B T),

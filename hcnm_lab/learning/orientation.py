@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from functools import partial
 
 from hcnm_lab.sensing.sensor import Readings
-from hcnm_lab.sensing.states import DYNAMIC, STATIC, heading_danger
+from hcnm_lab.sensing.states import ALL, DYNAMIC, STATIC, heading_danger
 
 
 @dataclass
@@ -55,11 +55,12 @@ class Orientation:
             self.danger = partial(heading_danger, theta_ds=self.theta_ds)
 
     def error(self, kind: int, r: Readings) -> float:
-        """e for sub-task ``kind`` (0 static, 1 dynamic, 2 target) at readings ``r``."""
+        """e for sub-task ``kind`` (0 static, 1 dynamic, 2 target, 3 all: every term of
+        the three, for the single structure) at readings ``r``."""
         e = r.d_target / self.d_0 + self.w_head * abs(r.theta) / math.pi
-        if kind == STATIC:
+        if kind in (STATIC, ALL):
             e += self.w_obs * self._obs(min(r.static), self.d_m_static)
-        elif kind == DYNAMIC:
+        if kind in (DYNAMIC, ALL):
             e += self.w_obs * self._obs(min(r.dynamic), self.d_m_dynamic)
             if self.danger(r):
                 e += self.w_danger

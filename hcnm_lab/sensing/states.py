@@ -17,6 +17,9 @@ from hcnm_lab.sensing.sensor import Readings
 #: Sub-task names, in the paper's order (S1, S2, S3).
 SUBTASKS = ("static", "dynamic", "target")
 STATIC, DYNAMIC, TARGET = 0, 1, 2
+#: The error kind of a structure that serves every sub-task at once (the single CNM):
+#: every term of the three sub-task errors (SPEC 5).
+ALL = 3
 
 #: Feature names, in encoding order, of each state space; ``all`` is the single CNM's.
 STATE_FEATURES = {

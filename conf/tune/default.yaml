@@ -1,0 +1,26 @@
+# The tuner's budget and objective (python -m hcnm_lab.tune learner=<name>), the same for
+# every learner: a fair comparison needs equal care in tuning. Override any key as
+# tune.<key>=value; the search space is the learner's own, conf/search/<learner>.yaml.
+#
+# The objective, stated once: the mean over `scenes` of the share of runs that converged
+# within max_rounds (SPEC 6), with convergence time as the tie-breaker: minus
+# mean(censored time) / time limit / (runs + 1), where a run that never converged counts
+# the whole limit (max_rounds x round_time_limit_s). That term is below one run's worth
+# of share, so a trial that converges in more runs always ranks higher.
+trials: 40                  # trials per learner, the enqueued starting points included
+seeds:                      # tuning seeds only (hcnm_lab/seedsets.py: 100000 and up)
+  first: 100000
+  count: 20                 # per scene
+# Hardest first, so that the pruner sees the telling scenes first.
+scenes: [mixed, dynamic, static, utrap]
+sampler:
+  name: tpe                 # tpe | random
+  seed: 0
+  startup_trials: 10        # random (or enqueued) trials before TPE models the space
+pruner:
+  name: median              # median | none: stop a trial below the median after a scene
+  startup_trials: 10
+  warmup_scenes: 1          # never prune after the first scene
+jobs: 2                     # worker processes for a trial's runs
+dir: docs/tuning            # the study's state (an Optuna journal per learner): resumable
+write: true                 # write the best values to conf/learner/tuned/<learner>.yaml

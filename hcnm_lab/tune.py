@@ -1,0 +1,407 @@
+"""``python -m hcnm_lab.tune learner=<name> [tune.<key>=value ...] [key=value ...]``: one
+tuner, the same budget for every learner.
+
+An Optuna study searches the learner's declared space (``conf/search/<learner>.yaml``, so
+a plugin learner ships its own) with the budget and objective of ``conf/tune/default.yaml``:
+the same number of trials, the same tuning seeds and the same scenes for every learner.
+The objective is stated there once: the mean converged share over the scenes, convergence
+time breaking ties. Seeds come from the tuning range only (:mod:`hcnm_lab.seedsets`), which
+every reported number avoids.
+
+- Each trial plays ``seeds.count`` runs per scene (``tracking=none``; a run stops at its
+  converged round, which the objective does not look past) on ``jobs`` processes, and is
+  pruned after a scene when it falls below the median of earlier trials there.
+- The study's state is an Optuna journal, ``<tune.dir>/<learner>.jsonl``: run the same
+  command again and it resumes where it stopped (a trial cut short is tried again). A
+  journal made with another setup (space, seeds, scenes, overrides) is refused.
+- Every trial is an MLflow run, nested under one parent run per study, in the experiment
+  ``tune`` of the usual store (``tracking.uri``; ``tracking=none`` logs nothing).
+- The best values are written to ``conf/learner/tuned/<learner>.yaml`` (``tune.write``),
+  which ``conf/learner/<learner>.yaml`` merges: ``learner=<name>`` then runs the tuned
+  values, and ``~learner/tuned@learner`` runs the untuned ones.
+
+Other ``key=value`` overrides apply to every run of every trial (and are part of the
+setup). Progress is one line per trial on stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from hcnm_lab.errors import ConfigError, UserError
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def objective(rows: list[dict[str, Any]]) -> float:
+    """The study's objective over :func:`hcnm_lab.bench.one_run` rows: mean over scenes
+    of the converged share, minus mean(censored convergence time / limit) / (runs + 1),
+    a tie-breaker worth less than one run of share (conf/tune/default.yaml)."""
+    scenes = sorted({r["scene"] for r in rows})
+    share = statistics.fmean(
+        statistics.fmean(0.0 if math.isnan(r["converged_round"]) else 1.0
+                         for r in rows if r["scene"] == sc) for sc in scenes)
+    late = statistics.fmean(
+        (r["time_limit_s"] if math.isnan(r["converged_round"]) else r["convergence_time_s"])
+        / r["time_limit_s"] for r in rows)
+    return share - late / (len(rows) + 1)
+
+
+def scene_stats(rows: list[dict[str, Any]]) -> dict[str, float]:
+    """Converged share and mean convergence time (converged runs) of one scene's rows."""
+    conv = [r for r in rows if not math.isnan(r["converged_round"])]
+    return {"converged_share": len(conv) / len(rows),
+            "mean_convergence_time_s": (statistics.fmean(r["convergence_time_s"] for r in conv)
+                                        if conv else math.nan)}
+
+
+def suggest(trial: Any, space: dict[str, Any]) -> dict[str, Any]:
+    """One value per key of ``space`` ({key: {low, high, log?, int?}})."""
+    out = {}
+    for key, spec in space.items():
+        low, high, log = spec["low"], spec["high"], bool(spec.get("log", False))
+        if spec.get("int", False):
+            out[key] = trial.suggest_int(key, int(low), int(high), log=log)
+        else:
+            out[key] = trial.suggest_float(key, float(low), float(high), log=log)
+    return out
+
+
+def check_space(space: Any, enqueue: Any, learner: str) -> dict[str, Any]:
+    """The declared space as a plain dict; one-line errors for a malformed one."""
+    where = f"conf/search/{learner}.yaml"
+    if not isinstance(space, dict) or not space:
+        raise ConfigError("search.space", f"{where} must map learner keys to ranges")
+    for key, spec in space.items():
+        if not isinstance(spec, dict) or not {"low", "high"} <= set(spec):
+            raise ConfigError(f"search.space.{key}", "needs low and high (and log, int)")
+        extra = set(spec) - {"low", "high", "log", "int"}
+        if extra:
+            raise ConfigError(f"search.space.{key}.{sorted(extra)[0]}",
+                              "unknown; known: low, high, log, int")
+        if not spec["low"] < spec["high"] or (spec.get("log") and spec["low"] <= 0):
+            raise ConfigError(f"search.space.{key}",
+                              f"need 0 < low < high for log, low < high otherwise; got {spec}")
+    for i, point in enumerate(enqueue or []):
+        if set(point) != set(space):
+            raise ConfigError(f"search.enqueue[{i}]", f"must set exactly {sorted(space)}")
+    return space
+
+
+class Study:
+    """One learner's tuning study: its setup, journal, MLflow parent run and trials.
+
+    Args:
+        learner: The learner's config option (``learner=<name>``).
+        tune: The ``tune`` block (conf/tune/default.yaml with overrides).
+        space: The learner's search space; ``enqueue`` its starting points.
+        overrides: Overrides for every run of every trial.
+        uri: The MLflow store for the trial records, or None to log nothing.
+    """
+
+    def __init__(self, learner: str, tune: dict[str, Any], space: dict[str, Any],
+                 enqueue: list[dict[str, Any]], overrides: list[str], uri: str | None):
+        self.learner, self.tune, self.space = learner, tune, space
+        self.enqueue, self.overrides, self.uri = enqueue, overrides, uri
+        first, count = int(tune["seeds"]["first"]), int(tune["seeds"]["count"])
+        self.seeds = list(range(first, first + count))
+        self.scenes = list(tune["scenes"])
+        self.setup = {"learner": learner, "space": space, "scenes": self.scenes,
+                      "seeds": [first, count], "overrides": overrides,
+                      "sampler": tune["sampler"], "pruner": tune["pruner"]}
+        self.path = _path(tune["dir"]) / f"{learner}.jsonl"
+        self.mlflow = None
+
+    # -- Optuna ---------------------------------------------------------------------------
+    def open(self) -> Any:
+        """The Optuna study from its journal (created, or resumed if its setup matches)."""
+        import optuna
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        storage = JournalStorage(JournalFileBackend(str(self.path)))
+        sp, pp = self.tune["sampler"], self.tune["pruner"]
+        if sp["name"] == "tpe":
+            sampler = optuna.samplers.TPESampler(seed=int(sp["seed"]), multivariate=True,
+                                                 n_startup_trials=int(sp["startup_trials"]))
+        elif sp["name"] == "random":
+            sampler = optuna.samplers.RandomSampler(seed=int(sp["seed"]))
+        else:
+            raise ConfigError("tune.sampler.name", f"must be tpe or random; got {sp['name']!r}")
+        if pp["name"] == "median":
+            pruner = optuna.pruners.MedianPruner(n_startup_trials=int(pp["startup_trials"]),
+                                                 n_warmup_steps=int(pp["warmup_scenes"]))
+        elif pp["name"] == "none":
+            pruner = optuna.pruners.NopPruner()
+        else:
+            raise ConfigError("tune.pruner.name", f"must be median or none; got {pp['name']!r}")
+        study = optuna.create_study(study_name=self.learner, storage=storage, sampler=sampler,
+                                    pruner=pruner, direction="maximize", load_if_exists=True)
+        stored = study.user_attrs.get("setup")
+        if stored is None:
+            study.set_user_attr("setup", json.loads(json.dumps(self.setup)))
+            for point in self.enqueue:
+                study.enqueue_trial(point)
+        elif stored != json.loads(json.dumps(self.setup)):
+            raise UserError(f"tune: {self.path} holds a study with another setup "
+                            f"({_diff(stored, self.setup)}); use another tune.dir or remove it")
+        # Trials a killed session left running are failed and tried again, same values.
+        for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+            study.enqueue_trial(t.params)
+            print(f"tune: trial {t.number} was cut short; trying its values again",
+                  file=sys.stderr)
+        return study
+
+    def budget_used(self, study: Any) -> int:
+        """Trials that count against the budget: completed, pruned, and failed on a value
+        the learner cannot take; not those a killed session cut short (tried again)."""
+        return sum(1 for t in study.get_trials(deepcopy=False)
+                   if t.state.name in ("COMPLETE", "PRUNED")
+                   or (t.state.name == "FAIL" and "error" in t.user_attrs))
+
+    # -- MLflow ---------------------------------------------------------------------------
+    def open_mlflow(self, study: Any) -> None:
+        """The study's parent run in experiment ``tune`` (reused when resuming)."""
+        if self.uri is None:
+            return
+        from hcnm_lab.tracking.store import base_tags, clip_tags, open_experiment
+
+        c, exp = open_experiment(self.uri, "tune")
+        run_id = study.user_attrs.get("mlflow_parent")
+        if run_id is None or c.get_run(run_id).info.lifecycle_stage == "deleted":
+            tags = clip_tags({**base_tags(), "learner": self.learner, "kind": "tune-study",
+                              "mlflow.runName": f"tune-{self.learner}",
+                              "journal": str(self.path)})
+            run = c.create_run(exp, tags=tags)
+            run_id = run.info.run_id
+            study.set_user_attr("mlflow_parent", run_id)
+            c.log_param(run_id, "setup", json.dumps(self.setup)[:6000])
+        else:
+            c.update_run(run_id, "RUNNING")
+        self.mlflow = (c, exp, run_id)
+
+    def log_trial(self, number: int, params: dict[str, Any], state: str, value: float,
+                  per_scene: dict[str, dict[str, float]], wall_s: float) -> None:
+        """One trial as a nested MLflow run."""
+        if self.mlflow is None:
+            return
+        from mlflow.entities import Metric, Param
+
+        c, exp, parent = self.mlflow
+        run = c.create_run(exp, tags={"mlflow.parentRunId": parent, "learner": self.learner,
+                                      "kind": "tune-trial", "state": state,
+                                      "mlflow.runName": f"{self.learner}-trial-{number}"})
+        now = int(time.time() * 1000)
+        metrics = {"objective": value, "wall_s": wall_s}
+        for sc, st in per_scene.items():
+            for k, v in st.items():
+                metrics[f"{sc}/{k}"] = v
+        c.log_batch(run.info.run_id,
+                    metrics=[Metric(k, float(v), now, 0) for k, v in metrics.items()
+                             if not math.isnan(v)],
+                    params=[Param(k, str(v)) for k, v in
+                            {**params, "trial": number}.items()])
+        c.set_terminated(run.info.run_id, "FINISHED" if state != "FAIL" else "FAILED")
+
+    def close_mlflow(self, study: Any, status: str) -> None:
+        if self.mlflow is None:
+            return
+        c, _, parent = self.mlflow
+        try:
+            best = study.best_trial
+            c.log_metric(parent, "best_objective", float(best.value))
+            c.set_tag(parent, "best_trial", str(best.number))
+        except ValueError:  # no completed trial yet
+            pass
+        c.set_terminated(parent, status)
+
+    # -- trials ---------------------------------------------------------------------------
+    def run_trial(self, study: Any, trial: Any, pool: ProcessPoolExecutor) -> None:
+        """Evaluate one trial scene by scene, reporting after each scene for the pruner."""
+        import optuna
+
+        from hcnm_lab.bench import one_run
+
+        t0 = time.perf_counter()
+        params = suggest(trial, self.space)
+        ovs = [*self.overrides, *(f"learner.{k}={v}" for k, v in params.items())]
+        rows: list[dict[str, Any]] = []
+        per_scene: dict[str, dict[str, float]] = {}
+        state = "COMPLETE"
+        try:
+            for step, sc in enumerate(self.scenes):
+                futs = [pool.submit(one_run, sc, self.learner, sd, ovs, True)
+                        for sd in self.seeds]
+                got = [f.result() for f in futs]
+                rows += got
+                per_scene[sc] = scene_stats(got)
+                trial.report(objective(rows), step)
+                if step + 1 < len(self.scenes) and trial.should_prune():
+                    state = "PRUNED"
+                    break
+        except UserError as e:  # a value the learner cannot take: this trial fails
+            state = "FAIL"
+            trial.set_user_attr("error", str(e))
+        value = objective(rows) if rows else math.nan
+        trial.set_user_attr("scenes", per_scene)
+        if state == "COMPLETE":
+            study.tell(trial, value)
+        else:
+            study.tell(trial, state=getattr(optuna.trial.TrialState, state))
+        wall = time.perf_counter() - t0
+        self.log_trial(trial.number, params, state, value, per_scene, wall)
+        shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
+        print(f"tune: {self.learner} trial {trial.number} {state.lower()} "
+              f"objective={value:.4f} ({shares}) in {wall:.0f} s; {_best(study)}",
+              file=sys.stderr, flush=True)
+
+    def write_best(self, study: Any) -> Path | None:
+        """Write the best trial's values as ``conf/learner/tuned/<learner>.yaml``."""
+        try:
+            best = study.best_trial
+        except ValueError:
+            return None
+        path = _path("conf") / "learner" / "tuned" / f"{self.learner}.yaml"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scenes = best.user_attrs.get("scenes", {})
+        lines = [
+            f"# Written by python -m hcnm_lab.tune learner={self.learner}: the best of "
+            f"{self.budget_used(study)} trials (trial {best.number}, objective "
+            f"{best.value:.4f}).",
+            f"# Seeds {self.seeds[0]}-{self.seeds[-1]} per scene (tuning seeds only); "
+            f"converged share: " + ", ".join(f"{sc} {st['converged_share']:.2f}"
+                                             for sc, st in scenes.items()) + ".",
+            f"# Journal: {self.tune['dir']}/{self.learner}.jsonl; setup and every trial in "
+            "docs/tuning.md and MLflow (experiment tune). Do not edit: run the tuner.",
+        ]
+        if self.overrides:
+            lines.append(f"# Overrides for every run: {' '.join(self.overrides)}")
+        lines += [f"{k}: {v!r}" if isinstance(v, float) else f"{k}: {v}"
+                  for k, v in best.params.items()]
+        path.write_text("\n".join(lines) + "\n")
+        return path
+
+
+def _best(study: Any) -> str:
+    try:
+        b = study.best_trial
+        return f"best trial {b.number} ({b.value:.4f})"
+    except ValueError:
+        return "no complete trial yet"
+
+
+def _diff(a: dict[str, Any], b: dict[str, Any]) -> str:
+    keys = [k for k in sorted(set(a) | set(b)) if json.dumps(a.get(k)) != json.dumps(b.get(k))]
+    return "differs in " + ", ".join(keys)
+
+
+def _path(p: str) -> Path:
+    path = Path(p)
+    return path if path.is_absolute() else ROOT / path
+
+
+def parse(argv: list[str]) -> tuple[str, list[str], list[str]]:
+    """(learner, tune/search overrides, run overrides) from the command line."""
+    learner = None
+    mine, runs = [], []
+    for a in argv:
+        if a.startswith("learner="):
+            learner = a.split("=", 1)[1]
+        elif a.startswith(("tune.", "search.")):
+            mine.append(a)
+        elif a.startswith(("seed=", "tracking=", "env=")):
+            raise UserError(f"tune: {a.split('=')[0]} is the tuner's to set (tune.seeds, "
+                            "tune.scenes); remove it")
+        else:
+            runs.append(a)
+    if not learner:
+        raise UserError("tune: say which learner to tune: python -m hcnm_lab.tune learner=hcnm")
+    return learner, mine, runs
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: see the module docstring."""
+    argv = sys.argv[1:] if argv is None else argv
+    if any(a in ("-h", "--help") for a in argv):
+        print(__doc__)
+        return 0
+    try:
+        return _main(argv)
+    except UserError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("tune: interrupted; run the same command to resume", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str]) -> int:
+    from hydra.errors import HydraException, MissingConfigException
+
+    from hcnm_lab.app import compose
+    from hcnm_lab.bench import check_configs
+    from hcnm_lab.seedsets import check_tuning_seeds
+    from hcnm_lab.tracking.store import resolve_uri
+
+    learner, mine, runs = parse(argv)
+    try:
+        cfg: DictConfig = compose([f"learner={learner}", "+tune=default",
+                                   f"+search={learner}", *mine, *runs])
+    except MissingConfigException as e:
+        raise UserError(f"tune: no search space for learner={learner} ({str(e).splitlines()[0]}); "
+                        f"declare one in conf/search/{learner}.yaml") from None
+    except HydraException as e:
+        raise UserError(f"tune: {str(e).strip().splitlines()[0]}") from None
+    tune = OmegaConf.to_container(cfg.tune, resolve=True)
+    search = OmegaConf.to_container(cfg.search, resolve=True)
+    space = check_space(search.get("space"), search.get("enqueue"), learner)
+    for k in ("trials", "jobs"):
+        if not isinstance(tune[k], int) or tune[k] < 1:
+            raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
+    study_ = Study(learner, tune, space, search.get("enqueue") or [], runs,
+                   None if cfg.tracking.name == "none" else resolve_uri(cfg.tracking.uri))
+    check_tuning_seeds(study_.seeds)
+    try:
+        check_configs(study_.scenes, [learner], runs)
+    except SystemExit as e:
+        raise UserError(str(e)) from None
+    study = study_.open()
+    study_.open_mlflow(study)
+    used = study_.budget_used(study)
+    print(f"tune: {learner}: {used} of {tune['trials']} trials done; {len(study_.scenes)} "
+          f"scenes x {len(study_.seeds)} seeds ({study_.seeds[0]}-{study_.seeds[-1]}) per "
+          f"trial; journal {study_.path}", file=sys.stderr, flush=True)
+    status = "FAILED"
+    try:
+        with ProcessPoolExecutor(tune["jobs"]) as pool:
+            while used < tune["trials"]:
+                study_.run_trial(study, study.ask(), pool)
+                used += 1
+        status = "FINISHED"
+    except KeyboardInterrupt:
+        status = "KILLED"
+        raise
+    finally:
+        study_.close_mlflow(study, status)
+        if tune["write"]:
+            path = study_.write_best(study)
+            if path:
+                print(f"tune: best values so far in {path}", file=sys.stderr)
+    print(f"tune: {learner}: done; {_best(study)}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
