@@ -178,8 +178,8 @@ def _task(cfg: DictConfig) -> float:
 
 def _run_job(cfg: DictConfig, job: dict[str, Any]) -> dict[str, Any]:
     """One job: a plain run, or every phase of a multi-phase experiment (transfer)."""
-    phases = cfg.get("experiment", {}).get("phases") or []
-    if not phases:
+    exp = cfg.get("experiment", {})
+    if not (exp.get("phases") or exp.get("arms")):
         return run(cfg, job)
     from hydra import compose
     from hydra.core.hydra_config import HydraConfig

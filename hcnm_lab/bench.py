@@ -286,9 +286,13 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--json", action="store_true")
         p.add_argument("overrides", nargs="*", help="extra config overrides, e.g. max_rounds=5")
         a = p.parse_args(argv[1:])
+        from hcnm_lab.errors import UserError
         from hcnm_lab.seedsets import check_report_seeds
 
-        check_report_seeds(range(a.seed_offset, a.seed_offset + a.seeds), "bench")
+        try:
+            check_report_seeds(range(a.seed_offset, a.seed_offset + a.seeds), "bench")
+        except UserError as e:
+            raise SystemExit(str(e)) from None
         t0 = time.perf_counter()
         rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset)
         for r in rows:

@@ -4,7 +4,11 @@ The paper trains HCNM in the static scene, then adds the dynamic obstacle and go
 learning with lambda = 0.95. Each phase is one run (one MLflow run, tagged with the
 phase); every phase after the first warm-starts from the learner state the previous
 phase saved (``learner.init_from``), which for HCNM keeps P and V and restarts the
-temperature at T_0.
+temperature at T_0 (``learner.carry``, ``learner.restart_temperature``).
+
+An experiment with ``arms`` runs, per job, the phases of the arm ``experiment.arm``; its
+phase tags are ``<arm>/<phase>``, so the arms of one sweep (a from-scratch control and
+the transfer ablations, conf/experiment/transfer.yaml) stay apart in the report.
 """
 
 from __future__ import annotations
@@ -25,7 +29,18 @@ def phase_configs(cfg: DictConfig, job_overrides: list[str]) -> list[tuple[str, 
     A phase's overrides come after the job's own, so ``seed=3`` or ``learner=hrlm`` on
     the command line hold for every phase while the phase picks its scene.
     """
-    phases = OmegaConf.to_container(cfg.experiment.phases, resolve=True) or []
+    exp = cfg.experiment
+    prefix = ""
+    if exp.get("arms"):
+        arms = OmegaConf.to_container(exp.arms, resolve=True)
+        if exp.get("arm") not in arms:
+            raise ConfigError("experiment.arm", f"must be one of {', '.join(arms)}; "
+                              f"got {exp.get('arm')!r}")
+        phases, prefix = arms[exp.arm], f"{exp.arm}/"
+        if not isinstance(phases, list):
+            raise ConfigError(f"experiment.arms.{exp.arm}", "must be a list of phases")
+    else:
+        phases = OmegaConf.to_container(exp.phases, resolve=True) or []
     out = []
     keep = [o for o in job_overrides if not o.lstrip("+~").startswith("experiment")]
     for i, ph in enumerate(phases):
@@ -35,7 +50,7 @@ def phase_configs(cfg: DictConfig, job_overrides: list[str]) -> list[tuple[str, 
         ovs = ph.get("overrides") or []
         if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
             raise ConfigError(f"{key}.overrides", "must be a list of 'key=value' strings")
-        out.append((str(ph["name"]), [*keep, *ovs]))
+        out.append((prefix + str(ph["name"]), [*keep, *ovs]))
     return out
 
 
@@ -59,11 +74,12 @@ def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],
         folder = Path(state_dir or tmp)
         folder.mkdir(parents=True, exist_ok=True)
         for i, (name, overrides) in enumerate(phase_configs(cfg, job_overrides)):
-            state = folder / f"phase{i}_{name}_learner.json"
+            state = folder / f"phase{i}_{name.replace('/', '_')}_learner.json"
             extra = [f"learner.init_from={prev_state}"] if prev_state else []
             pcfg = compose([*overrides, *extra])
             OmegaConf.set_struct(pcfg, False)
             pcfg.experiment.phases = []  # a phase is a plain run
+            pcfg.experiment.arms = {}
             # ``save_state``: the run writes its learner's final state there.
             summary = run(pcfg, {**job, "phase": name, "save_state": str(state)})
             summary["phase"] = name

@@ -131,7 +131,10 @@ class TrackingCfg:
 
 @dataclass
 class ExperimentCfg:
-    """An experiment preset: a name, and for ``transfer`` the phases it runs."""
+    """An experiment preset: a name, and for ``transfer`` the phases it runs: ``phases``,
+    or ``arms`` (name -> phases) of which a job runs the one named ``arm``."""
 
     name: str | None = None
     phases: list[dict[str, Any]] = field(default_factory=list)
+    arms: dict[str, Any] = field(default_factory=dict)
+    arm: str | None = None

@@ -25,7 +25,7 @@ def _span(seeds: Iterable[int]) -> tuple[int, int] | None:
 def check_tuning_seeds(seeds: Iterable[int], who: str = "tune") -> None:
     """Raise a one-line :class:`UserError` unless every seed is a tuning seed."""
     span = _span(seeds)
-    if span and not (TUNING_FIRST <= span[0] and span[1] < TUNING_END):
+    if span and not (span[0] >= TUNING_FIRST and span[1] < TUNING_END):
         raise UserError(f"{who}: seeds {span[0]}-{span[1]} are not tuning seeds; tuning uses "
                         f"seeds {TUNING_FIRST}-{TUNING_END - 1} only, so that no reported "
                         "number rests on a seed that tuning saw (hcnm_lab/seedsets.py)")

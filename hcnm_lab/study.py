@@ -4,8 +4,12 @@ whole study in one command.
 1. ``python -m hcnm_lab -m +experiment=paper``: HCNM, single CNM and HRLM in the static,
    dynamic, mixed and utrap scenes, 20 seeds each, two jobs at a time (joblib);
 2. ``python -m hcnm_lab -m +experiment=transfer seed='range(20)'``: static, then the
-   dynamic obstacle added (lambda 0.95), warm-starting;
-3. ``python -m hcnm_lab.report --experiment paper --experiment transfer --out <dir>``.
+   dynamic obstacle added (lambda 0.95), warm-starting, against the dynamic scene from
+   scratch at the same lambda, and the ablations (every arm of the preset);
+3. ``python -m hcnm_lab -m +experiment=heldout seed='range(20)'``: the three learners on
+   the held-out scenes that no tuning used;
+4. ``python -m hcnm_lab.report --experiment paper --experiment transfer --experiment
+   heldout --out <dir>``.
 
 Each step is the documented command run as a subprocess, so the study is exactly what a
 user would type; extra overrides (e.g. ``tracking.uri=...``) go to both sweeps.
@@ -35,8 +39,10 @@ def main(argv: list[str] | None = None) -> int:
                          jobs, *a.overrides]),
         ("transfer sweep", [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=transfer",
                             seeds, "hydra/launcher=joblib", jobs, *a.overrides]),
+        ("held-out sweep", [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=heldout",
+                            seeds, jobs, *a.overrides]),
         ("report", [sys.executable, "-m", "hcnm_lab.report", "--experiment", "paper",
-                    "--experiment", "transfer", "--out", a.out,
+                    "--experiment", "transfer", "--experiment", "heldout", "--out", a.out,
                     *(["--tracking-uri", uri[0]] if uri else [])]),
     ]
     t_all = time.perf_counter()

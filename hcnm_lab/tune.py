@@ -16,12 +16,13 @@ every reported number avoids.
   journal made with another setup (space, seeds, scenes, overrides) is refused.
 - Every trial is an MLflow run, nested under one parent run per study, in the experiment
   ``tune`` of the usual store (``tracking.uri``; ``tracking=none`` logs nothing).
-- The best values are written to ``conf/learner/tuned/<learner>.yaml`` (``tune.write``),
-  which ``conf/learner/<learner>.yaml`` merges: ``learner=<name>`` then runs the tuned
+- The best values are written to ``<tune.write>/<learner>.yaml`` (default
+  ``conf/learner/tuned``; null writes nothing), which ``conf/learner/<learner>.yaml`` merges: ``learner=<name>`` then runs the tuned
   values, and ``~learner/tuned@learner`` runs the untuned ones.
 
 Other ``key=value`` overrides apply to every run of every trial (and are part of the
-setup). Progress is one line per trial on stderr.
+setup). Progress is one line per trial on stderr. ``--show`` prints the study's trials as a
+Markdown table, best first, without running any.
 """
 
 from __future__ import annotations
@@ -268,12 +269,12 @@ class Study:
               file=sys.stderr, flush=True)
 
     def write_best(self, study: Any) -> Path | None:
-        """Write the best trial's values as ``conf/learner/tuned/<learner>.yaml``."""
+        """Write the best trial's values as ``<tune.write>/<learner>.yaml``."""
         try:
             best = study.best_trial
         except ValueError:
             return None
-        path = _path("conf") / "learner" / "tuned" / f"{self.learner}.yaml"
+        path = _path(self.tune["write"]) / f"{self.learner}.yaml"
         path.parent.mkdir(parents=True, exist_ok=True)
         scenes = best.user_attrs.get("scenes", {})
         lines = [
@@ -292,6 +293,27 @@ class Study:
                   for k, v in best.params.items()]
         path.write_text("\n".join(lines) + "\n")
         return path
+
+
+def trials_markdown(study: Any, space: dict[str, Any], top: int | None = None) -> str:
+    """The study's finished trials as a Markdown table, best first (pruned and failed
+    ones last): values, per-scene converged shares and the objective."""
+    trials = [t for t in study.get_trials(deepcopy=False)
+              if t.state.name in ("COMPLETE", "PRUNED")]
+    trials.sort(key=lambda t: (t.state.name != "COMPLETE",
+                               -(t.value if t.value is not None else -math.inf)))
+    scenes = list(dict.fromkeys(sc for t in trials for sc in t.user_attrs.get("scenes", {})))
+    head = ["trial", *space, *scenes, "objective", "state"]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for t in trials[:top]:
+        sc = t.user_attrs.get("scenes", {})
+        vals = [f"{t.params[k]:.4g}" if isinstance(t.params.get(k), float)
+                else str(t.params.get(k, "")) for k in space]
+        shares = [f"{sc[s]['converged_share']:.2f}" if s in sc else "" for s in scenes]
+        obj = f"{t.value:.4f}" if t.value is not None else ""
+        lines.append("| " + " | ".join([str(t.number), *vals, *shares, obj,
+                                        t.state.name.lower()]) + " |")
+    return "\n".join(lines)
 
 
 def _best(study: Any) -> str:
@@ -313,13 +335,15 @@ def _path(p: str) -> Path:
 
 
 def parse(argv: list[str]) -> tuple[str, list[str], list[str]]:
-    """(learner, tune/search overrides, run overrides) from the command line."""
+    """(learner, the tuner's overrides, run overrides) from the command line: ``tune.*``,
+    ``search.*`` and ``tracking.*`` (where the trial records go) are the tuner's; the rest
+    apply to every run and are part of the study's setup."""
     learner = None
     mine, runs = [], []
     for a in argv:
         if a.startswith("learner="):
             learner = a.split("=", 1)[1]
-        elif a.startswith(("tune.", "search.")):
+        elif a.startswith(("tune.", "search.", "tracking.")):  # the tuner's own settings
             mine.append(a)
         elif a.startswith(("seed=", "tracking=", "env=")):
             raise UserError(f"tune: {a.split('=')[0]} is the tuner's to set (tune.seeds, "
@@ -337,8 +361,9 @@ def main(argv: list[str] | None = None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__)
         return 0
+    show = "--show" in argv
     try:
-        return _main(argv)
+        return _main([a for a in argv if a != "--show"], show)
     except UserError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -347,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-def _main(argv: list[str]) -> int:
+def _main(argv: list[str], show: bool = False) -> int:
     from hydra.errors import HydraException, MissingConfigException
 
     from hcnm_lab.app import compose
@@ -377,6 +402,11 @@ def _main(argv: list[str]) -> int:
         check_configs(study_.scenes, [learner], runs)
     except SystemExit as e:
         raise UserError(str(e)) from None
+    if show:
+        if not study_.path.is_file():
+            raise UserError(f"tune: no study at {study_.path}; run it first")
+        print(trials_markdown(study_.open(), space))
+        return 0
     study = study_.open()
     study_.open_mlflow(study)
     used = study_.budget_used(study)
@@ -395,7 +425,7 @@ def _main(argv: list[str]) -> int:
         raise
     finally:
         study_.close_mlflow(study, status)
-        if tune["write"]:
+        if tune.get("write"):
             path = study_.write_best(study)
             if path:
                 print(f"tune: best values so far in {path}", file=sys.stderr)

@@ -287,3 +287,67 @@ def test_danger_course_option_drives_state_and_error_alike(cfg_for):
     assert gap == pytest.approx(o.w_danger)
     paper = world(cfg_for, "env=dynamic")
     assert paper.space.danger(crossing_but_clear) and not paper.space.danger(parallel_but_closing)
+
+
+@pytest.mark.parametrize(("carry", "keeps_p", "keeps_v"),
+                         [("both", True, True), ("P", True, False), ("V", False, True)])
+def test_warm_start_keeps_what_carry_says(cfg_for, tmp_path, carry, keeps_p, keeps_v):
+    w = world(cfg_for, "learner=hcnm", "env=static", *SHORT)
+    run_rounds(w, 2, 0)
+    path = w.learner.save(tmp_path / "state.json")
+    fresh = world(cfg_for, "learner=hcnm", "env=static", f"learner.carry={carry}", *SHORT)
+    untouched = world(cfg_for, "learner=hcnm", "env=static", *SHORT).learner
+    fresh.learner.load(path)
+    for name, keeps in (("P", keeps_p), ("V", keeps_v), ("tried", keeps_v)):
+        want = w.learner.arrays()[name] if keeps else untouched.arrays()[name]
+        for got, exp in zip(fresh.learner.arrays()[name], want, strict=True):
+            np.testing.assert_array_equal(got, exp)
+    assert any((a != b).any() for a, b in zip(w.learner.P, untouched.P, strict=True))
+
+
+def test_warm_start_can_keep_the_temperature(cfg_for, tmp_path):
+    w = world(cfg_for, "learner=hcnm", "env=static", *SHORT)
+    run_rounds(w, 2, 0)
+    path = w.learner.save(tmp_path / "state.json")
+    kept = world(cfg_for, "learner=hcnm", "env=static", "learner.restart_temperature=false",
+                 *SHORT).learner
+    kept.load(path)
+    assert kept.t_step == w.learner.t_step > 0
+    assert kept.schedule_value() == w.learner.schedule_value() < w.learner.params.kb_t0
+
+
+@pytest.mark.parametrize("learner", ["hcnm", "hrlm"])
+def test_evaluation_follows_the_learned_policy_and_never_an_untried_option(cfg_for,
+                                                                           learner):
+    picks = {}
+    for policy in ("learned", "selection"):
+        w = world(cfg_for, f"learner={learner}", f"learner.eval_policy={policy}")
+        L = w.learner
+        obs = perception(w, far_readings())
+        dec = L.act(obs)  # learn from one behaviour (the same one under both policies)
+        L.learn(dec, Outcome(3), obs, 0.3, 3)
+        node, cond, k = dec.steps[0]
+        # the tried option is worse than every untried one by the learned measure
+        learned = L.P if learner == "hcnm" else L.Q
+        learned[node][cond][:] = 0.45 if learner == "hcnm" else 0.9
+        learned[node][cond][k] = 0.1
+        L.begin_round(greedy=True)
+        picks[policy] = (k, L.act(obs).steps[0][2])
+    k, got = picks["learned"]
+    assert got == k  # the learned policy still takes it: an untried option is never greedy
+    k, got = picks["selection"]
+    assert got != k  # the selection rule at zero temperature takes an untried one
+
+
+def test_single_cnm_error_holds_every_sub_task_term(cfg_for):
+    # static obstacle 0.3 m ahead, mover 1.0 m to the left, on a collision heading
+    r = Readings((2.0, 0.3, 2.0), (1.0, 2.0, 2.0), 5.0, 0.0, math.pi)
+    w = world(cfg_for, "learner=cnm", "env=mixed")
+    o, kind = w.learner.orient, w.learner.h.branches[0].error_kind
+    e = o.error(kind, r)
+    goal = 5.0 / o.d_0
+    assert e == pytest.approx(goal + 0.3 * (0.5 - 0.3) / (0.5 - 0.1)
+                              + 0.3 * (1.5 - 1.0) / (1.5 - 0.1) + 0.5)
+    lit = world(cfg_for, "learner=cnm", "env=mixed", "learner.single_error=dynamic")
+    assert lit.learner.orient.error(lit.learner.h.branches[0].error_kind, r) == \
+        pytest.approx(o.error(DYNAMIC, r))

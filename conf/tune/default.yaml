@@ -23,4 +23,4 @@ pruner:
   warmup_scenes: 1          # never prune after the first scene
 jobs: 2                     # worker processes for a trial's runs
 dir: docs/tuning            # the study's state (an Optuna journal per learner): resumable
-write: true                 # write the best values to conf/learner/tuned/<learner>.yaml
+write: conf/learner/tuned   # the best values go to <write>/<learner>.yaml (null: nowhere)

@@ -24,8 +24,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from hcnm_lab.errors import UserError
 from hcnm_lab.report import stats
 from hcnm_lab.report.runs import (
+    ReportError,
     consistent,
     load_runs,
     path_history,
@@ -101,6 +103,7 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     ``convergence_time_mean`` with bootstrap ``_lo``/``_hi`` over the ``converged_n``
     converged seeds; ``eval_path_ratio_mean`` (``_lo``, ``_hi``, ``_n``: seeds whose
     evaluation round reached the goal); ``eval_success_rate``;
+    ``eval_collisions_median`` (collisions in the evaluation round);
     ``collisions_round1_mean`` (``_lo``, ``_hi``); ``max_rounds``.
     """
     rows = []
@@ -127,6 +130,7 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
     pr = stats.bootstrap(g["eval_path_ratio"], "mean")
     c1 = stats.bootstrap(g["collisions_round1"], "mean")
     ev = g["eval_success"].dropna()
+    ec = g["eval_collisions"].dropna()
     mr = sorted({int(v) for v in g["max_rounds"].dropna()})
     return {
         "scene": scene, "learner": learner, "phase": phase, "runs": n,
@@ -138,6 +142,7 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
         "eval_path_ratio_mean": pr.est, "eval_path_ratio_lo": pr.lo,
         "eval_path_ratio_hi": pr.hi, "eval_path_ratio_n": pr.n,
         "eval_success_rate": float(ev.mean()) if len(ev) else math.nan,
+        "eval_collisions_median": float(ec.median()) if len(ec) else math.nan,
         "collisions_round1_mean": c1.est, "collisions_round1_lo": c1.lo,
         "collisions_round1_hi": c1.hi,
         "max_rounds": mr[0] if len(mr) == 1 else "/".join(map(str, mr)),
@@ -345,18 +350,125 @@ def claims(runs: pd.DataFrame) -> list[ClaimResult]:
     return out
 
 
+#: The transfer experiment's arm that is the paper's transfer, and its control.
+TRANSFER_ARM, CONTROL_ARM = "both", "scratch"
+
+
 def _transfer_runs(runs: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     """HCNM runs for the dynamic-obstacle claim: the transfer experiment's dynamic phase
-    (warm-started from the static scene) when present, else the dynamic scene from
-    scratch."""
+    (warm-started from the static scene; arm ``both`` when the sweep has arms) when
+    present, else the dynamic scene from scratch."""
     g = runs[(runs["learner"] == "hcnm") & (runs["scene"] == "dynamic")]
-    warm = g[(g["phase"] != "") | g["init_from"].notna()
-             | (g["experiment_preset"] == "transfer")]
+    arm = g[g["phase"] == f"{TRANSFER_ARM}/dynamic"]
+    warm = arm if len(arm) else g[((g["phase"] != "") & ~g["phase"].str.contains("/"))
+                                  | (g["init_from"].notna() & (g["phase"] == ""))]
     if len(warm):
         return warm, ("transfer runs: trained in the static scene, then the dynamic "
                       "obstacle added (rounds counted from the start of that phase)")
     return study(g), ("dynamic scene from scratch (no transfer runs here: the paper first "
                       "trains in the static scene)")
+
+
+def transfer_comparison(runs: pd.DataFrame) -> pd.DataFrame:
+    """Each arm of the transfer experiment's last phase against the from-scratch control
+    on the same seeds: converged share (Wilson), median converged round, and the mean
+    paired difference (arm - control, bootstrap 95% over seeds) in rounds to converge and
+    in the phase's simulated time to converge. A run that never converged counts
+    ``max_rounds + 1`` rounds and the whole phase (``max_rounds`` x the round limit).
+    Empty without a control arm."""
+    g = runs[runs["phase"].str.contains("/")]
+    last = g[g["phase"].str.endswith("/dynamic")]
+    control = last[last["phase"] == f"{CONTROL_ARM}/dynamic"]
+    if control.empty:
+        return pd.DataFrame()
+    def per_seed(x: pd.DataFrame) -> pd.DataFrame:
+        mr = x["max_rounds"].fillna(10).to_numpy(dtype=float)
+        limit = x["round_time_limit_s"].fillna(300.0).to_numpy(dtype=float)
+        r = x["converged_round"].to_numpy(dtype=float)
+        t = x["convergence_time_s"].to_numpy(dtype=float)
+        return pd.DataFrame({"seed": x["seed"].to_numpy(),
+                             "rounds": np.where(np.isnan(r), mr + 1, r),
+                             "time": np.where(np.isnan(t), mr * limit, t)})
+
+    base = per_seed(control)
+    rows = []
+    for phase, x in last.groupby("phase", sort=False):
+        arm = phase.split("/", 1)[0]
+        k = int((~x["converged_round"].isna()).sum())
+        conv = x["converged_round"].dropna()
+        row = {"arm": arm, "runs": len(x), "converged": stats.wilson(k, len(x)),
+               "median_round": float(conv.median()) if len(conv) else math.nan,
+               "mean_time_s": stats.bootstrap(x["convergence_time_s"].dropna())}
+        if arm != CONTROL_ARM:
+            paired = per_seed(x).merge(base, on="seed", suffixes=("", "_control"))
+            row["paired_seeds"] = len(paired)
+            row["d_rounds"] = stats.bootstrap(paired["rounds"] - paired["rounds_control"])
+            row["d_time_s"] = stats.bootstrap(paired["time"] - paired["time_control"])
+        rows.append(row)
+    order = {a: i for i, a in enumerate([CONTROL_ARM, TRANSFER_ARM, "P", "V", "keep_T"])}
+    return pd.DataFrame(rows).sort_values("arm", key=lambda c: c.map(
+        lambda a: order.get(a, len(order)))).reset_index(drop=True)
+
+
+#: Scenes whose names start so are held out: no tuning ever used them.
+HELDOUT_PREFIX = "heldout_"
+
+
+def heldout_markdown(summary: pd.DataFrame) -> str:
+    """Per learner, the success rate averaged over the paper's scenes beside the average
+    over the held-out scenes (and the lowest held-out scene); empty without held-out
+    scenes."""
+    if "phase" in summary:
+        summary = summary[summary["phase"] == ""]
+    held = summary[summary["scene"].str.startswith(HELDOUT_PREFIX)]
+    paper = summary[summary["scene"].isin(SCENES)]
+    if held.empty:
+        return ""
+    lines = ["## Held-out scenes", "",
+             "Scenes that no tuning used (`conf/env/heldout_*.yaml`): success rate averaged "
+             "over the paper's scenes and over the held-out ones, each scene weighing the "
+             "same.", "",
+             "| learner | paper scenes | held-out scenes | difference | lowest held-out |",
+             "| --- | --- | --- | --- | --- |"]
+    for learner in _order(held["learner"], LEARNERS):
+        h = held[held["learner"] == learner]
+        p = paper[paper["learner"] == learner]
+        low = h.loc[h["success_rate"].idxmin()]
+        pm = p["success_rate"].mean() if len(p) else math.nan
+        hm = h["success_rate"].mean()
+        lines.append(f"| {label(learner)} | {pm:.1%} ({len(p)} scenes) | {hm:.1%} "
+                     f"({len(h)} scenes) | {(hm - pm) * 100:+.1f} points | "
+                     f"{low['scene']} {low['success_rate']:.0%} |")
+    return "\n".join(lines) + "\n"
+
+
+def transfer_markdown(t: pd.DataFrame) -> str:
+    """The transfer comparison as a Markdown table with how to read it."""
+    if t.empty:
+        return ""
+    lines = ["## Transfer, controlled (Sec. 4.2.2)", "",
+             "The dynamic scene learned after the static one (each arm keeps what it says), "
+             "against the dynamic scene learned from scratch (`scratch`) at the same lambda "
+             "and schedule, seed by seed. Differences are arm - scratch (negative: the arm "
+             "converges sooner), means over paired seeds with bootstrap 95% intervals; a "
+             "run that never converged counts max_rounds + 1 rounds and the whole phase's "
+             "time. Arms: `both` keeps P and V and restarts the temperature (the paper), "
+             "`P` / `V` keep only one, `keep_T` keeps both and the temperature.", "",
+             "| arm | runs | converged | median round | mean time to converge (s) | "
+             "rounds, arm - scratch | time (s), arm - scratch |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for _, r in t.iterrows():
+        def diff(iv: Any, digits: int) -> str:
+            if not isinstance(iv, stats.Interval) or not iv.defined:
+                return "-"
+            return _fmt_ci(iv.est, iv.lo, iv.hi, digits)
+        mt = r["mean_time_s"]
+        lines.append(
+            f"| {r['arm']} | {r['runs']} | {fmt_pct_ci(r['converged'])} | "
+            f"{'-' if math.isnan(r['median_round']) else f'{r.median_round:g}'} | "
+            f"{_fmt_ci(mt.est, mt.lo, mt.hi, 0, mt.n) if mt.defined else '-'} | "
+            f"{diff(r.get('d_rounds'), 2)} | {diff(r.get('d_time_s'), 0)} |")
+    return "\n".join(lines) + "\n"
 
 
 def _fmt_time(g: pd.DataFrame) -> str:
@@ -452,8 +564,9 @@ def summary_markdown(summary: pd.DataFrame) -> str:
         parts.append(f"### {scene}\n")
         parts.append("| learner | runs | success rate [Wilson 95%] | converged round median "
                      "[IQR] | convergence time s, mean [bootstrap 95%] | eval path ratio "
-                     "[bootstrap 95%] | eval reached goal | collisions in round 1 |")
-        parts.append("|---|---|---|---|---|---|---|---|")
+                     "[bootstrap 95%] | eval reached goal | eval collisions, median | "
+                     "collisions in round 1 |")
+        parts.append("|---|---|---|---|---|---|---|---|---|")
         for _, r in s.iterrows():
             mr = r["max_rounds"] if isinstance(r["max_rounds"], int | np.integer) else None
             name = label(r["learner"]) + (f" ({r['phase']})" if r.get("phase") else "")
@@ -466,6 +579,7 @@ def summary_markdown(summary: pd.DataFrame) -> str:
                 f"{_fmt_ci(r['convergence_time_mean'], r['convergence_time_lo'], r['convergence_time_hi'], 0, r['converged_n'])} | "
                 f"{_fmt_ci(r['eval_path_ratio_mean'], r['eval_path_ratio_lo'], r['eval_path_ratio_hi'], 2, r['eval_path_ratio_n'])} | "
                 f"{'-' if math.isnan(r['eval_success_rate']) else format(r['eval_success_rate'], '.0%')} | "
+                f"{'-' if math.isnan(r['eval_collisions_median']) else format(r['eval_collisions_median'], 'g')} | "
                 f"{_fmt_ci(r['collisions_round1_mean'], r['collisions_round1_lo'], r['collisions_round1_hi'], 1)} |")
         parts.append("")
     return "\n".join(parts)
@@ -678,6 +792,7 @@ class Analysis:
     summary: pd.DataFrame
     claims: list[ClaimResult]
     comparisons: pd.DataFrame
+    transfer: pd.DataFrame = field(default_factory=pd.DataFrame)
     figures: dict[str, Path] = field(default_factory=dict)
     representatives: pd.DataFrame | None = None
     problems: list[str] = field(default_factory=list)
@@ -686,7 +801,8 @@ class Analysis:
 
 def analyse(runs: pd.DataFrame) -> Analysis:
     """Summary, claims and comparisons of ``runs`` (no files written)."""
-    return Analysis(runs, summarize(runs), claims(runs), comparisons(runs))
+    return Analysis(runs, summarize(runs), claims(runs), comparisons(runs),
+                    transfer_comparison(runs))
 
 
 def claims_frame(results: Sequence[ClaimResult]) -> pd.DataFrame:
@@ -789,6 +905,8 @@ def report_markdown(a: Analysis) -> str:
              "## HCNM against the baselines",
              "",
              comparisons_markdown(a.comparisons),
+             transfer_markdown(a.transfer),
+             heldout_markdown(a.summary),
              "## Figures",
              ""]
     captions = {
@@ -862,6 +980,12 @@ def load(experiments: Sequence[str] | str, uri: str | None = None,
         attrs[k] = sum(f.attrs.get(k, 0) for f in frames)
     attrs["sweeps"] = sorted({s for f in frames for s in f.attrs.get("sweeps", [])})
     runs.attrs = attrs
+    from hcnm_lab.seedsets import check_report_seeds
+
+    try:
+        check_report_seeds(int(v) for v in runs["seed"].dropna())
+    except UserError as e:
+        raise ReportError(str(e)) from None
     return consistent(runs)
 
 

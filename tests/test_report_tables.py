@@ -1,0 +1,66 @@
+"""Report tables from a small in-memory table of runs (no store): the controlled transfer
+comparison and the held-out scenes."""
+
+import math
+
+import pandas as pd
+import pytest
+
+from hcnm_lab.report.report import heldout_markdown, summarize, transfer_comparison
+
+
+def runs(rows):
+    base = {"learner": "hcnm", "success": 1.0, "max_rounds": 10.0,
+            "round_time_limit_s": 300.0, "convergence_time_s": math.nan,
+            "collisions_round1": 0.0, "eval_success": 1.0, "eval_path_ratio": 1.1,
+            "eval_collisions": 0.0, "init_from": None, "experiment_preset": "transfer",
+            "cooling": 0.95, "robot": "disk"}
+    out = []
+    for r in rows:
+        d = {**base, **r}
+        d["success"] = 0.0 if math.isnan(d["converged_round"]) else 1.0
+        out.append(d)
+    return pd.DataFrame(out)
+
+
+def test_transfer_arms_are_compared_seed_by_seed_with_the_control():
+    rows = []
+    for seed in range(4):
+        rows.append({"scene": "dynamic", "phase": "scratch/dynamic", "seed": seed,
+                     "converged_round": 5.0, "convergence_time_s": 1000.0})
+        rows.append({"scene": "dynamic", "phase": "both/dynamic", "seed": seed,
+                     "converged_round": 2.0, "convergence_time_s": 400.0})
+        rows.append({"scene": "static", "phase": "both/static", "seed": seed,
+                     "converged_round": 3.0, "convergence_time_s": 600.0})
+    # one P-only run never converges: it counts max_rounds + 1 rounds and the whole phase
+    for seed in range(4):
+        rows.append({"scene": "dynamic", "phase": "P/dynamic", "seed": seed,
+                     "converged_round": math.nan if seed == 0 else 5.0,
+                     "convergence_time_s": math.nan if seed == 0 else 1000.0})
+    t = transfer_comparison(runs(rows)).set_index("arm")
+    assert list(t.index) == ["scratch", "both", "P"]
+    assert t.loc["both", "d_rounds"].est == pytest.approx(-3.0)
+    assert t.loc["both", "d_time_s"].est == pytest.approx(-600.0)
+    assert t.loc["both", "paired_seeds"] == 4
+    assert t.loc["P", "d_rounds"].est == pytest.approx((11 - 5) / 4)
+    assert t.loc["P", "d_time_s"].est == pytest.approx((3000 - 1000) / 4)
+    assert t.loc["P", "converged"].est == pytest.approx(0.75)
+    assert t.loc["scratch", "median_round"] == 5.0
+
+
+def test_no_control_arm_no_transfer_table():
+    rows = [{"scene": "dynamic", "phase": "dynamic", "seed": 0, "converged_round": 2.0}]
+    assert transfer_comparison(runs(rows)).empty
+
+
+def test_held_out_scenes_are_averaged_beside_the_paper_scenes():
+    rows = []
+    for seed in range(4):
+        rows.append({"scene": "static", "phase": "", "seed": seed, "converged_round": 3.0})
+        rows.append({"scene": "heldout_a", "phase": "", "seed": seed,
+                     "converged_round": 3.0 if seed else math.nan})
+        rows.append({"scene": "heldout_b", "phase": "", "seed": seed,
+                     "converged_round": 3.0 if seed > 1 else math.nan})
+    md = heldout_markdown(summarize(runs(rows)))
+    assert "| HCNM | 100.0% (1 scenes) | 62.5% (2 scenes) | -37.5 points | heldout_b 50% |" in md
+    assert heldout_markdown(summarize(runs(rows[:1]))) == ""

@@ -1,0 +1,98 @@
+"""The tuner: its objective, its seed guard, a real (tiny) Optuna study with its journal,
+MLflow records and written config, and resuming."""
+
+import math
+
+import pytest
+
+from hcnm_lab.tune import main, objective
+
+TINY = ["tune.trials=2", "tune.seeds.count=2", "tune.scenes=[static]", "tune.jobs=1",
+        "tune.sampler.startup_trials=1", "tune.pruner.name=none",
+        "max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=20"]
+
+
+def row(scene, rnd, t=100.0, limit=3000.0):
+    return {"scene": scene, "converged_round": rnd, "convergence_time_s": t,
+            "time_limit_s": limit}
+
+
+def test_one_more_converged_run_beats_any_gain_in_time():
+    slow = [row("a", 5, 2999.0), row("a", 5, 2999.0), row("b", 5, 2999.0),
+            row("b", math.nan, math.nan)]
+    fast_but_fewer = [row("a", 1, 1.0), row("a", 1, 1.0), row("b", math.nan, math.nan),
+                      row("b", math.nan, math.nan)]
+    assert objective(slow) > objective(fast_but_fewer)
+    # equal shares: the sooner converged wins
+    assert objective([row("a", 2, 50.0)]) > objective([row("a", 2, 60.0)])
+    # the share is averaged per scene, so each scene weighs the same
+    assert objective([row("a", 1), row("b", math.nan, math.nan), row("b", 1)]) == \
+        pytest.approx(0.75 - (100 / 3000 * 2 + 1) / 3 / 4)
+
+
+def test_tuner_refuses_seeds_that_reported_numbers_use(capsys):
+    assert main(["learner=hcnm", "tune.seeds.first=8000", *TINY]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: tune: seeds 8000-8001 are not tuning seeds")
+    assert "\n" not in err
+
+
+def test_bench_refuses_tuning_seeds():
+    from hcnm_lab.bench import main as bench
+
+    with pytest.raises(SystemExit, match="seeds 100000-100001 are tuning seeds"):
+        bench(["learning", "--seeds", "2", "--seed-offset", "100000", "--scenes", "static"])
+
+
+@pytest.mark.parametrize(("argv", "says"), [
+    (["tune.trials=2"], "say which learner to tune"),
+    (["learner=nosuch"], "learner=nosuch"),
+    (["learner=hcnm", "seed=3"], "seed is the tuner's to set"),
+    (["learner=hcnm", "search.space.kb_t0.low=-1"], "search.space.kb_t0"),
+])
+def test_bad_tuner_input_is_one_line(capsys, argv, says):
+    assert main([*argv, *TINY]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and says in err and "\n" not in err
+
+
+@pytest.mark.slow
+def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys):
+    import optuna
+    from mlflow.tracking import MlflowClient
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    args = ["learner=hcnm", f"tune.dir={tmp_path}", f"tune.write={tmp_path / 'tuned'}",
+            f"tracking.uri={uri}", *TINY]
+    assert main(args) == 0
+    journal = tmp_path / "hcnm.jsonl"
+    storage = JournalStorage(JournalFileBackend(str(journal)))
+    study = optuna.load_study(study_name="hcnm", storage=storage)
+    assert [t.state.name for t in study.trials] == ["COMPLETE", "COMPLETE"]
+    # the first trial is the declared starting point: the paper's literal schedule
+    assert study.trials[0].params["steps_per_temperature"] == 1
+    written = (tmp_path / "tuned" / "hcnm.yaml").read_text()
+    best = study.best_trial
+    assert f"steps_per_temperature: {best.params['steps_per_temperature']}" in written
+    c = MlflowClient(tracking_uri=uri)
+    exp = c.get_experiment_by_name("tune")
+    runs = c.search_runs([exp.experiment_id])
+    parent = [r for r in runs if r.data.tags.get("kind") == "tune-study"]
+    trials = [r for r in runs if r.data.tags.get("kind") == "tune-trial"]
+    assert len(parent) == 1 and len(trials) == 2
+    assert {r.data.tags["mlflow.parentRunId"] for r in trials} == {parent[0].info.run_id}
+    assert all(r.info.status == "FINISHED" for r in runs)
+    # a session killed mid-trial leaves it RUNNING: the next one fails it, tries its
+    # values again, and the budget counts it once
+    study.ask()
+    capsys.readouterr()
+    assert main([*args, "tune.trials=3"]) == 0
+    assert "cut short" in capsys.readouterr().err
+    study = optuna.load_study(study_name="hcnm", storage=storage)
+    states = [t.state.name for t in study.trials]
+    assert states.count("COMPLETE") == 3 and states.count("FAIL") == 1
+    # the same journal with another setup is refused, in one line
+    assert main([*args, "tune.seeds.count=3"]) == 2
+    assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
