@@ -15,6 +15,12 @@ from hcnm_lab.engine.world import DynamicObstacle, Scene, make_polygon
 from hcnm_lab.registry import SCENARIOS
 from hcnm_lab.schema import EnvCfg
 
+#: Held-out scenes (conf/env/heldout_*.yaml, ``env=<name>``): the paper's family, never
+#: used for tuning; for measuring how learners generalise.
+HELDOUT_SCENES = ("heldout_static_mirror", "heldout_dynamic_mirror", "heldout_mixed_mirror",
+                  "heldout_utrap_mirror", "heldout_mixed_swap", "heldout_bent_corridor",
+                  "heldout_clutter", "heldout_gap_mover", "heldout_two_crossers")
+
 
 def build_scene(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
     """The scene for an env config, through its ``kind``'s builder."""
