@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
+import typing
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
@@ -65,12 +67,14 @@ class Settings:
 
 
 def typed(schema: type, data: Any, key: str) -> Any:
-    """``data`` merged into dataclass ``schema``; type errors and unknown keys raise a
-    one-line :class:`ConfigError` naming ``key.<sub key>``."""
+    """``data`` merged into dataclass ``schema``; type errors, missing required values
+    and unknown keys raise a one-line :class:`ConfigError` naming ``key.<sub key>``,
+    with list indices (``env.obstacles[0].radius``)."""
     if data is None:
         data = {}
     if not isinstance(data, dict | DictConfig):
         raise ConfigError(key, f"must be a mapping; got {data!r}")
+    _typed_parts(schema, data, key)
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), data)
         return OmegaConf.to_object(merged)
@@ -80,7 +84,30 @@ def typed(schema: type, data: Any, key: str) -> Any:
         if "not in" in msg and "Key '" in msg:
             fields = ", ".join(f.name for f in dataclasses.fields(schema))
             msg = f"unknown key; known keys: {fields}"
+        elif isinstance(e, MissingMandatoryValue):
+            msg = "missing; this key is required"
         raise ConfigError(f"{key}.{sub}" if sub else key, msg) from None
+
+
+def _typed_parts(schema: type, data: Any, key: str) -> None:
+    """Check the nested dataclass blocks of ``data`` (and lists of them) one by one, so
+    an error names its own path: OmegaConf loses the index of a list entry."""
+    hints = typing.get_type_hints(schema)
+    for f in dataclasses.fields(schema):
+        if f.name not in data or (isinstance(data, DictConfig)
+                                   and OmegaConf.is_missing(data, f.name)):
+            continue
+        value = data[f.name]
+        if value is None or isinstance(value, str):
+            continue
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            typed(hint, value, f"{key}.{f.name}")
+        elif typing.get_origin(hint) is list and isinstance(value, list | ListConfig):
+            (item,) = typing.get_args(hint) or (None,)
+            if dataclasses.is_dataclass(item):
+                for i, entry in enumerate(value):
+                    typed(item, entry, f"{key}.{f.name}[{i}]")
 
 
 def _entry_params(reg: Registry, data: Any, key: str) -> Any:
@@ -161,6 +188,11 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
         elif v < 0:
             raise ConfigError(f"orientation.{f.name}", f"must be >= 0; got {v}")
     env = typed(EnvCfg, cfg.get("env"), "env")
+    if env.round_time_limit_s is not None:  # the scene's own limit beats sim's
+        _positive("env.round_time_limit_s", env.round_time_limit_s)
+        if env.round_time_limit_s < sim.dt:
+            raise ConfigError("env.round_time_limit_s", "must be at least one tick (sim.dt)")
+        sim.round_time_limit_s = float(env.round_time_limit_s)
     sub = typed(SubtasksCfg, cfg.get("subtasks"), "subtasks")
     if sub.rules not in SUBTASK_RULES:
         raise ConfigError("subtasks.rules", SUBTASK_RULES.unknown_message(sub.rules))
@@ -204,7 +236,8 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     validate_common(sim.dt, robot.radius, robot.speed, robot.turn_rate_deg_s, robot.d_s,
                     sub.d_m)
     if env.kind == "literal":
-        validate_scene_config(env, robot.radius, robot.d_s, sub.d_m, sim.dt)
+        for warning in validate_scene_config(env, robot.radius, robot.d_s, sub.d_m, sim.dt):
+            print(f"warning: {warning}", file=sys.stderr)
     return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),
                     bool(cfg.get("resume", False)), sim, orient, env, sub, behaviours, robot,
                     learner, tracking, experiment)

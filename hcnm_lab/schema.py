@@ -11,64 +11,91 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+#: OmegaConf's marker of a required value (``omegaconf.MISSING``), spelt out so the
+#: schema imports nothing: a key left at it must be given.
+MISSING: Any = "???"
+
 
 @dataclass
 class PoseCfg:
-    """A pose: position in metres, heading in degrees (counter-clockwise from +x)."""
+    """A pose: position in metres (required), heading in degrees (counter-clockwise
+    from +x)."""
 
-    x: float = 0.0
-    y: float = 0.0
+    x: float = MISSING
+    y: float = MISSING
     heading_deg: float = 0.0
 
 
 @dataclass
 class PointCfg:
-    """A point in metres."""
+    """A point in metres (both coordinates required)."""
 
-    x: float = 0.0
-    y: float = 0.0
+    x: float = MISSING
+    y: float = MISSING
 
 
 @dataclass
 class ObstacleCfg:
-    """A static obstacle: ``polygon`` (vertices), ``box`` (center, size, angle) or
-    ``circle`` (center, radius)."""
+    """A static obstacle: ``polygon`` (vertices, optional holes), ``box`` (center, size,
+    angle), ``circle`` (center, radius) or ``wall`` (points, thickness); the keys of
+    each are defined once in :data:`hcnm_lab.engine.world.SHAPES`."""
 
     shape: str = "polygon"
     vertices: list[Any] | None = None
+    holes: list[Any] | None = None
     center: list[float] | None = None
     size: list[float] | None = None
     angle_deg: float = 0.0
     radius: float | None = None
+    points: list[Any] | None = None
+    thickness: float | None = None
     name: str = ""
 
 
 @dataclass
 class DynamicObstacleCfg:
-    """A disk moving at uniform ``speed`` along ``path`` (waypoints), ``ping_pong`` or
-    ``loop``."""
+    """A disk moving along ``path`` (waypoints), ``ping_pong`` or ``loop``.
+
+    By default it starts at the first waypoint at t = 0 and moves at one ``speed``;
+    ``speeds`` (one per segment), ``pauses`` (seconds at each waypoint), ``delay_s``,
+    ``phase`` (fraction of its cycle) or ``start_point`` change its timing
+    (:class:`hcnm_lab.engine.world.DynamicObstacle`).
+    """
 
     path: list[Any] = field(default_factory=list)
     radius: float = 0.25
     speed: float = 0.2
     mode: str = "ping_pong"
     name: str = ""
+    speeds: list[float] | None = None
+    pauses: list[float] | None = None
+    delay_s: float = 0.0
+    phase: float = 0.0
+    start_point: list[float] | None = None
 
 
 @dataclass
 class EnvCfg:
-    """A scenario: arena, start, goal, static and dynamic obstacles."""
+    """A scenario: arena, start and goal (required), static and dynamic obstacles, and
+    the scene's own defaults (``round_time_limit_s``: null keeps ``sim``'s).
+
+    ``file`` asks for the scene to be read from a YAML file (``env.file=path``);
+    :mod:`hcnm_lab.scene_file` does so and records the path in ``source``.
+    """
 
     name: str = "custom"
     kind: str = "literal"
     description: str = ""
-    arena: list[float] = field(default_factory=lambda: [10.0, 10.0])
-    start: PoseCfg = field(default_factory=PoseCfg)
-    goal: PointCfg = field(default_factory=PointCfg)
+    arena: list[float] = MISSING
+    start: PoseCfg = MISSING
+    goal: PointCfg = MISSING
     goal_tolerance: float = 0.15
+    round_time_limit_s: float | None = None
     obstacles: list[ObstacleCfg] = field(default_factory=list)
     dynamic_obstacles: list[DynamicObstacleCfg] = field(default_factory=list)
     params: dict[str, Any] = field(default_factory=dict)
+    file: str | None = None
+    source: str = ""
 
 
 @dataclass

@@ -7,24 +7,35 @@ YAML without reading a traceback.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from numbers import Real
 from typing import Any
 
 import numpy as np
 import shapely
+import shapely.ops
 from shapely.validation import explain_validity
 
-from hcnm_lab.engine.scenarios import build_scene
-from hcnm_lab.engine.world import make_polygon
+from hcnm_lab.engine.scenarios import build_scene, mover
+from hcnm_lab.engine.world import (
+    KEY_KINDS,
+    SHAPES,
+    START_POINT_TOL,
+    DynamicObstacle,
+    Scene,
+)
 from hcnm_lab.errors import ConfigError, UnknownNameError
-from hcnm_lab.planning import path_exists
+from hcnm_lab.planning import GraphTooLargeError, path_exists, shortest_path
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import EnvCfg
+from hcnm_lab.schema import EnvCfg, ObstacleCfg
 
-SHAPES = ("box", "circle", "polygon")
 MODES = ("loop", "ping_pong")
+#: A gap narrower than this many body radii reads as closed (no gap warning): the body
+#: plainly does not fit, so nobody meant it as a way through.
+CLOSED_BELOW = 1.0
 
 
 def validate_common(
@@ -53,10 +64,22 @@ def validate_common(
         raise ConfigError("subtasks.d_m", f"must be greater than robot.d_s ({d_s:g}); got {d_m:g}")
 
 
+@dataclass(frozen=True)
+class SceneWarning:
+    """Something in a scene that is allowed but likely unintended (one line)."""
+
+    key: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.key}: {self.message}"
+
+
 def validate_scene_config(
     env_cfg: EnvCfg, robot_radius: float, d_s: float, d_m: float, dt: float, key_prefix: str = "env"
-) -> None:
-    """Check an env config's sizes, shapes and placements, and that the goal is reachable.
+) -> list[SceneWarning]:
+    """Check an env config's sizes, shapes and placements, its movers against the static
+    geometry, the start and the goal, and that the goal is reachable.
 
     Args:
         env_cfg: The env block, already merged into :class:`EnvCfg`.
@@ -67,6 +90,10 @@ def validate_scene_config(
             is taken so callers pass the whole distance context in one place.
         dt: Seconds per tick, to check that no mover jumps over the robot within a tick.
         key_prefix: The dotted key the env block sits at.
+
+    Returns:
+        Warnings: gaps near the way to the goal too narrow for the body, movers whose
+        sweep covers the goal or cuts every path (the robot must time its way past).
 
     Raises:
         ConfigError: The first problem found, keyed like ``env.obstacles[2].vertices``.
@@ -79,6 +106,12 @@ def validate_scene_config(
     w, h = _arena(f"{p}.arena", env_cfg.arena)
     arena = shapely.box(0.0, 0.0, w, h)
     _positive(f"{p}.goal_tolerance", env_cfg.goal_tolerance, "metres, e.g. 0.15")
+    if env_cfg.round_time_limit_s is not None:
+        limit = _positive(f"{p}.round_time_limit_s", env_cfg.round_time_limit_s,
+                          "seconds, e.g. 600; null keeps sim.round_time_limit_s")
+        if limit < dt:
+            raise ConfigError(f"{p}.round_time_limit_s",
+                              f"must be at least one tick (sim.dt = {dt:g} s); got {limit:g}")
 
     polys = [
         _obstacle(f"{p}.obstacles[{i}]", o, arena, w, h) for i, o in enumerate(env_cfg.obstacles)
@@ -90,21 +123,23 @@ def validate_scene_config(
     for key, pt in ((f"{p}.start", start), (f"{p}.goal", goal)):
         _clear_of(key, pt, polys, env_cfg, w, h, inflate, need)
 
+    warnings: list[SceneWarning] = []
     for i, d in enumerate(env_cfg.dynamic_obstacles):
-        _mover(f"{p}.dynamic_obstacles[{i}]", d, arena, start, inflate, dt)
+        key = f"{p}.dynamic_obstacles[{i}]"
+        warnings += _mover(key, d, arena, start, goal, polys, env_cfg, inflate, dt)
 
     try:
         scene = build_scene(env_cfg)
     except UnknownNameError as err:  # the kind's builder chose an unknown name itself
         raise ConfigError(f"{p}.kind", str(err)) from None
     # Generated scenes (``random_field``) add movers the per-entry checks never saw.
-    for k, mover in enumerate(scene.dynamic[len(env_cfg.dynamic_obstacles) :]):
-        gap = shapely.Point(mover.waypoints[0]).distance(start)
-        if gap < mover.radius + inflate:
+    for k, gen in enumerate(scene.dynamic[len(env_cfg.dynamic_obstacles) :]):
+        gap = shapely.Point(gen.waypoints[0]).distance(start)
+        if gap < gen.radius + inflate:
             raise ConfigError(
                 f"{p}.params",
                 f"generated mover {k} starts {gap:.3g} m from the robot's start, less than "
-                f"radius + r + d_s = {mover.radius + inflate:g} m; choose another seed",
+                f"radius + r + d_s = {gen.radius + inflate:g} m; choose another seed",
             )
     if not path_exists(scene, inflate):
         raise ConfigError(
@@ -113,6 +148,10 @@ def validate_scene_config(
             f"{robot_radius:g} + {d_s:g} = {inflate:g} m; widen a gap between obstacles "
             f"to more than {2 * inflate:g} m",
         )
+    movers = scene.dynamic[: len(env_cfg.dynamic_obstacles)]
+    warnings += _movers_on_the_way(p, env_cfg, scene, movers, inflate)
+    warnings += _narrow_gaps(p, env_cfg, scene, polys, robot_radius, d_s)
+    return warnings
 
 
 # -- pieces ----------------------------------------------------------------------------
@@ -157,42 +196,33 @@ def _arena(key: str, arena: Any) -> tuple[float, float]:
 
 
 def _obstacle(key: str, o: Any, arena: shapely.Polygon, w: float, h: float) -> shapely.Polygon:
-    """The polygon of one obstacle spec, after checking its fields."""
-    if o.shape not in SHAPES:
-        raise ConfigError(f"{key}.shape", f"unknown shape {o.shape!r}; known: {', '.join(SHAPES)}")
-    if o.shape == "polygon":
-        verts = o.vertices
-        if not isinstance(verts, Sequence) or isinstance(verts, str) or len(verts) < 3:
-            n = len(verts) if isinstance(verts, Sequence) else 0
+    """The polygon of one obstacle spec, after checking its keys against its shape's
+    definition (:data:`hcnm_lab.engine.world.SHAPES`)."""
+    spec = SHAPES.get(o.shape)
+    if spec is None:
+        raise ConfigError(f"{key}.shape",
+                          f"unknown shape {o.shape!r}; known: {', '.join(sorted(SHAPES))}")
+    takes = [*spec.keys, *spec.optional]
+    for f in dataclasses.fields(ObstacleCfg):
+        v = getattr(o, f.name)
+        if f.name not in ("shape", "name", *takes) and v is not None and v != f.default:
+            raise ConfigError(f"{key}.{f.name}",
+                              f"a {o.shape} takes no {f.name}; its keys: {', '.join(takes)}")
+    required = {k: _kind(f"{key}.{k}", kind, getattr(o, k)) for k, kind in spec.keys.items()}
+    given = {k: _kind(f"{key}.{k}", kind, getattr(o, k))
+             for k, (kind, _) in spec.optional.items() if getattr(o, k) is not None}
+    # Invalid with the required keys alone: they are at fault; else the optional ones.
+    for keys, blame in ((required, next(iter(spec.keys))),
+                        ({**required, **given}, next(iter(given), None))):
+        if blame is None:
+            break
+        poly = spec.build(**keys)
+        if not isinstance(poly, shapely.Polygon) or not poly.is_valid or poly.area <= 0:
+            why = "zero area" if poly.is_valid else explain_validity(poly)
             raise ConfigError(
-                f"{key}.vertices", f"a polygon needs at least 3 [x, y] vertices; got {n}"
+                f"{key}.{blame}",
+                f"not a valid {o.shape} ({why}); {spec.doc}, without crossings or repeats",
             )
-        for j, v in enumerate(verts):
-            _pair(f"{key}.vertices[{j}]", v)
-        poly = make_polygon("polygon", vertices=verts)
-        if not poly.is_valid or poly.area <= 0:
-            why = explain_validity(poly) if not poly.is_valid else "zero area"
-            raise ConfigError(
-                f"{key}.vertices",
-                f"not a valid polygon ({why}); list the vertices in order "
-                "around the boundary, without crossings or repeats",
-            )
-    elif o.shape == "box":
-        center = _pair(f"{key}.center", o.center)
-        size = _pair(f"{key}.size", o.size, "[width, height] in metres")
-        if size[0] <= 0 or size[1] <= 0:
-            raise ConfigError(
-                f"{key}.size", f"width and height must be positive metres; got {_show(o.size)}"
-            )
-        if not _is_number(o.angle_deg):
-            raise ConfigError(
-                f"{key}.angle_deg", f"must be a number of degrees; got {o.angle_deg!r}"
-            )
-        poly = make_polygon("box", center=center, size=size, angle_deg=o.angle_deg)
-    else:
-        center = _pair(f"{key}.center", o.center)
-        radius = _positive(f"{key}.radius", o.radius, "metres")
-        poly = make_polygon("circle", center=center, radius=radius)
     if not arena.covers(poly):
         x0, y0, x1, y1 = poly.bounds
         raise ConfigError(
@@ -201,6 +231,39 @@ def _obstacle(key: str, o: Any, arena: shapely.Polygon, w: float, h: float) -> s
             f"are x {x0:.3g}..{x1:.3g}, y {y0:.3g}..{y1:.3g}); move or shrink it",
         )
     return poly
+
+
+def _kind(key: str, kind: str, v: Any) -> Any:
+    """``v`` checked as a value of a shape key kind (:data:`world.KEY_KINDS`)."""
+    if v is None:
+        raise ConfigError(key, f"missing; it must be {KEY_KINDS[kind]}")
+    if kind == "point":
+        return _pair(key, v)
+    if kind == "size":
+        size = _pair(key, v, "[width, height] in metres")
+        if size[0] <= 0 or size[1] <= 0:
+            raise ConfigError(key, f"width and height must be positive metres; got {_show(v)}")
+        return size
+    if kind == "positive":
+        return _positive(key, v, "metres")
+    if kind == "degrees":
+        if not _is_number(v):
+            raise ConfigError(key, f"must be a number of degrees; got {v!r}")
+        return float(v)
+    if kind == "rings":
+        if not _is_list(v):
+            raise ConfigError(key, f"must be {KEY_KINDS[kind]}; got {_show(v)}")
+        return [_kind(f"{key}[{j}]", "ring", r) for j, r in enumerate(v)]
+    least = 3 if kind == "ring" else 2
+    if not _is_list(v) or len(v) < least:
+        n = len(v) if _is_list(v) else 0
+        what = "vertices" if kind == "ring" else "points"
+        raise ConfigError(key, f"needs at least {least} [x, y] {what}; got {n}")
+    return [_pair(f"{key}[{j}]", c) for j, c in enumerate(v)]
+
+
+def _is_list(v: Any) -> bool:
+    return isinstance(v, Sequence) and not isinstance(v, str)
 
 
 def _label(o: Any) -> str:
@@ -240,11 +303,21 @@ def _clear_of(
 
 
 def _mover(
-    key: str, d: Any, arena: shapely.Polygon, start: shapely.Point, inflate: float, dt: float
-) -> None:
-    """Check one dynamic obstacle: path, radius, speed, mode and where it starts."""
+    key: str,
+    d: Any,
+    arena: shapely.Polygon,
+    start: shapely.Point,
+    goal: shapely.Point,
+    polys: list[shapely.Polygon],
+    env_cfg: EnvCfg,
+    inflate: float,
+    dt: float,
+) -> list[SceneWarning]:
+    """Check one dynamic obstacle: path, radius, speeds, timing and mode; that it keeps
+    inside the arena and out of static obstacles, starts clear of the robot, and does
+    not stand on the goal."""
     path = d.path
-    if not isinstance(path, Sequence) or isinstance(path, str) or len(path) < 1:
+    if not _is_list(path) or len(path) < 1:
         raise ConfigError(
             f"{key}.path",
             "needs at least one [x, y] waypoint (one waypoint: "
@@ -252,19 +325,52 @@ def _mover(
         )
     pts = np.array([_pair(f"{key}.path[{j}]", v) for j, v in enumerate(path)])
     radius = _positive(f"{key}.radius", d.radius, "metres, e.g. 0.25")
-    speed = _positive(
+    _positive(
         f"{key}.speed", d.speed, "metres per second, e.g. 0.2; a one-point path stands still"
     )
     if d.mode not in MODES:
         raise ConfigError(f"{key}.mode", f"unknown mode {d.mode!r}; known: {', '.join(MODES)}")
-    line = shapely.Point(pts[0]) if len(pts) == 1 else shapely.LineString(pts)
-    if not arena.covers(shapely.buffer(line, radius)):
+    n_seg = len(pts) - 1 + (d.mode == "loop" and len(pts) > 1)
+    if d.speeds is not None:
+        _numbers(f"{key}.speeds", d.speeds, n_seg, "one speed per path segment"
+                 + (" (loop: the closing segment last)" if d.mode == "loop" else ""))
+        for j, v in enumerate(d.speeds):
+            _positive(f"{key}.speeds[{j}]", v, "metres per second")
+    if d.pauses is not None:
+        _numbers(f"{key}.pauses", d.pauses, len(pts), "one pause in seconds per waypoint")
+        for j, v in enumerate(d.pauses):
+            if v < 0:
+                raise ConfigError(f"{key}.pauses[{j}]", f"must be >= 0 seconds; got {v!r}")
+    if not _is_number(d.delay_s) or d.delay_s < 0:
+        raise ConfigError(f"{key}.delay_s", f"must be a number of seconds >= 0; got {d.delay_s!r}")
+    if not _is_number(d.phase) or not 0 <= d.phase < 1:
+        raise ConfigError(f"{key}.phase",
+                          f"must be a fraction of the cycle in [0, 1); got {d.phase!r}")
+    if d.start_point is not None:
+        sp = _pair(f"{key}.start_point", d.start_point)
+        if d.phase:
+            raise ConfigError(f"{key}.start_point", "give phase or start_point, not both")
+        line = shapely.Point(pts[0]) if len(pts) == 1 else shapely.LineString(pts)
+        off = line.distance(shapely.Point(sp))
+        if d.mode == "loop" and len(pts) > 2:
+            off = min(off, shapely.LineString([pts[-1], pts[0]]).distance(shapely.Point(sp)))
+        if off > START_POINT_TOL:
+            raise ConfigError(f"{key}.start_point",
+                              f"({sp[0]:g}, {sp[1]:g}) is {off:.3g} m off the path; it must "
+                              f"lie on it (within {START_POINT_TOL:g} m)")
+    label = f"mover {d.name!r}" if d.name else "the mover"
+    ring = pts if d.mode != "loop" or len(pts) < 3 else np.vstack([pts, pts[:1]])
+    line = shapely.Point(ring[0]) if len(ring) == 1 else shapely.LineString(ring)
+    sweep = shapely.buffer(line, radius)
+    if not arena.covers(sweep):
         raise ConfigError(
             f"{key}.path",
             f"the disk (radius {radius:g} m) leaves the arena along "
             f"this path; keep it at least {radius:g} m inside the walls",
         )
-    gap = shapely.Point(pts[0]).distance(start)
+    body = mover(d)
+    (x0, y0), = body.track(0, dt)[0]
+    gap = shapely.Point(x0, y0).distance(start)
     if gap < radius + inflate:
         raise ConfigError(
             f"{key}.path",
@@ -273,11 +379,142 @@ def _mover(
         )
     # Collisions are checked once per tick: a mover stepping further than the reach
     # between the two centres could pass through the robot unseen.
-    step = speed * dt
+    step = body.max_speed * dt
     if step >= radius + inflate:
         raise ConfigError(
-            f"{key}.speed",
+            f"{key}.speeds" if d.speeds is not None else f"{key}.speed",
             f"moves {step:g} m per tick (dt = {dt:g} s), not less "
             f"than radius + r + d_s = {radius + inflate:g} m; "
             "lower it or sim.dt",
         )
+    for i, poly in enumerate(polys):
+        overlap = shapely.intersection(sweep, poly)
+        if overlap.area > 1e-9:
+            c = overlap.representative_point()
+            raise ConfigError(
+                f"{key}.path",
+                f"{label} (radius {radius:g} m) runs through {_obstacle_name(env_cfg, i)} "
+                f"at ({c.x:.3g}, {c.y:.3g}); keep its path at least {radius:g} m clear of it",
+            )
+    reach = radius + inflate
+    near_goal = line.distance(goal)
+    if len(pts) == 1 and near_goal < reach:
+        raise ConfigError(
+            f"{key}.path",
+            f"{label} stands {near_goal:.3g} m from the goal ({goal.x:g}, {goal.y:g}), less "
+            f"than radius + r + d_s = {reach:g} m: the goal can never be reached",
+        )
+    if near_goal < reach:
+        c = shapely.ops.nearest_points(line, goal)[0]
+        return [SceneWarning(
+            f"{key}.path",
+            f"{label} passes {near_goal:.3g} m from the goal (at ({c.x:.3g}, {c.y:.3g})), less "
+            f"than radius + r + d_s = {reach:g} m: the goal is blocked while it passes",
+        )]
+    return []
+
+
+def _numbers(key: str, v: Any, n: int, what: str) -> None:
+    if not _is_list(v) or not all(_is_number(x) for x in v):
+        raise ConfigError(key, f"must be a list of numbers ({what}); got {_show(v)}")
+    if len(v) != n:
+        raise ConfigError(key, f"needs {n} values ({what}); got {len(v)}")
+
+
+def _obstacle_name(env_cfg: EnvCfg, i: int) -> str:
+    name = env_cfg.obstacles[i].name
+    return f"obstacles[{i}]" + (f" ({name!r})" if name else "")
+
+
+def _blocks(scene: Scene, extra: list[shapely.Geometry], inflate: float) -> bool:
+    """Whether adding ``extra`` to the static obstacles cuts the start from the goal."""
+    trial = Scene(scene.name, scene.width, scene.height, scene.start, scene.goal,
+                  scene.goal_tolerance, [*scene.obstacles, *extra],
+                  walls_are_obstacles=scene.walls_are_obstacles)
+    return not path_exists(trial, inflate)
+
+
+def _movers_on_the_way(
+    p: str, env_cfg: EnvCfg, scene: Scene, movers: list[DynamicObstacle], inflate: float
+) -> list[SceneWarning]:
+    """Error for parked movers that cut the start from the goal for all time; warning
+    for movers whose sweep cuts every path (passable only between their passes)."""
+    parked = [i for i, m in enumerate(movers) if len(m.waypoints) == 1]
+    bodies = {i: shapely.Point(movers[i].waypoints[0]).buffer(movers[i].radius, quad_segs=16)
+              for i in parked}
+    if parked and _blocks(scene, list(bodies.values()), inflate):
+        alone = [i for i in parked if _blocks(scene, [bodies[i]], inflate)] or parked
+        i = alone[0]
+        names = ", ".join(_mover_name(env_cfg, k) for k in alone)
+        x, y = movers[i].waypoints[0]
+        raise ConfigError(
+            f"{p}.dynamic_obstacles[{i}]",
+            f"parked {names} at ({x:g}, {y:g}) cuts every path from start to goal for a disk "
+            f"of radius r + d_s = {inflate:g} m; give it a path or move it",
+        )
+    moving = [i for i, m in enumerate(movers) if len(m.waypoints) > 1]
+    if not moving:
+        return []
+    sweeps = {i: shapely.buffer(shapely.LineString(movers[i].waypoints), movers[i].radius)
+              for i in moving}
+    if not _blocks(scene, list(sweeps.values()), inflate):
+        return []
+    alone = [i for i in moving if _blocks(scene, [sweeps[i]], inflate)] or moving
+    names = ", ".join(_mover_name(env_cfg, k) for k in alone)
+    return [SceneWarning(
+        f"{p}.dynamic_obstacles[{alone[0]}]",
+        f"every path from start to goal crosses the sweep of {names}: the robot can pass "
+        "only between its passes",
+    )]
+
+
+def _mover_name(env_cfg: EnvCfg, i: int) -> str:
+    name = env_cfg.dynamic_obstacles[i].name
+    return f"mover {name!r}" if name else f"mover {i}"
+
+
+def _narrow_gaps(
+    p: str, env_cfg: EnvCfg, scene: Scene, polys: list[shapely.Polygon], radius: float,
+    d_s: float,
+) -> list[SceneWarning]:
+    """Warnings for gaps on or near the way to the goal that look open but are too narrow
+    for the body plus d_s on both sides (the robot cannot pass; it may try)."""
+    inflate = radius + d_s
+    width = 2 * inflate
+    w, h = scene.width, scene.height
+    walls = {"west wall": shapely.LineString([(0, 0), (0, h)]),
+             "south wall": shapely.LineString([(0, 0), (w, 0)]),
+             "east wall": shapely.LineString([(w, 0), (w, h)]),
+             "north wall": shapely.LineString([(0, h), (w, h)])}
+    parts = [(_obstacle_name(env_cfg, i), g) for i, g in enumerate(polys)]
+    parts += list(walls.items())
+    way = [shapely.LineString([scene.start[:2], scene.goal])]
+    try:
+        path = shortest_path(scene, inflate)
+    except GraphTooLargeError:
+        path = None
+    if path is not None and len(path) > 1:
+        way.append(shapely.LineString(path))
+    way = shapely.union_all(way)
+    tree = shapely.STRtree([g for _, g in parts])
+    out = []
+    pairs = tree.query([g for _, g in parts], predicate="dwithin", distance=width)
+    for a, b in zip(*pairs, strict=True):
+        if a >= b or (a >= len(polys) and b >= len(polys)):
+            continue
+        (na, ga), (nb, gb) = parts[a], parts[b]
+        gap = ga.distance(gb)
+        if not CLOSED_BELOW * radius <= gap < width:
+            continue
+        pa, pb = shapely.ops.nearest_points(ga, gb)
+        mid = shapely.LineString([pa, pb])
+        if mid.distance(way) > width:
+            continue
+        c = mid.centroid
+        out.append(SceneWarning(
+            f"{p}.obstacles[{a}]",
+            f"gap of {gap:.3g} m between {na} and {nb} at ({c.x:.3g}, {c.y:.3g}), near the "
+            f"way to the goal, is narrower than 2 * (r + d_s) = {width:g} m: the body cannot "
+            "pass; widen it or close it",
+        ))
+    return out

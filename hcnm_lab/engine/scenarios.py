@@ -7,13 +7,14 @@ scatters many obstacles from its ``params`` (for the scaled benchmark scene).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import shapely
 
-from hcnm_lab.engine.world import DynamicObstacle, Scene, make_polygon
+from hcnm_lab.engine.world import SHAPES, DynamicObstacle, Scene, make_polygon
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import EnvCfg
+from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, ObstacleCfg
 
 #: Held-out scenes (conf/env/heldout_*.yaml, ``env=<name>``): the paper's family, never
 #: used for tuning; for measuring how learners generalise.
@@ -30,16 +31,8 @@ def build_scene(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
 @SCENARIOS.register("literal")
 def literal(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
     """Geometry exactly as written in the env file."""
-    polys = [
-        make_polygon(o.shape, vertices=o.vertices, center=o.center, size=o.size,
-                     angle_deg=o.angle_deg, radius=o.radius)
-        for o in cfg.obstacles
-    ]
-    movers = [
-        DynamicObstacle(np.asarray(d.path, dtype=float), float(d.radius), float(d.speed),
-                        d.mode, d.name)
-        for d in cfg.dynamic_obstacles
-    ]
+    polys = [make_polygon(o.shape, **shape_keys(o)) for o in cfg.obstacles]
+    movers = [mover(d) for d in cfg.dynamic_obstacles]
     return Scene(
         name=cfg.name,
         width=float(cfg.arena[0]),
@@ -51,6 +44,23 @@ def literal(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
         dynamic=movers,
         walls_are_obstacles=walls_are_obstacles,
     )
+
+
+def shape_keys(o: ObstacleCfg) -> dict[str, Any]:
+    """The keys of an obstacle entry that its shape takes (:data:`world.SHAPES`)."""
+    spec = SHAPES.get(o.shape)
+    names = [*spec.keys, *spec.optional] if spec else []
+    return {k: getattr(o, k) for k in names if getattr(o, k, None) is not None}
+
+
+def mover(d: DynamicObstacleCfg) -> DynamicObstacle:
+    """The moving obstacle of one ``dynamic_obstacles`` entry."""
+    return DynamicObstacle(
+        np.asarray(d.path, dtype=float), float(d.radius), float(d.speed), d.mode, d.name,
+        speeds=tuple(map(float, d.speeds)) if d.speeds else None,
+        pauses=tuple(map(float, d.pauses)) if d.pauses else None,
+        delay_s=float(d.delay_s), phase=float(d.phase),
+        start_point=tuple(map(float, d.start_point)) if d.start_point is not None else None)
 
 
 @SCENARIOS.register("random_field")

@@ -8,8 +8,10 @@ sensing, and an STRtree over the edges for large scenes.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import shapely
@@ -23,13 +25,22 @@ QUAD_SEGS = 16
 
 @dataclass
 class DynamicObstacle:
-    """A disk moving at uniform speed along waypoints.
+    """A disk moving along waypoints.
+
+    By default it starts at its first waypoint at t = 0 and moves at one uniform speed;
+    the timing options change that (each defaults to today's behaviour).
 
     Attributes:
         waypoints: (k, 2) array, k >= 2 (k == 1 or speed 0 means it stands still).
         radius: Disk radius in metres.
-        speed: Metres per second along the path.
+        speed: Metres per second along the path (every segment without its own speed).
         mode: ``ping_pong`` (reverse at the ends) or ``loop`` (return to the first point).
+        speeds: Metres per second per path segment (``loop``: the closing one last);
+            a ping-pong mover comes back along a segment at the same speed.
+        pauses: Seconds it waits each time it reaches each waypoint (one per waypoint).
+        delay_s: Seconds it stands at its start position before it moves.
+        phase: Where in its cycle it starts, as a fraction of the cycle time [0, 1).
+        start_point: Where on its path it starts (the first pass; replaces ``phase``).
     """
 
     waypoints: np.ndarray
@@ -37,12 +48,31 @@ class DynamicObstacle:
     speed: float
     mode: str = "ping_pong"
     name: str = ""
+    speeds: tuple[float, ...] | None = None
+    pauses: tuple[float, ...] | None = None
+    delay_s: float = 0.0
+    phase: float = 0.0
+    start_point: tuple[float, float] | None = None
+
+    @property
+    def uniform(self) -> bool:
+        """True when no timing option is set: the mover moves as it always has."""
+        return (self.speeds is None and not any(self.pauses or ()) and self.delay_s == 0
+                and self.phase == 0 and self.start_point is None)
+
+    @property
+    def max_speed(self) -> float:
+        """The fastest it ever moves, in metres per second."""
+        return max(self.speeds) if self.speeds else self.speed
 
     def track(self, n_ticks: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n_ticks + 1, 2) and headings (n_ticks + 1,) at ticks 0..n_ticks.
 
-        Arc length at tick k is ``speed * k * dt`` (integer tick times: no drift).
+        Arc length at tick k is ``speed * k * dt`` (integer tick times: no drift). A
+        mover with timing options follows its timetable (:meth:`timetable`) instead.
         """
+        if not self.uniform:
+            return self._timed_track(np.arange(n_ticks + 1) * dt)
         pts = np.asarray(self.waypoints, dtype=float)
         if self.mode == "loop" and len(pts) > 1:
             pts = np.vstack([pts, pts[:1]])
@@ -68,6 +98,65 @@ class DynamicObstacle:
         pos = pts[idx] + seg[idx] * frac[:, None]
         heading = np.arctan2(seg[idx, 1] * direction, seg[idx, 0] * direction)
         return pos, heading
+
+    def timetable(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One cycle as knots: times (n,), positions (n, 2) and the heading held from
+        each knot to the next (n,). Positions between knots are linear in time; a pause
+        is two knots at one place. The cycle starts at the first waypoint at time 0 and
+        ends back there (ping-pong: after the way back) at ``times[-1]``."""
+        pts = np.asarray(self.waypoints, dtype=float)
+        n_seg = len(pts) - 1 + (self.mode == "loop" and len(pts) > 1)
+        speeds = list(self.speeds) if self.speeds else [self.speed] * n_seg
+        pauses = list(self.pauses) if self.pauses else [0.0] * len(pts)
+        order = list(range(len(pts)))
+        if self.mode == "loop":
+            legs = [(i, (i + 1) % len(pts), i) for i in range(n_seg)]
+        else:
+            legs = [(i, i + 1, i) for i in order[:-1]]
+            legs += [(i + 1, i, i) for i in reversed(order[:-1])]
+        times, where, heads = [0.0], [pts[0]], []
+        for a, b, k in legs:
+            d = pts[b] - pts[a]
+            heads.append(math.atan2(d[1], d[0]))
+            times.append(times[-1] + math.hypot(d[0], d[1]) / speeds[k])
+            where.append(pts[b])
+            if pauses[b] > 0:
+                heads.append(heads[-1])
+                times.append(times[-1] + pauses[b])
+                where.append(pts[b])
+        heads.append(heads[-1] if heads else 0.0)
+        return np.array(times), np.array(where), np.array(heads)
+
+    def start_time(self) -> float:
+        """The cycle time at which the mover starts (from ``phase`` or ``start_point``)."""
+        times, where, _ = self.timetable()
+        if self.start_point is None:
+            return self.phase * times[-1]
+        # the first knot interval whose segment passes through the start point
+        p = np.asarray(self.start_point, dtype=float)
+        for i in range(len(times) - 1):
+            a, b = where[i], where[i + 1]
+            d = b - a
+            L2 = float(d @ d)
+            u = 0.0 if L2 == 0 else float(np.clip((p - a) @ d / L2, 0.0, 1.0))
+            if np.hypot(*(a + u * d - p)) <= START_POINT_TOL:
+                return times[i] + u * (times[i + 1] - times[i])
+        raise ValueError(f"start_point {tuple(p)} is not on the path")
+
+    def _timed_track(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        times, where, heads = self.timetable()
+        period = times[-1]
+        if period <= 0:
+            return np.repeat(where[:1], len(t), axis=0), np.zeros(len(t))
+        tau = np.mod(self.start_time() + np.maximum(t - self.delay_s, 0.0), period)
+        pos = np.column_stack([np.interp(tau, times, where[:, 0]),
+                               np.interp(tau, times, where[:, 1])])
+        idx = np.clip(np.searchsorted(times, tau, side="right") - 1, 0, len(heads) - 1)
+        return pos, heads[idx]
+
+
+#: How far (metres) a mover's ``start_point`` may lie from its path.
+START_POINT_TOL = 1e-3
 
 
 @dataclass
@@ -182,30 +271,94 @@ def _edges(polys: list[Polygon]) -> np.ndarray:
     return np.vstack(rows) if rows else np.zeros((0, 4))
 
 
-def make_polygon(shape: str, *, vertices=None, center=None, size=None, angle_deg=0.0,
-                 radius=None) -> Polygon:
-    """A shapely polygon for one obstacle spec (``polygon``, ``box`` or ``circle``).
+@dataclass(frozen=True)
+class Shape:
+    """One obstacle shape: the keys it takes, what kind of value each is, and how they
+    become a polygon. Geometry (:func:`make_polygon`), validation
+    (:mod:`hcnm_lab.validate`) and the README read this one definition.
+
+    Attributes:
+        name: The ``shape:`` value.
+        keys: Required keys and their kinds (see :data:`KEY_KINDS`).
+        optional: Optional keys, their kinds and defaults: ``{key: (kind, default)}``.
+        build: Builds the polygon from the keys (validated values).
+        doc: One line for messages: what the shape is.
+    """
+
+    name: str
+    keys: dict[str, str]
+    optional: dict[str, tuple[str, Any]]
+    build: Callable[..., Polygon]
+    doc: str
+
+
+#: What each key kind holds (the words validation uses in its messages).
+KEY_KINDS = {
+    "point": "[x, y]",
+    "size": "[width, height] in positive metres",
+    "positive": "a positive number of metres",
+    "degrees": "a number of degrees",
+    "ring": "a list of at least 3 [x, y] vertices",
+    "rings": "a list of rings, each a list of at least 3 [x, y] vertices",
+    "line": "a list of at least 2 [x, y] points",
+}
+
+
+def _polygon(vertices, holes=()) -> Polygon:
+    shell = [tuple(map(float, v)) for v in vertices]
+    if not holes:
+        return Polygon(shell)
+    return Polygon(shell, [[tuple(map(float, v)) for v in ring] for ring in holes])
+
+
+def _box(center, size, angle_deg=0.0) -> Polygon:
+    cx, cy = map(float, center)
+    w, h = map(float, size)
+    poly = shapely.box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+    if angle_deg:
+        from shapely import affinity
+
+        poly = affinity.rotate(poly, angle_deg, origin=(cx, cy))
+    return poly
+
+
+def _circle(center, radius) -> Polygon:
+    return shapely.Point(*map(float, center)).buffer(float(radius), quad_segs=QUAD_SEGS)
+
+
+def _wall(points, thickness) -> Polygon:
+    # Square ends at the end points, mitred corners: an L of two walls meets cleanly.
+    line = shapely.LineString([tuple(map(float, p)) for p in points])
+    return line.buffer(float(thickness) / 2, cap_style="flat", join_style="mitre")
+
+
+SHAPES: dict[str, Shape] = {s.name: s for s in (
+    Shape("polygon", {"vertices": "ring"}, {"holes": ("rings", ())}, _polygon,
+          "vertices in order round the boundary, optional holes"),
+    Shape("box", {"center": "point", "size": "size"}, {"angle_deg": ("degrees", 0.0)}, _box,
+          "a rectangle by centre and size, turned by angle_deg"),
+    Shape("circle", {"center": "point", "radius": "positive"}, {}, _circle,
+          "a disk by centre and radius"),
+    Shape("wall", {"points": "line", "thickness": "positive"}, {}, _wall,
+          "a polyline of the given thickness (square ends at its end points)"),
+)}
+
+
+def make_polygon(shape: str, **keys: Any) -> Polygon:
+    """A shapely polygon for one obstacle spec (a :data:`SHAPES` name and its keys).
+
+    Keys the shape does not take, and keys given as None, are ignored.
 
     Raises:
-        ValueError: The spec is incomplete; the message names the missing key.
+        ValueError: The shape is unknown or a required key is missing; the message
+            names it.
     """
-    if shape == "polygon":
-        if vertices is None or len(vertices) < 3:
-            raise ValueError("vertices: a polygon needs at least 3 [x, y] vertices")
-        return Polygon([tuple(map(float, v)) for v in vertices])
-    if shape == "box":
-        if center is None or size is None:
-            raise ValueError("a box needs center: [x, y] and size: [width, height]")
-        cx, cy = map(float, center)
-        w, h = map(float, size)
-        poly = shapely.box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
-        if angle_deg:
-            from shapely import affinity
-
-            poly = affinity.rotate(poly, angle_deg, origin=(cx, cy))
-        return poly
-    if shape == "circle":
-        if center is None or radius is None:
-            raise ValueError("a circle needs center: [x, y] and radius")
-        return shapely.Point(*map(float, center)).buffer(float(radius), quad_segs=QUAD_SEGS)
-    raise ValueError(f"shape: unknown shape {shape!r}; known: box, circle, polygon")
+    spec = SHAPES.get(shape)
+    if spec is None:
+        raise ValueError(f"shape: unknown shape {shape!r}; known: {', '.join(sorted(SHAPES))}")
+    args = {k: v for k, v in keys.items() if v is not None and (k in spec.keys or k in spec.optional)}
+    missing = [k for k in spec.keys if k not in args]
+    if missing:
+        need = ", ".join(f"{k}: {KEY_KINDS[spec.keys[k]]}" for k in spec.keys)
+        raise ValueError(f"{missing[0]}: a {shape} needs {need}")
+    return spec.build(**args)
