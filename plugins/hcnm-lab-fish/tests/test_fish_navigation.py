@@ -43,7 +43,8 @@ def test_a_job_reports_one_error_per_round_from_its_own_trajectory():
     assert out["evaluation"] == [False, False, True]
     assert len(out["nav_error_m"]) == 3
     assert all(0.0 < e < 1.0 for e in out["nav_error_m"])  # it swims, in a 3 m x 2 m pond
-    assert out["ideal_length_m"] == pytest.approx(2.85, abs=0.05)
+    # through the gap between left_rock and goal_screen, widened to 0.37 m (issue 14)
+    assert out["ideal_length_m"] == pytest.approx(2.61, abs=0.05)
 
 
 def fake(seed_errors):

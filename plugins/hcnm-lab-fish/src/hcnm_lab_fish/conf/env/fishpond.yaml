@@ -7,6 +7,11 @@
 # corner. The gaps are sized for a fish (0.1 m wide, 0.3 m long); the 0.5 m disk of
 # robot=disk only just fits round the left rock, so +experiment=fish runs the disk at the
 # fish's width (the paper's "particle").
+# Changed (issue 14): the plate used to reach down to y = 1.3, leaving a 0.17 m gap to the
+# left rock right on the bearing to the goal: narrower than the 0.2 m a 0.1 m wide body
+# needs with d_s = 0.05 m on both sides, so it looked open but was closed, a trap of our
+# layout, not of the paper's. The plate now ends at y = 1.5 (0.5 m long instead of 0.7 m),
+# still east of the goal (y 1.6), and the gap is 0.37 m: passable, with room to turn.
 name: fishpond
 kind: literal
 description: "Figs. 15-16: 3 m x 2 m pond, four static obstacles, one dynamic; start lower right, target upper left"
@@ -30,8 +35,8 @@ obstacles:
     radius: 0.18
   - name: goal_screen       # a plate east of the goal, hanging from the north wall
     shape: box
-    center: [0.85, 1.65]
-    size: [0.1, 0.7]
+    center: [0.85, 1.75]
+    size: [0.1, 0.5]
 dynamic_obstacles:
   - name: drifter           # a floating ball crossing the way out of the start corner
     path: [[2.2, 0.2], [2.2, 1.0]]
