@@ -53,6 +53,7 @@ hydra:
       Plugins and names:   python -m hcnm_lab plugins
     footer: |-
       Config keys can be overridden as key=value (e.g. max_rounds=5 tracking=none).
+      A scene file kept anywhere: env=path/to/scene.yaml (or +env.file=path/to/scene.yaml).
       Docs: README.md
     template: |-
       ${hydra.help.header}

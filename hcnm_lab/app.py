@@ -28,18 +28,24 @@ CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 def compose(overrides: Sequence[str] = ()) -> DictConfig:
     """The app's config composed with ``overrides``, plugins loaded, without starting a
     Hydra job (no output folder): for benchmarks, notebooks, tests and the Gymnasium
-    environment. Inside a running Hydra app, that app's config loader is used."""
+    environment. Inside a running Hydra app, that app's config loader is used. A scene
+    file can be given by path: ``env=path/to/scene.yaml`` or ``env.file=...``
+    (:mod:`hcnm_lab.scene_file`)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
     from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.scene_file import path_overrides, resolve
 
     load_plugins()
+    overrides = path_overrides(overrides)  # env=path/to/scene.yaml -> env.file=...
     if GlobalHydra.instance().is_initialized():
-        return hydra_compose("config", overrides=list(overrides))
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return hydra_compose("config", overrides=list(overrides))
+        cfg = hydra_compose("config", overrides=overrides, return_hydra_config=True)
+    else:
+        with initialize_config_dir(CONF_DIR, version_base="1.3"):
+            cfg = hydra_compose("config", overrides=overrides, return_hydra_config=True)
+    return resolve(cfg, overrides)  # env.file read, env.name checked; hydra block dropped
 
 
 def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
@@ -206,6 +212,9 @@ def main() -> None:
         return
     import hydra
 
+    from hcnm_lab.scene_file import path_overrides
+
+    sys.argv[1:] = path_overrides(sys.argv[1:])  # env=path/to/scene.yaml: a scene file
     try:
         hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")(_task)()
     except KeyboardInterrupt:

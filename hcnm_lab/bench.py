@@ -262,7 +262,7 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--grid", nargs="+", required=True, help="key=v1,v2 ...")
         p.add_argument("--seeds", type=int, default=10)
         p.add_argument("--seed-offset", type=int, default=0)
-        p.add_argument("--scenes", nargs="+", default=list(SCENES))
+        p.add_argument("--scenes", nargs="+", default=list(SCENES), help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")
         p.add_argument("--learners", nargs="+", default=["hrlm"])
         p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
         p.add_argument("overrides", nargs="*")
@@ -276,7 +276,7 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--seeds", type=int, default=20)
         p.add_argument("--seed-offset", type=int, default=0,
                        help="first seed (held-out seeds check a tuned value)")
-        p.add_argument("--scenes", nargs="+", default=list(SCENES))
+        p.add_argument("--scenes", nargs="+", default=list(SCENES), help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")
         p.add_argument("--learners", nargs="+", default=list(LEARNERS))
         p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
         p.add_argument("--json", action="store_true")
@@ -316,7 +316,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench")
     p.add_argument("--ticks", type=int, default=100_000)
-    p.add_argument("--scenes", nargs="+", default=[*SCENES, "scaled"])
+    p.add_argument("--scenes", nargs="+", default=[*SCENES, "scaled"], help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")
     p.add_argument("--learners", nargs="*", default=list(LEARNERS),
                    help="also time whole learning rounds of these learners in mixed")
     p.add_argument("--json", action="store_true")

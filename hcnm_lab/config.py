@@ -163,6 +163,9 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     """
     if not isinstance(cfg, DictConfig):
         cfg = OmegaConf.create(cfg)
+    from hcnm_lab.scene_file import resolve
+
+    resolve(cfg)  # env.file=path read into cfg.env (in place), env.name checked
     unknown = set(cfg.keys()) - TOP_KEYS
     if unknown:
         raise ConfigError(sorted(unknown)[0],

@@ -1,0 +1,152 @@
+"""Scenes kept anywhere, and a scene's name.
+
+``+env.file=path/to/scene.yaml`` (the ``+`` is Hydra's for a key the config does not
+have yet) reads the scene from that file instead of the ``env`` group, which still
+selects ``conf/env/<name>.yaml`` with ``env=<name>``; other ``env.*`` overrides on the
+command line apply on top of the file. :func:`hcnm_lab.app.compose` (and so the
+benchmarks) also takes ``env=path/to/scene.yaml`` and ``env.file=...``. A scene's
+``name`` (its label in MLflow) defaults to its file name, and a ``name`` that differs
+from it is an error.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from hcnm_lab.errors import ConfigError
+
+
+def is_scene_path(value: str) -> bool:
+    """Whether an ``env=`` value names a file rather than a group option."""
+    return value.endswith((".yaml", ".yml")) or "/" in value or os.sep in value
+
+
+def path_overrides(overrides: Sequence[str]) -> list[str]:
+    """``overrides`` with ``env=<path>`` and ``env.file=<path>`` written as
+    ``+env.file=<path>``; beside a scene file, other ``env.<key>=`` become
+    ``++env.<key>=``, so that keys the default scene lacks may be set too."""
+    out = []
+    for o in overrides:
+        if o.startswith("env=") and is_scene_path(o[4:]):
+            o = f"+env.file={o[4:]}"
+        elif o.startswith("env.file="):
+            o = f"+{o}"
+        out.append(o)
+    if any(o.startswith("+env.file=") for o in out):
+        out = [f"++{o}" if o.startswith("env.") else o for o in out]
+    return out
+
+
+def load_scene(path: str, key: str = "env.file") -> dict[str, Any]:
+    """The mapping in a scene YAML file.
+
+    Raises:
+        ConfigError: No such file, a YAML syntax error (with file, line and column), or
+            the file does not hold a mapping.
+    """
+    p = Path(path).expanduser()
+    if not p.is_file():
+        raise ConfigError(key, f"no such scene file: {path} (relative paths start at "
+                          f"{Path.cwd()})")
+    try:
+        data = OmegaConf.load(p)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"{p}:{mark.line + 1}:{mark.column + 1}" if mark else str(p)
+        what = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ConfigError(key, f"{where}: YAML syntax error: {what}") from None
+    if not isinstance(data, DictConfig):
+        raise ConfigError(key, f"{p}: a scene file must hold a mapping (name, arena, start, "
+                          "goal, ...)")
+    return OmegaConf.to_container(data)
+
+
+def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
+            choice: str | None = None) -> DictConfig:
+    """Read ``env.file`` into ``cfg.env`` and check or default ``env.name``, in place.
+
+    Args:
+        cfg: A composed config (its ``hydra`` block, if there, is read and dropped).
+        overrides: The command line's overrides; ``env.*`` ones are applied again on top
+            of the file. Inside a Hydra job, taken from the job when None.
+        choice: The ``env`` group option the scene was selected by (its file name).
+
+    Returns:
+        ``cfg``, changed in place so that whatever logs it records the scene used.
+
+    Raises:
+        ConfigError: A bad file (see :func:`load_scene`) or a name that is not the
+            scene's file name.
+    """
+    if "hydra" in cfg:
+        choice = choice or cfg.hydra.runtime.choices.get("env")
+        with open_dict(cfg):
+            del cfg["hydra"]
+    elif overrides is None:
+        overrides, choice = _job_overrides()
+    env = cfg.get("env")
+    if not isinstance(env, DictConfig):
+        return cfg
+    if env.get("file"):
+        path = Path(str(env.file)).expanduser()
+        data = load_scene(str(path))
+        stem = path.stem
+        _check_name(data.get("name"), stem, f"the scene file {path.name}")
+        data.setdefault("name", stem)
+        data["source"] = str(path.resolve())
+        data["file"] = None
+        with open_dict(cfg):
+            cfg.env = data
+            for key, value in _env_overrides(overrides or ()):
+                OmegaConf.update(cfg, key, value, force_add=True)
+        _check_name(cfg.env.get("name"), stem, f"the scene file {path.name}")
+    elif choice and not env.get("source"):
+        if env.get("name") is None:
+            with open_dict(env):
+                env.name = choice
+        _check_name(env.name, choice, f"env={choice} ({choice}.yaml)")
+    env = cfg.env
+    if env.get("round_time_limit_s") is not None and any(
+            o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides or ()):
+        with open_dict(env):  # a limit given on the command line beats the scene's own
+            env.round_time_limit_s = None
+    return cfg
+
+
+def _check_name(name: Any, expected: str, selected_by: str) -> None:
+    if name is not None and str(name) != expected:
+        raise ConfigError("env.name", f"{name!r} is not the name of {selected_by}; a scene "
+                          f"is named by its file: write name: {expected} or leave name out")
+
+
+def _job_overrides() -> tuple[list[str] | None, str | None]:
+    """The running Hydra job's overrides and ``env`` choice (None outside a job).
+
+    With an experiment preset the choice is not returned: its phases compose scenes of
+    their own (``transfer``), which the job's choice does not describe.
+    """
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None, None
+    hc = HydraConfig.get()
+    choices = hc.runtime.choices
+    return list(hc.overrides.task), None if choices.get("experiment") else choices.get("env")
+
+
+def _env_overrides(overrides: Sequence[str]) -> list[tuple[str, Any]]:
+    """(key, value) of each ``env.<key>=value`` override other than ``env.file``."""
+    picked = [o for o in overrides
+              if o.lstrip("+").startswith("env.") and not o.lstrip("+").startswith("env.file=")]
+    if not picked:
+        return []
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(picked)
+    return [(o.key_or_group, o.value()) for o in parsed if not o.is_delete()]
