@@ -246,3 +246,173 @@ def test_generated_movers_are_checked_against_the_start():
         check(env, "env.params", "generated mover 0 starts 0 m from the robot's start")
     finally:
         SCENARIOS.unregister("test_mover_on_start")
+
+
+# -- new shapes ------------------------------------------------------------------------
+def test_a_wall_needs_two_points_and_a_positive_thickness():
+    env = good_env()
+    env.obstacles[0] = ObstacleCfg(shape="wall", points=[[5.0, 4.0]], thickness=0.2)
+    check(env, "env.obstacles[0].points", "at least 2 [x, y] points; got 1")
+    env.obstacles[0] = ObstacleCfg(shape="wall", points=[[5.0, 4.0], [5.0, 6.0]], thickness=0.0)
+    check(env, "env.obstacles[0].thickness", "positive")
+    env.obstacles[0] = ObstacleCfg(shape="wall", points=[[5.0, 4.0], [5.0, 6.0]])
+    check(env, "env.obstacles[0].thickness", "missing")
+    env.obstacles[0] = ObstacleCfg(shape="wall", points=[[5.0, 4.0], [5.0, 6.0]], thickness=0.2)
+    validate_scene_config(env, R, D_S, D_M, DT)
+
+
+def test_polygon_holes_must_be_rings_inside_the_shell():
+    env = good_env()
+    env.obstacles[2] = ObstacleCfg(shape="polygon", vertices=[[6, 1], [9, 1], [9, 4], [6, 4]],
+                                   holes=[[[7, 2], [8, 2]]])
+    check(env, "env.obstacles[2].holes[0]", "at least 3 [x, y] vertices; got 2")
+    env.obstacles[2].holes = [[[1, 1], [2, 1], [2, 2]]]
+    check(env, "env.obstacles[2].holes", "Hole lies outside shell")
+    env.obstacles[2].holes = [[[7, 2], [8, 2], [8, 3], [7, 3]]]
+    validate_scene_config(env, R, D_S, D_M, DT)
+
+
+def test_a_key_the_shape_does_not_take():
+    env = good_env()
+    env.obstacles[0].radius = 0.5
+    check(env, "env.obstacles[0].radius", "a box takes no radius; its keys: center, size, angle_deg")
+
+
+# -- mover options ---------------------------------------------------------------------
+@pytest.mark.parametrize(("field", "value", "key", "fragment"), [
+    ("speeds", [0.2, 0.3], "speeds", "needs 1 values (one speed per path segment)"),
+    ("speeds", [-0.2], "speeds[0]", "positive"),
+    ("speeds", [10.0], "speeds", "per tick"),
+    ("pauses", [1.0], "pauses", "needs 2 values (one pause in seconds per waypoint)"),
+    ("pauses", [1.0, -1.0], "pauses[1]", ">= 0 seconds"),
+    ("delay_s", -1.0, "delay_s", ">= 0"),
+    ("phase", 1.0, "phase", "[0, 1)"),
+    ("start_point", [3.0, 9.0], "start_point", "1 m off the path"),
+])
+def test_bad_mover_timing(field, value, key, fragment):
+    env = good_env()
+    setattr(env.dynamic_obstacles[0], field, value)
+    check(env, f"env.dynamic_obstacles[0].{key}", fragment)
+
+
+def test_phase_or_start_point_not_both():
+    env = good_env()
+    env.dynamic_obstacles[0].phase = 0.5
+    env.dynamic_obstacles[0].start_point = [3.0, 8.0]
+    check(env, "env.dynamic_obstacles[0].start_point", "not both")
+
+
+def test_good_mover_timing_passes():
+    env = good_env()
+    d = env.dynamic_obstacles[0]
+    d.speeds, d.pauses, d.delay_s, d.start_point = [0.3], [1.0, 2.0], 4.0, [3.0, 8.0]
+    assert validate_scene_config(env, R, D_S, D_M, DT) == []
+
+
+def test_a_mover_starting_on_the_robot_by_its_phase():
+    env = good_env()
+    env.dynamic_obstacles[0].path = [[4.0, 1.5], [1.5, 1.5], [1.5, 4.0]]
+    validate_scene_config(env, R, D_S, D_M, DT)
+    env.dynamic_obstacles[0].phase = 0.25  # halfway along 5 m out of a 10 m cycle
+    check(env, "env.dynamic_obstacles[0].path", "starts 0 m from the robot's start")
+
+
+# -- movers against the scene ------------------------------------------------------------
+def test_a_mover_must_not_run_through_a_static_obstacle():
+    env = good_env()
+    env.dynamic_obstacles[0].path = [[2.0, 5.0], [8.0, 5.0]]
+    check(env, "env.dynamic_obstacles[0].path",
+          "mover 'm' (radius 0.25 m) runs through obstacles[0] ('b') at (")
+
+
+def test_a_parked_mover_on_the_goal():
+    env = good_env()
+    env.dynamic_obstacles[0].path = [[8.5, 7.9]]
+    check(env, "env.dynamic_obstacles[0].path", "stands 0.6 m from the goal (8.5, 8.5)")
+
+
+def test_a_mover_passing_over_the_goal_warns():
+    env = good_env()
+    env.dynamic_obstacles[0].path = [[8.5, 6.0], [8.5, 9.5]]
+    (w,) = validate_scene_config(env, R, D_S, D_M, DT)
+    assert w.key == "env.dynamic_obstacles[0].path"
+    assert "mover 'm' passes 0 m from the goal (at (8.5, 8.5))" in w.message
+    assert "\n" not in str(w)
+
+
+def corridor_env(*movers) -> EnvCfg:
+    """A 1.4 m wide corridor (y 4.3..5.7) through a wall across x = 5."""
+    return EnvCfg(
+        name="t", arena=[10.0, 10.0], start=PoseCfg(1.5, 5.0, 0.0), goal=PointCfg(8.5, 5.0),
+        obstacles=[ObstacleCfg(shape="wall", points=[[5.0, 0.0], [5.0, 4.3]], thickness=0.4),
+                   ObstacleCfg(shape="wall", points=[[5.0, 5.7], [5.0, 10.0]], thickness=0.4)],
+        dynamic_obstacles=list(movers),
+    )
+
+
+def test_a_parked_mover_blocking_the_only_corridor():
+    env = corridor_env(DynamicObstacleCfg(path=[[5.0, 5.0]], radius=0.3, name="plug"))
+    check(env, "env.dynamic_obstacles[0]",
+          "parked mover 'plug' at (5, 5) cuts every path from start to goal")
+
+
+def test_two_parked_movers_blocking_together_are_both_named():
+    env = corridor_env(DynamicObstacleCfg(path=[[5.0, 4.75]], radius=0.2, name="a"),
+                       DynamicObstacleCfg(path=[[5.0, 5.25]], radius=0.2, name="b"))
+    check(env, "env.dynamic_obstacles[0]", "parked mover 'a', mover 'b' at (5, 4.75)")
+
+
+def test_a_mover_sweeping_the_only_corridor_warns():
+    assert validate_scene_config(corridor_env(), R, D_S, D_M, DT) == []
+    env = corridor_env(DynamicObstacleCfg(path=[[5.0, 4.8], [5.0, 5.2]], radius=0.3,
+                                          name="door"))
+    (w,) = validate_scene_config(env, R, D_S, D_M, DT)
+    assert str(w) == ("env.dynamic_obstacles[0]: every path from start to goal crosses the "
+                      "sweep of mover 'door': the robot can pass only between its passes")
+
+
+# -- narrow gaps -------------------------------------------------------------------------
+def gap_env(gap: float, y: float = 5.0) -> EnvCfg:
+    """Two boxes on x = 5 with a gap of ``gap`` m centred at ``y``; round their ends."""
+    lo, hi = y - gap / 2, y + gap / 2
+    return EnvCfg(
+        name="t", arena=[10.0, 10.0], start=PoseCfg(1.5, 5.0, 0.0), goal=PointCfg(8.5, 5.0),
+        obstacles=[
+            ObstacleCfg(shape="box", center=[5.0, (lo + lo - 2.5) / 2], size=[0.4, 2.5], name="a"),
+            ObstacleCfg(shape="box", center=[5.0, (hi + hi + 2.5) / 2], size=[0.4, 2.5], name="b"),
+        ],
+    )
+
+
+def test_a_gap_too_narrow_for_the_body_on_the_way_warns():
+    (w,) = validate_scene_config(gap_env(0.5), R, D_S, D_M, DT)
+    assert str(w) == (
+        "env.obstacles[0]: gap of 0.5 m between obstacles[0] ('a') and obstacles[1] ('b') "
+        "at (5.2, 5), near the way to the goal, is narrower than 2 * (r + d_s) = 0.7 m: the "
+        "body cannot pass; widen it or close it")
+
+
+@pytest.mark.parametrize("gap", [0.8, 0.1])
+def test_passable_or_closed_gaps_do_not_warn(gap):
+    # 0.8 m: passable (> 0.7 m); 0.1 m: closed (narrower than the body's radius)
+    assert validate_scene_config(gap_env(gap), R, D_S, D_M, DT) == []
+
+
+def test_a_narrow_gap_far_from_the_way_does_not_warn():
+    env = gap_env(0.5)
+    # a: y 5.25..7.75, b: y 8.25..10 (on the north wall); the way runs below a, 3 m off
+    env.obstacles[0].center, env.obstacles[0].size = [5.0, 6.5], [0.4, 2.5]
+    env.obstacles[1].center, env.obstacles[1].size = [5.0, 9.125], [0.4, 1.75]
+    assert validate_scene_config(env, R, D_S, D_M, DT) == []
+
+
+def test_the_fish_pond_gaps_are_passable_and_the_old_one_warned():
+    pond = OmegaConf.load(Path(__file__).resolve().parents[1] / "plugins" / "hcnm-lab-fish"
+                          / "src" / "hcnm_lab_fish" / "conf" / "env" / "fishpond.yaml")
+    env = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(EnvCfg), pond))
+    fish = (0.05, 0.05)  # radius, d_s of conf/experiment/fish.yaml
+    assert validate_scene_config(env, *fish[:1], fish[1], D_M, DT) == []
+    env.obstacles[3].center, env.obstacles[3].size = [0.85, 1.65], [0.1, 0.7]  # before
+    (w,) = validate_scene_config(env, fish[0], fish[1], D_M, DT)
+    assert "gap of 0.17 m between obstacles[2] ('left_rock') and obstacles[3] ('goal_screen')" \
+        in w.message and "0.2 m" in w.message
