@@ -20,7 +20,8 @@ from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, ObstacleCfg
 #: used for tuning; for measuring how learners generalise.
 HELDOUT_SCENES = ("heldout_static_mirror", "heldout_dynamic_mirror", "heldout_mixed_mirror",
                   "heldout_utrap_mirror", "heldout_mixed_swap", "heldout_bent_corridor",
-                  "heldout_clutter", "heldout_gap_mover", "heldout_two_crossers")
+                  "heldout_clutter", "heldout_gap_mover", "heldout_two_crossers",
+                  "heldout_timed_door")
 
 
 def build_scene(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
