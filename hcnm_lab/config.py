@@ -92,7 +92,10 @@ def typed(schema: type, data: Any, key: str) -> Any:
 def _typed_parts(schema: type, data: Any, key: str) -> None:
     """Check the nested dataclass blocks of ``data`` (and lists of them) one by one, so
     an error names its own path: OmegaConf loses the index of a list entry."""
-    hints = typing.get_type_hints(schema)
+    try:
+        hints = typing.get_type_hints(schema)
+    except (NameError, TypeError):  # a plugin's annotations that do not resolve here
+        return
     for f in dataclasses.fields(schema):
         if f.name not in data or (isinstance(data, DictConfig)
                                    and OmegaConf.is_missing(data, f.name)):

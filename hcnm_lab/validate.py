@@ -452,11 +452,14 @@ def _movers_on_the_way(
             f"parked {names} at ({x:g}, {y:g}) cuts every path from start to goal for a disk "
             f"of radius r + d_s = {inflate:g} m; give it a path or move it",
         )
-    moving = [i for i, m in enumerate(movers) if len(m.waypoints) > 1]
+    ends = shapely.MultiPoint([scene.start[:2], scene.goal])
+    lines = {i: shapely.LineString(m.waypoints) for i, m in enumerate(movers)
+             if len(m.waypoints) > 1}
+    # one sweeping start or goal cuts every path trivially: it has its own warning
+    moving = [i for i, line in lines.items() if line.distance(ends) >= movers[i].radius + inflate]
     if not moving:
         return []
-    sweeps = {i: shapely.buffer(shapely.LineString(movers[i].waypoints), movers[i].radius)
-              for i in moving}
+    sweeps = {i: shapely.buffer(lines[i], movers[i].radius) for i in moving}
     if not _blocks(scene, list(sweeps.values()), inflate):
         return []
     alone = [i for i in moving if _blocks(scene, [sweeps[i]], inflate)] or moving
