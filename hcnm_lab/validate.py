@@ -346,21 +346,17 @@ def _mover(
     if not _is_number(d.phase) or not 0 <= d.phase < 1:
         raise ConfigError(f"{key}.phase",
                           f"must be a fraction of the cycle in [0, 1); got {d.phase!r}")
+    line = shapely.Point(pts[0]) if len(pts) == 1 else _route(pts, d.mode)
     if d.start_point is not None:
         sp = _pair(f"{key}.start_point", d.start_point)
         if d.phase:
             raise ConfigError(f"{key}.start_point", "give phase or start_point, not both")
-        line = shapely.Point(pts[0]) if len(pts) == 1 else shapely.LineString(pts)
         off = line.distance(shapely.Point(sp))
-        if d.mode == "loop" and len(pts) > 2:
-            off = min(off, shapely.LineString([pts[-1], pts[0]]).distance(shapely.Point(sp)))
         if off > START_POINT_TOL:
             raise ConfigError(f"{key}.start_point",
                               f"({sp[0]:g}, {sp[1]:g}) is {off:.3g} m off the path; it must "
                               f"lie on it (within {START_POINT_TOL:g} m)")
     label = f"mover {d.name!r}" if d.name else "the mover"
-    ring = pts if d.mode != "loop" or len(pts) < 3 else np.vstack([pts, pts[:1]])
-    line = shapely.Point(ring[0]) if len(ring) == 1 else shapely.LineString(ring)
     sweep = shapely.buffer(line, radius)
     if not arena.covers(sweep):
         raise ConfigError(
@@ -414,6 +410,12 @@ def _mover(
     return []
 
 
+def _route(pts: np.ndarray, mode: str) -> shapely.LineString:
+    """The line a mover of two or more waypoints travels (a loop: closed)."""
+    return shapely.LineString(np.vstack([pts, pts[:1]]) if mode == "loop" and len(pts) > 2
+                              else pts)
+
+
 def _numbers(key: str, v: Any, n: int, what: str) -> None:
     if not _is_list(v) or not all(_is_number(x) for x in v):
         raise ConfigError(key, f"must be a list of numbers ({what}); got {_show(v)}")
@@ -453,7 +455,7 @@ def _movers_on_the_way(
             f"of radius r + d_s = {inflate:g} m; give it a path or move it",
         )
     ends = shapely.MultiPoint([scene.start[:2], scene.goal])
-    lines = {i: shapely.LineString(m.waypoints) for i, m in enumerate(movers)
+    lines = {i: _route(m.waypoints, m.mode) for i, m in enumerate(movers)
              if len(m.waypoints) > 1}
     # one sweeping start or goal cuts every path trivially: it has its own warning
     moving = [i for i, line in lines.items() if line.distance(ends) >= movers[i].radius + inflate]
