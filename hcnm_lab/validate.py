@@ -483,7 +483,13 @@ def _narrow_gaps(
     d_s: float,
 ) -> list[SceneWarning]:
     """Warnings for gaps on or near the way to the goal that look open but are too narrow
-    for the body plus d_s on both sides (the robot cannot pass; it may try)."""
+    for the body plus d_s on both sides (the robot cannot pass; it may try).
+
+    A gap is the least distance between two static obstacles, or an obstacle and a wall;
+    it warns when it lies within ``2 * (radius + d_s)`` of the straight start-goal line or
+    the shortest path, and is at least :data:`CLOSED_BELOW` body radii wide (narrower
+    reads as closed) but narrower than ``2 * (radius + d_s)``.
+    """
     inflate = radius + d_s
     width = 2 * inflate
     w, h = scene.width, scene.height
