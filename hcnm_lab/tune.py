@@ -20,6 +20,11 @@ every reported number avoids.
   ``conf/learner/tuned``; null writes nothing), which ``conf/learner/<learner>.yaml`` merges: ``learner=<name>`` then runs the tuned
   values, and ``~learner/tuned@learner`` runs the untuned ones.
 
+``--validate``: the best ``tune.validation.top`` trials and the enqueued starting
+points are played again on other tuning seeds (``tune.validation.seeds``, every scene, no
+pruning), and the written config is the one best there: the study's best objective is an
+optimistic estimate (the best of many noisy trials), the validation's is not.
+
 Other ``key=value`` overrides apply to every run of every trial (and are part of the
 setup). Progress is one line per trial on stderr. ``--show`` prints the study's trials as a
 Markdown table, best first, without running any.
@@ -165,12 +170,31 @@ class Study:
                   file=sys.stderr)
         return study
 
-    def budget_used(self, study: Any) -> int:
-        """Trials that count against the budget: completed, pruned, and failed on a value
-        the learner cannot take; not those a killed session cut short (tried again)."""
-        return sum(1 for t in study.get_trials(deepcopy=False)
+    def budget(self, study: Any) -> list[Any]:
+        """The trials that count against the budget, in order, at most ``tune.trials``:
+        completed, pruned, and failed on a value the learner cannot take; not those a
+        killed session cut short (tried again). Trials past the budget (a journal run
+        with a larger one) are kept in the journal but choose nothing: TPE is seeded and
+        sequential, so the first N trials of a longer study are a study of N trials."""
+        counted = [t for t in study.get_trials(deepcopy=False)
                    if t.state.name in ("COMPLETE", "PRUNED")
-                   or (t.state.name == "FAIL" and "error" in t.user_attrs))
+                   or (t.state.name == "FAIL" and "error" in t.user_attrs)]
+        return counted[: int(self.tune["trials"])]
+
+    def budget_used(self, study: Any) -> int:
+        """How many trials of the budget are done."""
+        return len(self.budget(study))
+
+    def best(self, study: Any) -> Any:
+        """The best completed trial within the budget.
+
+        Raises:
+            ValueError: None completed yet.
+        """
+        done = [t for t in self.budget(study) if t.state.name == "COMPLETE"]
+        if not done:
+            raise ValueError("no complete trial")
+        return max(done, key=lambda t: (t.value, -t.number))
 
     # -- MLflow ---------------------------------------------------------------------------
     def open_mlflow(self, study: Any) -> None:
@@ -221,7 +245,7 @@ class Study:
             return
         c, _, parent = self.mlflow
         try:
-            best = study.best_trial
+            best = self.best(study)
             c.log_metric(parent, "best_objective", float(best.value))
             c.set_tag(parent, "best_trial", str(best.number))
         except ValueError:  # no completed trial yet
@@ -265,25 +289,115 @@ class Study:
         self.log_trial(trial.number, params, state, value, per_scene, wall)
         shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
         print(f"tune: {self.learner} trial {trial.number} {state.lower()} "
-              f"objective={value:.4f} ({shares}) in {wall:.0f} s; {_best(study)}",
+              f"objective={value:.4f} ({shares}) in {wall:.0f} s; {self.describe_best(study)}",
               file=sys.stderr, flush=True)
 
-    def write_best(self, study: Any) -> Path | None:
-        """Write the best trial's values as ``<tune.write>/<learner>.yaml``."""
+    def validate(self, study: Any, pool: ProcessPoolExecutor) -> dict[str, Any]:
+        """Play the best ``validation.top`` complete trials and the enqueued starting
+        points again on the validation seeds; store and return {trial: objective and
+        per-scene stats} (a study user attribute, so it is kept with the journal)."""
+        from hcnm_lab.bench import one_run
+
+        val = self.tune["validation"]
+        first, count = int(val["seeds"]["first"]), int(val["seeds"]["count"])
+        seeds = list(range(first, first + count))
+        from hcnm_lab.seedsets import check_tuning_seeds
+
+        check_tuning_seeds(seeds, "tune.validation")
+        if set(seeds) & set(self.seeds):
+            raise ConfigError("tune.validation.seeds", "must not overlap tune.seeds")
+        done = [t for t in self.budget(study) if t.state.name == "COMPLETE"]
+        done.sort(key=lambda t: (-t.value, t.number))
+        starts = [t for t in done if t.number < len(self.enqueue)]
+        picked = list({t.number: t for t in [*done[: int(val["top"])], *starts]}.values())
+        out = dict(study.user_attrs.get("validation", {}))
+        for t in picked:
+            key = str(t.number)
+            if key in out and out[key].get("seeds") == [first, count]:
+                continue
+            t0 = time.perf_counter()
+            ovs = [*self.overrides, *(f"learner.{k}={v}" for k, v in t.params.items())]
+            futs = [pool.submit(one_run, sc, self.learner, sd, ovs, True)
+                    for sc in self.scenes for sd in seeds]
+            rows = [f.result() for f in futs]
+            per = {sc: scene_stats([r for r in rows if r["scene"] == sc])
+                   for sc in self.scenes}
+            out[key] = {"objective": objective(rows), "scenes": per, "seeds": [first, count]}
+            study.set_user_attr("validation", out)
+            shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per.items())
+            print(f"tune: {self.learner} validation of trial {t.number} (study objective "
+                  f"{t.value:.4f}): {out[key]['objective']:.4f} ({shares}) in "
+                  f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+        return out
+
+    def chosen(self, study: Any) -> tuple[Any, str, dict[str, Any]]:
+        """The trial to write, with how it was chosen and its per-scene stats.
+
+        Validated: the reference is the first enqueued point (the paper's reading, as
+        conf/search/<learner>.yaml declares it); a validated trial replaces it only when
+        its converged share on the validation seeds is higher by a Newcombe 95% interval
+        above 0 (literal first: depart only where seeds that chose nothing say so), and
+        among several such the best validation objective wins. Not validated: the
+        study's best.
+        """
+        from hcnm_lab.report.stats import newcombe_difference
+
+        numbers = {str(t.number) for t in self.budget(study)}
+        val = {k: v for k, v in study.user_attrs.get("validation", {}).items()
+               if k in numbers}
+        if val and "0" in val:
+            ref = val["0"]
+            n_ref = ref["seeds"][1]
+
+            def wins(rec: dict[str, Any]) -> tuple[int, int]:
+                n = rec["seeds"][1]
+                return (round(sum(st["converged_share"] * n for st in rec["scenes"].values())),
+                        n * len(rec["scenes"]))
+
+            k0, n0 = wins(ref)
+            better = []
+            for number, rec in val.items():
+                k, n = wins(rec)
+                d = newcombe_difference(k, n, k0, n0)
+                if number != "0" and d.lo > 0:
+                    better.append((rec["objective"], -int(number), number, d))
+            if better:
+                _, _, number, d = max(better)
+                rec = val[number]
+                how = (f"better than the reference (trial 0) on validation seeds "
+                       f"{rec['seeds'][0]}-{rec['seeds'][0] + n_ref - 1}: converged share "
+                       f"+{d.est:.3f} [{d.lo:.3f}, {d.hi:.3f}] (Newcombe 95%)")
+                return study.trials[int(number)], how, rec["scenes"]
+            a = ref["seeds"][0]
+            how = (f"the reference (trial 0): none of the {len(val) - 1} other trials "
+                   f"validated on seeds {a}-{a + n_ref - 1} converged more often by a "
+                   "Newcombe 95% interval above 0")
+            return study.trials[0], how, ref["scenes"]
+        best = self.best(study)
+        return (best, f"the best of the study (objective {best.value:.4f})",
+                best.user_attrs.get("scenes", {}))
+
+    def describe_best(self, study: Any) -> str:
         try:
-            best = study.best_trial
+            b = self.best(study)
+            return f"best trial {b.number} ({b.value:.4f})"
+        except ValueError:
+            return "no complete trial yet"
+
+    def write_best(self, study: Any) -> Path | None:
+        """Write the chosen trial's values as ``<tune.write>/<learner>.yaml``."""
+        try:
+            best, how, scenes = self.chosen(study)
         except ValueError:
             return None
         path = _path(self.tune["write"]) / f"{self.learner}.yaml"
         path.parent.mkdir(parents=True, exist_ok=True)
-        scenes = best.user_attrs.get("scenes", {})
         lines = [
-            f"# Written by python -m hcnm_lab.tune learner={self.learner}: the best of "
-            f"{self.budget_used(study)} trials (trial {best.number}, objective "
-            f"{best.value:.4f}).",
-            f"# Seeds {self.seeds[0]}-{self.seeds[-1]} per scene (tuning seeds only); "
-            f"converged share: " + ", ".join(f"{sc} {st['converged_share']:.2f}"
-                                             for sc, st in scenes.items()) + ".",
+            f"# Written by python -m hcnm_lab.tune learner={self.learner}: trial "
+            f"{best.number} of {self.budget_used(study)}, {how}; study objective "
+            f"{best.value:.4f} on seeds {self.seeds[0]}-{self.seeds[-1]}.",
+            "# Converged share there: " + ", ".join(f"{sc} {st['converged_share']:.2f}"
+                                                      for sc, st in scenes.items()) + ".",
             f"# Journal: {self.tune['dir']}/{self.learner}.jsonl; setup and every trial in "
             "docs/tuning.md and MLflow (experiment tune). Do not edit: run the tuner.",
         ]
@@ -295,15 +409,17 @@ class Study:
         return path
 
 
-def trials_markdown(study: Any, space: dict[str, Any], top: int | None = None) -> str:
+def trials_markdown(study: Any, space: dict[str, Any], budget: set[int],
+                    validation: dict[str, Any], top: int | None = None) -> str:
     """The study's finished trials as a Markdown table, best first (pruned and failed
-    ones last): values, per-scene converged shares and the objective."""
+    ones last): values, per-scene converged shares, the objective, the validation
+    objective where validated, and whether the trial is within the budget."""
     trials = [t for t in study.get_trials(deepcopy=False)
               if t.state.name in ("COMPLETE", "PRUNED")]
     trials.sort(key=lambda t: (t.state.name != "COMPLETE",
                                -(t.value if t.value is not None else -math.inf)))
     scenes = list(dict.fromkeys(sc for t in trials for sc in t.user_attrs.get("scenes", {})))
-    head = ["trial", *space, *scenes, "objective", "state"]
+    head = ["trial", *space, *scenes, "objective", "validation", "state"]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for t in trials[:top]:
         sc = t.user_attrs.get("scenes", {})
@@ -311,17 +427,11 @@ def trials_markdown(study: Any, space: dict[str, Any], top: int | None = None) -
                 else str(t.params.get(k, "")) for k in space]
         shares = [f"{sc[s]['converged_share']:.2f}" if s in sc else "" for s in scenes]
         obj = f"{t.value:.4f}" if t.value is not None else ""
+        v = validation.get(str(t.number))
+        state = t.state.name.lower() + ("" if t.number in budget else ", past the budget")
         lines.append("| " + " | ".join([str(t.number), *vals, *shares, obj,
-                                        t.state.name.lower()]) + " |")
+                                        f"{v['objective']:.4f}" if v else "", state]) + " |")
     return "\n".join(lines)
-
-
-def _best(study: Any) -> str:
-    try:
-        b = study.best_trial
-        return f"best trial {b.number} ({b.value:.4f})"
-    except ValueError:
-        return "no complete trial yet"
 
 
 def _diff(a: dict[str, Any], b: dict[str, Any]) -> str:
@@ -361,9 +471,9 @@ def main(argv: list[str] | None = None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__)
         return 0
-    show = "--show" in argv
+    show, check = "--show" in argv, "--validate" in argv
     try:
-        return _main([a for a in argv if a != "--show"], show)
+        return _main([a for a in argv if a not in ("--show", "--validate")], show, check)
     except UserError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -372,7 +482,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-def _main(argv: list[str], show: bool = False) -> int:
+def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
     from hydra.errors import HydraException, MissingConfigException
 
     from hcnm_lab.app import compose
@@ -405,7 +515,9 @@ def _main(argv: list[str], show: bool = False) -> int:
     if show:
         if not study_.path.is_file():
             raise UserError(f"tune: no study at {study_.path}; run it first")
-        print(trials_markdown(study_.open(), space))
+        study = study_.open()
+        print(trials_markdown(study, space, {t.number for t in study_.budget(study)},
+                              study.user_attrs.get("validation", {})))
         return 0
     study = study_.open()
     study_.open_mlflow(study)
@@ -419,6 +531,8 @@ def _main(argv: list[str], show: bool = False) -> int:
             while used < tune["trials"]:
                 study_.run_trial(study, study.ask(), pool)
                 used += 1
+            if check:
+                study_.validate(study, pool)
         status = "FINISHED"
     except KeyboardInterrupt:
         status = "KILLED"
@@ -429,7 +543,7 @@ def _main(argv: list[str], show: bool = False) -> int:
             path = study_.write_best(study)
             if path:
                 print(f"tune: best values so far in {path}", file=sys.stderr)
-    print(f"tune: {learner}: done; {_best(study)}", file=sys.stderr)
+    print(f"tune: {learner}: done; {study_.describe_best(study)}", file=sys.stderr)
     return 0
 
 

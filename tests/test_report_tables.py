@@ -64,3 +64,15 @@ def test_held_out_scenes_are_averaged_beside_the_paper_scenes():
     md = heldout_markdown(summarize(runs(rows)))
     assert "| HCNM | 100.0% (1 scenes) | 62.5% (2 scenes) | -37.5 points | heldout_b 50% |" in md
     assert heldout_markdown(summarize(runs(rows[:1]))) == ""
+
+
+def test_the_held_out_preset_sweeps_every_held_out_scene(cfg_for):
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.engine.scenarios import HELDOUT_SCENES
+
+    cfg = cfg_for("+experiment=heldout", return_hydra_config=True) \
+        if "return_hydra_config" in cfg_for.__code__.co_varnames else None
+    text = OmegaConf.load("conf/experiment/heldout.yaml")
+    assert tuple(text.hydra.sweeper.params.env.split(",")) == HELDOUT_SCENES
+    assert cfg is None or cfg.experiment.name == "heldout"

@@ -17,5 +17,5 @@ hydra:
   sweeper:
     params:
       learner: hcnm,cnm,hrlm
-      env: heldout_static_mirror,heldout_dynamic_mirror,heldout_mixed_mirror,heldout_utrap_mirror,heldout_mixed_swap,heldout_bent_corridor,heldout_clutter,heldout_gap_mover,heldout_two_crossers
+      env: heldout_static_mirror,heldout_dynamic_mirror,heldout_mixed_mirror,heldout_utrap_mirror,heldout_mixed_swap,heldout_bent_corridor,heldout_clutter,heldout_gap_mover,heldout_two_crossers,heldout_timed_door
       seed: range(20)

@@ -7,9 +7,10 @@ space:
   cooling: {low: 0.8, high: 0.99}
   t_min: {low: 0.005, high: 0.5, log: true}
   collision_reheat: {low: 1.0, high: 1.5}
-# Tried first, counted in the budget: the paper's literal schedule (cooling at every
-# decision from K_B T_0 = 10000 with lambda 0.9, Sec. 4.2.1), and the defaults before this
-# tuner (10 decisions per temperature).
+# Tried first, counted in the budget: the paper's schedule (cooling at every decision from
+# K_B T_0 = 10000 with lambda 0.9, Sec. 4.2.1) with the floor and reheating of the
+# defaults before this tuner, and those defaults (10 decisions per temperature). The
+# first is the reference that --validate keeps unless a trial beats it there.
 enqueue:
   - {steps_per_temperature: 1, kb_t0: 10000.0, cooling: 0.9, t_min: 0.05, collision_reheat: 1.2}
   - {steps_per_temperature: 10, kb_t0: 10000.0, cooling: 0.9, t_min: 0.05, collision_reheat: 1.2}

@@ -7,7 +7,7 @@
 # mean(censored time) / time limit / (runs + 1), where a run that never converged counts
 # the whole limit (max_rounds x round_time_limit_s). That term is below one run's worth
 # of share, so a trial that converges in more runs always ranks higher.
-trials: 40                  # trials per learner, the enqueued starting points included
+trials: 20                  # trials per learner, the enqueued starting points included
 seeds:                      # tuning seeds only (hcnm_lab/seedsets.py: 100000 and up)
   first: 100000
   count: 20                 # per scene
@@ -21,6 +21,14 @@ pruner:
   name: median              # median | none: stop a trial below the median after a scene
   startup_trials: 10
   warmup_scenes: 1          # never prune after the first scene
+# --validate: the best `top` trials and the enqueued starting points again on these
+# seeds (every scene, no pruning). The written config is the first enqueued point (the
+# paper's reading) unless a trial converges more often there by a Newcombe 95% interval
+# above 0 (then the best such trial): literal first, departing only where seeds that
+# chose nothing say so.
+validation:
+  top: 3
+  seeds: {first: 200000, count: 50}
 jobs: 2                     # worker processes for a trial's runs
 dir: docs/tuning            # the study's state (an Optuna journal per learner): resumable
 write: conf/learner/tuned   # the best values go to <write>/<learner>.yaml (null: nowhere)
