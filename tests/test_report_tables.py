@@ -66,13 +66,14 @@ def test_held_out_scenes_are_averaged_beside_the_paper_scenes():
     assert heldout_markdown(summarize(runs(rows[:1]))) == ""
 
 
-def test_the_held_out_preset_sweeps_every_held_out_scene(cfg_for):
+def test_the_held_out_preset_sweeps_every_held_out_scene():
+    from pathlib import Path
+
     from omegaconf import OmegaConf
 
     from hcnm_lab.engine.scenarios import HELDOUT_SCENES
 
-    cfg = cfg_for("+experiment=heldout", return_hydra_config=True) \
-        if "return_hydra_config" in cfg_for.__code__.co_varnames else None
-    text = OmegaConf.load("conf/experiment/heldout.yaml")
-    assert tuple(text.hydra.sweeper.params.env.split(",")) == HELDOUT_SCENES
-    assert cfg is None or cfg.experiment.name == "heldout"
+    preset = Path(__file__).parent.parent / "conf" / "experiment" / "heldout.yaml"
+    params = OmegaConf.load(preset).hydra.sweeper.params
+    assert tuple(params.env.split(",")) == HELDOUT_SCENES
+    assert params.learner == "hcnm,cnm,hrlm"
