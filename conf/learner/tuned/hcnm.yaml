@@ -1,7 +1,7 @@
-# Written by python -m hcnm_lab.tune learner=hcnm: trial 1 of 40, the best on validation seeds 200000-200049 (objective 0.9635) of the 5 trials validated; study objective 0.9334 on seeds 100000-100019.
-# Converged share there: mixed 0.92, dynamic 0.98, static 0.98, utrap 0.98.
+# Written by python -m hcnm_lab.tune learner=hcnm: trial 0 of 20, the reference (trial 0): none of the 3 other trials validated on seeds 200000-200049 converged more often by a Newcombe 95% interval above 0; study objective 0.9597 on seeds 100000-100019.
+# Converged share there: mixed 0.92, dynamic 0.96, static 1.00, utrap 0.94.
 # Journal: docs/tuning/hcnm.jsonl; setup and every trial in docs/tuning.md and MLflow (experiment tune). Do not edit: run the tuner.
-steps_per_temperature: 10
+steps_per_temperature: 1
 kb_t0: 10000.0
 cooling: 0.9
 t_min: 0.05
