@@ -351,3 +351,23 @@ def test_single_cnm_error_holds_every_sub_task_term(cfg_for):
     lit = world(cfg_for, "learner=cnm", "env=mixed", "learner.single_error=dynamic")
     assert lit.learner.orient.error(lit.learner.h.branches[0].error_kind, r) == \
         pytest.approx(o.error(DYNAMIC, r))
+
+
+@pytest.mark.parametrize("learner", ["hcnm", "hrlm"])
+def test_final_policy_evaluation_explores_as_learning_ended_and_learns_nothing(cfg_for,
+                                                                             learner):
+    w = world(cfg_for, f"learner={learner}", "env=static", "learner.eval_policy=final",
+              *SHORT)
+    run_rounds(w, 2, 0)
+    L = w.learner
+    ended = L.schedule_value()
+    before = {k: [a.copy() for a in v] for k, v in L.arrays().items()}
+    decisions = L.decisions
+    res = play_round(w, greedy=True)
+    assert res.records["round/decisions"] > 0
+    explore = L.kt() if learner == "hcnm" else L.epsilon()
+    assert explore >= ended > 0  # the final schedule value (or above it while reheated)
+    assert L.decisions == decisions and L.schedule_value() == ended
+    for k, arrs in L.arrays().items():
+        for a, b in zip(arrs, before[k], strict=True):
+            np.testing.assert_array_equal(a, b)

@@ -21,6 +21,7 @@ q_init: 0.0
 goal_reward: 1.0
 collision_reward: -1.0
 init_from: null
-# Evaluation rounds: argmax Q among the options tried (selection: argmax Q over all,
-# where an untried option's q_init can beat every tried one).
-eval_policy: learned
+# Evaluation rounds, learning off: final (epsilon-greedy at the epsilon learning ended
+# at, as HCNM's); learned (argmax Q among the options tried); selection (argmax Q over
+# all, where an untried option's q_init can beat every tried one).
+eval_policy: final

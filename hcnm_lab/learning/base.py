@@ -75,10 +75,13 @@ class Learner:
         self._visits: Counter[tuple[int, int]] = Counter()
         self._visits_run: Counter[tuple[int, int]] = Counter()
         self._touched: set[tuple[int, int]] = set()
-        #: Evaluation rounds follow the learned policy (``eval_policy: learned``) rather
-        #: than the selection rule at zero temperature; a learner without the key (a
-        #: controller that does not learn) keeps its own rule.
-        self._eval_learned = getattr(params, "eval_policy", "selection") == "learned"
+        #: How evaluation rounds choose (``eval_policy``): ``final`` acts as the learner
+        #: did at the end of learning (its selection rule at the final temperature or
+        #: epsilon, reheating included) without learning; ``learned`` takes the best
+        #: tried option by what was learned (P, Q); ``selection`` the selection rule at
+        #: zero temperature. A learner without the key (a controller that does not
+        #: learn) keeps its own rule.
+        self.eval_policy = getattr(params, "eval_policy", "selection")
         #: Collisions in a row so far this round (learners may lift their exploration
         #: floor with it: ``collision_reheat``).
         self.streak = 0
@@ -97,7 +100,7 @@ class Learner:
         steps = []
         while True:
             cond = state if node.conditioned else 0
-            if self.greedy and self._eval_learned:
+            if self.greedy and self.eval_policy == "learned":
                 k = greedy_tried(self.learned(node.id, cond), self.tried[node.id][cond])
             else:
                 k = self.choose(node.id, cond)
@@ -136,6 +139,7 @@ class Learner:
         delta = self.reinforcement(dec, outcome, obs_after, duration_s)
         if not self.greedy:
             self.update(dec, delta, outcome, obs_after, ticks)
+        if not self.greedy or self.eval_policy == "final":
             self.streak = self.streak + 1 if outcome.collided else 0
         return delta
 
@@ -176,8 +180,14 @@ class Learner:
         self.decisions = int(scalars.get("decisions", 0))
 
     # -- rounds and records -----------------------------------------------------------
+    def explores(self) -> bool:
+        """Whether choices now follow the exploring schedule: always while learning,
+        and in evaluation rounds under ``eval_policy: final``."""
+        return not self.greedy or self.eval_policy == "final"
+
     def begin_round(self, greedy: bool = False) -> None:
-        """Start a round; ``greedy`` rounds neither explore nor learn."""
+        """Start an evaluation round (``greedy``: no learning; how it chooses is
+        ``eval_policy``) or a learning round."""
         self.greedy = greedy
         self.streak = 0
         self._visits.clear()

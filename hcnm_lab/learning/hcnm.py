@@ -53,7 +53,7 @@ class HCNMParams:
     delta_scale: float = 0.05
     init_from: str | None = None
     single_error: str = "all"
-    eval_policy: str = "learned"
+    eval_policy: str = "final"
     carry: str = "both"
     restart_temperature: bool = True
 
@@ -61,8 +61,8 @@ class HCNMParams:
         """Reject values the equations cannot take, as one-line config errors."""
         require("learner.single_error", self.single_error in ("all", "dynamic"),
                 "must be 'all' (every sub-task's error terms) or 'dynamic'")
-        require("learner.eval_policy", self.eval_policy in ("learned", "selection"),
-                "must be 'learned' (most probable tried option) or 'selection'")
+        require("learner.eval_policy", self.eval_policy in ("final", "learned", "selection"),
+                "must be 'final', 'learned' or 'selection'")
         require("learner.carry", self.carry in ("both", "P", "V"),
                 "must be 'both', 'P' or 'V' (what a warm start keeps)")
         require("learner.update", self.update in ("boltzmann", "linear"),
@@ -109,10 +109,11 @@ class HCNM(Learner):
         self.t_step = 0
 
     def kt(self) -> float:
-        """K_B T now: 0 in greedy rounds, else lambda^n T_0, floored at t_min; during a
-        run of c collisions in a row the floor is t_min * collision_reheat^c, at most
-        reheat_max. (``learner/temperature`` records the schedule without that lift.)"""
-        if self.greedy:
+        """K_B T now: lambda^n T_0, floored at t_min; during a run of c collisions in a row
+        the floor is t_min * collision_reheat^c, at most reheat_max; 0 in evaluation
+        rounds unless ``eval_policy: final``. (``learner/temperature`` records the
+        schedule without that lift.)"""
+        if not self.explores():
             return 0.0
         p = self.params
         floor = p.t_min * p.collision_reheat ** min(self.streak, 200)

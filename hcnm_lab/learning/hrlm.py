@@ -41,12 +41,12 @@ class HRLMParams:
     goal_reward: float = 1.0
     collision_reward: float = -1.0
     init_from: str | None = None
-    eval_policy: str = "learned"
+    eval_policy: str = "final"
 
     def __post_init__(self) -> None:
         """Reject values the update or the schedule cannot take, as one-line config errors."""
-        require("learner.eval_policy", self.eval_policy in ("learned", "selection"),
-                "must be 'learned' (largest Q among tried options) or 'selection'")
+        require("learner.eval_policy", self.eval_policy in ("final", "learned", "selection"),
+                "must be 'final', 'learned' or 'selection'")
         require("learner.structure", self.structure in ("hierarchical", "single"),
                 "must be 'hierarchical' or 'single'")
         require("learner.alpha", 0 < self.alpha <= 1, "must be in (0, 1]")
@@ -71,9 +71,10 @@ class HRLM(Learner):
         self.tried = [np.zeros_like(q) for q in self.Q]
 
     def epsilon(self) -> float:
-        """Exploration rate now: 0 in greedy rounds, else the schedule's, at least
-        eps_min * collision_reheat^c (at most reheat_max) after c collisions in a row."""
-        if self.greedy:
+        """Exploration rate now: the schedule's, at least eps_min * collision_reheat^c (at
+        most reheat_max) after c collisions in a row; 0 in evaluation rounds unless
+        ``eval_policy: final``."""
+        if not self.explores():
             return 0.0
         p = self.params
         lifted = min(p.eps_min * p.collision_reheat ** min(self.streak, 200), p.reheat_max)

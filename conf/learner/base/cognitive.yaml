@@ -33,10 +33,13 @@ init_from: null            # path to a saved learner state JSON (warm start)
 # saved schedule position.
 carry: both
 restart_temperature: true
-# Evaluation rounds follow the learned policy: at each node the most probable option
-# (P, Eq. 4; Theorem 1) among those tried. selection: the selection rule at zero
-# temperature (argmax V, untried options at v_init first).
-eval_policy: learned
+# Evaluation rounds play the policy learned, with learning off: final (the selection rule
+# at the temperature learning ended at, reheating included: the automaton as it acts once
+# trained); learned (at each node the most probable option, P of Eq. 4, among those tried:
+# deterministic, it repeats a colliding choice in an aliased state: 1% / 1% / 30% / 0%
+# reached the goal in static / dynamic / mixed / utrap, 100 fresh seeds, docs/tuning.md);
+# selection (the selection rule at zero temperature: argmax V, untried options first).
+eval_policy: final
 # The single structure's error: all (every term its union state implies: goal, heading,
 # static and mover proximity, danger; SPEC 5) | dynamic (the dynamic-avoidance error
 # alone, which says nothing of static obstacles).

@@ -20,8 +20,8 @@ robot:
   turn_rate_deg_s: 90.0
   d_s: 0.05
 
-learner:
-  cooling: 0.95   # lambda with a moving obstacle (Sec. 4.2.2)
+# HCNM as it learns every scene from scratch (its tuned defaults: the paper's lambda 0.9,
+# Sec. 4.2.1). 0.95 is the paper's lambda for going on after the static scene (transfer).
 
 hydra:
   mode: MULTIRUN
