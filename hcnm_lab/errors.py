@@ -18,6 +18,10 @@ class ConfigError(UserError):
         self.message = message
         super().__init__(f"{key}: {message}")
 
+    def __reduce__(self):
+        # Raised in a worker process, it must unpickle in the parent (a process pool).
+        return (type(self), (self.key, self.message))
+
 
 class UnknownNameError(UserError):
     """A registry lookup for a name that is not registered."""

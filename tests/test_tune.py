@@ -96,3 +96,13 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys):
     # the same journal with another setup is refused, in one line
     assert main([*args, "tune.seeds.count=3"]) == 2
     assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
+
+
+def test_a_config_error_from_a_worker_process_reaches_the_parent_whole():
+    import pickle
+
+    from hcnm_lab.errors import ConfigError
+
+    e = pickle.loads(pickle.dumps(ConfigError("learner.eval_policy", "must be 'final'")))
+    assert isinstance(e, ConfigError) and e.key == "learner.eval_policy"
+    assert str(e) == "learner.eval_policy: must be 'final'"
