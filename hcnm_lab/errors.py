@@ -27,6 +27,20 @@ class PluginError(UserError):
     """A third-party plugin failed to import or register."""
 
 
+class StoreError(UserError):
+    """The run's tracking store cannot take its records (unusable, or failed mid-run).
+
+    Args:
+        uri: The store (``tracking.uri`` resolved).
+        cause: What went wrong and, where it helps, what to do; one line.
+    """
+
+    def __init__(self, uri: str, cause: str):
+        self.uri = uri
+        self.cause = cause
+        super().__init__(f"tracking store {uri}: {cause}")
+
+
 def require(key: str, ok: bool, message: str) -> None:
     """Raise :class:`ConfigError` (``key``: ``message``) unless ``ok``."""
     if not ok:

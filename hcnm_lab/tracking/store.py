@@ -7,6 +7,7 @@ only inside functions, so ``tracking=none`` never pays for it.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -15,15 +16,21 @@ import re
 import subprocess
 import urllib.error
 import urllib.request
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
 
 from hcnm_lab import __version__
-from hcnm_lab.errors import UserError
+from hcnm_lab.errors import StoreError, UserError
 
 #: Seconds to wait for a tracking server's ``/health`` before giving up.
 PROBE_TIMEOUT_S = 3.0
+#: Seconds to wait for another process that is creating or migrating an SQLite store
+#: (a fresh store's migrations take several seconds on a busy machine).
+LOCK_TIMEOUT_S = 120.0
+#: Seconds the probe of an SQLite store waits for another process's write transaction.
+SQLITE_TIMEOUT_S = 10.0
 #: MLflow's limits (params per log_batch, metrics per log_batch, tag value length).
 MAX_PARAMS_PER_BATCH = 100
 MAX_METRICS_PER_BATCH = 1000
@@ -50,13 +57,14 @@ def resolve_uri(configured: str | None, inherited: str | None = None) -> str:
 
 
 def check_reachable(uri: str) -> None:
-    """Fail fast, in one line, when the store at ``uri`` cannot be used.
+    """Fail fast, in one line, when the store at ``uri`` cannot take a run's records.
 
-    A tracking server must answer ``/health`` within :data:`PROBE_TIMEOUT_S`; an SQLite
-    file must lie in an existing directory.
+    A tracking server must answer ``/health`` within :data:`PROBE_TIMEOUT_S`. An SQLite
+    file must be one that SQLite can open, read and write (:func:`check_sqlite`). Nothing
+    here imports MLflow, so a run's own process can call it before any simulation.
 
     Raises:
-        UserError: Naming the URI and what to do.
+        StoreError: Naming the URI, the cause and what to do.
     """
     scheme = urlparse(uri).scheme
     if scheme in ("http", "https"):
@@ -68,15 +76,101 @@ def check_reachable(uri: str) -> None:
         except (urllib.error.URLError, OSError, ValueError) as e:
             reason = getattr(e, "reason", e)
             u = urlparse(uri)
-            raise UserError(
-                f"tracking server {uri} is unreachable ({reason}); start one there "
-                f"(mlflow server --host {u.hostname} --port {u.port or 5000}) or log "
-                "locally with tracking.uri=sqlite:///mlflow.db"
-            ) from None
+            raise StoreError(uri, f"the tracking server is unreachable ({reason}); start one "
+                             f"there (mlflow server --host {u.hostname} --port "
+                             f"{u.port or 5000}) or log locally with "
+                             "tracking.uri=sqlite:///mlflow.db") from None
     elif scheme == "sqlite":
-        path = Path(uri[len("sqlite:///"):])
-        if not path.parent.is_dir():
-            raise UserError(f"tracking.uri {uri}: directory {str(path.parent)!r} does not exist")
+        check_sqlite(uri)
+
+
+def sqlite_path(uri: str) -> Path | None:
+    """The file of an ``sqlite:///`` URI (None for other stores and in-memory SQLite)."""
+    if not uri.startswith("sqlite:///") or uri == "sqlite:///:memory:":
+        return None
+    return Path(uri[len("sqlite:///"):].split("?", 1)[0])
+
+
+@contextlib.contextmanager
+def creation_lock(uri: str) -> Iterator[None]:
+    """Hold ``<file>.lock`` beside an SQLite store while it is probed, created or migrated.
+
+    MLflow creates and migrates a store when a process first opens it, and two processes
+    doing so at once break the migration (Alembic: "Online migration expected to match
+    one row"); every process of this package opens a store under this lock. Other
+    stores need none.
+
+    Raises:
+        StoreError: The lock file cannot be created (the directory is missing or not
+            writable), or another process held the lock for :data:`LOCK_TIMEOUT_S`.
+    """
+    path = sqlite_path(uri)
+    if path is None:
+        yield
+        return
+    from filelock import FileLock, Timeout
+
+    if not path.parent.is_dir():
+        raise StoreError(uri, f"directory {str(path.parent)!r} does not exist")
+    if path.is_dir():
+        raise StoreError(uri, f"{str(path)!r} is a directory, not an SQLite file")
+    lock = Path(f"{path}.lock")
+    try:
+        # an unwritable place fails here at once (FileLock would retry until its timeout)
+        os.close(os.open(lock, os.O_RDWR | os.O_CREAT, 0o666))
+    except OSError as e:
+        raise StoreError(uri, f"cannot create files in {str(path.parent)!r} "
+                         f"({e.strerror}); choose a writable tracking.uri") from None
+    try:
+        with FileLock(lock, timeout=LOCK_TIMEOUT_S):
+            yield
+    except Timeout:
+        raise StoreError(uri, f"another process has held {str(lock)!r} for "
+                         f"{LOCK_TIMEOUT_S:.0f} s while creating the store") from None
+
+
+def check_sqlite(uri: str) -> None:
+    """Open, read and write (then roll back) the SQLite store at ``uri`` with the standard
+    library, under :func:`creation_lock`, waiting at most :data:`SQLITE_TIMEOUT_S` for
+    other writers: a corrupt, read-only, locked or unwritable store fails here in one
+    line instead of in MLflow's retries. A missing file is created (empty)."""
+    import sqlite3
+
+    path = sqlite_path(uri)
+    if path is None:
+        return
+    with creation_lock(uri):
+        try:
+            con = sqlite3.connect(path, timeout=SQLITE_TIMEOUT_S, isolation_level=None)
+            try:
+                con.execute("SELECT count(*) FROM sqlite_master").fetchone()
+                con.execute("BEGIN IMMEDIATE")
+                con.execute("CREATE TABLE hcnm_lab_write_probe (x)")
+                con.execute("ROLLBACK")
+            finally:
+                con.close()
+        except sqlite3.Error as e:
+            raise StoreError(uri, _sqlite_cause(e)) from None
+
+
+def _sqlite_cause(e: Exception) -> str:
+    """What an SQLite error means for the user, in one line."""
+    primary = "_".join(getattr(e, "sqlite_errorname", "").split("_")[:2])
+    advice = {
+        "SQLITE_NOTADB": "the file is not an SQLite database (corrupt, or another kind of "
+                         "file); move it away or choose another tracking.uri",
+        "SQLITE_CORRUPT": "the database is corrupt; move it away or choose another "
+                          "tracking.uri",
+        "SQLITE_READONLY": "the database is read-only; make it writable or choose another "
+                           "tracking.uri",
+        "SQLITE_BUSY": f"another process has kept the database locked for "
+                       f"{SQLITE_TIMEOUT_S:.0f} s",
+        "SQLITE_FULL": "the disk is full",
+        "SQLITE_CANTOPEN": "the database cannot be opened (check the permissions of the "
+                           "file and its directory)",
+    }.get(primary)
+    msg = (str(e).strip().splitlines() or [type(e).__name__])[0]
+    return f"{advice} ({msg})" if advice else msg
 
 
 def client(uri: str) -> Any:
@@ -86,23 +180,49 @@ def client(uri: str) -> Any:
     return MlflowClient(tracking_uri=uri)
 
 
-def open_experiment(uri: str, name: str, probe: bool = True) -> tuple[Any, str]:
-    """A client for ``uri`` and the id of experiment ``name`` (created if missing);
-    ``probe=False`` when :func:`check_reachable` has just been called.
+def open_store(uri: str) -> Any:
+    """A client for ``uri`` whose store is open: for SQLite, created and migrated by
+    MLflow under :func:`creation_lock`, so processes that start together never race.
 
     Raises:
-        UserError: The store is unreachable or refuses the URI (one line naming it).
+        StoreError: MLflow cannot open the store (one line naming it and the cause).
     """
-    from mlflow.exceptions import MlflowException
+    try:
+        with creation_lock(uri):
+            c = client(uri)  # MLflow creates and migrates the store here
+            c.search_experiments(max_results=1)  # (or on first use, in other versions)
+    except StoreError:
+        raise
+    except Exception as e:
+        raise StoreError(uri, first_line(e)) from None
+    return c
 
+
+def open_experiment(uri: str, name: str, probe: bool = True) -> tuple[Any, str]:
+    """A client for ``uri`` (:func:`open_store`) and the id of experiment ``name``
+    (created if missing); ``probe=False`` when :func:`check_reachable` has just been
+    called.
+
+    Raises:
+        StoreError: The store is unreachable or cannot be opened.
+        UserError: The experiment is deleted.
+    """
     if probe:
         check_reachable(uri)
+    c = open_store(uri)
     try:
-        c = client(uri)
         return c, experiment_id(c, name)
-    except MlflowException as e:
-        first = str(e.message if hasattr(e, "message") else e).strip().splitlines()[0]
-        raise UserError(f"tracking.uri {uri}: {first}") from None
+    except UserError:
+        raise
+    except Exception as e:
+        raise StoreError(uri, first_line(e)) from None
+
+
+def first_line(e: BaseException) -> str:
+    """``Type: first line of the message`` of an exception from MLflow or a database
+    driver (their messages run to many lines: SQL, hints, links)."""
+    text = str(getattr(e, "message", None) or e).strip()
+    return f"{type(e).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
 
 
 def experiment_id(c: Any, name: str) -> str:
