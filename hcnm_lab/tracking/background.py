@@ -11,14 +11,20 @@ worker's runs share it; each run gets a new writer, so nothing of a run is kept)
 What the run can rely on:
 
 - Order: the helper handles calls in the order they were made.
-- Errors: a store error (or the helper's death) is raised in the run at the end of the
-  round during which the helper reported it, so the run ends FAILED, as it would with
-  ``tracking.background=false``. That includes a store that cannot be opened (a deleted
-  experiment, a file that is not a database): the run simulates while the helper
-  imports MLflow and opens the store (about 2 s in a fresh process). An unreachable
-  server is found before any simulation, in the run's own process.
+- Before the first tick: the run's own process probes the store (an unreachable server,
+  an SQLite file that is corrupt, read-only or unwritable fails there at once), builds
+  its world while the helper imports MLflow and opens the store, then waits in
+  :meth:`BackgroundWriter.ready` until the store holds the run. A store that MLflow
+  refuses (an out-of-date schema, a deleted experiment) so fails before any simulation.
+- Errors: a store error (or the helper's death) is raised in the run, as one-line
+  :class:`~hcnm_lab.errors.StoreError`, at the end of the round during which the helper
+  reported it, so the run ends FAILED, as it would with ``tracking.background=false``;
+  the helper stores nothing more for that run but its final status. A failure the run
+  learns of only when it ends is raised by :meth:`BackgroundWriter.close`: a run whose
+  records were not all stored never ends as if they were.
 - The end: :meth:`BackgroundWriter.close` returns once the run's final status is in
-  the store, with every round and artifact uploaded.
+  the store, with every round and artifact uploaded. At exit the run's process closes
+  its idle helpers' pipes and waits for them to end, so no helper outlives its run.
 - Interruptions: the helper lives in its own session, so Ctrl-C reaches only the run,
   which ends its MLflow run as KILLED through the helper. If the run's process dies
   without a word (SIGKILL), the helper reads the end of its pipe and ends the run as
@@ -27,6 +33,7 @@ What the run can rely on:
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import signal
@@ -40,17 +47,15 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, ClassVar
 
-from hcnm_lab.errors import UserError
+from hcnm_lab.errors import StoreError, UserError
 from hcnm_lab.tracking.console import NullWriter
 
 #: Bytes a pipe holds before a send waits for the helper to read (Linux F_SETPIPE_SZ;
 #: several rounds' trajectories).
 PIPE_BYTES = 1 << 20
 _F_SETPIPE_SZ = 1031
-
-
-class TrackingError(RuntimeError):
-    """A store call made for the run failed in the helper process."""
+#: Seconds the run's process waits at exit for a helper that is still busy.
+EXIT_WAIT_S = 10.0
 
 
 class _Helper:
@@ -58,6 +63,7 @@ class _Helper:
     the same Python process."""
 
     _idle: ClassVar[list[_Helper]] = []
+    _all: ClassVar[list[_Helper]] = []
     _lock: ClassVar[threading.Lock] = threading.Lock()
 
     def __init__(self) -> None:
@@ -84,6 +90,9 @@ class _Helper:
         self.down = Connection(down_w, readable=False)
         self.up = Connection(up_r, writable=False)
         self.owner = os.getpid()
+        if not _Helper._all:
+            atexit.register(_Helper.end_all)
+        _Helper._all.append(self)
 
     @classmethod
     def take(cls) -> _Helper:
@@ -106,6 +115,20 @@ class _Helper:
             with contextlib.suppress(OSError):
                 c.close()
 
+    @classmethod
+    def end_all(cls) -> None:
+        """At exit: close every helper's pipes and wait for it to end (it ends its
+        run as KILLED if one was still open), killing it after :data:`EXIT_WAIT_S`."""
+        for h in cls._all:
+            if h.owner != os.getpid():
+                continue  # a forked child's copy: the parent owns that helper
+            h.discard()
+            try:
+                h.proc.wait(timeout=EXIT_WAIT_S)
+            except subprocess.TimeoutExpired:
+                h.proc.kill()
+                h.proc.wait()
+
 
 class BackgroundWriter(NullWriter):
     """The run's side of a writer in a helper process (see the module docstring).
@@ -121,7 +144,9 @@ class BackgroundWriter(NullWriter):
         self.run_id: str | None = None
         self._helper: _Helper | None = _Helper.take()
         self._closed = False
-        self._error: BaseException | None = None
+        self._errors: list[UserError] = []
+        self._reported = 0  # how many of them were raised or printed already
+        self._helper_lost = ""
         self._reply: list[Any] = []
         self._send("open", spec)
 
@@ -139,11 +164,14 @@ class BackgroundWriter(NullWriter):
         h, self._helper = self._helper, None
         if h is None:
             return
-        code = h.proc.poll()
         h.discard()
-        self._error = self._error or TrackingError(
-            f"the tracking helper process ended unexpectedly (exit status {code}); "
-            f"run {self.run_id or '(not created)'} in {self.uri} may be left RUNNING")
+        try:
+            code = h.proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:  # its pipes are closed: it cannot serve the run
+            h.proc.kill()
+            code = h.proc.wait()
+        self._helper_lost = f"the tracking helper process ended unexpectedly (exit status {code})"
+        self._errors.append(StoreError(self.uri, self._helper_lost))
 
     def _pump(self, until: Any = None) -> None:
         """Handle what the helper sent: all that is there, or (``until``) as much as
@@ -168,27 +196,54 @@ class BackgroundWriter(NullWriter):
             elif kind == "closed":
                 self._closed = True
             elif kind == "user_error":
-                self._error = self._error or UserError(rest[0])
-            elif kind == "error":
-                self._error = self._error or TrackingError(rest[0])
+                self._errors.append(UserError(rest[0]))
+            elif kind == "store_error":
+                self._errors.append(StoreError(*rest))
+
+    def _end_here(self, status: str) -> None:
+        """The helper died: end the run from this process (importing MLflow only now),
+        so that it is not left RUNNING."""
+        from hcnm_lab.tracking import store
+
+        final = "FAILED" if status == "FINISHED" else status
+        try:
+            store.open_store(self.uri).set_terminated(self.run_id, final)
+            ended, ok = f"run {self.run_id} ended {final}", True
+        except Exception as e:
+            ended, ok = f"run {self.run_id} may be left RUNNING ({store.first_line(e)})", False
+        full = StoreError(self.uri, f"{self._helper_lost}; {ended}")
+        if self._reported < len(self._errors):  # the run has not said it yet: say it whole
+            self._errors[-1] = full  # (the helper's death is the last thing it could tell)
+        elif not ok:
+            self._errors.append(full)
+
+    def _unreported(self) -> list[UserError]:
+        new, self._reported = self._errors[self._reported:], len(self._errors)
+        return new
 
     def _check(self) -> None:
         """Raise what went wrong in the helper so far (without waiting for it)."""
         self._pump()
-        if self._error is not None:
-            raise self._error
+        new = self._unreported()
+        if new:
+            raise new[0]
 
     # -- the writer's interface --------------------------------------------------------
     def finished_run(self) -> dict[str, Any] | None:
         """For ``resume=true`` (asks the helper and waits)."""
         self._send("finished_run")
-        self._pump(lambda: bool(self._reply) or self._error is not None)
-        if self._error is not None:
-            raise self._error
+        self._pump(lambda: bool(self._reply) or len(self._errors) > self._reported)
+        self._check()
         return self._reply.pop()
 
     def start(self, **_: Any) -> None:
         self._send("start")
+
+    def ready(self) -> None:
+        """Wait until the store holds the run (the helper created it and logged its
+        params), so that a store MLflow refuses fails before the first tick."""
+        self._pump(lambda: self.run_id is not None or len(self._errors) > self._reported)
+        self._check()
 
     def bind(self, world: Any) -> None:
         from hcnm_lab.tracking.mlflow_writer import behaviour_paths, figure_scene
@@ -218,14 +273,25 @@ class BackgroundWriter(NullWriter):
         self._send("log_error", text)
 
     def close(self, status: str = "FINISHED") -> None:
-        """End the run with ``status`` and wait until the helper has stored all of it."""
+        """End the run with ``status`` and wait until the helper has stored all of it.
+
+        Raises:
+            StoreError: The helper reported a failure the run has not raised yet and
+                ``status`` is FINISHED (otherwise the failure is printed as a warning
+                line, and the run's own outcome propagates).
+        """
         self._send("close", status)
         self._pump(lambda: self._closed)
         if self._helper is not None:
             self._helper.give_back()
             self._helper = None
-        elif isinstance(self._error, TrackingError):
-            print(f"warning: {self._error}", file=sys.stderr)
+        elif self._helper_lost and self.run_id is not None:
+            self._end_here(status)
+        new = self._unreported()
+        if new and status == "FINISHED":
+            raise new[-1]  # the helper's last word: the cause and how the run ended
+        for e in new:
+            print(f"warning: {e}", file=sys.stderr)
 
 
 @contextlib.contextmanager
@@ -244,7 +310,9 @@ def _uninterrupted() -> Iterator[None]:
 # -- the helper process ---------------------------------------------------------------
 def serve(down: Connection, up: Connection) -> None:
     """Serve runs: one :class:`MlflowWriter` per ``open``, its calls in order, until the
-    pipe closes. Metrics are logged whenever nothing else is queued."""
+    pipe closes. Metrics are logged whenever nothing else is queued. A failure is told
+    to the run as one line (its traceback goes to the run's ``error.txt``), never
+    printed here."""
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
 
     def tell(msg: tuple) -> None:
@@ -258,7 +326,8 @@ def serve(down: Connection, up: Connection) -> None:
             op, *args = down.recv()
         except (EOFError, OSError):  # the run's process is gone
             if writer is not None and writer.run_id is not None:
-                writer.close("KILLED")
+                with contextlib.suppress(Exception):
+                    writer.close("KILLED")
             return
         try:
             if op == "open":
@@ -268,8 +337,11 @@ def serve(down: Connection, up: Connection) -> None:
                 writer.open()
             elif op == "close":
                 w, writer = writer, None
-                if w is not None:
-                    w.close(*args)
+                try:
+                    if w is not None:
+                        w.close(*args)
+                except Exception as e:
+                    tell(_failure(e, op, None))  # before "closed": the run stops reading
                 tell(("closed",))
             elif writer is None:
                 continue  # the run could not be opened: only its close matters
@@ -282,15 +354,27 @@ def serve(down: Connection, up: Connection) -> None:
             if writer is not None and writer.run_id is not None and not down.poll():
                 writer.flush()
         except Exception as e:
-            if isinstance(e, UserError):
-                tell(("user_error", str(e)))
-            else:
-                first = (str(e).strip().splitlines() or [""])[0]
-                print(f"tracking helper: {op} failed:\n{traceback.format_exc()}",
-                      file=sys.stderr)
-                tell(("error", f"{op}: {type(e).__name__}: {first} ({writer and writer.uri})"))
+            tell(_failure(e, op, writer))
             if op == "open":
                 writer = None  # the run could not be opened
+
+
+def _failure(e: Exception, op: str, writer: Any) -> tuple:
+    """The message that tells the run about ``e`` (raised by ``op``); the traceback is
+    kept for the run's ``error.txt``."""
+    from hcnm_lab.tracking.store import first_line
+
+    if writer is not None:
+        writer.trace = traceback.format_exc()
+    if isinstance(e, StoreError):
+        return ("store_error", e.uri, e.cause)
+    if isinstance(e, UserError):
+        return ("user_error", str(e))
+    if writer is not None:  # a bug, not the store: store nothing more for this run
+        writer.failed = writer.failed or f"{op} failed in the tracking helper ({e!r})"
+
+    return ("store_error", getattr(writer, "uri", "?"), f"{op} failed in the tracking "
+            f"helper ({first_line(e)})")
 
 
 def _main(argv: list[str]) -> None:

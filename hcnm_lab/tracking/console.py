@@ -36,6 +36,10 @@ class NullWriter:
     def bind(self, world: Any) -> None:
         """See the run's world (scene, engine) once it is built; nothing to keep."""
 
+    def ready(self) -> None:
+        """Return once the store holds the run, so that a store failure stops the run
+        before its first tick (nothing to wait for here)."""
+
     def log_learner_state(self, learner: Any) -> None:
         """Keep the learner's final state; nothing to keep."""
 

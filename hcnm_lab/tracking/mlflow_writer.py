@@ -36,6 +36,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
@@ -43,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from hcnm_lab.errors import StoreError
 from hcnm_lab.registry import TRACKERS
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.console import NullWriter
@@ -97,12 +99,14 @@ class MlflowWriter(NullWriter):
     """Logs one run: params, per-round metrics, summary, artifacts, final status.
 
     Call :meth:`open` first (it finds the experiment). Each round's metrics are logged
-    when the round is handed over, or, with ``defer=True``, at the next :meth:`flush`
-    (the helper process flushes whenever it has nothing else queued, so rounds that
-    arrive together share one call).
+    when the round is handed over, or, with ``defer=True`` and no trajectory to upload,
+    at the next :meth:`flush` (the helper process flushes whenever it has nothing else
+    queued, so rounds that arrive together share one call).
 
-    Raises:
-        Exception: A store call failed (the run then fails: FAILED).
+    The first store call that fails raises :class:`~hcnm_lab.errors.StoreError` (one
+    line: the store, what was not stored, the cause) and leaves the writer *failed*:
+    later calls store nothing, so a broken store is not asked again round after round,
+    and :meth:`close` only tries to end the run as FAILED.
     """
 
     def __init__(self, spec: RunSpec, *, progress: bool = False, defer: bool = False):
@@ -119,6 +123,23 @@ class MlflowWriter(NullWriter):
         self._batch: list[Any] = []
         self._last_step = 0
         self._figures: Any = None
+        #: What the store failed to take (one line), once a store call has failed.
+        self.failed: str | None = None
+        self._metrics_lost = False
+        #: A traceback from the tracking helper, added to ``error.txt``.
+        self.trace = ""
+
+    @contextlib.contextmanager
+    def _storing(self, what: str) -> Iterator[None]:
+        """Turn a failed store call into :class:`StoreError` and mark the writer failed."""
+        try:
+            yield
+        except StoreError as e:
+            self.failed = self.failed or e.cause
+            raise
+        except Exception as e:
+            self.failed = self.failed or f"{what} not stored ({store.first_line(e)})"
+            raise StoreError(self.uri, self.failed) from e
 
     # -- before the run ------------------------------------------------------------
     def open(self) -> None:
@@ -126,10 +147,11 @@ class MlflowWriter(NullWriter):
         reachability was checked where the run was configured (:func:`mlflow_writer`).
 
         Raises:
-            UserError: The store refuses (one line naming the URI).
+            StoreError: The store cannot be opened (one line naming the URI).
+            UserError: The experiment is deleted.
         """
-        if self.experiment_id:  # a sweep job: the parent checked the store
-            self.client = store.client(self.uri)
+        if self.experiment_id:  # a sweep job: the parent made the experiment
+            self.client = store.open_store(self.uri)
         else:
             self.client, self.experiment_id = store.open_experiment(
                 self.uri, str(self.spec.experiment), probe=False)
@@ -140,10 +162,11 @@ class MlflowWriter(NullWriter):
         h = self.spec.tags.get("config_hash")
         if not h:
             return None
-        runs = self.client.search_runs(
-            [self.experiment_id],
-            filter_string=f"tags.config_hash = '{h}' and attributes.status = 'FINISHED'",
-            max_results=1, order_by=["attributes.start_time DESC"])
+        with self._storing("the search for a finished run"):
+            runs = self.client.search_runs(
+                [self.experiment_id],
+                filter_string=f"tags.config_hash = '{h}' and attributes.status = 'FINISHED'",
+                max_results=1, order_by=["attributes.start_time DESC"])
         if not runs:
             return None
         r = runs[0]
@@ -157,15 +180,22 @@ class MlflowWriter(NullWriter):
         """Create the MLflow run and log the params and the resolved config."""
         from mlflow.entities import Param
 
-        run = self.client.create_run(self.experiment_id, tags=self.spec.tags,
-                                     run_name=self.spec.run_name)
+        with self._storing("the run"):
+            run = self.client.create_run(self.experiment_id, tags=self.spec.tags,
+                                         run_name=self.spec.run_name)
         self.run_id = run.info.run_id
         items = [Param(k[:250], store.param_value(v))
                  for k, v in store.flatten(self.spec.config).items()]
-        for i in range(0, len(items), store.MAX_PARAMS_PER_BATCH):
-            self.client.log_batch(self.run_id, params=items[i:i + store.MAX_PARAMS_PER_BATCH])
-        if self.spec.artifacts:
-            (self.staging / "config.yaml").write_text(_yaml(self.spec.config))
+        with self._storing("the params"):
+            for i in range(0, len(items), store.MAX_PARAMS_PER_BATCH):
+                self.client.log_batch(self.run_id,
+                                      params=items[i:i + store.MAX_PARAMS_PER_BATCH])
+        if self.spec.artifacts:  # uploaded now: an unwritable artifact store fails here
+            path = self.staging / "config.yaml"
+            path.write_text(_yaml(self.spec.config))
+            with self._storing("the artifacts (config.yaml)"):
+                self.client.log_artifact(self.run_id, str(path))
+            path.unlink()
 
     @property
     def staging(self) -> Path:
@@ -201,6 +231,8 @@ class MlflowWriter(NullWriter):
         trajectory to Parquet, uploaded at once; its path drawn into the figures."""
         from mlflow.entities import Metric
 
+        if self.failed:
+            return
         ts = int(time.time() * 1000)
         self._batch += [Metric(store.metric_key(k), float(v), ts, step)
                         for k, v in records.items() if _is_number(v)]
@@ -212,15 +244,17 @@ class MlflowWriter(NullWriter):
                                        step) for p, q in ps.items()]
         self.rounds += 1
         self._last_step = step
-        if not self.defer:
-            self.flush()
         traj = getattr(result, "trajectory", None)
-        if traj is not None and len(traj) and self.spec.artifacts:
+        upload = traj is not None and len(traj) > 0 and self.spec.artifacts
+        if not self.defer or upload:  # a trajectory is never stored before its metrics
+            self.flush()
+        if upload:
             tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
             name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
             path = self.staging / "trajectories" / name
             write_trajectory(path, tr, list(getattr(result, "decisions", [])), self.spec.dt)
-            self.client.log_artifact(self.run_id, str(path), "trajectories")
+            with self._storing(f"the trajectory of round {step}"):
+                self.client.log_artifact(self.run_id, str(path), "trajectories")
             path.unlink()  # stored: what stays in staging is what is left to upload
             if self._figures is not None:
                 try:
@@ -231,18 +265,33 @@ class MlflowWriter(NullWriter):
                     self._figures = None
         super().log_round(step, records, result)
 
-    def flush(self) -> None:
+    def flush(self, force: bool = False) -> None:
         """Log the metrics handed over since the last call, in one call (MLflow takes
-        at most 1000 metrics per call)."""
+        at most 1000 metrics per call). A failed writer logs them only when ``force``d
+        (at :meth:`close`, once: an artifact failure must not cost the rounds' metrics)
+        and never after the metrics themselves failed."""
+        if not self._batch or self._metrics_lost or (self.failed and not force):
+            return
         batch, self._batch = self._batch, []
-        for i in range(0, len(batch), store.MAX_METRICS_PER_BATCH):
-            self.client.log_batch(self.run_id, metrics=batch[i:i + store.MAX_METRICS_PER_BATCH])
+        steps = sorted({m.step for m in batch})
+        what = f"the metrics of step{'s' if len(steps) > 1 else ''} " + (
+            f"{steps[0]}-{steps[-1]}" if len(steps) > 1 else f"{steps[0]}")
+        try:
+            with self._storing(what):
+                for i in range(0, len(batch), store.MAX_METRICS_PER_BATCH):
+                    self.client.log_batch(self.run_id,
+                                          metrics=batch[i:i + store.MAX_METRICS_PER_BATCH])
+        except StoreError:
+            self._metrics_lost = True
+            raise
 
     def log_summary(self, summary: dict[str, Any]) -> None:
         """``run/*`` summary metrics, and the mean of the evaluation rounds as
         ``eval_mean/*`` (the per-round ``eval/*`` history is already logged)."""
         from mlflow.entities import Metric
 
+        if self.failed:
+            return
         ts = int(time.time() * 1000)
         for k, v in summary.items():
             if _is_number(v):
@@ -265,59 +314,69 @@ class MlflowWriter(NullWriter):
     def log_error(self, text: str) -> None:
         """A failure's traceback, logged as ``error.txt`` whatever ``artifacts`` says."""
         if self.run_id is not None:
-            (self.staging / "error.txt").write_text(text)
+            extra = f"\nIn the tracking helper process:\n{self.trace}" if self.trace else ""
+            (self.staging / "error.txt").write_text(text + extra)
 
     # -- after the run ---------------------------------------------------------------
     def close(self, status: str = "FINISHED") -> None:
         """Log what is left, upload the artifacts, and end the run with ``status``
-        (FINISHED, FAILED or KILLED). Problems are reported, never raised over the
-        run's own outcome."""
+        (FINISHED, FAILED or KILLED).
+
+        If the store failed to take any of the run's records (now or earlier), nothing
+        more is uploaded (the artifacts stay in the staging folder, named) and the run
+        ends FAILED. Figure problems only warn.
+
+        Raises:
+            StoreError: Records were not stored and ``status`` was FINISHED. A run that
+                is already failing or interrupted keeps its own outcome: a store failure
+                found here is printed as one warning line (a failure raised earlier was
+                the run's error line already).
+        """
         if self.run_id is None:
             return
-        problems = self.problems
-        try:
-            self.flush()
-            store_failed = False
-        except Exception as e:
-            problems.append(f"metrics: {type(e).__name__}: {e}")
-            store_failed = True
+        failed_before = self.failed
+        with contextlib.suppress(StoreError):
+            self.flush(force=True)
         if self._figures is not None:
             try:
                 self._figures.save(self.staging / "figures")
             except Exception as e:
-                problems.append(f"figures: {type(e).__name__}: {e}")
-        # a store that already failed would make every further call wait out its
-        # retries: keep the artifacts on disk and only try to set the status
-        uploaded = not store_failed
-        if uploaded and self._staging is not None and any(f.is_file() for f in self._staging.rglob("*")):
-            try:
-                self.client.log_artifacts(self.run_id, str(self._staging))
-            except Exception as e:
-                uploaded = False
-                problems.append(f"artifact upload: {type(e).__name__}: {e}")
+                self.problems.append(f"figures: {type(e).__name__}: {e}")
+        staged = self._staging is not None and any(f.is_file() for f in self._staging.rglob("*"))
         hydra_dir = Path(self.spec.output_dir) / ".hydra" if self.spec.output_dir else None
-        if (uploaded and self.spec.artifacts and hydra_dir is not None
-                and hydra_dir.is_dir()):
-            try:
-                self.client.log_artifacts(self.run_id, str(hydra_dir), "hydra")
-            except Exception as e:
-                problems.append(f"hydra folder upload: {type(e).__name__}: {e}")
+        with contextlib.suppress(StoreError):
+            if staged and not self.failed:
+                with self._storing("the artifacts"):
+                    self.client.log_artifacts(self.run_id, str(self._staging))
+            if (not self.failed and self.spec.artifacts and hydra_dir is not None
+                    and hydra_dir.is_dir()):
+                with self._storing("Hydra's .hydra folder"):
+                    self.client.log_artifacts(self.run_id, str(hydra_dir), "hydra")
+        final = "FAILED" if self.failed and status == "FINISHED" else status
         try:
-            self.client.set_terminated(self.run_id, status)
+            self.client.set_terminated(self.run_id, final)
+            ended, status_stored = f"run {self.run_id} ended {final}", True
         except Exception as e:
-            problems.append(f"set status {status}: {type(e).__name__}: {e}")
-        if uploaded and self._staging is not None:
+            self.failed = self.failed or f"the final status not stored ({store.first_line(e)})"
+            ended, status_stored = f"run {self.run_id} may be left RUNNING", False
+        if self._staging is not None and not self.failed:
             shutil.rmtree(self._staging, ignore_errors=True)
             if self.spec.output_dir is not None:
                 with contextlib.suppress(OSError):  # other runs' kept artifacts stay
                     self._staging.parent.rmdir()
-        if status == "KILLED":
+        if status == "KILLED" and not self.failed:
             print(f"interrupted: mlflow run {self.run_id} ended as KILLED; {self.rounds} "
                   "finished rounds kept", file=sys.stderr)
-        for p in problems:
-            kept = "" if uploaded else f"; artifacts kept in {self._staging}"
-            print(f"warning: mlflow run {self.run_id} ({self.uri}): {p}{kept}", file=sys.stderr)
-
+        for p in self.problems:
+            print(f"warning: mlflow run {self.run_id} ({self.uri}): {p}", file=sys.stderr)
+        if not self.failed:
+            return
+        kept = f"; artifacts kept in {self._staging}" if staged else ""
+        err = StoreError(self.uri, f"{self.failed}; {ended}{kept}")
+        if status == "FINISHED":
+            raise err
+        if not failed_before or not status_stored:
+            print(f"warning: {err}", file=sys.stderr)
 
 
 def figure_scene(scene: Any) -> SimpleNamespace:
