@@ -39,10 +39,12 @@ hydra:
   callbacks:
     hcnm_sweep:
       _target_: hcnm_lab.tracking.sweep.SweepCallback
+  # A folder per run (and per sweep): runs started in the same second differ in the
+  # launching process's id (resolver registered in hcnm_lab/app.py).
   run:
-    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}-${hcnm_lab.pid:}
   sweep:
-    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${hcnm_lab.pid:}
     subdir: ${hydra.job.num}
   help:
     app_name: hcnm_lab

@@ -1,15 +1,20 @@
 """The Hydra app: ``python -m hcnm_lab env=mixed learner=hcnm``.
 
 :func:`run` is a plain function (config in, summary out); :func:`main` wraps it with
-``hydra.main`` and turns user errors into one line and exit status 2. In a multirun a
-failing job does not stop the sweep: its run is marked FAILED (traceback attached) and
-the sweep ends with a one-line count of failed jobs (:mod:`hcnm_lab.tracking.sweep`).
+``hydra.main`` and turns user errors into one line and exit status 2: this package's
+own (:class:`~hcnm_lab.errors.UserError`, store failures included) and Hydra's (an
+unknown key, a misspelt option, an override it cannot parse, a YAML syntax error in a
+config file), whose full message ``HYDRA_FULL_ERROR=1`` keeps. In a multirun a failing
+job does not stop the sweep: its run is marked FAILED (traceback attached) and the sweep
+ends with a one-line count of failed jobs (:mod:`hcnm_lab.tracking.sweep`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import difflib
 import math
+import os
 import signal
 import sys
 import threading
@@ -18,11 +23,18 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from hcnm_lab.errors import UserError
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+
+# Output folders (conf/config.yaml) end in the launching process's id: runs started in
+# the same second never share one. Cached like Hydra's ${now:}, so a sweep's workers see
+# the launching process's value.
+if not OmegaConf.has_resolver("hcnm_lab.pid"):
+    OmegaConf.register_new_resolver("hcnm_lab.pid", os.getpid, use_cache=True)
 
 
 def compose(overrides: Sequence[str] = ()) -> DictConfig:
@@ -87,6 +99,7 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
                 job["run_id"] = writer.run_id
             world = build_world(s)
             writer.bind(world)
+            writer.ready()  # the store holds the run before its first tick
             summary = run_rounds(world, s.max_rounds, s.eval_rounds, writer)
             if job.get("save_state"):  # a phase hands its learner on (experiments.py)
                 world.learner.save(job["save_state"])
@@ -106,9 +119,9 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
                     except Exception as e:
                         print(f"warning: learner state not saved: {type(e).__name__}: {e}",
                               file=sys.stderr)
-                writer.close(status)
                 if writer.run_id:  # a background writer learns it on the way
                     job["run_id"] = writer.run_id
+                writer.close(status)  # raises if a FINISHED run's records were not stored
 
 
 def _in_main_thread() -> bool:
@@ -153,7 +166,10 @@ def _task(cfg: DictConfig) -> float:
     in_sweep = bool(job.get("sweep_id"))
     label = f"job {job.get('job_num')} ({job.get('overrides') or 'no overrides'})"
     try:
-        summary = _run_job(cfg, job)
+        try:
+            summary = _run_job(cfg, job)
+        except OmegaConfBaseException as e:  # e.g. seed=${foo}: resolved in the run
+            raise UserError(_omegaconf_line(e)) from e
     except UserError as e:
         if not in_sweep:
             print(f"error: {e}", file=sys.stderr)
@@ -185,12 +201,104 @@ def _run_job(cfg: DictConfig, job: dict[str, Any]) -> dict[str, Any]:
     from hydra.core.hydra_config import HydraConfig
 
     from hcnm_lab.experiments import run_phases
+    from hcnm_lab.tracking.sweep import overrides_of
 
-    overrides = list(HydraConfig.get().overrides.task)
+    overrides = overrides_of(HydraConfig.get().overrides.task)
     summaries = run_phases(cfg, job, overrides, run,
                            lambda ovs: compose(config_name="config", overrides=ovs),
                            state_dir=job.get("output_dir"))
     return summaries[-1]
+
+
+def _omegaconf_line(e: OmegaConfBaseException) -> str:
+    """An OmegaConf error as ``key: message`` on one line."""
+    key = getattr(e, "full_key", None)
+    msg = (str(getattr(e, "msg", None) or e).strip().splitlines() or [type(e).__name__])[0]
+    return f"{key}: {msg}" if key else msg
+
+
+def _hydra_line(e: BaseException) -> str | None:
+    """One line for an error Hydra raised while reading the command line or the config
+    files, or None for any other error (raised as it is)."""
+    import yaml
+    from hydra.errors import (
+        ConfigCompositionException,
+        HydraException,
+        MissingConfigException,
+        OverrideParseException,
+    )
+
+    if isinstance(e, yaml.MarkedYAMLError):
+        mark, ctx = e.problem_mark or e.context_mark, e.context_mark
+        where = f"{mark.name}:{mark.line + 1}:{mark.column + 1}" if mark else "a config file"
+        since = (f" ({e.context} at line {ctx.line + 1}, column {ctx.column + 1})"
+                 if e.context and ctx else "")
+        return f"{where}: YAML syntax error: {e.problem or e.context}{since}"
+    if isinstance(e, yaml.YAMLError):
+        return f"YAML error in a config file: {_joined(str(e))}"
+    if isinstance(e, UnicodeDecodeError) and (name := _file_in(e)):
+        return f"{name}: not UTF-8 text ({e.reason}: byte {e.object[e.start]:#x} at {e.start})"
+    if isinstance(e, OverrideParseException):
+        return _parse_line(e.override, e.message)
+    if isinstance(e, MissingConfigException) and e.options and e.missing_cfg_file:
+        group, _, name = str(e.missing_cfg_file).rpartition("/")
+        close = difflib.get_close_matches(name, e.options, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return (f"{group}={name}: unknown option {name!r} of config group {group!r}{hint}; "
+                f"options: {', '.join(e.options)}")
+    if isinstance(e, ConfigCompositionException) and isinstance(e.__cause__,
+                                                                 OmegaConfBaseException):
+        return _override_line(e)
+    if isinstance(e, HydraException | OmegaConfBaseException):
+        text = str(e).split("\nConfig search path:")[0].split("\nSee https://hydra.cc")[0]
+        return _joined(text)
+    return None
+
+
+def _file_in(e: BaseException) -> str | None:
+    """The name of the innermost text file open in the frames ``e`` went through (the
+    config file Hydra was reading: its decoding error does not name it)."""
+    import io
+
+    name, tb = None, e.__traceback__
+    while tb is not None:
+        for v in tb.tb_frame.f_locals.values():
+            if isinstance(v, io.TextIOBase) and isinstance(getattr(v, "name", None), str):
+                name = v.name
+        tb = tb.tb_next
+    return name
+
+
+def _joined(text: str) -> str:
+    return "; ".join(ln.strip().rstrip(".") for ln in text.strip().splitlines() if ln.strip())
+
+
+def _parse_line(override: str, message: str) -> str:
+    """An override Hydra's grammar rejects; non-ASCII text gets how to quote it."""
+    key, eq, value = override.partition("=")
+    odd = [c for c in override if not c.isascii()]
+    if odd and eq:
+        return (f"{override}: Hydra reads {odd[0]!r} only inside quotes; quote the value, "
+                f"as {key}='{value}' (in a shell: \"{key}='{value}'\")")
+    first = (message.strip().splitlines() or ["cannot parse it"])[0]
+    return (f"{override}: {first} (override grammar: "
+            "https://hydra.cc/docs/advanced/override_grammar/basic)")
+
+
+def _override_line(e: BaseException) -> str:
+    """``foo=1`` for a key the config does not have: say so, with a close match."""
+    cause = e.__cause__
+    key = str(getattr(cause, "full_key", "") or "")
+    if not key or "not in struct" not in str(cause):
+        return _joined(str(e))
+    parent, _, leaf = key.rpartition(".")
+    known: list[str] = []
+    with contextlib.suppress(Exception):  # the hint is a nicety: never fail over it
+        node = OmegaConf.select(compose([]), parent) if parent else compose([])
+        known = [str(k) for k in node]
+    close = difflib.get_close_matches(leaf, known, n=1)
+    hint = f" (did you mean {'.'.join(filter(None, (parent, close[0])))!r}?)" if close else ""
+    return f"{key}: no such key in the config{hint}; to add one, write +{key}=..."
 
 
 def main() -> None:
@@ -206,8 +314,20 @@ def main() -> None:
         return
     import hydra
 
+    # Hydra prints its own errors as a trimmed traceback unless HYDRA_FULL_ERROR=1, in
+    # which case it raises them: have it raise, and print one line here unless the user
+    # asked for the full error. (Processes started meanwhile inherit the variable; they
+    # are this app's helpers and workers, whose errors are handled in _task.)
+    full = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")(_task)()
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         sys.exit(130)
+    except Exception as e:
+        line = None if full else _hydra_line(e)
+        if line is None:
+            raise
+        print(f"error: {line}", file=sys.stderr)
+        sys.exit(2)

@@ -48,6 +48,12 @@ def new_sweep_id() -> str:
     return time.strftime("%Y%m%d-%H%M%S") + "-" + uuid.uuid4().hex[:6]
 
 
+def overrides_of(node: Any) -> list[str]:
+    """Hydra's override strings as typed (``seed=${foo}`` is an override, not an
+    interpolation to resolve here: the run reports it, with its key)."""
+    return [str(o) for o in OmegaConf.to_container(node, resolve=False)]
+
+
 def job_context() -> dict[str, str]:
     """The running Hydra job as a ``job`` dict for :func:`hcnm_lab.app.run`.
 
@@ -61,7 +67,7 @@ def job_context() -> dict[str, str]:
     if not HydraConfig.initialized():
         return {}
     hc = HydraConfig.get()
-    job = {"overrides": " ".join(hc.overrides.task), "output_dir": str(hc.runtime.output_dir),
+    job = {"overrides": " ".join(overrides_of(hc.overrides.task)), "output_dir": str(hc.runtime.output_dir),
            "worker_pid": str(os.getpid())}
     if hc.mode == RunMode.MULTIRUN:
         job["job_num"] = str(hc.job.num)
@@ -93,7 +99,7 @@ def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "
 
 
 def _failed_run(job: dict[str, str], error: str, trace: str) -> str:
-    c = store.client(job["tracking_uri"])
+    c = store.open_store(job["tracking_uri"])
     tags = store.base_tags()
     tags.update({k: job[k] for k in ("sweep_id", "job_num", "overrides", "worker_pid")
                  if k in job})
@@ -118,7 +124,7 @@ def _sweep_values(config: DictConfig, key: str) -> list[str] | None:
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     parser = OverridesParser.create()
-    for o in parser.parse_overrides(list(config.hydra.overrides.task)):
+    for o in parser.parse_overrides(overrides_of(config.hydra.overrides.task)):
         if o.get_key_element().lstrip("+~") == key and o.is_sweep_override():
             return [str(v) for v in o.sweep_string_iterator()]
     return None
@@ -133,7 +139,7 @@ def count_jobs(config: DictConfig) -> int | None:
     if not target.endswith("BasicSweeper"):
         return None
     params = OmegaConf.select(config, "hydra.sweeper.params") or {}
-    args = [f"{k}={v}" for k, v in params.items()] + list(config.hydra.overrides.task)
+    args = [f"{k}={v}" for k, v in params.items()] + overrides_of(config.hydra.overrides.task)
     overrides = OverridesParser.create().parse_overrides(args)
     batches = BasicSweeper.split_arguments(overrides, None)
     return sum(len(b) for b in batches)
@@ -185,7 +191,7 @@ class SweepCallback(Callback):
             tags = store.base_tags()
             tags.update({
                 "sweep_id": self.sweep_id, "sweep_parent": "true",
-                "overrides": " ".join(config.hydra.overrides.task),
+                "overrides": " ".join(overrides_of(config.hydra.overrides.task)),
                 "launcher": str(OmegaConf.select(config, "hydra.launcher._target_") or ""),
                 "sweep_dir": str(Path(str(config.hydra.sweep.dir)).resolve()),
                 "jobs": "" if n_jobs is None else str(n_jobs),
@@ -198,7 +204,7 @@ class SweepCallback(Callback):
             where = f"mlflow experiment {name!r} at {self.uri}, parent run {self.parent_run_id}"
             atexit.register(self._abandon)
         with read_write(config.hydra), open_dict(config.hydra):
-            hydra_overrides = list(config.hydra.overrides.hydra)
+            hydra_overrides = overrides_of(config.hydra.overrides.hydra)
             hydra_overrides += [f"++hydra.job.env_set.{k}={_quote(v)}" for k, v in env.items()]
             config.hydra.overrides.hydra = hydra_overrides
         if threading.current_thread() is threading.main_thread():
