@@ -213,37 +213,88 @@ class Learner:
             "arrays": {k: [a.tolist() for a in v] for k, v in self.arrays().items()},
         }
 
-    def load_state_dict(self, data: dict[str, Any], source: str = "state") -> None:
-        """Restore a :meth:`state_dict`.
+    def load_state_dict(self, data: Any, source: str = "state") -> None:
+        """Restore a :meth:`state_dict`, checked whole before anything is changed.
 
         Raises:
-            UserError: The saved state is for another learner or hierarchy.
+            UserError: The data is not a state of this learner and hierarchy, or its
+                arrays do not have this learner's shapes (one line saying what it
+                should hold).
         """
+        def bad(problem: str) -> UserError:
+            return UserError(
+                f"learner.init_from: {source} {problem}; it must hold a learner state "
+                f"as a run saves it (learner_state.json: an object with 'learner', "
+                f"'signature', 'scalars' and 'arrays', from learner={self.name})")
+
+        if not isinstance(data, dict):
+            kind = {list: "an array", str: "a string", type(None): "null"}.get(
+                type(data), "a number")
+            raise bad(f"holds {kind}, not an object")
         if data.get("learner") != self.name or data.get("signature") != self.h.signature():
             raise UserError(
                 f"learner.init_from: {source} holds a {data.get('learner')!r} state for "
                 f"another hierarchy; it must come from learner={self.name} with the same "
                 "behaviours and subtasks"
             )
-        mine = self.arrays()
-        for key, arrs in data["arrays"].items():
-            for dst, src in zip(mine[key], arrs, strict=True):
-                dst[...] = np.asarray(src, dtype=float)
-        self.warm_start(data.get("scalars", {}))
+        mine, saved = self.arrays(), data.get("arrays")
+        scalars = data.get("scalars", {})
+        if not isinstance(saved, dict) or set(saved) != set(mine):
+            raise bad(f"has arrays {sorted(saved) if isinstance(saved, dict) else saved!r}, "
+                      f"not {sorted(mine)}")
+        if not isinstance(scalars, dict):
+            raise bad("has 'scalars' that are not an object")
+        loaded = {}
+        for key, dsts in mine.items():
+            srcs = saved[key]
+            if not isinstance(srcs, list) or len(srcs) != len(dsts):
+                n = len(srcs) if isinstance(srcs, list) else type(srcs).__name__
+                raise bad(f"has {n} {key!r} arrays, not {len(dsts)} (one per node)")
+            for i, (dst, src) in enumerate(zip(dsts, srcs, strict=True)):
+                try:
+                    arr = np.asarray(src, dtype=float)
+                except (TypeError, ValueError):
+                    raise bad(f"has a {key}[{i}] that is not an array of numbers") from None
+                if arr.shape != dst.shape:
+                    raise bad(f"has {key}[{i}] of shape {arr.shape}, not {dst.shape}")
+                loaded[key, i] = arr
+        for (key, i), arr in loaded.items():
+            mine[key][i][...] = arr
+        self.warm_start(scalars)
 
     def save(self, path: str | Path) -> Path:
-        """Write :meth:`state_dict` as JSON."""
+        """Write :meth:`state_dict` as JSON.
+
+        Raises:
+            UserError: The file cannot be written (one line naming it).
+        """
         path = Path(path)
-        path.write_text(json.dumps(self.state_dict()))
+        try:
+            path.write_text(json.dumps(self.state_dict()))
+        except OSError as e:
+            raise UserError(f"cannot save the learner state to {str(path)!r} "
+                            f"({e.strerror or e})") from None
         return path
 
     def load(self, path: str | Path) -> None:
-        """Read a JSON state written by :meth:`save`."""
+        """Read a JSON state written by :meth:`save`.
+
+        Raises:
+            UserError: The file is missing, unreadable, not JSON or not a state of this
+                learner (one line).
+        """
         path = Path(path)
         try:
-            data = json.loads(path.read_text())
+            data = json.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise UserError(f"learner.init_from: no such file {str(path)!r}") from None
+        except OSError as e:
+            raise UserError(f"learner.init_from: cannot read {str(path)!r} "
+                            f"({e.strerror or e})") from None
+        except UnicodeDecodeError:
+            raise UserError(f"learner.init_from: {str(path)!r} is not JSON (not UTF-8 "
+                            "text)") from None
         except json.JSONDecodeError as e:
-            raise UserError(f"learner.init_from: {str(path)!r} is not JSON ({e.msg})") from None
-        self.load_state_dict(data, str(path))
+            raise UserError(f"learner.init_from: {str(path)!r} is not JSON ({e.msg} at "
+                            f"line {e.lineno}, column {e.colno})") from None
+        self.load_state_dict(data, repr(str(path)))
