@@ -318,7 +318,7 @@ def main() -> None:
     # which case it raises them: have it raise, and print one line here unless the user
     # asked for the full error. (Processes started meanwhile inherit the variable; they
     # are this app's helpers and workers, whose errors are handled in _task.)
-    full = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    given = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")(_task)()
@@ -326,8 +326,13 @@ def main() -> None:
         print("interrupted", file=sys.stderr)
         sys.exit(130)
     except Exception as e:
-        line = None if full else _hydra_line(e)
+        line = None if given == "1" else _hydra_line(e)
         if line is None:
             raise
         print(f"error: {line}", file=sys.stderr)
         sys.exit(2)
+    finally:
+        if given is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = given
