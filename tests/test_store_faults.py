@@ -1,0 +1,488 @@
+"""Nothing lost: a store that cannot take a run's records stops the run before its first
+tick, a store that fails mid-run ends it FAILED, runs started together never lose each
+other, and every bad input is one line.
+
+Every case runs ``python -m hcnm_lab`` as a user would, against real parts: SQLite files
+made corrupt, read-only or unreachable, an artifact folder made unwritable mid-run, a
+helper process killed, two processes started together, real Hydra calls. Cases that do
+not depend on each other are started together (the suite stays fast on two cores). What
+the store holds afterwards is checked with SQLite's integrity check and the MLflow
+client: no run left RUNNING, no run missing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mlflow.tracking import MlflowClient
+
+from hcnm_lab.errors import UserError
+
+SHORT = ["max_rounds=2", "sim.round_time_limit_s=30"]
+LONG = ["max_rounds=1000", "sim.round_time_limit_s=30"]  # interrupted long before the end
+
+
+# -- helpers ------------------------------------------------------------------------------
+def start(*args: str, cwd: Path, env: dict | None = None) -> subprocess.Popen:
+    """``python -m hcnm_lab <args>`` in ``cwd``, started (not waited for)."""
+    cwd.mkdir(parents=True, exist_ok=True)
+    return subprocess.Popen([sys.executable, "-m", "hcnm_lab", *args], cwd=cwd,
+                            env={**os.environ, "HYDRA_FULL_ERROR": "0", **(env or {})},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(procs: dict[str, subprocess.Popen], timeout: float = 120) -> dict[str, tuple]:
+    """(exit status, stderr lines, seconds from now to the end) of each process, once its
+    stderr is closed: by it and by any helper process it started."""
+    t0, out = time.monotonic(), {}
+    for name, p in procs.items():
+        try:
+            _, err = p.communicate(timeout=max(1.0, timeout - (time.monotonic() - t0)))
+        finally:
+            if p.poll() is None:
+                p.kill()
+        out[name] = (p.returncode, [ln for ln in err.splitlines() if ln.strip()],
+                     time.monotonic() - t0)
+    return out
+
+
+def helpers_in(d: Path) -> list[int]:
+    """Tracking helper processes still alive that work in ``d`` (Linux /proc)."""
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if (b"hcnm_lab.tracking.background" in (proc / "cmdline").read_bytes()
+                    and Path(os.readlink(proc / "cwd")).is_relative_to(d)):
+                found.append(int(proc.name))
+        except OSError:
+            continue
+    return found
+
+
+def integrity(db: Path) -> str:
+    with sqlite3.connect(db) as con:
+        return con.execute("PRAGMA integrity_check").fetchone()[0]
+
+
+def all_runs(uri: str) -> list:
+    c = MlflowClient(uri)
+    exps = [e.experiment_id for e in c.search_experiments()]
+    return c.search_runs(exps, max_results=1000) if exps else []
+
+
+def steps(uri: str, run_id: str, key: str = "round/success") -> list[int]:
+    return [m.step for m in MlflowClient(uri).get_metric_history(run_id, key)]
+
+
+def make_read_only(path: Path, request: pytest.FixtureRequest) -> None:
+    """Make ``path`` read-only for this process, undone at the end of the test. Root
+    ignores permission bits, so as root the file (or folder) is made immutable."""
+    if os.geteuid() == 0:
+        if shutil.which("chattr") is None or subprocess.run(
+                ["chattr", "+i", str(path)], capture_output=True).returncode != 0:
+            pytest.skip("running as root without chattr +i: cannot make a file read-only")
+        request.addfinalizer(lambda: subprocess.run(["chattr", "-i", str(path)]))
+    else:
+        mode = path.stat().st_mode
+        path.chmod(0o555 if path.is_dir() else 0o444)
+        request.addfinalizer(lambda: path.chmod(mode))
+
+
+@pytest.fixture(scope="module")
+def template(tmp_path_factory) -> Path:
+    """A store MLflow created and migrated (copied where a test needs an existing one)."""
+    db = tmp_path_factory.mktemp("template") / "mlflow.db"
+    MlflowClient(f"sqlite:///{db}").search_experiments()
+    return db
+
+
+def wait_for(pattern: str, d: Path, proc: subprocess.Popen, timeout: float = 90) -> Path:
+    """The first file matching ``pattern`` under ``d``, once the running ``proc`` wrote it."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        hits = sorted(d.glob(pattern))
+        if hits:
+            return hits[0]
+        assert proc.poll() is None, proc.communicate()[1]
+        time.sleep(0.05)
+    raise AssertionError(f"{pattern} did not appear under {d}")
+
+
+# -- a store that cannot take the records: one line, before the first tick ---------------
+def _corrupt(d: Path, template: Path, request) -> tuple[str, list[str]]:
+    db = d / "mlflow.db"
+    db.write_bytes(np.random.default_rng(0).bytes(8192))
+    return f"sqlite:///{db}", []
+
+
+def _read_only(d: Path, template: Path, request) -> tuple[str, list[str]]:
+    db = d / "mlflow.db"
+    shutil.copy(template, db)
+    make_read_only(db, request)
+    return f"sqlite:///{db}", []
+
+
+def _on_procfs(d: Path, template: Path, request) -> tuple[str, list[str]]:
+    return "sqlite:////proc/hcnm-lab-mlflow.db", []
+
+
+def _old_schema(d: Path, template: Path, request) -> tuple[str, list[str]]:
+    """A store an older MLflow made: MLflow itself refuses it (in the helper process)."""
+    db = d / "mlflow.db"
+    shutil.copy(template, db)
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE alembic_version SET version_num = '451aebb31d03'")
+    return f"sqlite:///{db}", []
+
+
+def _artifacts_unwritable(d: Path, template: Path, request) -> tuple[str, list[str]]:
+    """A sound database whose experiment keeps artifacts in a folder nobody may write."""
+    db = d / "mlflow.db"
+    shutil.copy(template, db)
+    art = d / "artifacts"
+    art.mkdir()
+    MlflowClient(f"sqlite:///{db}").create_experiment("locked", artifact_location=str(art))
+    make_read_only(art, request)
+    return f"sqlite:///{db}", ["tracking.experiment=locked"]
+
+
+# (name, setup, what the line says, background modes). The SQLite probe runs in the
+# run's process before a writer exists, so one mode covers it for the read-only and procfs
+# files; the corrupt file (which once failed differently in each mode) and what only
+# MLflow finds (old schema, artifact store) are run in both.
+FAULTS = [
+    ("corrupt", _corrupt, "not an SQLite database", ("true", "false")),
+    ("read_only", _read_only, "read-only", ("true",)),
+    ("procfs", _on_procfs, "cannot create files in '/proc'", ("true",)),
+    ("old_schema", _old_schema, "out-of-date database schema", ("true", "false")),
+    ("artifacts", _artifacts_unwritable, "config.yaml", ("true", "false")),
+]
+CASES = [(name, bg) for name, _, _, modes in FAULTS for bg in modes]
+
+
+@pytest.fixture(scope="module")
+def faults(tmp_path_factory, template, request):
+    """Every fault case, each in its own folder, all started together."""
+    root = tmp_path_factory.mktemp("faults")
+    setups = {name: setup for name, setup, _, _ in FAULTS}
+    procs, info = {}, {}
+    for name, bg in CASES:
+        d = root / f"{name}-{bg}"
+        d.mkdir()
+        uri, extra = setups[name](d, template, request)
+        before = (Path(uri[len("sqlite:///"):]).read_bytes()
+                  if name == "corrupt" else None)
+        info[name, bg] = (d, uri, before)
+        procs[name, bg] = start(*SHORT, f"tracking.uri={uri}", f"tracking.background={bg}",
+                                "tracking.progress=true", "hydra.run.dir=out", *extra, cwd=d)
+    return finish(procs), info
+
+
+@pytest.mark.parametrize(("name", "background"), CASES, ids=[f"{n}-bg_{b}" for n, b in CASES])
+def test_a_store_that_cannot_take_records_stops_the_run_before_its_first_tick(
+        faults, name, background):
+    results, info = faults
+    code, lines, elapsed = results[name, background]
+    d, uri, before = info[name, background]
+    fragment = next(f for n, _, f, _ in FAULTS if n == name)
+    assert code == 2, lines
+    assert len(lines) == 1, "\n".join(lines)
+    assert lines[0].startswith(f"error: tracking store {uri}: "), lines[0]
+    assert fragment in lines[0], lines[0]
+    assert elapsed < 60  # MLflow's own retries took ~109 s on procfs
+    assert helpers_in(d) == []
+    assert not list((d / "out").glob("mlflow_artifacts/*/trajectories/*"))  # no round played
+    if name == "corrupt":
+        assert Path(uri[len("sqlite:///"):]).read_bytes() == before  # left as it was
+    elif name in ("read_only", "old_schema"):
+        assert integrity(d / "mlflow.db") == "ok"
+        with sqlite3.connect(d / "mlflow.db") as con:
+            assert con.execute("SELECT count(*) FROM runs").fetchone()[0] == 0
+    elif name == "artifacts":  # the run existed before its first tick: it ended FAILED
+        assert integrity(d / "mlflow.db") == "ok"
+        [r] = all_runs(uri)
+        assert r.info.status == "FAILED"
+        assert steps(uri, r.info.run_id) == []
+
+
+def test_a_directory_as_the_sqlite_file_is_one_line(tmp_path):
+    """(A missing directory: tests/test_tracking.py.)"""
+    from hcnm_lab.errors import StoreError
+    from hcnm_lab.tracking import store
+
+    db = tmp_path / "mlflow.db"
+    db.mkdir()
+    with pytest.raises(StoreError) as e:
+        store.check_reachable(f"sqlite:///{db}")
+    assert str(e.value) == (f"tracking store sqlite:///{db}: '{db}' is a directory, not an "
+                            "SQLite file")
+
+
+# -- runs started together ---------------------------------------------------------------
+def test_two_runs_started_together_into_a_fresh_store_are_both_stored(tmp_path):
+    """Both processes create and migrate the same new SQLite file at once, in Hydra's
+    default output folders (which, started in the same second, used to be one)."""
+    db = tmp_path / "mlflow.db"
+    procs = {seed: start(*SHORT, f"seed={seed}", "tracking.progress=false", cwd=tmp_path)
+             for seed in (1, 2)}
+    results = finish(procs, timeout=180)
+    for seed, (code, lines, _) in results.items():
+        assert code == 0, (seed, "\n".join(lines))
+    assert helpers_in(tmp_path) == []
+    assert integrity(db) == "ok"
+    uri = f"sqlite:///{db}"
+    runs = {r.data.tags["seed"]: r for r in all_runs(uri)}
+    assert sorted(runs) == ["1", "2"]
+    c = MlflowClient(uri)
+    for seed, r in runs.items():
+        assert r.info.status == "FINISHED", seed
+        assert steps(uri, r.info.run_id) == [1, 2]
+        overrides = Path(c.download_artifacts(r.info.run_id, "hydra/overrides.yaml",
+                                              str(tmp_path / f"dl{seed}"))).read_text()
+        assert f"seed={seed}" in overrides and f"seed={3 - int(seed)}" not in overrides
+    folders = {p.parent.parent for p in (tmp_path / "outputs").glob("*/*/.hydra/overrides.yaml")}
+    assert len(folders) == 2
+
+
+# -- a store that fails in the middle of a run ---------------------------------------------
+@pytest.mark.parametrize("background", ["true", "false"])
+def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
+        tmp_path, template, request, background):
+    """The artifact folder stops taking files after round 2: the run ends FAILED at
+    once, in one line, with rounds 1..k stored and the rest of its artifacts on disk."""
+    shutil.copy(template, tmp_path / "mlflow.db")
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    proc = start(*LONG, f"tracking.uri={uri}", f"tracking.background={background}",
+                 "tracking.progress=false", "hydra.run.dir=out", cwd=tmp_path)
+    try:
+        trajs = wait_for("mlruns/*/*/artifacts/trajectories/round_002.parquet", tmp_path,
+                         proc).parent
+        make_read_only(trajs, request)
+        (code, lines, elapsed), = finish({"run": proc}, timeout=60).values()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert code == 2, lines
+    assert len(lines) == 1, "\n".join(lines)
+    assert lines[0].startswith(f"error: tracking store {uri}: the trajectory of round "), lines
+    assert "not stored" in lines[0]
+    assert elapsed < 30
+    assert helpers_in(tmp_path) == []
+    assert integrity(tmp_path / "mlflow.db") == "ok"
+    [r] = all_runs(uri)
+    assert r.info.status == "FAILED"
+    done = steps(uri, r.info.run_id)
+    assert len(done) >= 2 and done == list(range(1, len(done) + 1))
+    kept = tmp_path / "out" / "mlflow_artifacts" / r.info.run_id
+    assert (kept / "error.txt").is_file() and (kept / "learner_state.json").is_file()
+
+
+def test_a_helper_that_dies_mid_run_fails_the_run_and_leaves_nothing_running(
+        tmp_path, template):
+    shutil.copy(template, tmp_path / "mlflow.db")
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    proc = start(*LONG, f"tracking.uri={uri}", "tracking.progress=false",
+                 "hydra.run.dir=out", cwd=tmp_path)
+    try:
+        wait_for("mlruns/*/*/artifacts/trajectories/round_002.parquet", tmp_path, proc)
+        [helper] = helpers_in(tmp_path)
+        os.kill(helper, signal.SIGKILL)
+        (code, lines, elapsed), = finish({"run": proc}, timeout=60).values()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert code == 2, lines
+    assert len(lines) == 1, "\n".join(lines)
+    assert lines[0] == (f"error: tracking store {uri}: the tracking helper process ended "
+                        "unexpectedly (exit status -9)")
+    assert elapsed < 30
+    assert integrity(tmp_path / "mlflow.db") == "ok"
+    [r] = all_runs(uri)
+    assert r.info.status == "FAILED"  # ended by the run's own process
+    done = steps(uri, r.info.run_id)
+    assert len(done) >= 2 and done == list(range(1, len(done) + 1))
+
+
+def test_a_sweep_job_whose_store_fails_makes_the_sweep_fail(tmp_path, template):
+    shutil.copy(template, tmp_path / "mlflow.db")
+    bad = tmp_path / "bad.db"
+    bad.write_bytes(b"not a database" * 100)
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    p = start("-m", f"tracking.uri={uri},sqlite:///{bad}", "max_rounds=1",
+              "sim.round_time_limit_s=20", "hydra.sweep.dir=sweep", cwd=tmp_path)
+    (code, lines, _), = finish({"sweep": p}, timeout=180).values()
+    assert code == 1, lines
+    assert "1 of 2 jobs failed" in lines[-1], lines
+    assert any(f"tracking store sqlite:///{bad}: the file is not an SQLite database" in ln
+               for ln in lines), lines
+    assert bad.read_bytes() == b"not a database" * 100
+    assert integrity(tmp_path / "mlflow.db") == "ok"
+    runs = all_runs(uri)
+    parent = next(r for r in runs if r.data.tags.get("sweep_parent") == "true")
+    jobs = {r.data.tags["job_num"]: r.info.status for r in runs if r is not parent}
+    assert parent.info.status == "FAILED" and jobs == {"0": "FINISHED", "1": "FAILED"}
+
+
+# -- every bad input is one line -------------------------------------------------------------
+BROKEN_SCENE = "name: broken\nkind: literal\narena: [10.0, 6.0\nstart: {x: 1.0, y: 1.0}\n"
+
+# (name, overrides, what the one line holds)
+BAD_INPUT = [
+    ("unknown_key", ["foo=1"], ["error: foo: no such key", "+foo=..."]),
+    ("nested_close_key", ["sim.dtt=0.1"], ["did you mean 'sim.dt'?"]),
+    ("group_option", ["env=mixd"], ["error: env=mixd: unknown option 'mixd'",
+                                    "did you mean 'mixed'?", "options: "]),
+    ("yaml_syntax", ["env=broken"], ["{conf}/env/broken.yaml:4:6: YAML syntax error: "
+                                     "expected ',' or ']'"]),
+    ("not_utf8", ["env=latin"], ["{conf}/env/latin.yaml: not UTF-8 text"]),
+    ("non_ascii", ["env=café"], ["error: env=café: ", "env='café'", "quote"]),
+    ("grammar", ["seed=range("], ["error: seed=range(: ", "override grammar"]),
+    ("interpolation", ["seed=${nope}"], ["Interpolation key 'nope' not found"]),
+    ("init_from_list", ["learner.init_from={state}"], ["learner.init_from: ",
+                                                       "holds an array, not an object"]),
+]
+
+
+def fill_in(text: str, fill: dict[str, str]) -> str:
+    """``text`` with ``{conf}`` and ``{state}`` replaced (``${...}`` stays as it is)."""
+    for k, v in fill.items():
+        text = text.replace("{" + k + "}", v)
+    return text
+
+
+@pytest.fixture(scope="module")
+def bad_inputs(tmp_path_factory):
+    """Each bad input on the command line, all started together."""
+    root = tmp_path_factory.mktemp("bad_input")
+    conf = root / "conf"
+    (conf / "env").mkdir(parents=True)
+    (conf / "env" / "broken.yaml").write_text(BROKEN_SCENE)
+    (conf / "env" / "latin.yaml").write_bytes("name: caf\xe9\n".encode("latin-1"))
+    state = root / "state.json"
+    state.write_text("[1, 2, 3]")
+    fill = {"conf": str(conf), "state": str(state)}
+    base = [f"hydra.searchpath=[file://{conf}]", "tracking=none", "max_rounds=1",
+            "eval_rounds=0", "sim.round_time_limit_s=5", "hydra.run.dir=out"]
+    procs = {name: start(*[fill_in(o, fill) for o in ovs], *base, cwd=root / name)
+             for name, ovs, _ in BAD_INPUT}
+    procs["full_error"] = start("env=mixd", *base, cwd=root / "full_error",
+                                env={"HYDRA_FULL_ERROR": "1"})
+    return finish(procs), fill
+
+
+@pytest.mark.parametrize(("name", "overrides", "fragments"), BAD_INPUT,
+                         ids=[c[0] for c in BAD_INPUT])
+def test_bad_input_is_one_line_and_exit_2(bad_inputs, name, overrides, fragments):
+    results, fill = bad_inputs
+    code, lines, _ = results[name]
+    assert code == 2, lines
+    assert len(lines) == 1, "\n".join(lines)
+    assert lines[0].startswith("error: ")
+    for f in fragments:
+        assert fill_in(f, fill) in lines[0], lines[0]
+
+
+def test_hydra_full_error_keeps_hydras_whole_message(bad_inputs):
+    code, lines, _ = bad_inputs[0]["full_error"]
+    assert code != 0
+    text = "\n".join(lines)
+    assert "Traceback" in text and "MissingConfigException" in text
+    assert "Available options in 'env'" in text
+
+
+def test_the_quoting_the_line_suggests_works(tmp_path):
+    conf = tmp_path / "conf" / "env"
+    conf.mkdir(parents=True)
+    scene = (Path(__file__).resolve().parent.parent / "conf" / "env" / "static.yaml").read_text()
+    (conf / "café.yaml").write_text(scene.replace("name: static", "name: café"))
+    p = start(f"hydra.searchpath=[file://{tmp_path / 'conf'}]", "env='café'",
+              "tracking=console", "max_rounds=1", "eval_rounds=0",
+              "sim.round_time_limit_s=5", "hydra.run.dir=out", cwd=tmp_path)
+    (code, lines, _), = finish({"run": p}).values()
+    assert code == 0, lines
+    assert lines[-1].startswith("summary:")
+
+
+# -- learner.init_from: what the file must hold --------------------------------------------
+@pytest.fixture(scope="module")
+def hcnm():
+    """An HCNM learner (loads that fail must leave it as it was: the tests share it)."""
+    from hcnm_lab.app import compose
+    from hcnm_lab.build import build_world
+    from hcnm_lab.config import settings_from
+
+    cfg = compose(["tracking=none", "learner=hcnm", "env=static"])
+    return build_world(settings_from(cfg), path_ratio=False).learner
+
+
+def _state(learner) -> dict:
+    return json.loads(json.dumps(learner.state_dict()))
+
+
+BAD_STATES = [
+    ("list", lambda s: [1, 2, 3], "holds an array, not an object"),
+    ("number", lambda s: 3, "holds a number, not an object"),
+    ("no_arrays", lambda s: {k: v for k, v in s.items() if k != "arrays"},
+     "has arrays None, not ['P', 'V', 'tried']"),
+    ("missing_key", lambda s: {**s, "arrays": {"P": s["arrays"]["P"]}},
+     "has arrays ['P'], not ['P', 'V', 'tried']"),
+    ("too_few", lambda s: {**s, "arrays": {**s["arrays"], "V": s["arrays"]["V"][:-1]}},
+     "'V' arrays, not"),
+    ("wrong_shape", lambda s: {**s, "arrays": {**s["arrays"],
+                                               "P": [[0.5]] + s["arrays"]["P"][1:]}},
+     "has P[0] of shape (1,), not"),
+    ("not_numbers", lambda s: {**s, "arrays": {**s["arrays"],
+                                               "tried": [["x"]] + s["arrays"]["tried"][1:]}},
+     "has a tried[0] that is not an array of numbers"),
+    ("scalars", lambda s: {**s, "scalars": [1]}, "'scalars' that are not an object"),
+]
+
+
+@pytest.mark.parametrize(("name", "spoil", "fragment"), BAD_STATES,
+                         ids=[c[0] for c in BAD_STATES])
+def test_init_from_of_the_wrong_shape_says_what_the_file_should_hold(
+        hcnm, tmp_path, name, spoil, fragment):
+    path = tmp_path / "state.json"
+    path.write_text(json.dumps(spoil(_state(hcnm))))
+    before = {k: [a.copy() for a in v] for k, v in hcnm.arrays().items()}
+    with pytest.raises(UserError) as e:
+        hcnm.load(path)
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(f"learner.init_from: '{path}' ")
+    assert fragment in msg, msg
+    assert "it must hold a learner state as a run saves it" in msg
+    for k, arrs in hcnm.arrays().items():  # checked whole before anything changed
+        assert all(np.array_equal(a, b) for a, b in zip(arrs, before[k], strict=True)), k
+
+
+@pytest.mark.parametrize(("name", "make", "fragment"), [
+    ("directory", lambda p: p.mkdir(), "cannot read"),
+    ("not_utf8", lambda p: p.write_bytes(b"\xff\xfe{}"), "is not JSON (not UTF-8 text)"),
+    ("not_json", lambda p: p.write_text("{\n  'P': 1}"), "is not JSON (Expecting property "
+                                                         "name enclosed in double quotes "
+                                                         "at line 2, column 3)"),
+], ids=["directory", "not_utf8", "not_json"])
+def test_init_from_files_that_cannot_be_read_are_one_line(hcnm, tmp_path, name, make,
+                                                          fragment):
+    path = tmp_path / "state.json"
+    make(path)
+    with pytest.raises(UserError, match="learner.init_from") as e:
+        hcnm.load(path)
+    assert fragment in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_saved_state_still_loads(hcnm, tmp_path):
+    path = hcnm.save(tmp_path / "state.json")
+    hcnm.load(path)
+    with pytest.raises(UserError, match="cannot save the learner state"):
+        hcnm.save(tmp_path / "missing" / "state.json")
