@@ -92,7 +92,7 @@ def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path):
     a_dir = tmp_path / "not-a-state-file"
     a_dir.mkdir()
     # (null, 2) runs; max_rounds=0 is a config error (before the run exists); a folder as
-    # init_from raises IsADirectoryError, an unexpected error, after the run started
+    # init_from is an error found after the run started (when the learner is built)
     p = sweep(tmp_path, f"learner.init_from=null,{a_dir}", "max_rounds=2,0",
               "sim.round_time_limit_s=60", f"tracking.uri={uri}")
     assert p.returncode == 1, p.stderr
@@ -113,7 +113,7 @@ def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path):
         assert "Traceback" in text.read_text()
     err = Path(c.download_artifacts(children["2"].info.run_id, "error.txt",
                                     str(tmp_path / "e2"))).read_text()
-    assert "IsADirectoryError" in err
+    assert "cannot read" in err and "Is a directory" in err
     assert [s for s, _ in history(c, children["0"].info.run_id, "round/success")] == [1, 2]
 
 

@@ -363,8 +363,10 @@ def test_unusable_sqlite_path_is_one_line_user_error(tmp_path):
 
 
 def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
-    """Ctrl-C (SIGINT) and SIGTERM, each to its own run (run side by side)."""
-    procs = {}
+    """Ctrl-C (SIGINT) and SIGTERM, each to its own run (run side by side); each exits
+    within a few seconds of its signal (it took 9-11 s when the helper was still opening
+    the store)."""
+    procs, sent, took = {}, {}, {}
     for sig in (signal.SIGINT, signal.SIGTERM):
         d = tmp_path / sig.name
         d.mkdir()
@@ -384,6 +386,13 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
                 lines.append(line)
                 assert time.monotonic() < deadline, "".join(lines)
             proc.send_signal(sig)
+            sent[sig] = time.monotonic()
+        deadline = time.monotonic() + 60
+        while len(took) < len(procs) and time.monotonic() < deadline:
+            for sig, (_, proc) in procs.items():
+                if sig not in took and proc.poll() is not None:
+                    took[sig] = time.monotonic() - sent[sig]
+            time.sleep(0.02)
         errs = {sig: proc.communicate(timeout=60)[1] for sig, (_, proc) in procs.items()}
     finally:
         for _, proc in procs.values():
@@ -391,6 +400,7 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
                 proc.kill()
     for sig, (d, proc) in procs.items():
         assert proc.returncode == 130, (sig.name, errs[sig])
+        assert took[sig] < 5.0, (sig.name, took[sig])
         assert "ended as KILLED" in errs[sig]
         c, r = only_run(f"sqlite:///{d / 'mlflow.db'}", "hcnm-mixed")
         assert r.info.status == "KILLED", sig.name
