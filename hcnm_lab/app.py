@@ -24,7 +24,12 @@ from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf.errors import (
+    GrammarParseError,
+    InterpolationResolutionError,
+    MissingMandatoryValue,
+    OmegaConfBaseException,
+)
 
 from hcnm_lab.errors import UserError
 
@@ -168,7 +173,7 @@ def _task(cfg: DictConfig) -> float:
     try:
         try:
             summary = _run_job(cfg, job)
-        except OmegaConfBaseException as e:  # e.g. seed=${foo}: resolved in the run
+        except _CONFIG_VALUE_ERRORS as e:  # e.g. seed=${foo}: resolved in the run
             raise UserError(_omegaconf_line(e)) from e
     except UserError as e:
         if not in_sweep:
@@ -210,6 +215,11 @@ def _run_job(cfg: DictConfig, job: dict[str, Any]) -> dict[str, Any]:
     return summaries[-1]
 
 
+#: OmegaConf errors a config value causes (an interpolation that cannot be resolved, a
+#: mandatory ``???`` left unset), as opposed to a bug in the code that reads the config.
+_CONFIG_VALUE_ERRORS = (InterpolationResolutionError, GrammarParseError, MissingMandatoryValue)
+
+
 def _omegaconf_line(e: OmegaConfBaseException) -> str:
     """An OmegaConf error as ``key: message`` on one line."""
     key = getattr(e, "full_key", None)
@@ -249,7 +259,7 @@ def _hydra_line(e: BaseException) -> str | None:
     if isinstance(e, ConfigCompositionException) and isinstance(e.__cause__,
                                                                  OmegaConfBaseException):
         return _override_line(e)
-    if isinstance(e, HydraException | OmegaConfBaseException):
+    if isinstance(e, HydraException):
         text = str(e).split("\nConfig search path:")[0].split("\nSee https://hydra.cc")[0]
         return _joined(text)
     return None
@@ -277,6 +287,8 @@ def _parse_line(override: str, message: str) -> str:
     """An override Hydra's grammar rejects; non-ASCII text gets how to quote it."""
     key, eq, value = override.partition("=")
     odd = [c for c in override if not c.isascii()]
+    if odd and not key.isascii():
+        return f"{override}: config keys are ASCII only ({odd[0]!r} in {key!r})"
     if odd and eq:
         return (f"{override}: Hydra reads {odd[0]!r} only inside quotes; quote the value, "
                 f"as {key}='{value}' (in a shell: \"{key}='{value}'\")")
@@ -296,6 +308,8 @@ def _override_line(e: BaseException) -> str:
     with contextlib.suppress(Exception):  # the hint is a nicety: never fail over it
         node = OmegaConf.select(compose([]), parent) if parent else compose([])
         known = [str(k) for k in node]
+    if leaf in known:  # the config has it: an earlier override replaced its parent
+        return f"{key}: cannot be set: an earlier override replaced {parent!r}"
     close = difflib.get_close_matches(leaf, known, n=1)
     hint = f" (did you mean {'.'.join(filter(None, (parent, close[0])))!r}?)" if close else ""
     return f"{key}: no such key in the config{hint}; to add one, write +{key}=..."
