@@ -63,10 +63,9 @@ def test_without_the_plugin_the_cli_lists_the_known_robots(run_without_plugin):
     proc = run_without_plugin("import runpy\n"
                               "runpy.run_module('hcnm_lab', run_name='__main__')",
                               "robot=fish", "max_rounds=1", "tracking=none")
-    assert proc.returncode != 0
-    assert "Could not find 'robot/fish'" in proc.stderr
-    assert "Available options in 'robot':\n\tdisk\n" in proc.stderr
-    assert "hcnm-lab-fish" not in proc.stderr  # its search path is gone too
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("error: robot=fish: unknown option 'fish' of config "
+                                   "group 'robot'; options: disk")
 
 
 PROBE = r"""
