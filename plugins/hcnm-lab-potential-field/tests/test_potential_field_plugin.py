@@ -19,9 +19,10 @@ def test_without_the_plugin_the_known_learners_are_listed(run_without_plugin):
     code = "import runpy\nrunpy.run_module('hcnm_lab', run_name='__main__')"
     proc = run_without_plugin(code, "learner=potential_field",
                               "tracking=none")
-    assert proc.returncode != 0
-    assert "Could not find 'learner/potential_field'" in proc.stderr
-    assert "Available options in 'learner':\n\tcnm\n\thcnm\n\thrlm\n" in proc.stderr
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("error: learner=potential_field: unknown option "
+                                   "'potential_field' of config group 'learner'; options: "
+                                   "cnm, hcnm, hrlm")
     proc = run_without_plugin(code, "learner.name=potential_field",
                               "tracking=none")
     assert proc.returncode == 2
