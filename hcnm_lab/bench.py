@@ -192,6 +192,34 @@ def summarise(rs: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _pct(v: float | None) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.0%}"
+
+
+def _num(v: float | None, fmt: str = "g") -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def rows_markdown(rows: list[dict[str, Any]]) -> str:
+    """:func:`learning` rows as a Markdown table, with a last line per learner: the mean
+    converged share over the rows' scenes (each scene weighing the same)."""
+    head = ("| scene | learner | runs | converged | median round | mean convergence time (s) "
+            "| eval reached goal | eval collisions, median | collisions per round, rounds "
+            "4+ |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    lines = [head]
+    for r in rows:
+        lines.append(f"| {r['scene']} | {r['learner']} | {r['runs']} | "
+                     f"{_pct(r['converged_share'])} | {_num(r['median_converged_round'])} | "
+                     f"{_num(r['mean_convergence_time_s'], '.0f')} | {_pct(r['eval_success'])} | "
+                     f"{_num(r['eval_collisions_median'])} | "
+                     f"{_num(r['late_collisions_per_round'])} |")
+    for le in dict.fromkeys(r["learner"] for r in rows):
+        shares = [r["converged_share"] for r in rows if r["learner"] == le]
+        lines.append(f"| mean of {len(shares)} scenes | {le} | | "
+                     f"{statistics.fmean(shares):.1%} | | | | | |")
+    return "\n".join(lines)
+
+
 def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
     """Compose and validate every (scene, learner) config once, before any run.
 
@@ -284,6 +312,7 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--learners", nargs="+", default=list(LEARNERS))
         p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
         p.add_argument("--json", action="store_true")
+        p.add_argument("--markdown", action="store_true", help="rows as a Markdown table")
         p.add_argument("overrides", nargs="*", help="extra config overrides, e.g. max_rounds=5")
         a = p.parse_args(argv[1:])
         from hcnm_lab.errors import UserError
@@ -295,7 +324,11 @@ def main(argv: list[str] | None = None) -> None:
             raise SystemExit(str(e)) from None
         t0 = time.perf_counter()
         rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset)
+        if a.markdown:
+            print(rows_markdown(rows))
         for r in rows:
+            if a.markdown:
+                continue
             if a.json:
                 print(json.dumps(r))
             else:

@@ -144,7 +144,9 @@ def test_collisions_in_a_row_lift_the_temperature_floor(cfg_for, learner):
     L.begin_round()  # and so does a new round
     assert L.kt() == pytest.approx(0.03)
     L.begin_round(greedy=True)
-    assert L.kt() == 0.0
+    assert L.kt() == pytest.approx(0.03)  # eval_policy final: as learning ended
+    L.eval_policy = "selection"
+    assert L.kt() == 0.0  # the zero-temperature rule
     # the floor only ever rises: while the schedule is hotter it is the schedule's
     L.begin_round()
     L.t_step = 0
@@ -194,6 +196,8 @@ def test_hrlm_collisions_in_a_row_lift_the_epsilon_floor(cfg_for):
     L.learn(L.act(obs), Outcome(3), obs, 0.3, 3)
     assert L.epsilon() == pytest.approx(0.01)
     L.begin_round(greedy=True)
+    assert L.epsilon() == pytest.approx(L.params.eps_min)  # eval_policy final
+    L.eval_policy = "selection"
     assert L.epsilon() == 0.0
 
 

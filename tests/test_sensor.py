@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scene_helpers import scene
 
@@ -110,6 +110,7 @@ def _reference(sc, x, y, heading, r, rng):
 
 @settings(max_examples=60, deadline=None)
 @given(x=st.floats(0.5, 9.5), y=st.floats(0.5, 9.5), h=st.floats(-math.pi, math.pi))
+@example(x=1.5, y=8.0, h=-math.pi)  # an obstacle point on the right sector's edge
 def test_sectors_match_shapely_reference(x, y, h):
     sc = scene(obstacles=[
         {"shape": "box", "center": [4, 4], "size": [1.5, 0.7], "angle_deg": 30},
@@ -119,9 +120,11 @@ def test_sectors_match_shapely_reference(x, y, h):
     if shapely.contains_xy(sc.obstacle_union, x, y):
         return
     got = read(sc, x, y, h, rng=3.0).static
-    want = _reference(sc, x, y, h, 0.25, 3.0)
-    # The reference wedge is a 64-gon: its chord error is below 1e-3 at these ranges.
-    assert got == pytest.approx(want, abs=2e-3)
+    # The reference wedge is a 64-gon: its chord error is below 1e-3 at these ranges. An
+    # obstacle point exactly on a sector's edge (hypothesis finds them: x=1.5, y=8.0,
+    # h=-pi) may count in either sector, so a turn of 1e-7 rad either way may decide.
+    wants = [_reference(sc, x, y, h + dh, 0.25, 3.0) for dh in (0.0, -1e-7, 1e-7)]
+    assert any(got == pytest.approx(w, abs=2e-3) for w in wants), (got, wants)
 
 
 MOVER = [{"path": [[0.5, 0.5], [0.5, 1.5]], "radius": 0.25, "speed": 0.2}]

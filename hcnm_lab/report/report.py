@@ -838,7 +838,7 @@ def write_figures(a: Analysis, out: Path, uri: str | None = None,
         if g.empty:
             continue
         run = representative(g)
-        key = f"{scene}_{le}" + (f"_{phase}" if phase else "")
+        key = f"{scene}_{le}" + (f"_{phase.replace('/', '-')}" if phase else "")
         reps.append({"key": key, "scene": scene, "learner": le, "phase": phase or "",
                      "seed": int(run["seed"]), "run_id": run["run_id"],
                      "converged_round": run["converged_round"]})

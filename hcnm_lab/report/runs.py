@@ -328,6 +328,21 @@ def unflatten(params: dict[str, str]) -> dict[str, Any]:
     return lists(root)
 
 
+def _download(c: Any, run_id: str, path: str, dst: str) -> str:
+    """One artifact into ``dst``, without MLflow's progress bar on stderr (a report
+    prints one line per problem, and its bars would drown them)."""
+    key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
+    old = os.environ.get(key)
+    os.environ[key] = "false"
+    try:
+        return c.download_artifacts(run_id, path, dst)
+    finally:
+        if old is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = old
+
+
 def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
     """The run's resolved config: its ``config.yaml`` artifact, else rebuilt from params."""
     import yaml
@@ -335,7 +350,7 @@ def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
     c = _client(uri)
     with tempfile.TemporaryDirectory() as tmp:
         try:
-            path = c.download_artifacts(run_id, "config.yaml", tmp)
+            path = _download(c, run_id, "config.yaml", tmp)
             with open(path) as f:
                 data = yaml.safe_load(f)
             if isinstance(data, dict):
@@ -402,7 +417,7 @@ def trajectories(run_id: str, uri: str | None = None,
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         for step, ev, f in sorted(found):
-            local = c.download_artifacts(run_id, f, tmp)
+            local = _download(c, run_id, f, tmp)
             out.append(RoundTrace(step, ev, pd.read_parquet(local)))
     return out
 
