@@ -93,6 +93,15 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys):
     study = optuna.load_study(study_name="hcnm", storage=storage)
     states = [t.state.name for t in study.trials]
     assert states.count("COMPLETE") == 3 and states.count("FAIL") == 1
+    # validation replays the best trial and the starting points on other seeds; with
+    # runs this short none converges, so nothing beats the reference (trial 0)
+    assert main([*args, "tune.trials=3", "--validate", "tune.validation.top=1",
+                 "tune.validation.seeds.count=2"]) == 0
+    study = optuna.load_study(study_name="hcnm", storage=storage)
+    assert {"0", "1"} <= set(study.user_attrs["validation"])
+    written = (tmp_path / "tuned" / "hcnm.yaml").read_text()
+    assert "trial 0 of 3, the reference (trial 0)" in written
+    assert "steps_per_temperature: 1\n" in written
     # the same journal with another setup is refused, in one line
     assert main([*args, "tune.seeds.count=3"]) == 2
     assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
