@@ -7,7 +7,7 @@ gets the operant update L (Boltzmann or linear) with delta = phi(t) - phi(t+1); 
 value smooths delta (Eqs. 10-11) and each parent's entry is the max of its child node's
 values (Eq. 12). Selection is the Metropolis criterion (Eq. 8) under isometric cooling,
 floored at ``t_min``; a run of collisions in a row lifts the floor (``collision_reheat``,
-an addition to the paper: see conf/learner/hcnm.yaml).
+an addition to the paper: see conf/learner/base/cognitive.yaml).
 """
 
 from __future__ import annotations
