@@ -1,5 +1,6 @@
-"""The held-out scenes (conf/env/heldout_*.yaml): listed, valid, solvable, and the
-mirrored ones are exact mirrors of the paper's scenes."""
+"""The held-out scenes (conf/env/heldout_*.yaml): listed, and the mirrored ones are exact
+mirrors of the paper's scenes. (That each one loads, validates and has a path is
+tests/test_scenes.py's, which covers every file in conf/env.)"""
 
 import math
 from pathlib import Path
@@ -10,12 +11,9 @@ from omegaconf import OmegaConf
 from shapely import affinity
 
 from hcnm_lab.engine.scenarios import HELDOUT_SCENES, build_scene
-from hcnm_lab.planning import path_exists
 from hcnm_lab.schema import EnvCfg
-from hcnm_lab.validate import validate_scene_config
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
-R, D_S, D_M, DT = 0.25, 0.1, 0.9, 0.1
 
 
 def load_env(name: str) -> EnvCfg:
@@ -27,15 +25,6 @@ def load_env(name: str) -> EnvCfg:
 def test_the_list_is_every_heldout_file():
     assert set(HELDOUT_SCENES) == {p.stem for p in ENV_DIR.glob("heldout_*.yaml")}
     assert len(HELDOUT_SCENES) >= 8
-
-
-@pytest.mark.parametrize("name", HELDOUT_SCENES)
-def test_heldout_scene_validates_and_builds(name):
-    env = load_env(name)
-    assert env.name == name
-    validate_scene_config(env, R, D_S, D_M, DT)
-    scene = build_scene(env)
-    assert path_exists(scene, R + D_S)
 
 
 @pytest.mark.parametrize("paper", ["static", "dynamic", "mixed", "utrap"])
