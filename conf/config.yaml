@@ -18,6 +18,7 @@ sim:
   dt: 0.1                   # seconds per tick (Sec. 4.2.1)
   round_time_limit_s: 300.0 # a round ends here if the goal was not reached
   recovery: wait_clear      # after a collision: wait while a mover still overlaps (or: restore)
+  engine: events            # a behaviour is one scheduled event (or: ticks, the per-tick reference)
 
 # The orientation function (Eq. 5) and its error (SPEC 4). Shared by every learner, so
 # HCNM, single CNM and HRLM learn from the same signal.

@@ -21,7 +21,7 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
     scene = build_scene(s.env, s.subtasks.walls_are_obstacles)
     robot = ROBOTS.get(s.robot.name).obj(s.robot, s.sim.dt, rngs["robot"])
     engine = Engine(scene, robot, s.sim.dt, s.sim.round_time_limit_s, record=record,
-                    recovery=s.sim.recovery)
+                    recovery=s.sim.recovery, engine=s.sim.engine)
     sensor = Sensor(scene, robot.body_radius, s.subtasks.sensor_range,
                     s.subtasks.front_half_deg, s.subtasks.side_deg,
                     collision_inflate=engine.inflate,

@@ -17,6 +17,7 @@ import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
+from hcnm_lab.engine.sim import ENGINES
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
 from hcnm_lab.registry import LEARNERS, ROBOTS, SUBTASK_RULES, TRACKERS, Registry
@@ -184,6 +185,8 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     _positive("sim.round_time_limit_s", sim.round_time_limit_s)
     if sim.recovery not in ("wait_clear", "restore"):
         raise ConfigError("sim.recovery", f"must be 'wait_clear' or 'restore'; got {sim.recovery!r}")
+    if sim.engine not in ENGINES:
+        raise ConfigError("sim.engine", f"must be one of {', '.join(ENGINES)}; got {sim.engine!r}")
     if sim.round_time_limit_s < sim.dt:
         raise ConfigError("sim.round_time_limit_s", "must be at least one tick (sim.dt)")
     orient = typed(OrientationCfg, cfg.get("orientation"), "orientation")

@@ -100,12 +100,14 @@ class EnvCfg:
 
 @dataclass
 class SimCfg:
-    """The engine clock: ``dt`` seconds per tick, the round's time limit, and how a
-    collision is recovered (``wait_clear`` or the literal ``restore``)."""
+    """The engine clock: ``dt`` seconds per tick, the round's time limit, how a
+    collision is recovered (``wait_clear`` or the literal ``restore``), and which engine
+    plays the ticks (``events``, or ``ticks``: the per-tick reference; the same run)."""
 
     dt: float = 0.1
     round_time_limit_s: float = 300.0
     recovery: str = "wait_clear"
+    engine: str = "events"
 
 
 @dataclass

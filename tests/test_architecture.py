@@ -28,9 +28,10 @@ def third_party(names: set[str]) -> set[str]:
 
 
 @pytest.mark.parametrize("path", sorted((PKG / "engine").glob("*.py")), ids=lambda p: p.name)
-def test_engine_imports_simpy_shapely_numpy_only(path):
+def test_engine_imports_simpy_shapely_numpy_numba_only(path):
     libs = {n.split(".")[0] for n in third_party(imported_roots(path))}
-    assert libs <= {"simpy", "shapely", "numpy"}, f"{path.name} imports {sorted(libs)}"
+    # numba: the event engine's compiled behaviour kernel (engine/kernels.py)
+    assert libs <= {"simpy", "shapely", "numpy", "numba"}, f"{path.name} imports {sorted(libs)}"
     inner = {n for n in imported_roots(path) if n.startswith("hcnm_lab")}
     # schema: the typed config dataclasses; sensing.kernels: the compiled distance
     # kernels, shared with the sensor because the movers' collision test is the hot path

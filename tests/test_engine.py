@@ -1,4 +1,7 @@
-"""The engine: ticks, motion, collisions and recovery, movers, arrival, determinism."""
+"""The engine: ticks, motion, collisions and recovery, movers, arrival, determinism.
+
+Every test runs on both engines (``sim.engine``): the event engine and the per-tick
+reference."""
 
 import math
 
@@ -7,13 +10,25 @@ import pytest
 from scene_helpers import scene
 
 from hcnm_lab.engine.robots import Command, DiskRobot
-from hcnm_lab.engine.sim import Engine
+from hcnm_lab.engine.sim import ENGINES, Engine
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.schema import RobotCfg
 
 
+MODE = {"engine": "events"}
+
+
+@pytest.fixture(autouse=True, params=ENGINES)
+def both_engines(request):
+    """Run the test on each engine."""
+    MODE["engine"] = request.param
+    yield request.param
+    MODE["engine"] = "events"
+
+
 def engine(sc, **kw):
-    return Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, kw.pop("limit", 300.0))
+    return Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, kw.pop("limit", 300.0),
+                  engine=MODE["engine"], **kw)
 
 
 def run_commands(eng, cmds):
@@ -99,7 +114,7 @@ def test_dynamic_obstacle_moves_uniformly_and_reverses():
 def test_mover_hits_a_waiting_robot(recovery, ticks, collisions):
     sc = scene(start={"x": 5, "y": 5, "heading_deg": 0},
                dynamic_obstacles=[{"path": [[5, 8.05], [5, 2]], "radius": 0.25, "speed": 1.0}])
-    eng = Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, 300.0, recovery=recovery)
+    eng = engine(sc, recovery=recovery)
     outs = run_commands(eng, [Command(0.0, 0.0, 100)] + [Command(0.0, 0.0, 1)] * 20)
     assert outs[0].collided and outs[0].obstacle == "dynamic"
     # Contact once the centres are closer than 0.25 + 0.25 + 0.1 = 0.6 m: the mover must

@@ -1,10 +1,21 @@
-"""The simpy engine: integer ticks, the physics process, behaviours as events.
+"""The simpy engine: integer ticks, behaviours as events.
 
-One physics process ticks the clock (1 tick = ``dt`` s): it moves the dynamic obstacles
-along their precomputed tracks, moves the robot by its running command, and checks
-collision (clearance < d_s against static obstacles, walls and movers) and arrival. A
-controller process asks :meth:`Engine.execute` for a behaviour and waits on the event
-it returns, whose value is the :class:`Outcome`.
+Time runs in integer ticks (1 tick = ``dt`` s). A controller process asks
+:meth:`Engine.execute` for a behaviour and waits on the event it returns, whose value is
+the :class:`Outcome`. What a tick does is :meth:`Engine._tick`: move the robot by its
+running command, check collision (clearance < d_s against static obstacles, walls and
+movers on their precomputed tracks) and arrival, and end the behaviour when it collides,
+arrives, runs out of time or finishes.
+
+Two engines play those ticks (``sim.engine``):
+
+* ``events`` (the default) plays a whole behaviour when it starts, in the compiled
+  kernel :func:`hcnm_lab.engine.kernels.run_disk` for the disk robot (a robot that
+  overrides the motion runs :meth:`Engine._tick` in a loop), and schedules one simpy
+  event at the tick where it ends. Nothing is decided between a decision and the end of
+  its behaviour, so this is exact: the same ticks, poses and collisions.
+* ``ticks`` (the reference) is one simpy process that yields a timeout every tick and
+  calls :meth:`Engine._tick`. A test holds the two equal, bit for bit.
 """
 
 from __future__ import annotations
@@ -15,9 +26,18 @@ from dataclasses import dataclass
 import numpy as np
 import simpy
 
+from hcnm_lab.engine import kernels
 from hcnm_lab.engine.robots import Command, DiskRobot, RobotState
 from hcnm_lab.engine.world import Scene
 from hcnm_lab.sensing.kernels import any_within
+
+
+#: ``sim.engine`` choices.
+ENGINES = ("events", "ticks")
+#: What a robot must not override for the compiled kernel to play it.
+_DISK_MOTION = ("begin", "step", "recover", "bodies")
+_CODES = {"static": kernels.STATIC, "dynamic": kernels.DYNAMIC}
+_OBSTACLE = {kernels.STATIC: "static", kernels.DYNAMIC: "dynamic"}
 
 
 @dataclass(slots=True)
@@ -54,14 +74,19 @@ class Engine:
             ``restore`` the behaviour ends at once, so a mover passing over the restored
             position interrupts every following behaviour on its first tick, each
             counted as a collision (about 60 for one pass at 0.2 m/s).
+        engine: ``events`` (a behaviour is one scheduled event) or ``ticks`` (the
+            per-tick reference); see the module docstring.
     """
 
     def __init__(self, scene: Scene, robot: DiskRobot, dt: float = 0.1,
                  round_time_limit_s: float = 300.0, record: bool = True,
-                 recovery: str = "wait_clear"):
+                 recovery: str = "wait_clear", engine: str = "events"):
         if recovery not in ("wait_clear", "restore"):
             raise ValueError(f"sim.recovery: must be 'wait_clear' or 'restore'; got {recovery!r}")
+        if engine not in ENGINES:
+            raise ValueError(f"sim.engine: must be one of {', '.join(ENGINES)}; got {engine!r}")
         self.recovery = recovery
+        self.engine = engine
         self.scene = scene
         self.robot = robot
         self.dt = float(dt)
@@ -75,6 +100,15 @@ class Engine:
         self.dyn_moving = np.array([d.speed > 0 for d in scene.dynamic], dtype=bool)
         self.has_dynamic = len(scene.dynamic) > 0
         self.record = record
+        self.traj = np.zeros((self.limit_ticks + 2 if record else 0, 6))
+        self.rows = 0
+        self._st = np.zeros(13)
+        self._grid: tuple | None = None
+        self._kernel_class: type | None = None
+        #: Ticks the compiled kernel handed to the Python path (a point within
+        #: ``kernels.NEAR`` of a free-region edge's line), over the engine's life.
+        self.deferred = 0
+        self._kernel_ok = False
         self.env: simpy.Environment | None = None
 
     # -- a round -------------------------------------------------------------------
@@ -93,8 +127,10 @@ class Engine:
         self._cmd_ticks = 0
         self._waiting: Outcome | None = None
         self._event: simpy.Event | None = None
-        self.traj: list[tuple] = [(0, x, y, h, -1, False)] if self.record else []
-        self.env.process(self._physics())
+        self.rows = 0
+        self._row(0, False)
+        if self.engine == "ticks":
+            self.env.process(self._physics())
         return self.env
 
     @property
@@ -121,88 +157,162 @@ class Engine:
         self._cmd_start = (s.x, s.y)
         self._cmd_ticks = 0
         self.decision += 1
-        self._event = self.env.event()
-        return self._event
+        if self.engine == "ticks":
+            self._event = self.env.event()
+            return self._event
+        now = self.tick
+        compiled = self._compiled() and now < self.limit_ticks
+        out, end = self._play_compiled(now) if compiled else self._play(now)
+        self._event = ev = self.env.timeout(end - now, out)
+        ev.callbacks.append(self._ended)
+        return ev
 
-    # -- the clock -------------------------------------------------------------------
-    def _finish(self, outcome: Outcome) -> None:
-        ev, self._event = self._event, None
-        ev.succeed(outcome)
+    def _ended(self, _ev: simpy.Event) -> None:
+        self._event = None
 
-    def _physics(self):
-        env, s, robot = self.env, self.state, self.robot
-        collides = self.field.collides
+    # -- a tick ----------------------------------------------------------------------
+    def _row(self, t: int, flag: bool) -> None:
+        """Record the robot's pose at tick ``t`` (``flag``: a collision tick)."""
+        if not self.record:
+            return
+        if self.rows == len(self.traj):
+            self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
+        s = self.state
+        self.traj[self.rows] = (t, s.x, s.y, s.heading, self.decision, flag)
+        self.rows += 1
+
+    def _tick(self, t: int) -> Outcome | None:
+        """Play tick ``t`` of the running behaviour; its :class:`Outcome` if it ends."""
+        s, robot = self.state, self.robot
+        self._cmd_ticks += 1
+        if self._waiting is not None:  # recovering: free once no mover overlaps
+            out = self._waiting
+            out.ticks = self._cmd_ticks
+            self._row(t, True)  # still in contact: flagged like the collision tick
+            if t >= self.limit_ticks:
+                out.timed_out = self.timed_out = True
+            if out.timed_out or not self._touching_mover(t):
+                self._waiting = None
+                return out
+            return None
+        done = robot.step(s, t)
+        self.path_length += s.moved
+        hit = ""
+        for bx, by in robot.bodies(s, t):
+            if self.field.collides(bx, by):
+                hit = "static"
+                break
+            if self.has_dynamic and any_within(self.dyn_x[t], self.dyn_y[t], bx, by,
+                                               self.dyn_reach2):
+                hit = "dynamic"
+                break
+        out_of_time = t >= self.limit_ticks
+        if hit:
+            self.collisions += 1
+            self.collisions_dynamic += hit == "dynamic"
+            robot.recover(s, self._cmd_start)
+            self._row(t, True)
+            self.timed_out = out_of_time
+            out = Outcome(self._cmd_ticks, collided=True, timed_out=out_of_time, obstacle=hit)
+            if self.recovery == "wait_clear" and not out_of_time \
+                    and self.has_dynamic and self._touching_mover(t):
+                self._waiting = out
+                return None
+            return out
+        self._row(t, False)
         gx, gy = self.scene.goal
-        tol2 = self.scene.goal_tolerance ** 2
-        has_dyn = self.has_dynamic
-        dyn_x, dyn_y, reach2 = self.dyn_x, self.dyn_y, self.dyn_reach2
-        traj = self.traj if self.record else None
-        timeout = env.timeout
-        while True:
-            yield timeout(1)
-            t = int(env.now)
-            if self._event is None:  # nothing running: the controller has stopped
-                continue
-            self._cmd_ticks += 1
-            if self._waiting is not None:  # recovering: free once no mover overlaps
-                out = self._waiting
-                out.ticks = self._cmd_ticks
-                if traj is not None:  # still in contact: flagged like the collision tick
-                    traj.append((t, s.x, s.y, s.heading, self.decision, True))
-                if t >= self.limit_ticks:
-                    out.timed_out = self.timed_out = True
-                if out.timed_out or not self._touching_mover(t):
-                    self._waiting = None
-                    self._finish(out)
-                continue
-            done = robot.step(s, t)
-            self.path_length += s.moved
-            hit = ""
-            for bx, by in robot.bodies(s, t):
-                if collides(bx, by):
-                    hit = "static"
-                    break
-                if has_dyn and any_within(dyn_x[t], dyn_y[t], bx, by, reach2):
-                    hit = "dynamic"
-                    break
-            out_of_time = t >= self.limit_ticks
-            if hit:
-                self.collisions += 1
-                self.collisions_dynamic += hit == "dynamic"
-                robot.recover(s, self._cmd_start)
-                if traj is not None:
-                    traj.append((t, s.x, s.y, s.heading, self.decision, True))
-                self.timed_out = out_of_time
-                out = Outcome(self._cmd_ticks, collided=True, timed_out=out_of_time,
-                              obstacle=hit)
-                if self.recovery == "wait_clear" and not out_of_time \
-                        and has_dyn and self._touching_mover(t):
-                    self._waiting = out
-                else:
-                    self._finish(out)
-                continue
-            if traj is not None:
-                traj.append((t, s.x, s.y, s.heading, self.decision, False))
-            ex, ey = s.x - gx, s.y - gy
-            if ex * ex + ey * ey <= tol2:
-                self.arrived = True
-                self._finish(Outcome(self._cmd_ticks, arrived=True))
-            elif out_of_time:
-                self.timed_out = True
-                self._finish(Outcome(self._cmd_ticks, timed_out=True))
-            elif done:
-                self._finish(Outcome(self._cmd_ticks))
+        ex, ey = s.x - gx, s.y - gy
+        if ex * ex + ey * ey <= self.scene.goal_tolerance ** 2:
+            self.arrived = True
+            return Outcome(self._cmd_ticks, arrived=True)
+        if out_of_time:
+            self.timed_out = True
+            return Outcome(self._cmd_ticks, timed_out=True)
+        return Outcome(self._cmd_ticks) if done else None
 
     def _touching_mover(self, t: int) -> bool:
         s = self.state
         return any(any_within(self.dyn_x[t], self.dyn_y[t], bx, by, self.dyn_reach2)
                    for bx, by in self.robot.bodies(s, t))
 
+    # -- the per-tick reference --------------------------------------------------------
+    def _physics(self):
+        timeout = self.env.timeout
+        while True:
+            yield timeout(1)
+            if self._event is None:  # nothing running: the controller has stopped
+                continue
+            out = self._tick(int(self.env.now))
+            if out is not None:
+                ev, self._event = self._event, None
+                ev.succeed(out)
+
+    # -- the event engine ----------------------------------------------------------------
+    def _play(self, t: int) -> tuple[Outcome, int]:
+        """The behaviour from tick ``t`` on, tick by tick: its outcome and last tick."""
+        while True:
+            t += 1
+            out = self._tick(t)
+            if out is not None:
+                return out, t
+
+    def _compiled(self) -> bool:
+        """The robot moves as the disk does, so :func:`kernels.run_disk` can play it."""
+        cls = type(self.robot)
+        if cls is not self._kernel_class:
+            self._kernel_class = cls
+            self._kernel_ok = all(getattr(cls, m) is getattr(DiskRobot, m)
+                                  for m in _DISK_MOTION)
+        return self._kernel_ok
+
+    def _play_compiled(self, t: int) -> tuple[Outcome, int]:
+        """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
+        s, st, robot = self.state, self._st, self.robot
+        if self._grid is None:
+            self._grid = kernels.Grid(self.field.free).arrays()
+        gx, gy = self.scene.goal
+        if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
+            self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
+        while True:
+            st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
+                     self.path_length, self._cmd_ticks,
+                     _CODES[self._waiting.obstacle] if self._waiting else 0,
+                     self.collisions, self.collisions_dynamic, *self._cmd_start)
+            code, t, self.rows, timed_out = kernels.run_disk(
+                st, t, self.limit_ticks, robot.turn_step, robot.adv_step, gx, gy,
+                self.scene.goal_tolerance ** 2, self.dyn_x, self.dyn_y, self.dyn_reach2,
+                self.recovery == "wait_clear", self.traj, self.rows, self.decision,
+                *self._grid)
+            s.x, s.y, s.heading, s.rem_turn, s.rem_adv = st[0], st[1], st[2], st[3], st[4]
+            s.rem_wait = int(st[5])
+            self.path_length, self._cmd_ticks = st[6], int(st[7])
+            self.collisions, self.collisions_dynamic = int(st[9]), int(st[10])
+            self._waiting = None
+            if st[8]:
+                self._waiting = Outcome(0, collided=True, obstacle=_OBSTACLE[int(st[8])])
+            if code != kernels.DEFER:
+                break
+            self.deferred += 1
+            out = self._tick(t + 1)  # a tick too close to the boundary: shapely decides
+            t += 1
+            if out is not None:
+                return out, t
+        n = self._cmd_ticks
+        if code == kernels.DONE:
+            return Outcome(n), t
+        if code == kernels.ARRIVED:
+            self.arrived = True
+            return Outcome(n, arrived=True), t
+        self.timed_out = timed_out
+        if code == kernels.TIMED_OUT:
+            return Outcome(n, timed_out=True), t
+        return Outcome(n, collided=True, timed_out=timed_out, obstacle=_OBSTACLE[code]), t
+
     # -- after a round -----------------------------------------------------------------
     def trajectory(self) -> np.ndarray:
         """The recorded trajectory as an (n, 6) array: tick, x, y, heading, decision,
         collision flag (1 on a collision tick and while waiting in contact with a mover)."""
-        return np.array(self.traj, dtype=float).reshape(-1, 6)
+        return self.traj[:self.rows].copy()
 
     def min_clearance(self) -> float:
         """Least clearance of the body over the recorded trajectory (static and movers),

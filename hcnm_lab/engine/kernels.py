@@ -1,0 +1,281 @@
+"""Compiled kernels of the event engine: a whole behaviour of the disk robot in one call.
+
+:func:`run_disk` plays the ticks of one behaviour exactly as the per-tick engine does
+(:meth:`hcnm_lab.engine.sim.Engine._tick`): the disk's motion (:class:`DiskRobot.step`,
+the same float operations in the same order), the static test, the mover test, arrival,
+the time limit and the wait after a collision, and stops at the tick where the
+behaviour ends. The engine then schedules one simpy event at that tick.
+
+The static test must give what ``shapely.contains_xy(free, x, y)`` gives. :class:`Grid`
+splits the free region's bounding box into square cells; a cell that no boundary edge
+touches is wholly free or wholly blocked, and a point in a cell with edges is inside
+when the cell's reference point is, flipped once per edge the segment between them
+crosses. The crossing is decided from the signs of four orientations; where one of them
+is too close to zero for its sign to be certain (the point within ``NEAR`` of an edge's
+line, or a vertex within ``NEAR`` of the segment) the kernel stops *before* that tick
+and the engine plays the tick in Python with shapely itself. So the answer is shapely's
+own, and the Python path runs about once in 10^8 ticks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from numba import njit
+
+#: Distances (m) below which an orientation's sign is not trusted: the kernel defers.
+NEAR = 1e-9
+#: A cell's reference point keeps at least this distance (m) from its edges' lines.
+REF_CLEAR = 1e-6
+#: Side of a grid cell (m).
+CELL = 0.25
+
+# Kernel results (``code``).
+RUNNING, DONE, ARRIVED, TIMED_OUT, STATIC, DYNAMIC, DEFER = 0, 1, 2, 3, 4, 5, 6
+
+#: Remaining motion below this counts as done (:data:`hcnm_lab.engine.robots.EPS`).
+EPS = 1e-9
+
+
+class Grid:
+    """The free region as cells for :func:`free_at` (see the module docstring).
+
+    Attributes:
+        x0, y0, h: Lower-left corner and cell side; nx, ny: cells per row and column.
+        status: (nx * ny,) 1 where the cell (or its reference point) is free, else 0.
+        start: (nx * ny + 1,) offsets into ``edges_of``: a cell's edges are
+            ``edges_of[start[c]:start[c + 1]]``.
+        edges_of: Edge indices per cell; edges: (E, 4) x1, y1, x2, y2; lens: (E,) lengths.
+        ref: (nx * ny, 2) the cells' reference points.
+    """
+
+    def __init__(self, free: shapely.Geometry, cell: float = CELL):
+        xmin, ymin, xmax, ymax = free.bounds if not free.is_empty else (0.0, 0.0, 1.0, 1.0)
+        self.h = float(cell)
+        self.x0, self.y0 = xmin - cell, ymin - cell
+        self.nx = int(math.ceil((xmax - self.x0) / cell)) + 1
+        self.ny = int(math.ceil((ymax - self.y0) / cell)) + 1
+        self.edges = _boundary_edges(free)
+        e = self.edges
+        self.lens = np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1])
+        lo_x = np.floor((np.minimum(e[:, 0], e[:, 2]) - self.x0) / cell - 1e-6).astype(int)
+        hi_x = np.floor((np.maximum(e[:, 0], e[:, 2]) - self.x0) / cell + 1e-6).astype(int)
+        lo_y = np.floor((np.minimum(e[:, 1], e[:, 3]) - self.y0) / cell - 1e-6).astype(int)
+        hi_y = np.floor((np.maximum(e[:, 1], e[:, 3]) - self.y0) / cell + 1e-6).astype(int)
+        per_cell: list[list[int]] = [[] for _ in range(self.nx * self.ny)]
+        for i in range(len(e)):
+            for iy in range(max(lo_y[i], 0), min(hi_y[i], self.ny - 1) + 1):
+                for ix in range(max(lo_x[i], 0), min(hi_x[i], self.nx - 1) + 1):
+                    per_cell[iy * self.nx + ix].append(i)
+        self.start = np.zeros(self.nx * self.ny + 1, dtype=np.int64)
+        self.start[1:] = np.cumsum([len(c) for c in per_cell])
+        self.edges_of = np.array([i for c in per_cell for i in c], dtype=np.int64)
+        self.ref = np.zeros((self.nx * self.ny, 2))
+        for c, mine in enumerate(per_cell):
+            self.ref[c] = self._reference(c, mine)
+        self.status = shapely.contains_xy(free, self.ref[:, 0], self.ref[:, 1]).astype(np.int64)
+
+    def _reference(self, c: int, mine: list[int]) -> tuple[float, float]:
+        """A point of cell ``c`` at least :data:`REF_CLEAR` from its edges' lines."""
+        iy, ix = divmod(c, self.nx)
+        bx, by = self.x0 + ix * self.h, self.y0 + iy * self.h
+        e = self.edges[mine]
+        for fx, fy in ((0.5, 0.5), (0.3711, 0.6173), (0.6427, 0.2913), (0.2137, 0.1979),
+                       (0.8123, 0.8531)):
+            px, py = bx + fx * self.h, by + fy * self.h
+            o = (e[:, 2] - e[:, 0]) * (py - e[:, 1]) - (e[:, 3] - e[:, 1]) * (px - e[:, 0])
+            if not len(e) or np.all(np.abs(o) > REF_CLEAR * self.lens[mine]):
+                return px, py
+        raise RuntimeError(f"no reference point in grid cell {c}")  # pragma: no cover
+
+    def arrays(self) -> tuple:
+        """The arguments :func:`free_at` takes after the point."""
+        return (self.x0, self.y0, self.h, self.nx, self.ny, self.status, self.start,
+                self.edges_of, self.edges, self.lens, self.ref)
+
+
+def _boundary_edges(geom: shapely.Geometry) -> np.ndarray:
+    """Every ring edge of a (multi)polygon as an (E, 4) array."""
+    rings = []
+    for poly in shapely.get_parts(geom):
+        if poly.is_empty:
+            continue
+        rings.append(np.asarray(poly.exterior.coords))
+        rings += [np.asarray(r.coords) for r in poly.interiors]
+    if not rings:
+        return np.zeros((0, 4))
+    return np.vstack([np.hstack([r[:-1], r[1:]]) for r in rings]).astype(float)
+
+
+@njit(cache=True, nogil=True)
+def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
+    """1 when (px, py) lies in the free region's interior, 0 when not, -1 when unsure."""
+    ix = int(math.floor((px - x0) / h))
+    iy = int(math.floor((py - y0) / h))
+    if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
+        return 0
+    c = iy * nx + ix
+    inside = status[c]
+    a0, a1 = start[c], start[c + 1]
+    if a0 == a1:
+        return inside
+    cx = ref[c, 0]
+    cy = ref[c, 1]
+    dx = px - cx
+    dy = py - cy
+    lcp = math.sqrt(dx * dx + dy * dy)
+    for k in range(a0, a1):
+        e = edges_of[k]
+        ax = edges[e, 0]
+        ay = edges[e, 1]
+        bx = edges[e, 2]
+        by = edges[e, 3]
+        ex = bx - ax
+        ey = by - ay
+        o_p = ex * (py - ay) - ey * (px - ax)
+        if abs(o_p) <= NEAR * lens[e]:
+            return -1
+        o_c = ex * (cy - ay) - ey * (cx - ax)
+        if (o_p > 0.0) == (o_c > 0.0):
+            continue  # the point and the reference on one side of the edge's line
+        o_a = dx * (ay - cy) - dy * (ax - cx)
+        o_b = dx * (by - cy) - dy * (bx - cx)
+        if abs(o_a) <= NEAR * lcp or abs(o_b) <= NEAR * lcp:
+            return -1
+        if (o_a > 0.0) != (o_b > 0.0):
+            inside = 1 - inside
+    return inside
+
+
+@njit(cache=True, nogil=True)
+def _touching(dyn_x, dyn_y, t, x, y, reach2):  # pragma: no cover - compiled
+    for i in range(dyn_x.shape[1]):
+        dx = dyn_x[t, i] - x
+        dy = dyn_y[t, i] - y
+        if dx * dx + dy * dy < reach2[i]:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reach2,
+             wait_clear, traj, n, decision,
+             x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
+    """Play the disk's behaviour from tick ``t`` (the last tick played) on.
+
+    ``st`` is a float array: x, y, heading, rem_turn, rem_adv, rem_wait, path length,
+    ticks of the behaviour so far, waiting (0, or the collision's code while a mover still
+    overlaps the restored robot), collisions, dynamic collisions, and the behaviour's
+    start x, y; updated in place. Trajectory rows go to
+    ``traj`` from row ``n`` when ``traj`` has rows. Returns (code, tick, rows, timed_out):
+    the outcome (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
+    """
+    x, y, hd = st[0], st[1], st[2]
+    rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
+    path, ticks, waiting = st[6], int(st[7]), int(st[8])
+    rec = traj.shape[0] > 0
+    has_dyn = dyn_x.shape[1] > 0
+    code = RUNNING
+    timed_out = False
+    while code == RUNNING:
+        tn = t + 1
+        if waiting:
+            ticks += 1
+            t = tn
+            if rec:
+                traj[n, 0] = t
+                traj[n, 1] = x
+                traj[n, 2] = y
+                traj[n, 3] = hd
+                traj[n, 4] = decision
+                traj[n, 5] = 1.0
+                n += 1
+            if t >= limit:
+                timed_out = True
+            if timed_out or not _touching(dyn_x, dyn_y, t, x, y, reach2):
+                code = waiting
+                waiting = 0
+            continue
+        # the motion of one tick (DiskRobot.step)
+        nx_, ny_, nh = x, y, hd
+        n_turn, n_adv, n_wait = rem_turn, rem_adv, rem_wait
+        moved = 0.0
+        if n_turn > EPS or n_turn < -EPS:
+            d = turn_step if n_turn > 0 else -turn_step
+            if abs(d) >= abs(n_turn):
+                d = n_turn
+            nh += d
+            n_turn -= d
+            if abs(n_turn) <= EPS:
+                n_turn = 0.0
+        elif n_adv > EPS:
+            d = adv_step if adv_step < n_adv else n_adv
+            nx_ += d * math.cos(nh)
+            ny_ += d * math.sin(nh)
+            n_adv -= d
+            moved = d
+        elif n_wait > 0:
+            n_wait -= 1
+        free = free_at(nx_, ny_, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref)
+        if free < 0:
+            code = DEFER
+            break
+        done = not (n_turn > EPS or n_turn < -EPS or n_adv > EPS or n_wait > 0)
+        t = tn
+        ticks += 1
+        path += moved
+        hit = 0
+        if free == 0:
+            hit = STATIC
+        elif has_dyn and _touching(dyn_x, dyn_y, t, nx_, ny_, reach2):
+            hit = DYNAMIC
+        out_of_time = t >= limit
+        if hit:
+            st[9] += 1.0
+            if hit == DYNAMIC:
+                st[10] += 1.0
+            # DiskRobot.recover: back to the behaviour's start (the engine keeps it in
+            # st[11], st[12]), heading kept, motion cleared
+            x, y, hd = st[11], st[12], nh
+            rem_turn = rem_adv = 0.0
+            rem_wait = 0
+            if rec:
+                traj[n, 0] = t
+                traj[n, 1] = x
+                traj[n, 2] = y
+                traj[n, 3] = hd
+                traj[n, 4] = decision
+                traj[n, 5] = 1.0
+                n += 1
+            timed_out = out_of_time
+            if (wait_clear and not out_of_time and has_dyn
+                    and _touching(dyn_x, dyn_y, t, x, y, reach2)):
+                waiting = hit
+                continue
+            code = hit
+            continue
+        x, y, hd = nx_, ny_, nh
+        rem_turn, rem_adv, rem_wait = n_turn, n_adv, n_wait
+        if rec:
+            traj[n, 0] = t
+            traj[n, 1] = x
+            traj[n, 2] = y
+            traj[n, 3] = hd
+            traj[n, 4] = decision
+            traj[n, 5] = 0.0
+            n += 1
+        ex = x - gx
+        ey = y - gy
+        if ex * ex + ey * ey <= tol2:
+            code = ARRIVED
+        elif out_of_time:
+            code = TIMED_OUT
+            timed_out = True
+        elif done:
+            code = DONE
+    st[0], st[1], st[2] = x, y, hd
+    st[3], st[4], st[5] = rem_turn, rem_adv, rem_wait
+    st[6], st[7], st[8] = path, ticks, float(waiting)
+    return code, t, n, timed_out

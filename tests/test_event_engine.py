@@ -1,0 +1,118 @@
+"""The event engine plays the same run as the per-tick reference, bit for bit.
+
+``sim.engine=events`` plays a behaviour in one call (the compiled kernel for the disk, a
+Python loop for robots with their own motion) and schedules one simpy event;
+``sim.engine=ticks`` yields a timeout every tick. Every scene (the paper's, the held-out
+set, the benchmark and the fish's pond) and both robots must give identical records,
+trajectories and learner decisions.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from scene_helpers import scene
+
+from hcnm_lab.app import compose
+from hcnm_lab.build import build_world
+from hcnm_lab.config import settings_from
+from hcnm_lab.engine import kernels
+from hcnm_lab.engine.robots import Command, DiskRobot
+from hcnm_lab.engine.sim import Engine
+from hcnm_lab.runner import play_round
+from hcnm_lab.schema import RobotCfg
+
+SCENES = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "env").glob("*.yaml"))
+CASES = [[f"env={name}", "learner=hcnm"] for name in SCENES] + [
+    ["env=mixed", "learner=hrlm", "sim.recovery=restore"],
+    ["env=dynamic", "learner=cnm"],
+    ["env=fishpond", "robot=fish", "subtasks=pond", "learner=hcnm"],
+    ["env=static", "robot=fish", "learner=hcnm"],
+]
+
+
+def _rounds(overrides: list[str], engine: str, rounds: int = 2) -> list:
+    s = settings_from(compose(["tracking=none", "seed=11", f"sim.engine={engine}",
+                               *overrides]))
+    w = build_world(s)
+    assert w.engine.engine == engine
+    out = []
+    for i in range(rounds + 1):
+        res = play_round(w, greedy=i == rounds)
+        rec = {k: v for k, v in res.records.items() if k != "round/wall_time_s"}
+        out.append((rec, res.trajectory, res.decisions))
+    return out
+
+
+@pytest.mark.parametrize("overrides", CASES, ids=lambda o: "-".join(v.split("=")[1] for v in o))
+def test_engines_agree(overrides):
+    ticks, events = _rounds(overrides, "ticks"), _rounds(overrides, "events")
+    for i, ((rt, tt, dt), (re, te, de)) in enumerate(zip(ticks, events, strict=True), 1):
+        assert rt.keys() == re.keys()
+        for k in rt:  # NaN (no path ratio) compares equal to NaN
+            assert rt[k] == re[k] or (math.isnan(rt[k]) and math.isnan(re[k])), \
+                f"round {i}: {k} {rt[k]} != {re[k]}"
+        assert tt.shape == te.shape and tt.tobytes() == te.tobytes(), f"round {i}: trajectory"
+        assert dt == de, f"round {i}: decisions"
+    assert sum(r["round/decisions"] for r, _, _ in events) > 20  # the runs did something
+
+
+@pytest.mark.parametrize("name", ["mixed", "utrap", "heldout_clutter", "heldout_timed_door",
+                                  "scaled"])
+def test_free_region_grid_is_shapely(name):
+    """The kernel's static test gives shapely's answer wherever it answers, and answers
+    almost everywhere; right on an edge it defers."""
+    s = settings_from(compose(["tracking=none", f"env={name}"]))
+    field = build_world(s, path_ratio=False).engine.field
+    grid = kernels.Grid(field.free)
+    args = grid.arrays()
+    rng = np.random.default_rng(0)
+    w, h = s.env.arena
+    pts = rng.uniform([-0.5, -0.5], [w + 0.5, h + 0.5], size=(20000, 2))
+    # points within a few micrometres of the boundary, on both sides
+    e = grid.edges[rng.integers(len(grid.edges), size=5000)]
+    u = rng.uniform(0, 1, size=(5000, 1))
+    near = e[:, :2] + u * (e[:, 2:] - e[:, :2]) + rng.normal(0, 1e-6, size=(5000, 2))
+    pts = np.vstack([pts, near])
+    want = shapely.contains_xy(field.free, pts[:, 0], pts[:, 1])
+    got = np.array([kernels.free_at(x, y, *args) for x, y in pts])
+    answered = got >= 0
+    assert np.array_equal(got[answered] == 1, want[answered])
+    assert answered[:20000].all()
+    assert answered[20000:].mean() > 0.99
+    # exactly on a vertex: not inside (shapely's contains excludes the boundary)
+    vx, vy = grid.edges[0, :2]
+    assert kernels.free_at(vx, vy, *args) in (-1, 0) and not shapely.contains_xy(field.free, vx, vy)
+
+
+def test_ticks_on_an_edge_line_are_played_by_shapely():
+    """A robot driving along the line of a free-region edge puts every tick within NEAR
+    of it: the kernel hands those ticks to the Python path, and the run is unchanged."""
+    base = scene(obstacles=[{"shape": "box", "center": [5, 5], "size": [2, 2]}])
+    outs, trajs, deferred = {}, {}, {}
+    for mode in ("ticks", "events"):
+        eng = Engine(base, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0, engine=mode)
+        grid = kernels.Grid(eng.field.free)
+        horiz = grid.edges[(grid.edges[:, 1] == grid.edges[:, 3])
+                           & (np.abs(grid.edges[:, 2] - grid.edges[:, 0]) < 3.0)]
+        x1, y_line, x2, _ = horiz[np.argmax(horiz[:, 1])]  # the top edge of the grown box
+        eng.scene.start = (min(x1, x2) - 1.0, y_line, 0.0)
+        got = []
+
+        def agent(eng=eng, got=got):
+            for _ in range(6):
+                out = yield eng.execute(Command(0.0, 0.5))
+                got.append((out.ticks, out.collided, out.obstacle))
+
+        env = eng.reset()
+        env.run(until=env.process(agent()))
+        outs[mode], trajs[mode] = got, eng.trajectory()
+        deferred[mode] = eng.deferred
+    assert outs["ticks"] == outs["events"]
+    assert trajs["ticks"].tobytes() == trajs["events"].tobytes()
+    assert deferred["events"] > 0 and deferred["ticks"] == 0
+    assert any(c for _, c, _ in outs["events"])  # it drove onto the boundary and collided
