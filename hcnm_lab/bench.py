@@ -37,20 +37,21 @@ from typing import Any
 import numpy as np
 
 from hcnm_lab.app import compose
+from hcnm_lab.engine.sim import ENGINES
 from hcnm_lab.tracking.console import NullWriter
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
 
 
-def engine_speed(scene: str, ticks: int, seed: int = 0) -> dict[str, Any]:
+def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") -> dict[str, Any]:
     """Ticks per second of engine + sensing + collision checks under a random policy."""
     from hcnm_lab.build import build_world
     from hcnm_lab.config import settings_from
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
-    cfg = compose([f"env={scene}", "tracking=none"])
+    cfg = compose([f"env={scene}", "tracking=none", f"sim.engine={engine}"])
     s = settings_from(cfg)
     w = build_world(s, record=False, path_ratio=False)
     leaves = [b for tree in s.behaviours.subtasks.values() for root in tree
@@ -76,12 +77,12 @@ def engine_speed(scene: str, ticks: int, seed: int = 0) -> dict[str, Any]:
         env.run(until=env.process(agent()))
         done += eng.tick
     secs = time.perf_counter() - t0
-    return {"scenario": scene, "ticks": done, "seconds": round(secs, 4),
+    return {"scenario": scene, "engine": engine, "ticks": done, "seconds": round(secs, 4),
             "ticks_per_s": round(done / secs, 1)}
 
 
 def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
-                  seed: int = 0) -> dict[str, Any]:
+                  seed: int = 0, engine: str = "events") -> dict[str, Any]:
     """Ticks and decisions per second of whole learning rounds (engine, sensing and the
     learner's act and learn), trajectory recording on, tracking off."""
     from hcnm_lab.build import build_world
@@ -91,8 +92,9 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
 
     warm_up()
     s = settings_from(compose([f"env={scene}", f"learner={learner}", f"seed={seed}",
-                               "tracking=none"]))
+                               "tracking=none", f"sim.engine={engine}"]))
     w = build_world(s)
+    play_round(w)  # compiles the engine's free-region grid, outside the timed region
     ticks = decisions = 0
     t0 = time.perf_counter()
     for _ in range(rounds):
@@ -100,9 +102,58 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
         ticks += w.engine.tick
         decisions += int(res.records["round/decisions"])
     secs = time.perf_counter() - t0
-    return {"scenario": f"{scene}+{learner}", "ticks": ticks, "seconds": round(secs, 4),
+    return {"scenario": f"{scene}+{learner}", "engine": engine, "ticks": ticks,
+            "seconds": round(secs, 4),
             "ticks_per_s": round(ticks / secs, 1),
             "decisions_per_s": round(decisions / secs, 1)}
+
+
+#: The stages of a decision that :func:`profile` times: (label, part, method).
+STAGES = (("sensing", "sensor", "read"), ("discretize", "space", "perceive"),
+          ("learner act", "learner", "act"), ("engine", "engine", "execute"),
+          ("learner learn", "learner", "learn"))
+
+
+def profile(learner: str, scene: str = "mixed", rounds: int = 5, seed: int = 0,
+            engine: str = "events") -> dict[str, Any]:
+    """Where a decision's time goes in whole learning rounds: CPU microseconds per
+    decision in each of :data:`STAGES` and in the rest (the round loop, records), from
+    process CPU time (so another job on the machine does not inflate it; the timers
+    themselves add about 0.5 us per stage)."""
+    from hcnm_lab.build import build_world
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.runner import play_round
+    from hcnm_lab.sensing.kernels import warm_up
+
+    warm_up()
+    s = settings_from(compose([f"env={scene}", f"learner={learner}", f"seed={seed}",
+                               "tracking=none", f"sim.engine={engine}"]))
+    w = build_world(s)
+    play_round(w)
+    spent = dict.fromkeys([label for label, _, _ in STAGES], 0.0)
+    clock = time.process_time
+
+    def timed(label, f):
+        def g(*a, **k):
+            t = clock()
+            try:
+                return f(*a, **k)
+            finally:
+                spent[label] += clock() - t
+        return g
+
+    for label, part, method in STAGES:
+        obj = getattr(w, part)
+        setattr(obj, method, timed(label, getattr(obj, method)))
+    decisions = 0
+    t0 = clock()
+    for _ in range(rounds):
+        decisions += int(play_round(w).records["round/decisions"])
+    total = clock() - t0
+    us = {k: round(v / decisions * 1e6, 1) for k, v in spent.items()}
+    us["rest"] = round((total - sum(spent.values())) / decisions * 1e6, 1)
+    return {"scenario": f"{scene}+{learner}", "engine": engine, "decisions": decisions,
+            "cpu_us_per_decision": round(total / decisions * 1e6, 1), "stages_us": us}
 
 
 def one_run(scene: str, learner: str, seed: int, extra: list[str],
@@ -341,6 +392,24 @@ def main(argv: list[str] | None = None) -> None:
         print(f"# {len(rows)} rows in {time.perf_counter() - t0:.1f} s wall, "
               f"{a.jobs} jobs", file=sys.stderr)
         return
+    if argv and argv[0] == "profile":
+        p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench profile")
+        p.add_argument("--learners", nargs="+", default=list(LEARNERS))
+        p.add_argument("--scene", default="mixed")
+        p.add_argument("--rounds", type=int, default=5)
+        p.add_argument("--engines", nargs="+", default=list(ENGINES))
+        p.add_argument("--json", action="store_true")
+        a = p.parse_args(argv[1:])
+        for le in a.learners:
+            for e in a.engines:
+                r = profile(le, a.scene, a.rounds, engine=e)
+                if a.json:
+                    print(json.dumps(r))
+                    continue
+                parts = "  ".join(f"{k} {v:.1f}" for k, v in r["stages_us"].items())
+                print(f"{r['scenario']:>12} {e:>6} {r['cpu_us_per_decision']:7.1f} us/decision"
+                      f" (CPU):  {parts}")
+        return
     if argv and argv[0] == "tracking":
         p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench tracking")
         p.add_argument("--repeats", type=int, default=10)
@@ -364,19 +433,35 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--scenes", nargs="+", default=[*SCENES, "scaled"], help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")
     p.add_argument("--learners", nargs="*", default=list(LEARNERS),
                    help="also time whole learning rounds of these learners in mixed")
+    p.add_argument("--engines", nargs="+", default=list(ENGINES),
+                   help="engines to time side by side (sim.engine); the ratio is printed")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
-    rows = [engine_speed(sc, a.ticks if sc != "scaled" else max(a.ticks // 5, 1000))
-            for sc in a.scenes]
-    rows += [learner_speed(le) for le in a.learners]
+    rows = []
+    for sc in a.scenes:
+        n = a.ticks if sc != "scaled" else max(a.ticks // 5, 1000)
+        rows += _beside([engine_speed(sc, n, engine=e) for e in a.engines])
+    for le in a.learners:
+        rows += _beside([learner_speed(le, engine=e) for e in a.engines])
     for r in rows:
         if a.json:
             print(json.dumps(r))
         else:
             extra = (f" {r['decisions_per_s']:>9,.0f} decisions/s"
                      if "decisions_per_s" in r else "")
-            print(f"{r['scenario']:>12} {r['ticks']:>8} ticks {r['seconds']:>8.3f} s "
-                  f"{r['ticks_per_s']:>10,.0f} ticks/s{extra}")
+            ratio = f"  x{r['vs_ticks']:.2f} vs ticks" if "vs_ticks" in r else ""
+            print(f"{r['scenario']:>12} {r['engine']:>6} {r['ticks']:>8} ticks "
+                  f"{r['seconds']:>8.3f} s {r['ticks_per_s']:>10,.0f} ticks/s{extra}{ratio}")
+
+
+def _beside(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The same scenario on several engines: each row gets its speed over the per-tick
+    reference's (``vs_ticks``), measured in this run."""
+    ref = next((r for r in rows if r["engine"] == "ticks"), None)
+    for r in rows:
+        if ref is not None and r is not ref:
+            r["vs_ticks"] = round(r["ticks_per_s"] / ref["ticks_per_s"], 2)
+    return rows
 
 
 if __name__ == "__main__":

@@ -120,3 +120,66 @@ def test_updates_keep_a_distribution_within_bounds(p, k, delta, kt, linear):
     assert q.sum() == pytest.approx(1.0, abs=1e-9)
     assert q.min() >= P_MIN - 1e-9 and q.max() <= P_MAX + 1e-9
     assert 0 <= entropy(q) <= math.log(len(q)) + 1e-9
+
+
+# -- the compiled projection against the plain NumPy expressions it replaced ------------
+def _numpy_project(p, p_min, p_max):
+    """The projection as NumPy expressions (the code before it was compiled)."""
+    n = len(p)
+    q = np.clip(p, p_min, p_max)
+    fixed = np.zeros(n, dtype=bool)
+    for _ in range(n + 1):
+        total = q.sum()
+        if abs(total - 1.0) <= 1e-12:
+            break
+        free = ~fixed
+        free &= (q > p_min) if total > 1.0 else (q < p_max)
+        mass_fixed, mass_free = q[~free].sum(), q[free].sum()
+        if mass_free <= 0:
+            break
+        q[free] *= (1.0 - mass_fixed) / mass_free
+        over, under = q > p_max, q < p_min
+        q[over], q[under] = p_max, p_min
+        fixed |= over | under
+    return q / q.sum()
+
+
+def _numpy_metropolis(v, p, kt, u1, u2):
+    g = greedy_index(v, p)
+    if kt <= 0.0:
+        return g
+    r = min(int(np.searchsorted(np.cumsum(p), u1, side="right")), len(p) - 1)
+    if r == g:
+        return g
+    return r if u2 < math.exp(min(0.0, (v[r] - v[g]) / kt)) else g
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered")  # both sides alike
+def test_compiled_updates_equal_numpy_bit_for_bit():
+    """project, boltzmann_update and metropolis_choice give the NumPy versions' floats
+    exactly, for 2 to 40 options (NumPy adds 8 or more entries pairwise), at and off the
+    bounds."""
+    rng = np.random.default_rng(7)
+    slow = 0
+    for _ in range(20000):
+        n = int(rng.integers(2, 41))
+        p = 0.99 * rng.dirichlet(np.full(n, rng.uniform(0.01, 3.0))) + 0.01 / n  # P > 0
+        p_min = float(rng.choice([0.0, 0.001, 0.01]))
+        p_max = float(rng.choice([0.9, 0.999, 1.0]))
+        if n * p_min > 1 or n * p_max < 1:
+            continue
+        assert project(p, p_min, p_max).tobytes() == _numpy_project(p, p_min, p_max).tobytes()
+        k, d = int(rng.integers(n)), float(rng.normal())
+        kt = float(rng.choice([1e-4, 0.05, 1.0, 1e4]))
+        logp = np.log(p)
+        logp[k] += d / kt
+        logp -= logp.max()
+        q = np.exp(logp)
+        want = _numpy_project(q / q.sum(), p_min, p_max)
+        slow += bool(np.any(q / q.sum() > p_max) or np.any(q / q.sum() < p_min))
+        assert boltzmann_update(p, k, d, kt, p_min, p_max).tobytes() == want.tobytes()
+        v = rng.normal(size=n)
+        v[rng.integers(n)] = v[rng.integers(n)]  # ties
+        u1, u2 = rng.random(2)
+        assert metropolis_choice(v, p, kt, u1, u2) == _numpy_metropolis(v, p, kt, u1, u2)
+    assert slow > 1000  # the clipping loop ran, not only the in-bounds case

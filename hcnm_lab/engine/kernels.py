@@ -60,40 +60,72 @@ class Grid:
         self.edges = _boundary_edges(free)
         e = self.edges
         self.lens = np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1])
-        lo_x = np.floor((np.minimum(e[:, 0], e[:, 2]) - self.x0) / cell - 1e-6).astype(int)
-        hi_x = np.floor((np.maximum(e[:, 0], e[:, 2]) - self.x0) / cell + 1e-6).astype(int)
-        lo_y = np.floor((np.minimum(e[:, 1], e[:, 3]) - self.y0) / cell - 1e-6).astype(int)
-        hi_y = np.floor((np.maximum(e[:, 1], e[:, 3]) - self.y0) / cell + 1e-6).astype(int)
-        per_cell: list[list[int]] = [[] for _ in range(self.nx * self.ny)]
-        for i in range(len(e)):
-            for iy in range(max(lo_y[i], 0), min(hi_y[i], self.ny - 1) + 1):
-                for ix in range(max(lo_x[i], 0), min(hi_x[i], self.nx - 1) + 1):
-                    per_cell[iy * self.nx + ix].append(i)
-        self.start = np.zeros(self.nx * self.ny + 1, dtype=np.int64)
-        self.start[1:] = np.cumsum([len(c) for c in per_cell])
-        self.edges_of = np.array([i for c in per_cell for i in c], dtype=np.int64)
-        self.ref = np.zeros((self.nx * self.ny, 2))
-        for c, mine in enumerate(per_cell):
-            self.ref[c] = self._reference(c, mine)
+        lo_x = np.floor((np.minimum(e[:, 0], e[:, 2]) - self.x0) / cell - 1e-6).astype(np.int64)
+        hi_x = np.floor((np.maximum(e[:, 0], e[:, 2]) - self.x0) / cell + 1e-6).astype(np.int64)
+        lo_y = np.floor((np.minimum(e[:, 1], e[:, 3]) - self.y0) / cell - 1e-6).astype(np.int64)
+        hi_y = np.floor((np.maximum(e[:, 1], e[:, 3]) - self.y0) / cell + 1e-6).astype(np.int64)
+        self.start, self.edges_of = _bin_edges(lo_x, hi_x, lo_y, hi_y, self.nx, self.ny)
+        self.ref = _references(self.x0, self.y0, self.h, self.nx, self.ny, self.start,
+                               self.edges_of, e, self.lens, REFERENCE_POINTS, REF_CLEAR)
+        if np.isnan(self.ref).any():  # pragma: no cover - five points all on edge lines
+            raise RuntimeError("a grid cell has no reference point clear of its edges")
         self.status = shapely.contains_xy(free, self.ref[:, 0], self.ref[:, 1]).astype(np.int64)
-
-    def _reference(self, c: int, mine: list[int]) -> tuple[float, float]:
-        """A point of cell ``c`` at least :data:`REF_CLEAR` from its edges' lines."""
-        iy, ix = divmod(c, self.nx)
-        bx, by = self.x0 + ix * self.h, self.y0 + iy * self.h
-        e = self.edges[mine]
-        for fx, fy in ((0.5, 0.5), (0.3711, 0.6173), (0.6427, 0.2913), (0.2137, 0.1979),
-                       (0.8123, 0.8531)):
-            px, py = bx + fx * self.h, by + fy * self.h
-            o = (e[:, 2] - e[:, 0]) * (py - e[:, 1]) - (e[:, 3] - e[:, 1]) * (px - e[:, 0])
-            if not len(e) or np.all(np.abs(o) > REF_CLEAR * self.lens[mine]):
-                return px, py
-        raise RuntimeError(f"no reference point in grid cell {c}")  # pragma: no cover
 
     def arrays(self) -> tuple:
         """The arguments :func:`free_at` takes after the point."""
         return (self.x0, self.y0, self.h, self.nx, self.ny, self.status, self.start,
                 self.edges_of, self.edges, self.lens, self.ref)
+
+
+#: Where in a cell (fractions of its side) a reference point is tried, in order.
+REFERENCE_POINTS = np.array([(0.5, 0.5), (0.3711, 0.6173), (0.6427, 0.2913),
+                             (0.2137, 0.1979), (0.8123, 0.8531)])
+
+
+@njit(cache=True)
+def _bin_edges(lo_x, hi_x, lo_y, hi_y, nx, ny):  # pragma: no cover - compiled
+    """Cell -> edges whose bounding box meets the cell, as CSR (start, indices)."""
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(lo_x.shape[0]):
+        for iy in range(max(lo_y[i], 0), min(hi_y[i], ny - 1) + 1):
+            for ix in range(max(lo_x[i], 0), min(hi_x[i], nx - 1) + 1):
+                counts[iy * nx + ix + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    idx = np.zeros(start[-1], dtype=np.int64)
+    for i in range(lo_x.shape[0]):
+        for iy in range(max(lo_y[i], 0), min(hi_y[i], ny - 1) + 1):
+            for ix in range(max(lo_x[i], 0), min(hi_x[i], nx - 1) + 1):
+                c = iy * nx + ix
+                idx[fill[c]] = i
+                fill[c] += 1
+    return start, idx
+
+
+@njit(cache=True)
+def _references(x0, y0, h, nx, ny, start, edges_of, edges, lens, tries, clear):  # pragma: no cover
+    """Per cell, the first of ``tries`` at least ``clear`` from its edges' lines (NaN if
+    none is)."""
+    ref = np.full((nx * ny, 2), np.nan)
+    for c in range(nx * ny):
+        bx = x0 + (c % nx) * h
+        by = y0 + (c // nx) * h
+        for t in range(tries.shape[0]):
+            px = bx + tries[t, 0] * h
+            py = by + tries[t, 1] * h
+            ok = True
+            for k in range(start[c], start[c + 1]):
+                e = edges_of[k]
+                o = ((edges[e, 2] - edges[e, 0]) * (py - edges[e, 1])
+                     - (edges[e, 3] - edges[e, 1]) * (px - edges[e, 0]))
+                if abs(o) <= clear * lens[e]:
+                    ok = False
+                    break
+            if ok:
+                ref[c, 0] = px
+                ref[c, 1] = py
+                break
+    return ref
 
 
 def _boundary_edges(geom: shapely.Geometry) -> np.ndarray:

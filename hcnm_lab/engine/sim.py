@@ -103,7 +103,7 @@ class Engine:
         self.traj = np.zeros((self.limit_ticks + 2 if record else 0, 6))
         self.rows = 0
         self._st = np.zeros(13)
-        self._grid: tuple | None = None
+        self._grid = self.field.grid().arrays() if engine == "events" else None
         self._kernel_class: type | None = None
         #: Ticks the compiled kernel handed to the Python path (a point within
         #: ``kernels.NEAR`` of a free-region edge's line), over the engine's life.
@@ -268,8 +268,8 @@ class Engine:
     def _play_compiled(self, t: int) -> tuple[Outcome, int]:
         """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
         s, st, robot = self.state, self._st, self.robot
-        if self._grid is None:
-            self._grid = kernels.Grid(self.field.free).arrays()
+        if self._grid is None:  # the engine was switched after it was built
+            self._grid = self.field.grid().arrays()
         gx, gy = self.scene.goal
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])

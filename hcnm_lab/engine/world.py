@@ -17,6 +17,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from hcnm_lab.engine.kernels import Grid
+
 #: Segments above which sensing asks an STRtree for candidates instead of using all.
 TREE_THRESHOLD = 256
 #: Circles become polygons with 4 * QUAD_SEGS vertices.
@@ -173,10 +175,17 @@ class StaticField:
     free: shapely.Geometry
     segments: np.ndarray
     tree: shapely.STRtree | None
+    _grid: Any = field(default=None, repr=False)
 
     def collides(self, x: float, y: float) -> bool:
         """True when a disk centred at (x, y) is closer than allowed to anything static."""
         return not shapely.contains_xy(self.free, x, y)
+
+    def grid(self) -> Grid:
+        """The free region as cells for the event engine's kernel (built once)."""
+        if self._grid is None:
+            self._grid = Grid(self.free)
+        return self._grid
 
     def candidate_segments(self, x: float, y: float, reach: float) -> np.ndarray:
         """Edges that may lie within ``reach`` of (x, y)."""

@@ -1,7 +1,9 @@
 """The CNM's equations as pure functions (Eqs. 4, 7-8, 10-12; SPEC section 4).
 
 Small arrays (3 to 20 entries) are updated one decision at a time, so these work on
-Python floats and short numpy vectors without allocation-heavy tricks.
+Python floats, short numpy vectors and, for the projection, a compiled loop that adds in
+NumPy's order (the results are the NumPy expressions', bit for bit; a test holds them
+to the plain NumPy versions).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 
 def project(p: np.ndarray, p_min: float, p_max: float) -> np.ndarray:
@@ -17,41 +20,102 @@ def project(p: np.ndarray, p_min: float, p_max: float) -> np.ndarray:
     Clipping and renormalising once can push an entry back out of bounds (clip
     [1, 0, 0] to [0.999, 0.001, 0.001], renormalise: 0.000999 < p_min); this fixes
     clipped entries at their bound and rescales the free ones until all fit (Theorem 1).
+    Compiled (:func:`_project`), with NumPy's own summation order, so the floats are
+    those of the NumPy expressions it replaced.
     """
     n = len(p)
     if not (n * p_min <= 1.0 + 1e-12 and n * p_max >= 1.0 - 1e-12):
         raise ValueError(f"no distribution of {n} entries fits in [{p_min}, {p_max}]")
-    q = np.clip(p, p_min, p_max)
-    fixed = np.zeros(n, dtype=bool)
-    for _ in range(n + 1):
-        total = q.sum()
-        if abs(total - 1.0) <= 1e-12:
-            break
-        free = ~fixed
-        if total > 1.0:  # shrink: entries at p_min cannot go lower
-            free &= q > p_min
-        else:  # grow: entries at p_max cannot go higher
-            free &= q < p_max
-        mass_fixed = q[~free].sum()
-        mass_free = q[free].sum()
-        if mass_free <= 0:
-            break
-        q[free] *= (1.0 - mass_fixed) / mass_free
-        over, under = q > p_max, q < p_min
-        q[over], q[under] = p_max, p_min
-        fixed |= over | under
-    return q / q.sum()
+    return _project(np.asarray(p, dtype=float), float(p_min), float(p_max), False)
 
 
 def boltzmann_update(p: np.ndarray, k: int, delta: float, kt: float, p_min: float,
                      p_max: float) -> np.ndarray:
     """Eqs. 7-8 as a Boltzmann operant update: log P[k] += delta / (K_B T), softmax,
     then project into [p_min, p_max]."""
-    logp = np.log(p)
+    logp = np.log(p)  # NumPy's log and exp (not libm's: they differ in the last bit)
     logp[k] += delta / kt
     logp -= logp.max()
-    q = np.exp(logp)
-    return project(q / q.sum(), p_min, p_max)
+    return _project(np.exp(logp), float(p_min), float(p_max), True)
+
+
+@njit(cache=True, nogil=True)
+def _np_sum(a, n):  # pragma: no cover - compiled
+    """``a[:n].sum()`` as NumPy adds it (pairwise, eight accumulators), bit for bit."""
+    if n < 8:
+        r = -0.0
+        for i in range(n):
+            r += a[i]
+        return r
+    if n <= 128:
+        acc = a[:8].copy()
+        i = 8
+        while i < n - n % 8:
+            for j in range(8):
+                acc[j] += a[i + j]
+            i += 8
+        res = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+        while i < n:
+            res += a[i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return _np_sum(a, n2) + _np_sum(a[n2:], n - n2)
+
+
+@njit(cache=True, nogil=True)
+def _masked_sum(q, mask, want, buf):  # pragma: no cover - compiled
+    """``q[mask == want].sum()`` as NumPy computes it."""
+    m = 0
+    for i in range(q.shape[0]):
+        if mask[i] == want:
+            buf[m] = q[i]
+            m += 1
+    return _np_sum(buf, m)
+
+
+@njit(cache=True, nogil=True)
+def _project(p, p_min, p_max, normalise):  # pragma: no cover - compiled
+    """:func:`project` of ``p`` (of ``p / p.sum()`` first when ``normalise``)."""
+    n = p.shape[0]
+    q = np.empty(n)
+    if normalise:
+        t = _np_sum(p, n)
+        for i in range(n):
+            q[i] = p[i] / t
+    else:
+        q[:] = p
+    for i in range(n):  # np.clip
+        q[i] = min(max(q[i], p_min), p_max)
+    fixed = np.zeros(n, dtype=np.bool_)
+    free = np.empty(n, dtype=np.bool_)
+    buf = np.empty(n)
+    for _ in range(n + 1):
+        total = _np_sum(q, n)
+        if abs(total - 1.0) <= 1e-12:
+            break
+        for i in range(n):  # shrink: entries at p_min cannot go lower; grow: at p_max
+            free[i] = (not fixed[i]) and (q[i] > p_min if total > 1.0 else q[i] < p_max)
+        mass_fixed = _masked_sum(q, free, False, buf)
+        mass_free = _masked_sum(q, free, True, buf)
+        if mass_free <= 0:
+            break
+        scale = (1.0 - mass_fixed) / mass_free
+        for i in range(n):
+            if free[i]:
+                q[i] *= scale
+        for i in range(n):
+            if q[i] > p_max:
+                q[i] = p_max
+                fixed[i] = True
+            elif q[i] < p_min:
+                q[i] = p_min
+                fixed[i] = True
+    t = _np_sum(q, n)
+    for i in range(n):
+        q[i] = q[i] / t
+    return q
 
 
 def linear_update(p: np.ndarray, k: int, delta: float, eta: float, delta_scale: float,
@@ -71,8 +135,8 @@ def linear_update(p: np.ndarray, k: int, delta: float, eta: float, delta_scale: 
     return project(q, p_min, p_max)
 
 
-def greedy_index(v: np.ndarray, p: np.ndarray) -> int:
-    """argmax V; ties go to the larger P, then to the lower index."""
+def greedy_index(v, p) -> int:
+    """argmax V; ties go to the larger P, then to the lower index (lists or arrays)."""
     best = 0
     for i in range(1, len(v)):
         if v[i] > v[best] or (v[i] == v[best] and p[i] > p[best]):
@@ -95,14 +159,22 @@ def metropolis_choice(v: np.ndarray, p: np.ndarray, kt: float, u_propose: float,
                       u_accept: float) -> int:
     """Eq. 8 (SA Steps 2-3): propose a_r ~ P; accept it when u < exp((V[r] - V[g])/K_B T),
     else take a_g = argmax V. ``kt`` = 0 is greedy."""
-    g = greedy_index(v, p)
+    vl, pl = v.tolist(), p.tolist()  # Python floats: the same values, cheaper to index
+    g = greedy_index(vl, pl)
     if kt <= 0.0:
         return g
-    r = int(np.searchsorted(np.cumsum(p), u_propose, side="right"))
-    r = min(r, len(p) - 1)
+    # r = searchsorted(cumsum(P), u, side="right"): the cumulative sums added in order,
+    # as np.cumsum does, so the same floats
+    r, acc = 0, 0.0
+    for q in pl:
+        acc += q
+        if acc > u_propose:
+            break
+        r += 1
+    r = min(r, len(pl) - 1)
     if r == g:
         return g
-    return r if u_accept < math.exp(min(0.0, (v[r] - v[g]) / kt)) else g
+    return r if u_accept < math.exp(min(0.0, (vl[r] - vl[g]) / kt)) else g
 
 
 def entropy(p: np.ndarray) -> float:
