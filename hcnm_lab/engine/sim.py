@@ -267,34 +267,33 @@ class Engine:
 
     def _play_compiled(self, t: int) -> tuple[Outcome, int]:
         """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
-        s, st, robot = self.state, self._st, self.robot
+        s, st = self.state, self._st
         if self._grid is None:  # the engine was switched after it was built
             self._grid = self.field.grid().arrays()
-        gx, gy = self.scene.goal
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
+        robot, scene = self.robot, self.scene
         while True:
+            w = self._waiting
             st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
-                     self.path_length, self._cmd_ticks,
-                     _CODES[self._waiting.obstacle] if self._waiting else 0,
+                     self.path_length, self._cmd_ticks, _CODES[w.obstacle] if w else 0,
                      self.collisions, self.collisions_dynamic, *self._cmd_start)
             code, t, self.rows, timed_out = kernels.run_disk(
-                st, t, self.limit_ticks, robot.turn_step, robot.adv_step, gx, gy,
-                self.scene.goal_tolerance ** 2, self.dyn_x, self.dyn_y, self.dyn_reach2,
+                st, t, self.limit_ticks, robot.turn_step, robot.adv_step, *scene.goal,
+                scene.goal_tolerance ** 2, self.dyn_x, self.dyn_y, self.dyn_reach2,
                 self.recovery == "wait_clear", self.traj, self.rows, self.decision,
                 *self._grid)
-            s.x, s.y, s.heading, s.rem_turn, s.rem_adv = st[0], st[1], st[2], st[3], st[4]
-            s.rem_wait = int(st[5])
-            self.path_length, self._cmd_ticks = st[6], int(st[7])
-            self.collisions, self.collisions_dynamic = int(st[9]), int(st[10])
-            self._waiting = None
-            if st[8]:
-                self._waiting = Outcome(0, collided=True, obstacle=_OBSTACLE[int(st[8])])
+            (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
+             ticks, wait, collisions, collisions_dynamic, _, _) = st.tolist()
+            s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)
+            self.collisions, self.collisions_dynamic = int(collisions), int(collisions_dynamic)
+            self._waiting = (Outcome(0, collided=True, obstacle=_OBSTACLE[int(wait)])
+                             if wait else None)
             if code != kernels.DEFER:
                 break
             self.deferred += 1
-            out = self._tick(t + 1)  # a tick too close to the boundary: shapely decides
             t += 1
+            out = self._tick(t)  # a tick too close to the boundary: shapely decides
             if out is not None:
                 return out, t
         n = self._cmd_ticks

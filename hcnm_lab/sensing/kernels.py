@@ -125,6 +125,52 @@ def any_within(xs, ys, x, y, reach2):  # pragma: no cover - compiled
     return False
 
 
+@njit(cache=True, nogil=True)
+def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, reach,
+                 sensor_range, r, dyn_x, dyn_y, dyn_r, lo_ang, hi_ang, moving,
+                 out):  # pragma: no cover - compiled
+    """One reading of :meth:`hcnm_lab.sensing.sensor.Sensor.read`, in one call.
+
+    Writes ``out`` with the static clearances (left, front, right) then the moving ones,
+    each capped at ``sensor_range``, and returns the index of the nearest moving mover
+    and its clearance (-1 and inf when there is none). The same floats as the NumPy
+    expressions it replaced: the sector bounds' cos and sin, then :func:`sector_segments`
+    and :func:`sector_disks`, then ``hypot(mover - robot) - radius - r``.
+    """
+    cx = np.empty((3, 2))
+    sx = np.empty((3, 2))
+    for j in range(3):
+        for e in range(2):
+            a = bounds[j, e] + heading
+            cx[j, e] = math.cos(a)
+            sx[j, e] = math.sin(a)
+    st = np.empty(3)
+    sector_segments(segs, x, y, cx, sx, reach, st)
+    for j in range(3):
+        out[j] = min(st[j] - r, sensor_range)
+    n = dyn_x.shape[0]
+    if n == 0:
+        for j in range(3):
+            out[3 + j] = min(INF - r, sensor_range)
+        return -1, INF
+    if own_mover_bounds:
+        for j in range(3):
+            for e in range(2):
+                a = mover_bounds[j, e] + heading
+                cx[j, e] = math.cos(a)
+                sx[j, e] = math.sin(a)
+    dy = np.empty(3)
+    sector_disks(dyn_x, dyn_y, dyn_r, x, y, heading, lo_ang, hi_ang, cx, sx, dy)
+    for j in range(3):
+        out[3 + j] = min(dy[j] - r, sensor_range)
+    best, best_clear = -1, INF
+    for i in range(n):
+        c = math.hypot(dyn_x[i] - x, dyn_y[i] - y) - dyn_r[i] - r if moving[i] else INF
+        if best < 0 or c < best_clear:  # np.argmin: the first of equal minima
+            best, best_clear = i, c
+    return best, best_clear
+
+
 def warm_up() -> None:
     """Compile (or load from cache) every kernel once, outside any timed region."""
     segs = np.zeros((1, 4))
@@ -135,3 +181,5 @@ def warm_up() -> None:
     v = np.zeros(1)
     sector_disks(v, v, v + 1, 0.0, 0.0, 0.0, out, out, c, c, out.copy())
     any_within(v, v, 0.0, 0.0, v)
+    read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, v, v, v + 1, out, out,
+                 np.ones(1, dtype=np.bool_), np.zeros(6))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcnm_lab.engine.world import Scene
-from hcnm_lab.sensing.kernels import sector_disks, sector_segments
+from hcnm_lab.sensing.kernels import read_sectors
 
 TWO_PI = 2.0 * math.pi
 
@@ -94,47 +94,36 @@ class Sensor:
         self._v = float(robot_speed)
         self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
-        self._s = np.empty(3)
-        self._d = np.empty(3)
+        self._out = np.empty(6)
+        self._all_moving = np.ones(len(scene.dynamic), dtype=np.bool_)
 
     def read(self, x: float, y: float, heading: float, dyn_xy: np.ndarray,
              dyn_heading: np.ndarray, dyn_moving: np.ndarray | None = None) -> Readings:
         """Readings at pose (x, y, heading) with movers at ``dyn_xy`` (m, 2)."""
-        ang = self.bounds + heading
-        cx, sx = np.cos(ang), np.sin(ang)
         reach = self.range + self.r
-        rng, r = self.range, self.r
         segs = self.field.candidate_segments(x, y, reach)
-        st, dy_ = self._s, self._d
-        sector_segments(segs, x, y, cx, sx, reach, st)
         n_dyn = len(self._dyn_r)
-        if n_dyn:
-            if self._own_mover_bounds:
-                mang = self.mover_bounds + heading
-                cx, sx = np.cos(mang), np.sin(mang)
-            sector_disks(dyn_xy[:, 0], dyn_xy[:, 1], self._dyn_r, x, y, heading, self._lo,
-                         self._hi, cx, sx, dy_)
-        else:
-            dy_.fill(math.inf)
-        static = (min(st[0] - r, rng), min(st[1] - r, rng), min(st[2] - r, rng))
-        dyn = (min(dy_[0] - r, rng), min(dy_[1] - r, rng), min(dy_[2] - r, rng))
+        moving = self._all_moving if dyn_moving is None else dyn_moving
+        out = self._out
+        k, clear = read_sectors(segs, x, y, heading, self.bounds, self.mover_bounds,
+                                self._own_mover_bounds, reach, self.range, self.r,
+                                np.ascontiguousarray(dyn_xy[:, 0]),
+                                np.ascontiguousarray(dyn_xy[:, 1]), self._dyn_r,
+                                self._lo, self._hi, moving, out)
+        static = (out[0], out[1], out[2])
+        dyn = (out[3], out[4], out[5]) if n_dyn else (self.range,) * 3
         dx, dy = self._gx - x, self._gy - y
         theta = wrap_angle(math.atan2(dy, dx) - heading)
         theta_d = cpa = None
-        if n_dyn:
-            clear = np.hypot(dyn_xy[:, 0] - x, dyn_xy[:, 1] - y) - self._dyn_r - r
-            if dyn_moving is not None:
-                clear = np.where(dyn_moving, clear, np.inf)
-            k = int(np.argmin(clear))
-            if clear[k] <= self.range:
-                hk = float(dyn_heading[k])
-                theta_d = wrap_angle(hk - heading)
-                if self._horizon is not None:
-                    cpa = self._cpa(
-                        float(dyn_xy[k, 0]) - x, float(dyn_xy[k, 1]) - y,
-                        self._dyn_v[k] * math.cos(hk) - self._v * math.cos(heading),
-                        self._dyn_v[k] * math.sin(hk) - self._v * math.sin(heading),
-                        float(self._dyn_r[k]))
+        if k >= 0 and clear <= self.range:
+            hk = float(dyn_heading[k])
+            theta_d = wrap_angle(hk - heading)
+            if self._horizon is not None:
+                cpa = self._cpa(
+                    float(dyn_xy[k, 0]) - x, float(dyn_xy[k, 1]) - y,
+                    self._dyn_v[k] * math.cos(hk) - self._v * math.cos(heading),
+                    self._dyn_v[k] * math.sin(hk) - self._v * math.sin(heading),
+                    float(self._dyn_r[k]))
         return Readings(static, dyn, math.hypot(dx, dy), theta, theta_d, cpa)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
