@@ -35,6 +35,8 @@ class Behaviour:
     advance_mm: float = 0.0
     stand_still: bool = False
     children: list[Behaviour] = field(default_factory=list)
+    _commands: dict[int, Command] = field(default_factory=dict, init=False, repr=False,
+                                          compare=False)
 
     @property
     def is_leaf(self) -> bool:
@@ -42,10 +44,14 @@ class Behaviour:
         return not self.children
 
     def command(self, stand_still_ticks: int) -> Command:
-        """This behaviour as engine motion."""
-        if self.stand_still:
-            return Command(0.0, 0.0, stand_still_ticks)
-        return Command(math.radians(self.turn_deg), self.advance_mm / 1000.0, 0)
+        """This behaviour as engine motion (made once per stand-still length: a Command
+        is immutable)."""
+        cmd = self._commands.get(stand_still_ticks)
+        if cmd is None:
+            cmd = (Command(0.0, 0.0, stand_still_ticks) if self.stand_still
+                   else Command(math.radians(self.turn_deg), self.advance_mm / 1000.0, 0))
+            self._commands[stand_still_ticks] = cmd
+        return cmd
 
     def signature(self) -> tuple[float, float, bool]:
         """What the behaviour does, to find duplicates across sub-tasks."""

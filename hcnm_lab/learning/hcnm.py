@@ -107,6 +107,8 @@ class HCNM(Learner):
         self.V = [np.full((n.n_cond, len(n.names)), float(params.v_init)) for n in self.h.nodes]
         self.tried = [np.zeros((n.n_cond, len(n.names))) for n in self.h.nodes]
         self.t_step = 0
+        self._kt_key: tuple[int, int] | None = None
+        self._kt = 0.0
 
     def kt(self) -> float:
         """K_B T now: lambda^n T_0, floored at t_min; during a run of c collisions in a row
@@ -115,10 +117,14 @@ class HCNM(Learner):
         schedule without that lift.)"""
         if not self.explores():
             return 0.0
-        p = self.params
-        floor = p.t_min * p.collision_reheat ** min(self.streak, 200)
-        return temperature(p.kb_t0, p.cooling, self.t_step,
-                           max(p.t_min, min(floor, p.reheat_max)))
+        key = (self.t_step, min(self.streak, 200))
+        if key != self._kt_key:  # it changes once per decision at most: reuse it
+            p = self.params
+            floor = p.t_min * p.collision_reheat ** key[1]
+            self._kt_key = key
+            self._kt = temperature(p.kb_t0, p.cooling, key[0],
+                                   max(p.t_min, min(floor, p.reheat_max)))
+        return self._kt
 
     def schedule_value(self) -> float:
         p = self.params

@@ -69,6 +69,8 @@ class HRLM(Learner):
         super().__init__(params, *args, **kwargs)
         self.Q = [np.full((n.n_cond, len(n.names)), float(params.q_init)) for n in self.h.nodes]
         self.tried = [np.zeros_like(q) for q in self.Q]
+        self._eps_key: tuple[int, int] | None = None
+        self._eps = 0.0
 
     def epsilon(self) -> float:
         """Exploration rate now: the schedule's, at least eps_min * collision_reheat^c (at
@@ -76,21 +78,25 @@ class HRLM(Learner):
         ``eval_policy: final``."""
         if not self.explores():
             return 0.0
-        p = self.params
-        lifted = min(p.eps_min * p.collision_reheat ** min(self.streak, 200), p.reheat_max)
-        return max(self.schedule_value(), lifted)
+        key = (self.decisions, min(self.streak, 200))
+        if key != self._eps_key:  # it changes once per decision at most: reuse it
+            p = self.params
+            lifted = min(p.eps_min * p.collision_reheat ** key[1], p.reheat_max)
+            self._eps_key, self._eps = key, max(self.schedule_value(), lifted)
+        return self._eps
 
     def schedule_value(self) -> float:
         p = self.params
         return max(p.eps_min, p.eps0 * p.eps_decay**self.decisions)
 
     def choose(self, node: int, cond: int) -> int:
-        q = self.Q[node][cond]
+        q = self.Q[node][cond].tolist()
         u, pick = self.rng.random(2)
         if u < self.epsilon():
             return min(int(pick * len(q)), len(q) - 1)
-        best = np.flatnonzero(q == q.max())
-        return int(best[min(int(pick * len(best)), len(best) - 1)])
+        top = max(q)
+        best = [i for i, v in enumerate(q) if v == top]  # np.flatnonzero(q == q.max())
+        return best[min(int(pick * len(best)), len(best) - 1)]
 
     def policy(self, node: int, cond: int) -> np.ndarray:
         q = self.Q[node][cond]

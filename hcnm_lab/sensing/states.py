@@ -89,6 +89,7 @@ class StateSpace:
             raise ValueError("subtasks.theta: must be 'signed' or 'binary'")
         self.n_theta = 3 if cfg.theta == "signed" else 2
         self.rule = SUBTASK_RULES.get(cfg.rules).obj
+        self._known: dict[tuple[int, ...], tuple[int, dict[str, int]]] = {}
 
     def size(self, space: str) -> int:
         """Number of states of ``space`` (a sub-task name or ``all``)."""
@@ -133,8 +134,12 @@ class StateSpace:
     def perceive(self, r: Readings) -> Perception:
         """Features, every space's state and the rule set's sub-task for readings ``r``."""
         f = self.features(r)
-        states = {sp: self.state(f, sp) for sp in STATE_FEATURES}
-        return Perception(r, f, self.rule(f), states)
+        key = tuple(f.values())
+        known = self._known.get(key)
+        if known is None:  # states and sub-task depend on the features alone
+            states = {sp: self.state(f, sp) for sp in STATE_FEATURES}
+            known = self._known[key] = (self.rule(f), states)
+        return Perception(r, f, known[0], dict(known[1]))
 
     def describe(self, space: str, state: int) -> str:
         """Human-readable state, e.g. ``s_l=N s_f=F ... theta=left``."""
