@@ -14,7 +14,6 @@ from hcnm_lab.engine.sim import ENGINES, Engine
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.schema import RobotCfg
 
-
 MODE = {"engine": "events"}
 
 

@@ -31,7 +31,6 @@ from hcnm_lab.engine.robots import Command, DiskRobot, RobotState
 from hcnm_lab.engine.world import Scene
 from hcnm_lab.sensing.kernels import any_within
 
-
 #: ``sim.engine`` choices.
 ENGINES = ("events", "ticks")
 #: What a robot must not override for the compiled kernel to play it.
@@ -104,11 +103,11 @@ class Engine:
         self.rows = 0
         self._st = np.zeros(13)
         self._grid = self.field.grid().arrays() if engine == "events" else None
-        self._kernel_class: type | None = None
+        self._kernel_class: type | None = None  # the robot class _kernel_ok was found for
+        self._kernel_ok = False
         #: Ticks the compiled kernel handed to the Python path (a point within
         #: ``kernels.NEAR`` of a free-region edge's line), over the engine's life.
         self.deferred = 0
-        self._kernel_ok = False
         self.env: simpy.Environment | None = None
 
     # -- a round -------------------------------------------------------------------
