@@ -166,11 +166,6 @@ def test_docs_snippet_trains_an_agent():
     exec(compile(code, "docs/gym.md", "exec"), {})
 
 
-def test_readme_shows_the_same_snippet():
-    import textwrap
-
-    docs = re.search(r"```python\n(.*?)```", (ROOT / "docs" / "gym.md").read_text(), re.S)
-    readme = (ROOT / "README.md").read_text()
-    block = re.search(r"  ```python\n(.*?)  ```", readme, re.S)
-    assert block is not None
-    assert textwrap.dedent(block.group(1)) == docs.group(1)
+def test_readme_and_plugin_page_point_to_the_snippet():
+    for page in ("README.md", "docs/plugins.md"):
+        assert "gym.md" in (ROOT / page).read_text(), page

@@ -133,8 +133,8 @@ def test_the_cli_runs_a_scene_by_path_and_reports_a_bad_one_in_one_line(scene_fi
     assert bad.stderr.strip() == "error: env.arena: missing; this key is required"
 
 
-def test_the_readme_scene_runs_by_path_without_warnings(cfg_for, tmp_path, capsys):
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+def test_the_documented_scene_runs_by_path_without_warnings(cfg_for, tmp_path, capsys):
+    readme = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
     start = readme.index("# conf/env/corridor.yaml")
     path = tmp_path / "corridor.yaml"
     path.write_text(readme[start:readme.index("```", start)])
