@@ -36,10 +36,9 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
                          space.d_near_dynamic, space.danger)
     lp = s.learner
     hierarchy = build_hierarchy(s.behaviours.subtasks, space, lp.structure,
-                                getattr(lp, "condition_on_state", True),
-                                getattr(lp, "single_error", "all"))
+                                lp.condition_on_state, lp.single_error)
     learner = LEARNERS.get(lp.name).obj(lp, hierarchy, space, orient, rngs["learner"])
-    if getattr(lp, "init_from", None):
+    if lp.init_from:
         learner.load(lp.init_from)
     stand = int(round(s.behaviours.stand_still_s / s.sim.dt))
     shortest = math.nan

@@ -7,7 +7,6 @@ config key and what would be right (:class:`hcnm_lab.errors.ConfigError`).
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 import typing
 from dataclasses import dataclass, field
@@ -17,25 +16,20 @@ import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
-from hcnm_lab.errors import ConfigError
+from hcnm_lab.errors import ConfigError, require_positive
 from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
 from hcnm_lab.registry import LEARNERS, ROBOTS, SUBTASK_RULES, TRACKERS, Registry
-from hcnm_lab.schema import EnvCfg, ExperimentCfg, SimCfg, SubtasksCfg, TrackingCfg
+from hcnm_lab.schema import (
+    EnvCfg,
+    ExperimentCfg,
+    LearnerCfg,
+    OrientationCfg,
+    RobotCfg,
+    SimCfg,
+    SubtasksCfg,
+    TrackingCfg,
+)
 from hcnm_lab.sensing.states import SUBTASKS
-
-TOP_KEYS = {"seed", "max_rounds", "eval_rounds", "resume", "sim", "orientation", "env",
-            "subtasks", "behaviours", "robot", "learner", "tracking", "experiment"}
-
-
-@dataclass
-class OrientationCfg:
-    """Eq. 5's gain and the error weights (SPEC section 4)."""
-
-    gamma: float = 0.5
-    zeta: float = 1.5
-    w_head: float = 0.3
-    w_obs: float = 0.3
-    w_danger: float = 0.5
 
 
 @dataclass
@@ -60,10 +54,14 @@ class Settings:
     env: EnvCfg
     subtasks: SubtasksCfg
     behaviours: BehaviourTable
-    robot: Any
-    learner: Any
+    robot: RobotCfg
+    learner: LearnerCfg
     tracking: TrackingCfg
     experiment: ExperimentCfg = field(default_factory=ExperimentCfg)
+
+
+#: The keys a composed config may hold at its top: the fields of :class:`Settings`.
+TOP_KEYS = frozenset(f.name for f in dataclasses.fields(Settings))
 
 
 def typed(schema: type, data: Any, key: str) -> Any:
@@ -123,16 +121,6 @@ def _entry_params(reg: Registry, data: Any, key: str) -> Any:
     return typed(entry.params, data, key) if entry.params else OmegaConf.to_container(data)
 
 
-def robot_d_s(cfg: DictConfig) -> float:
-    """The robot's collision clearance as configured (before robot validation)."""
-    return float((cfg.get("robot") or {}).get("d_s", 0.1))
-
-
-def _positive(key: str, value: float) -> None:
-    if not (isinstance(value, int | float) and value > 0 and math.isfinite(value)):
-        raise ConfigError(key, f"must be a positive number; got {value!r}")
-
-
 def parse_behaviour_table(data: Any) -> BehaviourTable:
     """The ``behaviours`` block as trees, one per sub-task."""
     if isinstance(data, DictConfig):
@@ -153,7 +141,7 @@ def parse_behaviour_table(data: Any) -> BehaviourTable:
         raise ConfigError(f"behaviours.subtasks.{sorted(extra)[0]}",
                           f"unknown sub-task; known: {', '.join(SUBTASKS)}")
     stand = data.get("stand_still_s", 0.5)
-    _positive("behaviours.stand_still_s", stand)
+    require_positive("behaviours.stand_still_s", stand)
     trees = {s: parse_behaviours(subs[s], f"behaviours.subtasks.{s}") for s in SUBTASKS}
     return BehaviourTable(str(data.get("name", "custom")), float(stand), trees)
 
@@ -180,55 +168,11 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     if cfg.max_rounds < 1:
         raise ConfigError("max_rounds", f"must be at least 1; got {cfg.max_rounds}")
     sim = typed(SimCfg, cfg.get("sim"), "sim")
-    _positive("sim.dt", sim.dt)
-    _positive("sim.round_time_limit_s", sim.round_time_limit_s)
-    if sim.recovery not in ("wait_clear", "restore"):
-        raise ConfigError("sim.recovery", f"must be 'wait_clear' or 'restore'; got {sim.recovery!r}")
-    if sim.round_time_limit_s < sim.dt:
-        raise ConfigError("sim.round_time_limit_s", "must be at least one tick (sim.dt)")
     orient = typed(OrientationCfg, cfg.get("orientation"), "orientation")
-    for f in dataclasses.fields(OrientationCfg):
-        v = getattr(orient, f.name)
-        if f.name in ("gamma", "zeta"):
-            _positive(f"orientation.{f.name}", v)
-        elif v < 0:
-            raise ConfigError(f"orientation.{f.name}", f"must be >= 0; got {v}")
     env = typed(EnvCfg, cfg.get("env"), "env")
-    if env.round_time_limit_s is not None:  # the scene's own limit beats sim's
-        _positive("env.round_time_limit_s", env.round_time_limit_s)
-        if env.round_time_limit_s < sim.dt:
-            raise ConfigError("env.round_time_limit_s", "must be at least one tick (sim.dt)")
-        sim.round_time_limit_s = float(env.round_time_limit_s)
     sub = typed(SubtasksCfg, cfg.get("subtasks"), "subtasks")
     if sub.rules not in SUBTASK_RULES:
         raise ConfigError("subtasks.rules", SUBTASK_RULES.unknown_message(sub.rules))
-    if sub.theta not in ("signed", "binary"):
-        raise ConfigError("subtasks.theta", f"must be 'signed' or 'binary'; got {sub.theta!r}")
-    for k in ("sensor_range", "d_m", "target_near", "front_half_deg", "side_deg"):
-        _positive(f"subtasks.{k}", getattr(sub, k))
-    for k in ("d_near_static", "d_near_dynamic"):  # d_m: validate_common, below
-        v = getattr(sub, k)
-        if v is not None:
-            _positive(f"subtasks.{k}", v)
-            if v <= robot_d_s(cfg):
-                raise ConfigError(f"subtasks.{k}", f"must be greater than robot.d_s "
-                                  f"({robot_d_s(cfg)}); got {v}")
-    for k in ("d_m", "d_near_static", "d_near_dynamic"):
-        v = getattr(sub, k)
-        if v is not None and v >= sub.sensor_range:
-            # Nothing in range reads as the range, so every sector would read N.
-            raise ConfigError(f"subtasks.{k}", f"must be below subtasks.sensor_range "
-                              f"({sub.sensor_range}); got {v}")
-    if not sub.front_half_deg < sub.side_deg < 180:
-        raise ConfigError("subtasks.side_deg", "must lie between front_half_deg and 180")
-    if sub.danger not in ("heading", "course"):
-        raise ConfigError("subtasks.danger", f"must be 'heading' or 'course'; got {sub.danger!r}")
-    _positive("subtasks.course_horizon_s", sub.course_horizon_s)
-    if sub.course_clearance < 0:
-        raise ConfigError("subtasks.course_clearance", f"must be >= 0; got {sub.course_clearance}")
-    if sub.mover_side_deg is not None and not sub.front_half_deg < sub.mover_side_deg <= 180:
-        raise ConfigError("subtasks.mover_side_deg",
-                          "must lie between front_half_deg and 180 (or be null: side_deg)")
     robot = _entry_params(ROBOTS, cfg.get("robot"), "robot")
     learner = _entry_params(LEARNERS, cfg.get("learner"), "learner")
     tracking = typed(TrackingCfg, cfg.get("tracking"), "tracking")
@@ -237,10 +181,11 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     behaviours = parse_behaviour_table(cfg.get("behaviours"))
     experiment = typed(ExperimentCfg, cfg.get("experiment"), "experiment")
 
-    from hcnm_lab.validate import validate_common, validate_scene_config
+    from hcnm_lab.validate import validate_blocks, validate_scene_config
 
-    validate_common(sim.dt, robot.radius, robot.speed, robot.turn_rate_deg_s, robot.d_s,
-                    sub.d_m)
+    validate_blocks(sim, env, sub, robot)
+    if env.round_time_limit_s is not None:  # the scene's own limit beats sim's
+        sim.round_time_limit_s = float(env.round_time_limit_s)
     if env.kind == "literal":
         for warning in validate_scene_config(env, robot.radius, robot.d_s, sub.d_m, sim.dt):
             print(f"warning: {warning}", file=sys.stderr)

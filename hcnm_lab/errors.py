@@ -1,5 +1,7 @@
 """Errors a user can cause and fix: each prints as one line, without a traceback."""
 
+import math
+
 
 class UserError(Exception):
     """An error caused by input (config, file, name); the app prints it as one line."""
@@ -49,3 +51,9 @@ def require(key: str, ok: bool, message: str) -> None:
     """Raise :class:`ConfigError` (``key``: ``message``) unless ``ok``."""
     if not ok:
         raise ConfigError(key, message)
+
+
+def require_positive(key: str, value: object) -> None:
+    """Raise :class:`ConfigError` unless ``value`` is a finite number above zero."""
+    if not (isinstance(value, int | float) and value > 0 and math.isfinite(value)):
+        raise ConfigError(key, f"must be a positive number; got {value!r}")

@@ -27,15 +27,37 @@ from hcnm_lab.engine.world import (
     DynamicObstacle,
     Scene,
 )
-from hcnm_lab.errors import ConfigError, UnknownNameError
+from hcnm_lab.errors import ConfigError, UnknownNameError, require, require_positive
 from hcnm_lab.planning import GraphTooLargeError, path_exists, shortest_path
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import EnvCfg, ObstacleCfg
+from hcnm_lab.schema import EnvCfg, ObstacleCfg, RobotCfg, SimCfg, SubtasksCfg
 
 MODES = ("loop", "ping_pong")
 #: A gap narrower than this many body radii reads as closed (no gap warning): the body
 #: plainly does not fit, so nobody meant it as a way through.
 CLOSED_BELOW = 1.0
+
+
+def validate_blocks(sim: SimCfg, env: EnvCfg, sub: SubtasksCfg, robot: RobotCfg) -> None:
+    """The checks across blocks, each block having checked its own values when built:
+    the scene's own round limit against the clock, the sensing thresholds against the
+    robot's ``d_s``, :func:`validate_common`, and the robot's own needs of the clock
+    (:meth:`~hcnm_lab.schema.RobotCfg.check_clock`).
+
+    Raises:
+        ConfigError: The first problem found, keyed by the value to change.
+    """
+    if env.round_time_limit_s is not None:
+        require_positive("env.round_time_limit_s", env.round_time_limit_s)
+        require("env.round_time_limit_s", env.round_time_limit_s >= sim.dt,
+                "must be at least one tick (sim.dt)")
+    for k in ("d_near_static", "d_near_dynamic"):  # d_m: validate_common
+        v = getattr(sub, k)
+        require(f"subtasks.{k}", v is None or v > robot.d_s,
+                f"must be greater than robot.d_s ({robot.d_s}); got {v}")
+    validate_common(sim.dt, robot.radius, robot.speed, robot.turn_rate_deg_s, robot.d_s,
+                    sub.d_m)
+    robot.check_clock(sim.dt)
 
 
 def validate_common(

@@ -13,6 +13,7 @@ an addition to the paper: see conf/learner/base/cognitive.yaml).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
 
@@ -26,19 +27,21 @@ from hcnm_lab.learning.operant import (
     temperature,
 )
 from hcnm_lab.registry import LEARNERS
+from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 
 @dataclass
-class HCNMParams:
+class HCNMParams(LearnerCfg):
     """HCNM's parameters (SPEC section 4). The defaults are the untuned ones of
     conf/learner/base/cognitive.yaml (the paper's values, SPEC's starting values,
-    additions off); the tuned values live in conf/learner/tuned/hcnm.yaml."""
+    additions off); the tuned values live in conf/learner/tuned/hcnm.yaml.
+
+    ``eval_policy``: how evaluation rounds choose; ``carry``: what a warm start keeps.
+    """
 
     name: str = "hcnm"
-    structure: str = "hierarchical"
-    update: str = "boltzmann"
-    condition_on_state: bool = True
+    update: Annotated[str, Literal["boltzmann", "linear"]] = "boltzmann"
     kb_t0: float = 10000.0
     cooling: float = 0.9
     steps_per_temperature: int = 1
@@ -51,24 +54,12 @@ class HCNMParams:
     v_init: float = 1.0
     eta: float = 0.1
     delta_scale: float = 0.05
-    init_from: str | None = None
-    single_error: str = "all"
-    eval_policy: str = "final"
-    carry: str = "both"
+    eval_policy: Annotated[str, Literal["final", "learned", "selection"]] = "final"
+    carry: Annotated[str, Literal["both", "P", "V"]] = "both"
     restart_temperature: bool = True
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         """Reject values the equations cannot take, as one-line config errors."""
-        require("learner.single_error", self.single_error in ("all", "dynamic"),
-                "must be 'all' (every sub-task's error terms) or 'dynamic'")
-        require("learner.eval_policy", self.eval_policy in ("final", "learned", "selection"),
-                "must be 'final', 'learned' or 'selection'")
-        require("learner.carry", self.carry in ("both", "P", "V"),
-                "must be 'both', 'P' or 'V' (what a warm start keeps)")
-        require("learner.update", self.update in ("boltzmann", "linear"),
-                "must be 'boltzmann' or 'linear'")
-        require("learner.structure", self.structure in ("hierarchical", "single"),
-                "must be 'hierarchical' or 'single'")
         require("learner.kb_t0", self.kb_t0 > 0, "must be > 0")
         require("learner.cooling", 0 < self.cooling <= 1, "must be in (0, 1]")
         require("learner.steps_per_temperature", self.steps_per_temperature >= 1, "must be >= 1")

@@ -12,6 +12,7 @@ row lifts the floor eps_min as HCNM's reheating lifts its temperature floor.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
 
@@ -19,17 +20,16 @@ from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import require
 from hcnm_lab.learning.base import Decision, Learner
 from hcnm_lab.registry import LEARNERS
+from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 
 @dataclass
-class HRLMParams:
+class HRLMParams(LearnerCfg):
     """HRLM's parameters: SPEC 5's untuned values (conf/learner/hrlm.yaml); the tuned
     ones live in conf/learner/tuned/hrlm.yaml."""
 
     name: str = "hrlm"
-    structure: str = "hierarchical"
-    condition_on_state: bool = True
     alpha: float = 0.1
     discount: float = 0.9
     eps0: float = 1.0
@@ -40,15 +40,10 @@ class HRLMParams:
     q_init: float = 0.0
     goal_reward: float = 1.0
     collision_reward: float = -1.0
-    init_from: str | None = None
-    eval_policy: str = "final"
+    eval_policy: Annotated[str, Literal["final", "learned", "selection"]] = "final"
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         """Reject values the update or the schedule cannot take, as one-line config errors."""
-        require("learner.eval_policy", self.eval_policy in ("final", "learned", "selection"),
-                "must be 'final', 'learned' or 'selection'")
-        require("learner.structure", self.structure in ("hierarchical", "single"),
-                "must be 'hierarchical' or 'single'")
         require("learner.alpha", 0 < self.alpha <= 1, "must be in (0, 1]")
         require("learner.discount", 0 <= self.discount <= 1, "must be in [0, 1]")
         require("learner.eps0", 0 <= self.eps0 <= 1, "must be in [0, 1]")

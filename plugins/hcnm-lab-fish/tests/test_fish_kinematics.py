@@ -146,7 +146,15 @@ def test_a_big_wave_widens_the_body_where_it_swings():
                                      ({"wavelength": 0.0}, "robot.wavelength"),
                                      ({"c1": float("nan")}, "robot.c1")])
 def test_bad_parameters_are_one_line_config_errors(kw, key):
-    with pytest.raises(ConfigError) as err:
-        fish(**kw)
+    with pytest.raises(ConfigError) as err:  # the block checks itself, then with the clock
+        FishCfg(**kw).check_clock(DT)
     assert err.value.key == key
     assert "\n" not in str(err.value)
+
+
+def test_the_tail_beat_is_checked_against_the_clock_before_any_build(compose_cfg):
+    from hcnm_lab.config import settings_from
+
+    with pytest.raises(ConfigError) as err:
+        settings_from(compose_cfg("robot=fish", "robot.f=3.0"))
+    assert err.value.key == "robot.f" and "sim.dt" in err.value.message

@@ -79,6 +79,26 @@ class FishCfg(RobotCfg):
     f: float = 1.0
     body_length: float = 0.3
 
+    def check(self) -> None:
+        """The wave and body parameters are in range (one line, keyed ``robot.*``)."""
+        for key in ("radius", "speed", "wavelength", "f", "body_length"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"robot.{key}", f"must be a positive number; got {v!r}")
+        for key in ("c1", "c2"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | float) and math.isfinite(v)):
+                raise ConfigError(f"robot.{key}", f"must be a finite number; got {v!r}")
+        if self.body_length < 2 * self.radius:
+            raise ConfigError("robot.body_length", f"must be at least 2 * robot.radius = "
+                              f"{2 * self.radius:g} m; got {self.body_length:g}")
+
+    def check_clock(self, dt: float) -> None:
+        """A tick samples each tail beat at least four times."""
+        if self.f * dt > 0.25:
+            raise ConfigError("robot.f", f"at most 1 / (4 sim.dt) = {0.25 / dt:g} Hz, so that a "
+                              f"tick samples each tail beat at least 4 times; got {self.f:g}")
+
 
 def body_wave(x: float, t: float, c1: float, c2: float, k: float, omega: float) -> float:
     """Eq. 27: lateral displacement (m) of the midline ``x`` m behind the snout at ``t`` s."""
@@ -99,12 +119,10 @@ class FishRobot(DiskRobot):
         dt: Seconds per tick.
         rng: Unused: the fish is deterministic.
 
-    Raises:
-        ConfigError: A wave or body parameter is out of range (one line, keyed ``robot.*``).
+    ``cfg`` is taken as checked (:meth:`FishCfg.check`, :meth:`FishCfg.check_clock`).
     """
 
     def __init__(self, cfg: FishCfg, dt: float, rng=None):
-        _check(cfg, dt)
         super().__init__(cfg, dt, rng)
         self.c1, self.c2 = float(cfg.c1), float(cfg.c2)
         self.k = 2.0 * math.pi / float(cfg.wavelength)
@@ -244,19 +262,3 @@ class FishRobot(DiskRobot):
         self._state, self._sway, self._psi_before, self._turning = saved
         return tick
 
-
-def _check(cfg: FishCfg, dt: float) -> None:
-    for key in ("radius", "speed", "wavelength", "f", "body_length"):
-        v = getattr(cfg, key)
-        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-            raise ConfigError(f"robot.{key}", f"must be a positive number; got {v!r}")
-    for key in ("c1", "c2"):
-        v = getattr(cfg, key)
-        if not (isinstance(v, int | float) and math.isfinite(v)):
-            raise ConfigError(f"robot.{key}", f"must be a finite number; got {v!r}")
-    if cfg.body_length < 2 * cfg.radius:
-        raise ConfigError("robot.body_length", f"must be at least 2 * robot.radius = "
-                          f"{2 * cfg.radius:g} m; got {cfg.body_length:g}")
-    if cfg.f * dt > 0.25:
-        raise ConfigError("robot.f", f"at most 1 / (4 sim.dt) = {0.25 / dt:g} Hz, so that a "
-                          f"tick samples each tail beat at least 4 times; got {cfg.f:g}")

@@ -29,6 +29,7 @@ import numpy as np
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.learning.base import Decision, Learner
+from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.sensor import Readings, wrap_angle
 from hcnm_lab.sensing.states import Perception
 
@@ -37,12 +38,12 @@ MIN_CLEARANCE = 0.01
 
 
 @dataclass
-class PotentialFieldParams:
-    """The controller's gains (the ``learner`` block of ``learner=potential_field``).
+class PotentialFieldParams(LearnerCfg):
+    """The controller's gains (the ``learner`` block of ``learner=potential_field``); the
+    keys every learner has (``structure``: the tree it walks) come from
+    :class:`~hcnm_lab.schema.LearnerCfg`.
 
     Attributes:
-        structure: The behaviour hierarchy it walks (``hierarchical``, as HCNM's).
-        condition_on_state: Kept for the hierarchy builder; it does not change choices.
         k_att: Gain of the unit attraction toward the target.
         k_rep: Gain of the repulsion (m^2).
         influence: d_0, the clearance (m) beyond which an obstacle does not repel;
@@ -51,12 +52,20 @@ class PotentialFieldParams:
     """
 
     name: str = "potential_field"
-    structure: str = "hierarchical"
-    condition_on_state: bool = True
     k_att: float = 1.0
     k_rep: float = 0.05
     influence: float | None = None
     vortex: bool = True
+
+    def check(self) -> None:
+        """Gains finite and >= 0; the influence distance, when given, positive."""
+        for key in ("k_att", "k_rep"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"learner.{key}", f"must be a number >= 0; got {v!r}")
+        d0 = self.influence
+        if d0 is not None and not d0 > 0:
+            raise ConfigError("learner.influence", f"must be a positive distance; got {d0!r}")
 
 
 class PotentialField(Learner):
@@ -67,13 +76,7 @@ class PotentialField(Learner):
 
     def __init__(self, params: PotentialFieldParams, *args, **kwargs):
         super().__init__(params, *args, **kwargs)
-        for key in ("k_att", "k_rep"):
-            v = getattr(params, key)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ConfigError(f"learner.{key}", f"must be a number >= 0; got {v!r}")
         d0 = params.influence if params.influence is not None else self.space.d_m
-        if not d0 > 0:
-            raise ConfigError("learner.influence", f"must be a positive distance; got {d0!r}")
         self.d0 = float(d0)
         cfg = self.space.cfg
         side = math.radians((cfg.front_half_deg + cfg.side_deg) / 2.0)
