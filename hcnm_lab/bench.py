@@ -45,26 +45,20 @@ LEARNERS = ("hcnm", "cnm", "hrlm")
 
 def engine_speed(scene: str, ticks: int, seed: int = 0) -> dict[str, Any]:
     """Ticks per second of engine + sensing + collision checks under a random policy."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
-    cfg = compose([f"env={scene}", "tracking=none"])
-    s = settings_from(cfg)
-    w = build_world(s, record=False, path_ratio=False)
+    s, w = assemble([f"env={scene}"], record=False, path_ratio=False)
     leaves = [b for tree in s.behaviours.subtasks.values() for root in tree
               for _, b in root.leaves()]
     cmds = [b.command(w.stand_still_ticks) for b in leaves]
     rng = np.random.default_rng(seed)
-    eng, sensor, space = w.engine, w.sensor, w.space
-    moving = eng.dyn_moving
+    eng = w.engine
 
     def agent():
         while True:
-            st = eng.state
-            pos, head = eng.movers()
-            space.perceive(sensor.read(st.x, st.y, st.heading, pos, head, moving))
+            w.perceive()
             out = yield eng.execute(cmds[int(rng.integers(len(cmds)))])
             if out.arrived or out.timed_out:
                 return
@@ -84,15 +78,12 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
                   seed: int = 0) -> dict[str, Any]:
     """Ticks and decisions per second of whole learning rounds (engine, sensing and the
     learner's act and learn), trajectory recording on, tracking off."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
-    s = settings_from(compose([f"env={scene}", f"learner={learner}", f"seed={seed}",
-                               "tracking=none"]))
-    w = build_world(s)
+    _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}"])
     ticks = decisions = 0
     t0 = time.perf_counter()
     for _ in range(rounds):
@@ -111,14 +102,11 @@ def one_run(scene: str, learner: str, seed: int, extra: list[str],
     (:mod:`hcnm_lab.tune`) summarise. ``stop_at_convergence`` ends the learning rounds at
     the converged round and plays no evaluation round (the tuner's objective needs no
     more, and its runs take half the time)."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import run_rounds
 
-    cfg = compose([f"env={scene}", f"learner={learner}", f"seed={seed}", "tracking=none",
-                   *extra])
-    s = settings_from(cfg)
-    w = build_world(s, record=True, path_ratio=not stop_at_convergence)
+    s, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}", *extra],
+                    path_ratio=not stop_at_convergence)
     counts = _Collisions()
     t0 = time.perf_counter()
     summ = run_rounds(w, s.max_rounds, 0 if stop_at_convergence else s.eval_rounds, counts,

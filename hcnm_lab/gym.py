@@ -37,7 +37,6 @@ except ModuleNotFoundError as e:  # an optional extra: say how to get it
     raise ModuleNotFoundError(
         "hcnm_lab.gym needs gymnasium: pip install 'hcnm-lab[gym]'", name=e.name) from e
 
-from hcnm_lab.app import compose
 from hcnm_lab.errors import UnknownNameError, UserError
 
 ENV_ID = "hcnm_lab/Nav-v0"
@@ -83,8 +82,7 @@ class NavEnv(gymnasium.Env):
     def __init__(self, scene: str = "mixed", observation: str = "discrete",
                  overrides: Sequence[str] = (), cfg: Any = None, record: bool = False,
                  render_mode: str | None = None):
-        from hcnm_lab.build import build_world
-        from hcnm_lab.config import settings_from
+        from hcnm_lab.assemble import assemble
         from hcnm_lab.learning.hierarchy import build_hierarchy
         from hcnm_lab.sensing.states import SUBTASKS
 
@@ -100,9 +98,9 @@ class NavEnv(gymnasium.Env):
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise UnknownNameError(f"unknown scene {scene!r}{hint}; known: "
                                        f"{', '.join(known)}")
-            cfg = compose([f"env={scene}", "tracking=none", *overrides])
-        self.settings = s = settings_from(cfg)
-        self.world = build_world(s, record=record, path_ratio=False)
+        chosen = [f"env={scene}", *overrides] if cfg is None else []  # cfg: as given
+        s, self.world = assemble(chosen, cfg=cfg, record=record, path_ratio=False)
+        self.settings = s
         self.engine = self.world.engine
         self.orientation = self.world.learner.orient
         self.render_mode = render_mode
@@ -138,7 +136,7 @@ class NavEnv(gymnasium.Env):
             robot_rng = np.random.default_rng(int(self.np_random.integers(2**63 - 1)))
             self.engine.robot = ROBOTS.get(s.robot.name).obj(s.robot, s.sim.dt, robot_rng)
         self._sim = self.engine.reset()
-        self._obs = self._perceive()
+        self._obs = self.world.perceive()
         self._done = False
         return self._encode(self._obs), self._info(self._obs)
 
@@ -155,15 +153,9 @@ class NavEnv(gymnasium.Env):
         ev = self.engine.execute(leaf.command(self.world.stand_still_ticks))
         self._sim.run(until=ev)
         out = ev.value
-        nxt = self._perceive()
-        if out.collided:
-            phi1 = 1.0
-        elif out.arrived:
-            phi1 = 0.0
-        else:
-            e1 = orient.error(obs.subtask, nxt.readings)
-            phi1 = orient.outcome(e0, e1, out.ticks * self.engine.dt)
-        reward = orient.phi(e0) - phi1
+        nxt = self.world.perceive()
+        reward = orient.reinforcement(obs.subtask, orient.phi(e0), e0, out, nxt.readings,
+                                      out.ticks * self.engine.dt)
         terminated = bool(out.arrived)
         truncated = bool(out.timed_out and not out.arrived)
         self._done = terminated or truncated
@@ -186,13 +178,6 @@ class NavEnv(gymnasium.Env):
     def trajectory(self) -> np.ndarray:
         """The round's (n, 6) trajectory (empty unless built with ``record=True``)."""
         return self.engine.trajectory()
-
-    def _perceive(self):
-        eng, w = self.engine, self.world
-        st = eng.state
-        pos, head = eng.movers()
-        return w.space.perceive(w.sensor.read(st.x, st.y, st.heading, pos, head,
-                                              eng.dyn_moving))
 
     def _encode(self, p):
         from hcnm_lab.sensing.states import SUBTASKS

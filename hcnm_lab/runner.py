@@ -18,7 +18,7 @@ import numpy as np
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.base import Learner
 from hcnm_lab.sensing.sensor import Sensor
-from hcnm_lab.sensing.states import SUBTASKS, StateSpace
+from hcnm_lab.sensing.states import SUBTASKS, Perception, StateSpace
 
 
 class Writer(Protocol):
@@ -63,22 +63,26 @@ class World:
     stand_still_ticks: int
     shortest_path: float = math.nan
 
+    def perceive(self) -> Perception:
+        """Read the sensor at the robot's pose and the movers' now, and discretize it
+        (Defs. 4-5, Eqs. 20-24): what the learner sees before each decision."""
+        eng = self.engine
+        s = eng.state
+        pos, head = eng.movers()
+        return self.space.perceive(self.sensor.read(s.x, s.y, s.heading, pos, head,
+                                                    eng.dyn_moving))
+
 
 def play_round(w: World, greedy: bool = False) -> RoundResult:
     """Play one round; the learner learns unless ``greedy``."""
-    eng, sensor, space, learner = w.engine, w.sensor, w.space, w.learner
+    eng, space, learner = w.engine, w.space, w.learner
     wall0 = time.perf_counter()
     env = eng.reset()
     learner.begin_round(greedy)
     decisions: list[tuple[int, str, str, float]] = []
     shares = [0, 0, 0]
     dt = eng.dt
-    moving = eng.dyn_moving
-
-    def perceive():
-        s = eng.state
-        pos, head = eng.movers()
-        return space.perceive(sensor.read(s.x, s.y, s.heading, pos, head, moving))
+    perceive = w.perceive
 
     def agent():
         obs = perceive()

@@ -25,14 +25,13 @@ def test_learning_prints_one_json_object_per_scene_and_learner(capsys):
 
 
 def test_late_collisions_count_rounds_four_and_later(cfg_for):
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.bench import _one_run
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
     from hcnm_lab.runner import play_round
 
     ov = ["max_rounds=5", "sim.round_time_limit_s=30"]
     got = _one_run(("static", "hcnm", 3, ov))
-    w = build_world(settings_from(cfg_for("env=static", "learner=hcnm", "seed=3", *ov)))
+    _, w = assemble(["env=static", "learner=hcnm", "seed=3", *ov])
     per_round = [play_round(w).records["round/collisions"] for _ in range(5)]
     assert got["late_collisions"] == sum(per_round[3:])
     assert got["lock_rounds"] == sum(c > 100 for c in per_round[3:])

@@ -18,9 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from hcnm_lab.app import compose
-from hcnm_lab.build import build_world
-from hcnm_lab.config import settings_from
+from hcnm_lab.assemble import assemble
 from hcnm_lab.runner import play_round
 
 STORE = Path(__file__).parent / "golden" / "runs.json"
@@ -47,8 +45,7 @@ def _digest(a) -> str:
 
 def play(overrides: list[str]) -> list[dict]:
     """The case's rounds as plain data: records, trajectory and decision digests."""
-    s = settings_from(compose(["tracking=none", *overrides]))
-    w = build_world(s)
+    _, w = assemble(overrides)
     out = []
     for i in range(LEARN_ROUNDS + EVAL_ROUNDS):
         res = play_round(w, greedy=i >= LEARN_ROUNDS)

@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 from omegaconf import OmegaConf
 
 import hcnm_lab.gym as hgym
+from hcnm_lab.app import compose
 from hcnm_lab.errors import UnknownNameError, UserError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,7 +28,7 @@ def make(scene="static", **kw):
 
 def corridor(**env):
     """A composed config whose env is a 6 m x 3 m room, start facing the goal."""
-    cfg = hgym.compose(["tracking=none", "env=static"])
+    cfg = compose(["tracking=none", "env=static"])
     cfg.env = OmegaConf.create({"name": "corridor", "arena": [6.0, 3.0],
                                 "start": {"x": 1.0, "y": 1.5, "heading_deg": 0.0},
                                 "goal": {"x": 2.0, "y": 1.5}, "obstacles": [],

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hcnm_lab.build import build_world
+from hcnm_lab.assemble import assemble
 from hcnm_lab.config import settings_from
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import UserError
@@ -23,7 +23,7 @@ FAR3 = (2.0, 2.0, 2.0)
 
 
 def world(cfg_for, *ov):
-    return build_world(settings_from(cfg_for(*ov)))
+    return assemble(cfg=cfg_for(*ov))[1]
 
 
 def perception(w, readings):

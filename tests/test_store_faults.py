@@ -417,12 +417,9 @@ def test_the_quoting_the_line_suggests_works(tmp_path):
 @pytest.fixture(scope="module")
 def hcnm():
     """An HCNM learner (loads that fail must leave it as it was: the tests share it)."""
-    from hcnm_lab.app import compose
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
 
-    cfg = compose(["tracking=none", "learner=hcnm", "env=static"])
-    return build_world(settings_from(cfg), path_ratio=False).learner
+    return assemble(["learner=hcnm", "env=static"], path_ratio=False)[1].learner
 
 
 def _state(learner) -> dict:

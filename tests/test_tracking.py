@@ -111,12 +111,9 @@ def test_trajectory_parquet_joins_decisions(tmp_path):
 
 
 def test_figures_are_plain_figures(tmp_path):
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
-    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.assemble import assemble
 
-    load_plugins()
-    scene = build_world(settings_from(compose_cfg("env=mixed")), path_ratio=False).engine.scene
+    scene = assemble(["env=mixed"], path_ratio=False)[1].engine.scene
     t = np.array([[0, 1.5, 1.5, 0, -1, 0], [1, 2.0, 2.5, 0, 0, 1], [2, 3.0, 3.0, 0, 0, 0]])
     fig = path_figure(scene, [t, {"x": [1.5, 4.0], "y": [1.5, 4.0], "collision": [0, 0]}],
                       evaluation=[False, True], title="two rounds")
@@ -140,14 +137,11 @@ def test_run_figures_draw_the_plain_figures_pixel_for_pixel(tmp_path):
     """Drawn in stages while a run goes (and on a layout reused from an earlier run),
     the figures are the plain renders of the same data; a run that ends early is drawn
     the plain way."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
-    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.report.figures import RunFigures
     from hcnm_lab.tracking.mlflow_writer import behaviour_paths, figure_scene
 
-    load_plugins()
-    world = build_world(settings_from(compose_cfg("env=mixed")), path_ratio=False)
+    _, world = assemble(["env=mixed"], path_ratio=False)
     scene, paths = figure_scene(world.engine.scene), behaviour_paths(world.learner)
     rng = np.random.default_rng(0)
     steps = [(1, False), (2, False), (3, True)]

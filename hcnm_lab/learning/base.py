@@ -121,17 +121,10 @@ class Learner:
 
     def reinforcement(self, dec: Decision, outcome: Outcome, obs_after: Perception,
                       duration_s: float) -> float:
-        """delta = phi(t) - phi(t+1): phi(t+1) is 1 on a collision, 0 on arrival, else
-        Eq. 5 after the behaviour (SPEC section 4)."""
-        if outcome.collided:
-            phi1 = 1.0
-        elif outcome.arrived:
-            phi1 = 0.0
-        else:
-            kind = self.h.branches[dec.branch].error_kind
-            e1 = self.orient.error(kind, obs_after.readings)
-            phi1 = self.orient.outcome(dec.e0, e1, duration_s)
-        return dec.phi0 - phi1
+        """delta = phi(t) - phi(t+1) of decision ``dec`` (:meth:`Orientation.reinforcement`)."""
+        kind = self.h.branches[dec.branch].error_kind
+        return self.orient.reinforcement(kind, dec.phi0, dec.e0, outcome, obs_after.readings,
+                                         duration_s)
 
     def learn(self, dec: Decision, outcome: Outcome, obs_after: Perception,
               duration_s: float, ticks: int) -> float:

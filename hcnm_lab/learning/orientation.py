@@ -11,9 +11,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import TYPE_CHECKING
 
 from hcnm_lab.sensing.sensor import Readings
 from hcnm_lab.sensing.states import ALL, DYNAMIC, STATIC, heading_danger
+
+if TYPE_CHECKING:
+    from hcnm_lab.engine.sim import Outcome
 
 
 @dataclass
@@ -78,3 +82,17 @@ class Orientation:
         """phi(t+1) after a behaviour that took ``duration`` s moved e from e0 to e1."""
         de_dt = (e1 - e0) / duration if duration > 0 else 0.0
         return self.phi(e1, de_dt)
+
+    def reinforcement(self, kind: int, phi0: float, e0: float, outcome: Outcome,
+                      after: Readings, duration: float) -> float:
+        """delta = phi(t) - phi(t+1) of a behaviour that began at error ``e0`` (``phi0``
+        its Eq. 5 value) and ended in ``outcome`` at readings ``after``: phi(t+1) is 1 on
+        a collision, 0 on arrival, else Eq. 5 after the behaviour (SPEC section 4). The
+        learners' reinforcement and the Gymnasium reward alike."""
+        if outcome.collided:
+            phi1 = 1.0
+        elif outcome.arrived:
+            phi1 = 0.0
+        else:
+            phi1 = self.outcome(e0, self.error(kind, after), duration)
+        return phi0 - phi1

@@ -59,14 +59,12 @@ def test_after_a_turning_collision_the_fish_turns_back_to_a_free_pose():
 
 
 def test_fish_rounds_are_deterministic_and_ignore_the_rng(compose_cfg):
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round
 
     def trajectory(robot_seed):
-        s = settings_from(compose_cfg("env=fishpond", "robot=fish", "subtasks=pond",
-                                      "sim.round_time_limit_s=60"))
-        w = build_world(s)
+        s, w = assemble(["env=fishpond", "robot=fish", "subtasks=pond",
+                         "sim.round_time_limit_s=60"])
         w.engine.robot = FishRobot(s.robot, s.sim.dt, np.random.default_rng(robot_seed))
         return play_round(w).trajectory
 

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hcnm_lab.build import build_world
-from hcnm_lab.config import settings_from
+from hcnm_lab.assemble import assemble
 from hcnm_lab.runner import play_round
 from hcnm_lab.sensing.sensor import Readings
 
@@ -16,8 +15,7 @@ FAR = (2.0, 2.0, 2.0)
 
 
 def world(compose_cfg, *overrides, env_file="one_obstacle.yaml"):
-    s = settings_from(compose_cfg("learner=potential_field", *overrides, env_file=env_file))
-    return build_world(s)
+    return assemble(cfg=compose_cfg("learner=potential_field", *overrides, env_file=env_file))[1]
 
 
 def test_registered_from_the_plugin():

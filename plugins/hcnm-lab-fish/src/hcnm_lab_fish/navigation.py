@@ -94,13 +94,10 @@ def run_job(overrides: Sequence[str]) -> dict:
         ``nav_error_m`` (one per learning round, then the evaluation rounds), ``success``,
         ``collisions`` per round, ``converged_round`` and the ideal path's length.
     """
-    from hcnm_lab.app import compose
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round
 
-    s = settings_from(compose(["tracking=none", *overrides]))
-    world = build_world(s)
+    s, world = assemble(overrides)
     ideal = ideal_path(world)
     out: dict = {"overrides": list(overrides), "nav_error_m": [], "success": [],
                  "collisions": [], "evaluation": []}
@@ -131,8 +128,8 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
     Raises:
         ReportError: The run logged no trajectories.
     """
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import TOP_KEYS, settings_from
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config import TOP_KEYS
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.report.runs import run_config, trajectories
 
@@ -141,7 +138,7 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
     cfg["tracking"] = {"name": "none"}
     if isinstance(cfg.get("learner"), dict):
         cfg["learner"] = {**cfg["learner"], "init_from": None}  # the scene is all we need
-    ideal = ideal_path(build_world(settings_from(cfg), record=False, path_ratio=False))
+    ideal = ideal_path(assemble(cfg=cfg, record=False, path_ratio=False)[1])
     out: dict = {"run_id": run_id, "nav_error_m": [], "evaluation": []}
     for tr in trajectories(run_id, uri):
         t = tr.table
