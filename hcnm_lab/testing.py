@@ -1,9 +1,10 @@
-"""Helpers for plugin tests: run Python as if a plugin were not installed.
+"""Helpers for tests: run Python as if a plugin were not installed; wait on a state.
 
 A plugin's tests check that without it the app says which names exist (the plugin's
 names are absent and the error lists the known ones). :func:`site_without` builds a
 site-packages view without the plugin's distributions and :func:`run_without` runs
-Python with that view as its only site directory.
+Python with that view as its only site directory. :func:`wait_for` waits until a
+running process has written a file (a stored round), not for its console output.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import importlib.metadata
 import subprocess
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -41,3 +43,18 @@ def run_without(site: Path, code: str, *args: str, cwd: Path,
     site directory, in ``cwd`` (a Hydra job's outputs land there)."""
     return subprocess.run([sys.executable, "-S", "-c", _BOOT + code, str(site), "-c", *args],
                           capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+def wait_for(pattern: str, d: Path, proc: subprocess.Popen, timeout: float = 90) -> Path:
+    """The first file matching ``pattern`` under ``d``, once the running ``proc`` wrote
+    it; fails if ``proc`` ends first or ``timeout`` seconds pass."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        hits = sorted(d.glob(pattern))
+        if hits:
+            return hits[0]
+        if proc.poll() is not None:
+            raise AssertionError(f"the process ended ({proc.returncode}) before {pattern} "
+                                 f"appeared under {d}")
+        time.sleep(0.05)
+    raise AssertionError(f"{pattern} did not appear under {d} within {timeout} s")

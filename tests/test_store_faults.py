@@ -27,6 +27,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hcnm_lab.errors import UserError
+from hcnm_lab.testing import wait_for
 
 SHORT = ["max_rounds=2", "sim.round_time_limit_s=30"]
 LONG = ["max_rounds=1000", "sim.round_time_limit_s=30"]  # interrupted long before the end
@@ -104,18 +105,6 @@ def template(tmp_path_factory) -> Path:
     db = tmp_path_factory.mktemp("template") / "mlflow.db"
     MlflowClient(f"sqlite:///{db}").search_experiments()
     return db
-
-
-def wait_for(pattern: str, d: Path, proc: subprocess.Popen, timeout: float = 90) -> Path:
-    """The first file matching ``pattern`` under ``d``, once the running ``proc`` wrote it."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        hits = sorted(d.glob(pattern))
-        if hits:
-            return hits[0]
-        assert proc.poll() is None, proc.communicate()[1]
-        time.sleep(0.05)
-    raise AssertionError(f"{pattern} did not appear under {d}")
 
 
 # -- a store that cannot take the records: one line, before the first tick ---------------

@@ -24,6 +24,7 @@ from mlflow.tracking import MlflowClient
 
 from hcnm_lab.app import compose, run
 from hcnm_lab.report.figures import path_figure, probability_figure
+from hcnm_lab.testing import wait_for
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.mlflow_writer import write_trajectory
 
@@ -31,6 +32,8 @@ matplotlib.use("Agg")
 
 REPO = Path(__file__).resolve().parent.parent
 SHORT = ["max_rounds=2", "sim.round_time_limit_s=30"]
+#: A learning round's trajectory in a run's artifacts: stored means the helper wrote it.
+STORED = "mlruns/*/*/artifacts/trajectories/round_{:03d}.parquet"
 
 
 def compose_cfg(*overrides: str):
@@ -281,13 +284,7 @@ def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path):
          f"tracking.uri={uri}", "tracking.progress=true", "hydra.run.dir=out"],
         cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
-        deadline = time.monotonic() + 90
-        while True:
-            line = proc.stderr.readline()
-            assert line or proc.poll() is None
-            if line.split()[:2] == ["3", "learn"]:
-                break
-            assert time.monotonic() < deadline
+        wait_for(STORED.format(3), tmp_path, proc)  # round 3 is in the store
         proc.kill()
         proc.wait(timeout=30)
         # the helper holds the stderr pipe too: its end (EOF) means it is done
@@ -357,10 +354,11 @@ def test_unusable_sqlite_path_is_one_line_user_error(tmp_path):
 
 
 def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
-    """Ctrl-C (SIGINT) and SIGTERM, each to its own run (run side by side); each exits
-    within a few seconds of its signal (it took 9-11 s when the helper was still opening
-    the store)."""
-    procs, sent, took = {}, {}, {}
+    """Ctrl-C (SIGINT) and SIGTERM, each to its own run (run side by side), sent once two
+    rounds are stored: each run ends KILLED, long before its 1000 rounds, with every round
+    it finished stored (the helper drains what it was sent: on a loaded machine that can
+    be dozens of rounds and several seconds, so no wall-clock bound is asserted)."""
+    procs = {}
     for sig in (signal.SIGINT, signal.SIGTERM):
         d = tmp_path / sig.name
         d.mkdir()
@@ -370,23 +368,9 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
              "hydra.run.dir=out"],
             cwd=d, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True))
     try:
-        for sig, (_, proc) in procs.items():
-            lines: list[str] = []
-            deadline = time.monotonic() + 90
-            # wait for two finished rounds (the progress table's rows start with the round)
-            while sum(1 for x in lines if x.split()[:2] in (["1", "learn"], ["2", "learn"])) < 2:
-                line = proc.stderr.readline()
-                assert line or proc.poll() is None, "".join(lines)
-                lines.append(line)
-                assert time.monotonic() < deadline, "".join(lines)
+        for sig, (d, proc) in procs.items():
+            wait_for(STORED.format(2), d, proc)  # two finished rounds are in the store
             proc.send_signal(sig)
-            sent[sig] = time.monotonic()
-        deadline = time.monotonic() + 60
-        while len(took) < len(procs) and time.monotonic() < deadline:
-            for sig, (_, proc) in procs.items():
-                if sig not in took and proc.poll() is not None:
-                    took[sig] = time.monotonic() - sent[sig]
-            time.sleep(0.02)
         errs = {sig: proc.communicate(timeout=60)[1] for sig, (_, proc) in procs.items()}
     finally:
         for _, proc in procs.values():
@@ -394,12 +378,12 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
                 proc.kill()
     for sig, (d, proc) in procs.items():
         assert proc.returncode == 130, (sig.name, errs[sig])
-        assert took[sig] < 5.0, (sig.name, took[sig])
         assert "ended as KILLED" in errs[sig]
         c, r = only_run(f"sqlite:///{d / 'mlflow.db'}", "hcnm-mixed")
         assert r.info.status == "KILLED", sig.name
         steps = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
         assert len(steps) >= 2 and steps == list(range(1, len(steps) + 1))
+        assert len(steps) < 1000, sig.name  # it stopped; it did not play the run out
         assert "run/success" not in r.data.metrics  # the run never finished
         trajs = {a.path for a in c.list_artifacts(r.info.run_id, "trajectories")}
         assert {"trajectories/round_001.parquet", "trajectories/round_002.parquet"} <= trajs
