@@ -1,10 +1,15 @@
-"""Helpers for tests: run Python as if a plugin were not installed; wait on a state.
+"""Helpers for tests: run Python as if a plugin were not installed; wait on a state;
+the fixtures every plugin's tests share.
 
 A plugin's tests check that without it the app says which names exist (the plugin's
 names are absent and the error lists the known ones). :func:`site_without` builds a
 site-packages view without the plugin's distributions and :func:`run_without` runs
 Python with that view as its only site directory. :func:`wait_for` waits until a
 running process has written a file (a stored round), not for its console output.
+
+A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`,
+:func:`site_without_plugin` and :func:`run_without_plugin` from here and defines one of
+its own, ``plugin_dists``: the distributions to hide.
 """
 
 from __future__ import annotations
@@ -15,6 +20,8 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+
+import pytest
 
 #: Makes ``sys.argv[1]`` the only site directory, then drops it and the ``-c`` marker.
 _BOOT = "import site, sys; site.addsitedir(sys.argv.pop(1)); del sys.argv[0]\n"
@@ -58,3 +65,39 @@ def wait_for(pattern: str, d: Path, proc: subprocess.Popen, timeout: float = 90)
                                  f"appeared under {d}")
         time.sleep(0.05)
     raise AssertionError(f"{pattern} did not appear under {d} within {timeout} s")
+
+
+@pytest.fixture(scope="session")
+def compose_cfg():
+    """Compose the app's config (plugins loaded) with overrides, tracking off; an
+    ``env_file`` (a path) replaces the env block with that YAML scene."""
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.app import compose
+
+    def make(*overrides: str, env_file: str | Path | None = None):
+        cfg = compose(["tracking=none", *overrides])
+        if env_file:
+            cfg.env = OmegaConf.load(env_file)
+        return cfg
+
+    return make
+
+
+@pytest.fixture(scope="session")
+def site_without_plugin(plugin_dists, tmp_path_factory) -> Path:
+    """A site-packages view without the distributions ``plugin_dists`` (the requesting
+    plugin's conftest names them; :func:`site_without`)."""
+    return site_without(plugin_dists, tmp_path_factory.mktemp("site_without_plugin"))
+
+
+@pytest.fixture(scope="session")
+def run_without_plugin(site_without_plugin, tmp_path_factory):
+    """Run Python ``code`` (argv: ``args``) with the view as the only site directory, in
+    a scratch directory (:func:`run_without`)."""
+    cwd = tmp_path_factory.mktemp("run_without_plugin")
+
+    def run(code: str, *args: str) -> subprocess.CompletedProcess:
+        return run_without(site_without_plugin, code, *args, cwd=cwd)
+
+    return run

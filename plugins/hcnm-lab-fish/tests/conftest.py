@@ -1,47 +1,17 @@
-"""Fixtures for the fish plugin's tests: composed configs and a site without the plugin."""
+"""Fixtures for the fish plugin's tests: the plugin-test fixtures of hcnm_lab.testing,
+for this plugin's distribution."""
 
 from __future__ import annotations
-
-import subprocess
-from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 
 import pytest  # noqa: E402
-
-PLUGIN_DISTS = ("hcnm-lab-fish",)
-
-
-@pytest.fixture(scope="session")
-def compose_cfg():
-    """Compose the app's config (plugins loaded) with overrides, tracking off."""
-    from hcnm_lab.app import compose
-
-    def make(*overrides: str):
-        return compose(["tracking=none", *overrides])
-
-    return make
+from hcnm_lab.testing import compose_cfg, run_without_plugin, site_without_plugin  # noqa: E402, F401
 
 
 @pytest.fixture(scope="session")
-def site_without_plugin(tmp_path_factory) -> Path:
-    """A site-packages view without this plugin (:func:`hcnm_lab.testing.site_without`)."""
-    from hcnm_lab.testing import site_without
-
-    return site_without(PLUGIN_DISTS, tmp_path_factory.mktemp("site_without_fish"))
-
-
-@pytest.fixture(scope="session")
-def run_without_plugin(site_without_plugin, tmp_path_factory):
-    """Run Python ``code`` (argv: ``args``) with the view as the only site directory, in
-    a scratch directory (:func:`hcnm_lab.testing.run_without`)."""
-    from hcnm_lab.testing import run_without
-
-    cwd = tmp_path_factory.mktemp("run_without_plugin")
-
-    def run(code: str, *args: str) -> subprocess.CompletedProcess:
-        return run_without(site_without_plugin, code, *args, cwd=cwd)
-
-    return run
+def plugin_dists() -> tuple[str, ...]:
+    """The distributions ``site_without_plugin`` hides."""
+    return ("hcnm-lab-fish",)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,10 +13,13 @@ from hcnm_lab.runner import play_round
 from hcnm_lab.sensing.sensor import Readings
 
 FAR = (2.0, 2.0, 2.0)
+HERE = Path(__file__).resolve().parent
 
 
 def world(compose_cfg, *overrides, env_file="one_obstacle.yaml"):
-    return assemble(cfg=compose_cfg("learner=potential_field", *overrides, env_file=env_file))[1]
+    """A world with the potential field, in a scene beside these tests."""
+    cfg = compose_cfg("learner=potential_field", *overrides, env_file=HERE / env_file)
+    return assemble(cfg=cfg)[1]
 
 
 def test_registered_from_the_plugin():
