@@ -352,32 +352,9 @@ def _mover(
     )
     if d.mode not in MODES:
         raise ConfigError(f"{key}.mode", f"unknown mode {d.mode!r}; known: {', '.join(MODES)}")
-    n_seg = len(pts) - 1 + (d.mode == "loop" and len(pts) > 1)
-    if d.speeds is not None:
-        _numbers(f"{key}.speeds", d.speeds, n_seg, "one speed per path segment"
-                 + (" (loop: the closing segment last)" if d.mode == "loop" else ""))
-        for j, v in enumerate(d.speeds):
-            _positive(f"{key}.speeds[{j}]", v, "metres per second")
-    if d.pauses is not None:
-        _numbers(f"{key}.pauses", d.pauses, len(pts), "one pause in seconds per waypoint")
-        for j, v in enumerate(d.pauses):
-            if v < 0:
-                raise ConfigError(f"{key}.pauses[{j}]", f"must be >= 0 seconds; got {v!r}")
-    if not _is_number(d.delay_s) or d.delay_s < 0:
-        raise ConfigError(f"{key}.delay_s", f"must be a number of seconds >= 0; got {d.delay_s!r}")
-    if not _is_number(d.phase) or not 0 <= d.phase < 1:
-        raise ConfigError(f"{key}.phase",
-                          f"must be a fraction of the cycle in [0, 1); got {d.phase!r}")
+    _mover_timing(key, d, len(pts))
     line = shapely.Point(pts[0]) if len(pts) == 1 else _route(pts, d.mode)
-    if d.start_point is not None:
-        sp = _pair(f"{key}.start_point", d.start_point)
-        if d.phase:
-            raise ConfigError(f"{key}.start_point", "give phase or start_point, not both")
-        off = line.distance(shapely.Point(sp))
-        if off > START_POINT_TOL:
-            raise ConfigError(f"{key}.start_point",
-                              f"({sp[0]:g}, {sp[1]:g}) is {off:.3g} m off the path; it must "
-                              f"lie on it (within {START_POINT_TOL:g} m)")
+    _mover_start_point(key, d, line)
     label = f"mover {d.name!r}" if d.name else "the mover"
     sweep = shapely.buffer(line, radius)
     if not arena.covers(sweep):
@@ -430,6 +407,41 @@ def _mover(
             f"than radius + r + d_s = {reach:g} m: the goal is blocked while it passes",
         )]
     return []
+
+
+def _mover_timing(key: str, d: Any, n_points: int) -> None:
+    """A mover's timing keys: ``speeds`` (one per segment), ``pauses`` (one per
+    waypoint), ``delay_s`` and ``phase``."""
+    n_seg = n_points - 1 + (d.mode == "loop" and n_points > 1)
+    if d.speeds is not None:
+        _numbers(f"{key}.speeds", d.speeds, n_seg, "one speed per path segment"
+                 + (" (loop: the closing segment last)" if d.mode == "loop" else ""))
+        for j, v in enumerate(d.speeds):
+            _positive(f"{key}.speeds[{j}]", v, "metres per second")
+    if d.pauses is not None:
+        _numbers(f"{key}.pauses", d.pauses, n_points, "one pause in seconds per waypoint")
+        for j, v in enumerate(d.pauses):
+            if v < 0:
+                raise ConfigError(f"{key}.pauses[{j}]", f"must be >= 0 seconds; got {v!r}")
+    if not _is_number(d.delay_s) or d.delay_s < 0:
+        raise ConfigError(f"{key}.delay_s", f"must be a number of seconds >= 0; got {d.delay_s!r}")
+    if not _is_number(d.phase) or not 0 <= d.phase < 1:
+        raise ConfigError(f"{key}.phase",
+                          f"must be a fraction of the cycle in [0, 1); got {d.phase!r}")
+
+
+def _mover_start_point(key: str, d: Any, line: shapely.Geometry) -> None:
+    """A mover's ``start_point``: on its path, and not given with ``phase``."""
+    if d.start_point is None:
+        return
+    sp = _pair(f"{key}.start_point", d.start_point)
+    if d.phase:
+        raise ConfigError(f"{key}.start_point", "give phase or start_point, not both")
+    off = line.distance(shapely.Point(sp))
+    if off > START_POINT_TOL:
+        raise ConfigError(f"{key}.start_point",
+                          f"({sp[0]:g}, {sp[1]:g}) is {off:.3g} m off the path; it must "
+                          f"lie on it (within {START_POINT_TOL:g} m)")
 
 
 def _route(pts: np.ndarray, mode: str) -> shapely.LineString:
