@@ -12,12 +12,17 @@ from hcnm_lab.config import settings_from
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import UserError
 from hcnm_lab.learning.base import Decision
+from hcnm_lab.learning.hcnm import HCNMParams
+from hcnm_lab.plugins import load_plugins
 from hcnm_lab.registry import LEARNERS
 from hcnm_lab.runner import play_round, run_rounds
 from hcnm_lab.sensing.sensor import Readings
 from hcnm_lab.sensing.states import DYNAMIC, STATIC, TARGET
 
 SCENES = ["static", "dynamic", "mixed", "utrap"]
+load_plugins()
+#: Every registered learner: the built-in three and those of installed plugins.
+ALL_LEARNERS = LEARNERS.names()
 SHORT = ["sim.round_time_limit_s=20", "max_rounds=2"]
 FAR3 = (2.0, 2.0, 2.0)
 
@@ -223,7 +228,7 @@ def test_probability_bounds_must_fit_the_tree(cfg_for, learner, override):
         world(cfg_for, f"learner={learner}", override)
 
 
-@pytest.mark.parametrize("learner", ["hcnm", "cnm", "hrlm"])
+@pytest.mark.parametrize("learner", ALL_LEARNERS)
 def test_save_load_round_trip(cfg_for, tmp_path, learner):
     w = world(cfg_for, f"learner={learner}", "env=static", *SHORT)
     run_rounds(w, 2, 0)
@@ -235,7 +240,7 @@ def test_save_load_round_trip(cfg_for, tmp_path, learner):
     for key, arrs in w.learner.arrays().items():
         for a, b in zip(arrs, fresh.learner.arrays()[key], strict=True):
             np.testing.assert_array_equal(a, b)
-    if learner != "hrlm":  # warm start: temperature back at T_0
+    if isinstance(w.learner.params, HCNMParams):  # warm start: temperature back at T_0
         assert fresh.learner.schedule_value() == w.learner.params.kb_t0
 
 
@@ -250,7 +255,7 @@ def test_load_rejects_another_learners_state(cfg_for, tmp_path):
 
 
 @pytest.mark.parametrize("scene", SCENES)
-@pytest.mark.parametrize("learner", ["hcnm", "cnm", "hrlm"])
+@pytest.mark.parametrize("learner", ALL_LEARNERS)
 def test_short_run_of_every_learner_on_every_scene(cfg_for, scene, learner):
     w = world(cfg_for, f"learner={learner}", f"env={scene}", *SHORT)
     summary = run_rounds(w, 2, 1)
