@@ -18,7 +18,7 @@ from typing import Annotated, Any, ClassVar, Literal
 from hcnm_lab.errors import require, require_positive
 
 #: OmegaConf's marker of a required value (``omegaconf.MISSING``), spelt out so the
-#: schema imports nothing: a key left at it must be given.
+#: schema does not import OmegaConf: a key left at it must be given.
 MISSING: Any = "???"
 
 
@@ -26,8 +26,12 @@ MISSING: Any = "???"
 def choices(schema: type) -> dict[str, tuple[str, ...]]:
     """The choice fields of dataclass ``schema`` (``Annotated[str, Literal[...]]``) and
     their options."""
+    try:
+        hints = typing.get_type_hints(schema, include_extras=True)
+    except (NameError, TypeError):  # a plugin's annotations that do not resolve here
+        return {}
     found = {}
-    for name, hint in typing.get_type_hints(schema, include_extras=True).items():
+    for name, hint in hints.items():
         if typing.get_origin(hint) is Annotated:
             for meta in hint.__metadata__:
                 if typing.get_origin(meta) is Literal:
