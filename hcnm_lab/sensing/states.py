@@ -81,12 +81,8 @@ class StateSpace:
         self.target_near = float(cfg.target_near)
         self.theta_zero = math.radians(cfg.theta_zero_deg)
         self.theta_ds = math.radians(cfg.theta_ds_deg)
-        if cfg.danger not in ("heading", "course"):
-            raise ValueError("subtasks.danger: must be 'heading' or 'course'")
-        self.danger_mode = cfg.danger
+        self.danger_mode = cfg.danger  # a checked choice (SubtasksCfg): trusted here
         self.course_clearance = float(cfg.course_clearance)
-        if cfg.theta not in ("signed", "binary"):
-            raise ValueError("subtasks.theta: must be 'signed' or 'binary'")
         self.n_theta = 3 if cfg.theta == "signed" else 2
         self.rule = SUBTASK_RULES.get(cfg.rules).obj
 
