@@ -172,6 +172,14 @@ class Learner:
         """Adjust scalars after loading a saved state (default: keep them)."""
         self.decisions = int(scalars.get("decisions", 0))
 
+    def reheated(self, floor: float) -> float:
+        """An exploration floor lifted by the collisions in a row so far (c, counted up
+        to 200): ``floor * collision_reheat^c``, at most ``reheat_max`` (an addition to
+        the paper, for learners whose params have both keys: HCNM's temperature, HRLM's
+        epsilon)."""
+        p = self.params
+        return min(floor * p.collision_reheat ** min(self.streak, 200), p.reheat_max)
+
     # -- rounds and records -----------------------------------------------------------
     def explores(self) -> bool:
         """Whether choices now follow the exploring schedule: always while learning,

@@ -107,9 +107,8 @@ class HCNM(Learner):
         if not self.explores():
             return 0.0
         p = self.params
-        floor = p.t_min * p.collision_reheat ** min(self.streak, 200)
         return temperature(p.kb_t0, p.cooling, self.t_step,
-                           max(p.t_min, min(floor, p.reheat_max)))
+                           max(p.t_min, self.reheated(p.t_min)))
 
     def schedule_value(self) -> float:
         p = self.params

@@ -71,9 +71,7 @@ class HRLM(Learner):
         ``eval_policy: final``."""
         if not self.explores():
             return 0.0
-        p = self.params
-        lifted = min(p.eps_min * p.collision_reheat ** min(self.streak, 200), p.reheat_max)
-        return max(self.schedule_value(), lifted)
+        return max(self.schedule_value(), self.reheated(self.params.eps_min))
 
     def schedule_value(self) -> float:
         p = self.params
