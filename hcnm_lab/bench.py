@@ -1,9 +1,15 @@
 """Benchmarks: engine speed and learning quality. Not timed tests.
 
-``python -m hcnm_lab.bench [--ticks N] [--json]``: each scenario headless for a fixed
-number of ticks with a random behaviour policy (engine + sensing + collision checks), on
-one core, plus the scaled scene (1,000 static and 20 moving obstacles), plus five whole
-learning rounds of each learner in ``mixed`` (engine, sensing and learner together).
+``python -m hcnm_lab.bench [--ticks N] [--engines events ticks] [--json]``: each scenario
+headless for a fixed number of ticks with a random behaviour policy (engine + sensing +
+collision checks), on one core, plus the scaled scene (1,000 static and 20 moving
+obstacles), plus five whole learning rounds of each learner in ``mixed`` (engine, sensing
+and learner together); each row on the event engine and on the per-tick reference, with
+their ratio (``vs_ticks``) measured in the same run.
+
+``python -m hcnm_lab.bench profile [--learners ...] [--scene S] [--json]``: where a
+decision's time goes (CPU microseconds per decision in sensing, discretization, the
+learner's act and learn, the engine, and the rest), on each engine.
 
 ``python -m hcnm_lab.bench learning [--seeds N] [--scenes ...] [--learners ...] [--json]``:
 full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (the keys:
@@ -46,26 +52,21 @@ LEARNERS = ("hcnm", "cnm", "hrlm")
 
 def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") -> dict[str, Any]:
     """Ticks per second of engine + sensing + collision checks under a random policy."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
-    cfg = compose([f"env={scene}", "tracking=none", f"sim.engine={engine}"])
-    s = settings_from(cfg)
-    w = build_world(s, record=False, path_ratio=False)
+    s, w = assemble([f"env={scene}", f"sim.engine={engine}"], record=False,
+                    path_ratio=False)
     leaves = [b for tree in s.behaviours.subtasks.values() for root in tree
               for _, b in root.leaves()]
     cmds = [b.command(w.stand_still_ticks) for b in leaves]
     rng = np.random.default_rng(seed)
-    eng, sensor, space = w.engine, w.sensor, w.space
-    moving = eng.dyn_moving
+    eng = w.engine
 
     def agent():
         while True:
-            st = eng.state
-            pos, head = eng.movers()
-            space.perceive(sensor.read(st.x, st.y, st.heading, pos, head, moving))
+            w.perceive()
             out = yield eng.execute(cmds[int(rng.integers(len(cmds)))])
             if out.arrived or out.timed_out:
                 return
@@ -85,15 +86,13 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
                   seed: int = 0, engine: str = "events") -> dict[str, Any]:
     """Ticks and decisions per second of whole learning rounds (engine, sensing and the
     learner's act and learn), trajectory recording on, tracking off."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
-    s = settings_from(compose([f"env={scene}", f"learner={learner}", f"seed={seed}",
-                               "tracking=none", f"sim.engine={engine}"]))
-    w = build_world(s)
+    _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
+                     f"sim.engine={engine}"])
     play_round(w)  # compiles the engine's free-region grid, outside the timed region
     ticks = decisions = 0
     t0 = time.perf_counter()
@@ -120,15 +119,13 @@ def profile(learner: str, scene: str = "mixed", rounds: int = 5, seed: int = 0,
     decision in each of :data:`STAGES` and in the rest (the round loop, records), from
     process CPU time (so another job on the machine does not inflate it; the timers
     themselves add about 0.5 us per stage)."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
-    s = settings_from(compose([f"env={scene}", f"learner={learner}", f"seed={seed}",
-                               "tracking=none", f"sim.engine={engine}"]))
-    w = build_world(s)
+    _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
+                     f"sim.engine={engine}"])
     play_round(w)
     spent = dict.fromkeys([label for label, _, _ in STAGES], 0.0)
     clock = time.process_time
@@ -162,14 +159,11 @@ def one_run(scene: str, learner: str, seed: int, extra: list[str],
     (:mod:`hcnm_lab.tune`) summarise. ``stop_at_convergence`` ends the learning rounds at
     the converged round and plays no evaluation round (the tuner's objective needs no
     more, and its runs take half the time)."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import run_rounds
 
-    cfg = compose([f"env={scene}", f"learner={learner}", f"seed={seed}", "tracking=none",
-                   *extra])
-    s = settings_from(cfg)
-    w = build_world(s, record=True, path_ratio=not stop_at_convergence)
+    s, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}", *extra],
+                    path_ratio=not stop_at_convergence)
     counts = _Collisions()
     t0 = time.perf_counter()
     summ = run_rounds(w, s.max_rounds, 0 if stop_at_convergence else s.eval_rounds, counts,
@@ -354,80 +348,92 @@ def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
 def main(argv: list[str] | None = None) -> None:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] == "learning":
-        p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench learning")
-        p.add_argument("--seeds", type=int, default=20)
-        p.add_argument("--seed-offset", type=int, default=0,
-                       help="first seed (held-out seeds check a tuned value)")
-        p.add_argument("--scenes", nargs="+", default=list(SCENES), help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")
-        p.add_argument("--learners", nargs="+", default=list(LEARNERS))
-        p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
-        p.add_argument("--json", action="store_true")
-        p.add_argument("--markdown", action="store_true", help="rows as a Markdown table")
-        p.add_argument("overrides", nargs="*", help="extra config overrides, e.g. max_rounds=5")
-        a = p.parse_args(argv[1:])
-        from hcnm_lab.errors import UserError
-        from hcnm_lab.seedsets import check_report_seeds
+    commands = {"learning": _learning_main, "profile": _profile_main,
+                "tracking": _tracking_main}
+    if argv and argv[0] in commands:
+        commands[argv[0]](argv[1:])
+    else:
+        _speed_main(argv)
 
-        try:
-            check_report_seeds(range(a.seed_offset, a.seed_offset + a.seeds), "bench")
-        except UserError as e:
-            raise SystemExit(str(e)) from None
-        t0 = time.perf_counter()
-        rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset)
+
+def _learning_main(argv: list[str]) -> None:
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench learning")
+    p.add_argument("--seeds", type=int, default=20)
+    p.add_argument("--seed-offset", type=int, default=0,
+                   help="first seed (held-out seeds check a tuned value)")
+    p.add_argument("--scenes", nargs="+", default=list(SCENES), help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")
+    p.add_argument("--learners", nargs="+", default=list(LEARNERS))
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--markdown", action="store_true", help="rows as a Markdown table")
+    p.add_argument("overrides", nargs="*", help="extra config overrides, e.g. max_rounds=5")
+    a = p.parse_args(argv)
+    from hcnm_lab.errors import UserError
+    from hcnm_lab.seedsets import check_report_seeds
+
+    try:
+        check_report_seeds(range(a.seed_offset, a.seed_offset + a.seeds), "bench")
+    except UserError as e:
+        raise SystemExit(str(e)) from None
+    t0 = time.perf_counter()
+    rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset)
+    if a.markdown:
+        print(rows_markdown(rows))
+    for r in rows:
         if a.markdown:
-            print(rows_markdown(rows))
-        for r in rows:
-            if a.markdown:
-                continue
+            continue
+        if a.json:
+            print(json.dumps(r))
+        else:
+            print(f"{r['scene']:>8} {r['learner']:>5} runs={r['runs']} "
+                  f"converged={r['converged_share']:.0%} "
+                  f"median_round={r['median_converged_round']} "
+                  f"mean_time_s={r['mean_convergence_time_s']} "
+                  f"eval_success={r['eval_success']} "
+                  f"eval_collisions_median={r['eval_collisions_median']}")
+    print(f"# {len(rows)} rows in {time.perf_counter() - t0:.1f} s wall, "
+          f"{a.jobs} jobs", file=sys.stderr)
+
+
+def _profile_main(argv: list[str]) -> None:
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench profile")
+    p.add_argument("--learners", nargs="+", default=list(LEARNERS))
+    p.add_argument("--scene", default="mixed")
+    p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--engines", nargs="+", default=list(ENGINES))
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(argv)
+    for le in a.learners:
+        for e in a.engines:
+            r = profile(le, a.scene, a.rounds, engine=e)
             if a.json:
                 print(json.dumps(r))
-            else:
-                print(f"{r['scene']:>8} {r['learner']:>5} runs={r['runs']} "
-                      f"converged={r['converged_share']:.0%} "
-                      f"median_round={r['median_converged_round']} "
-                      f"mean_time_s={r['mean_convergence_time_s']} "
-                      f"eval_success={r['eval_success']} "
-                      f"eval_collisions_median={r['eval_collisions_median']}")
-        print(f"# {len(rows)} rows in {time.perf_counter() - t0:.1f} s wall, "
-              f"{a.jobs} jobs", file=sys.stderr)
-        return
-    if argv and argv[0] == "profile":
-        p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench profile")
-        p.add_argument("--learners", nargs="+", default=list(LEARNERS))
-        p.add_argument("--scene", default="mixed")
-        p.add_argument("--rounds", type=int, default=5)
-        p.add_argument("--engines", nargs="+", default=list(ENGINES))
-        p.add_argument("--json", action="store_true")
-        a = p.parse_args(argv[1:])
-        for le in a.learners:
-            for e in a.engines:
-                r = profile(le, a.scene, a.rounds, engine=e)
-                if a.json:
-                    print(json.dumps(r))
-                    continue
-                parts = "  ".join(f"{k} {v:.1f}" for k, v in r["stages_us"].items())
-                print(f"{r['scenario']:>12} {e:>6} {r['cpu_us_per_decision']:7.1f} us/decision"
-                      f" (CPU):  {parts}")
-        return
-    if argv and argv[0] == "tracking":
-        p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench tracking")
-        p.add_argument("--repeats", type=int, default=10)
-        p.add_argument("--uri", default=None,
-                       help="store to log to (default: a fresh SQLite file, removed after)")
-        p.add_argument("overrides", nargs="*")
-        a = p.parse_args(argv[1:])
-        here = os.getcwd()
-        with tempfile.TemporaryDirectory(prefix="hcnm-bench-") as d:
-            uri = a.uri or f"sqlite:///{Path(d) / 'mlflow.db'}"
-            os.chdir(d)  # MLflow puts a new experiment's artifacts in ./mlruns
-            try:
-                rows = tracking_cost(a.repeats, uri, extra=a.overrides)
-            finally:
-                os.chdir(here)
-        for r in rows:
-            print(json.dumps(r), flush=True)
-        return
+                continue
+            parts = "  ".join(f"{k} {v:.1f}" for k, v in r["stages_us"].items())
+            print(f"{r['scenario']:>12} {e:>6} {r['cpu_us_per_decision']:7.1f} us/decision"
+                  f" (CPU):  {parts}")
+
+
+def _tracking_main(argv: list[str]) -> None:
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench tracking")
+    p.add_argument("--repeats", type=int, default=10)
+    p.add_argument("--uri", default=None,
+                   help="store to log to (default: a fresh SQLite file, removed after)")
+    p.add_argument("overrides", nargs="*")
+    a = p.parse_args(argv)
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="hcnm-bench-") as d:
+        uri = a.uri or f"sqlite:///{Path(d) / 'mlflow.db'}"
+        os.chdir(d)  # MLflow puts a new experiment's artifacts in ./mlruns
+        try:
+            rows = tracking_cost(a.repeats, uri, extra=a.overrides)
+        finally:
+            os.chdir(here)
+    for r in rows:
+        print(json.dumps(r), flush=True)
+
+
+def _speed_main(argv: list[str]) -> None:
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench")
     p.add_argument("--ticks", type=int, default=100_000)
     p.add_argument("--scenes", nargs="+", default=[*SCENES, "scaled"], help="scene names (env=<name>) or paths to scene files (path/to/scene.yaml)")

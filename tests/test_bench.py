@@ -25,14 +25,13 @@ def test_learning_prints_one_json_object_per_scene_and_learner(capsys):
 
 
 def test_late_collisions_count_rounds_four_and_later(cfg_for):
+    from hcnm_lab.assemble import assemble
     from hcnm_lab.bench import _one_run
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
     from hcnm_lab.runner import play_round
 
     ov = ["max_rounds=5", "sim.round_time_limit_s=30"]
     got = _one_run(("static", "hcnm", 3, ov))
-    w = build_world(settings_from(cfg_for("env=static", "learner=hcnm", "seed=3", *ov)))
+    _, w = assemble(["env=static", "learner=hcnm", "seed=3", *ov])
     per_round = [play_round(w).records["round/collisions"] for _ in range(5)]
     assert got["late_collisions"] == sum(per_round[3:])
     assert got["lock_rounds"] == sum(c > 100 for c in per_round[3:])
@@ -60,3 +59,26 @@ def test_tracking_cost_times_each_mode_and_leaves_nothing_behind(capsys, tmp_pat
     assert all(r["runs"] == 1 and r["median_s"] > 0 for r in rows)
     assert rows[0]["overhead"] == 0.0
     assert list(tmp_path.iterdir()) == []  # store and artifacts were in a temporary folder
+
+
+def test_speed_rows_time_both_engines_with_their_ratio(capsys):
+    main(["--json", "--ticks", "2000", "--scenes", "static", "--learners", "hrlm"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [(r["scenario"], r["engine"]) for r in rows] == [
+        ("static", "events"), ("static", "ticks"), ("mixed+hrlm", "events"),
+        ("mixed+hrlm", "ticks")]
+    for ev, ref in (rows[:2], rows[2:]):
+        assert ev["vs_ticks"] == round(ev["ticks_per_s"] / ref["ticks_per_s"], 2)
+        assert "vs_ticks" not in ref
+    assert rows[0]["ticks"] >= 2000 and "decisions_per_s" in rows[2]
+
+
+def test_profile_splits_a_decision_into_its_stages(capsys):
+    main(["profile", "--json", "--learners", "hcnm", "--rounds", "1", "--engines", "events"])
+    (row,) = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    stages = row["stages_us"]
+    assert set(stages) == {"sensing", "discretize", "learner act", "engine",
+                           "learner learn", "rest"}
+    assert row["decisions"] > 0 and all(v >= 0 for k, v in stages.items() if k != "rest")
+    # the stages and the rest add up to the whole (each rounded to 0.1 us)
+    assert sum(stages.values()) == pytest.approx(row["cpu_us_per_decision"], abs=1.0)

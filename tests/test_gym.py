@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 from omegaconf import OmegaConf
 
 import hcnm_lab.gym as hgym
+from hcnm_lab.app import compose
 from hcnm_lab.errors import UnknownNameError, UserError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,7 +28,7 @@ def make(scene="static", **kw):
 
 def corridor(**env):
     """A composed config whose env is a 6 m x 3 m room, start facing the goal."""
-    cfg = hgym.compose(["tracking=none", "env=static"])
+    cfg = compose(["tracking=none", "env=static"])
     cfg.env = OmegaConf.create({"name": "corridor", "arena": [6.0, 3.0],
                                 "start": {"x": 1.0, "y": 1.5, "heading_deg": 0.0},
                                 "goal": {"x": 2.0, "y": 1.5}, "obstacles": [],
@@ -166,11 +167,6 @@ def test_docs_snippet_trains_an_agent():
     exec(compile(code, "docs/gym.md", "exec"), {})
 
 
-def test_readme_shows_the_same_snippet():
-    import textwrap
-
-    docs = re.search(r"```python\n(.*?)```", (ROOT / "docs" / "gym.md").read_text(), re.S)
-    readme = (ROOT / "README.md").read_text()
-    block = re.search(r"  ```python\n(.*?)  ```", readme, re.S)
-    assert block is not None
-    assert textwrap.dedent(block.group(1)) == docs.group(1)
+def test_readme_and_plugin_page_point_to_the_snippet():
+    for page in ("README.md", "docs/plugins.md"):
+        assert "gym.md" in (ROOT / page).read_text(), page

@@ -121,17 +121,10 @@ class Learner:
 
     def reinforcement(self, dec: Decision, outcome: Outcome, obs_after: Perception,
                       duration_s: float) -> float:
-        """delta = phi(t) - phi(t+1): phi(t+1) is 1 on a collision, 0 on arrival, else
-        Eq. 5 after the behaviour (SPEC section 4)."""
-        if outcome.collided:
-            phi1 = 1.0
-        elif outcome.arrived:
-            phi1 = 0.0
-        else:
-            kind = self.h.branches[dec.branch].error_kind
-            e1 = self.orient.error(kind, obs_after.readings)
-            phi1 = self.orient.outcome(dec.e0, e1, duration_s)
-        return dec.phi0 - phi1
+        """delta = phi(t) - phi(t+1) of decision ``dec`` (:meth:`Orientation.reinforcement`)."""
+        kind = self.h.branches[dec.branch].error_kind
+        return self.orient.reinforcement(kind, dec.phi0, dec.e0, outcome, obs_after.readings,
+                                         duration_s)
 
     def learn(self, dec: Decision, outcome: Outcome, obs_after: Perception,
               duration_s: float, ticks: int) -> float:
@@ -178,6 +171,14 @@ class Learner:
     def warm_start(self, scalars: dict[str, float]) -> None:
         """Adjust scalars after loading a saved state (default: keep them)."""
         self.decisions = int(scalars.get("decisions", 0))
+
+    def reheated(self, floor: float) -> float:
+        """An exploration floor lifted by the collisions in a row so far (c, counted up
+        to 200): ``floor * collision_reheat^c``, at most ``reheat_max`` (an addition to
+        the paper, for learners whose params have both keys: HCNM's temperature, HRLM's
+        epsilon)."""
+        p = self.params
+        return min(floor * p.collision_reheat ** min(self.streak, 200), p.reheat_max)
 
     # -- rounds and records -----------------------------------------------------------
     def explores(self) -> bool:
