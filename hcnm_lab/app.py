@@ -20,6 +20,7 @@ import sys
 import threading
 import traceback
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +66,28 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     return resolve(cfg, overrides)  # env.file read, env.name checked; hydra block dropped
 
 
-def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
+@dataclass
+class RunResult:
+    """What a run returns.
+
+    Attributes:
+        summary: ``run/*`` and ``eval/*`` values (:mod:`hcnm_lab.metrics`); a resumed
+            run's has the same keys, read back from the store.
+        rounds: Each learning round's records (none for a resumed run: nothing played).
+        run_id: The store's id of the run (None when nothing is stored).
+        resumed_from: With ``resume=true``, the finished run that stood in for this one.
+        phase: The phase of a multi-phase experiment (``job["phase"]``), or "".
+    """
+
+    summary: dict[str, float]
+    rounds: list[dict[str, float]] = field(default_factory=list)
+    run_id: str | None = None
+    resumed_from: str | None = None
+    phase: str = ""
+
+
+def run(cfg: DictConfig, job: dict[str, str] | None = None,
+        save_state: str | Path | None = None) -> RunResult:
     """One run: validate ``cfg``, build the world, play the rounds, log them.
 
     The writer is built first, so an unreachable tracking store fails before any
@@ -75,23 +97,28 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
     Args:
         cfg: The composed config.
         job: Tags and routing for the run (see :func:`hcnm_lab.tracking.sweep.job_context`);
-            ``run_id`` is added once the store holds the run.
+            read, never written.
+        save_state: Write the learner's final state there (a phase hands its learner on
+            to the next, :mod:`hcnm_lab.experiments`).
 
     Returns:
-        The run summary (``run/*`` and ``eval/*`` values, and ``rounds``); with
-        ``resume=true`` and an identical finished run in the experiment, that run's
-        ``run/*`` metrics and ``resumed_from`` instead, without simulating.
+        The run's :class:`RunResult`; with ``resume=true`` and an identical finished run
+        in the experiment, that run's summary and ``resumed_from``, without simulating.
 
     Raises:
         UserError: Bad config, file or name, or an unreachable store (one line).
+        BaseException: Whatever stopped the run; once the store held the run, the
+            exception's ``run_id`` attribute names it (:func:`run_id_of`).
     """
     from hcnm_lab.build import build_world
     from hcnm_lab.config import settings_from
+    from hcnm_lab.layout import run_layout
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.registry import TRACKERS
     from hcnm_lab.runner import run_rounds
 
-    job = job if job is not None else {}
+    job = job or {}
+    phase = str(job.get("phase", ""))
     load_plugins()
     s = settings_from(cfg)
     writer = TRACKERS.get(s.tracking.name).obj(s, cfg, job)
@@ -101,38 +128,57 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None) -> dict[str, Any]:
             writer.close()  # nothing was started: this only frees the writer
             print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
                   file=sys.stderr)
-            return done
-    status, world = "FAILED", None
+            summary = {k: v for k, v in done.items() if k != "resumed_from"}
+            return RunResult(summary, run_id=done["resumed_from"],
+                             resumed_from=done["resumed_from"], phase=phase)
+    status, world, err = "FAILED", None, None
     with _sigterm_as_interrupt():
         try:
             writer.start()
-            if writer.run_id:
-                job["run_id"] = writer.run_id
             world = build_world(s)
-            writer.bind(world)
+            writer.describe(run_layout(world))
             writer.ready()  # the store holds the run before its first tick
             summary = run_rounds(world, s.max_rounds, s.eval_rounds, writer)
-            if job.get("save_state"):  # a phase hands its learner on (experiments.py)
-                world.learner.save(job["save_state"])
+            if save_state:
+                world.learner.save(save_state)
             status = "FINISHED"
-            return summary
-        except KeyboardInterrupt:
-            status = "KILLED"
+            rounds = summary.pop("rounds")
+            return RunResult(summary, rounds, writer.run_id, phase=phase)
+        except KeyboardInterrupt as e:
+            status, err = "KILLED", e
             raise
-        except BaseException:
+        except BaseException as e:
+            err = e
             writer.log_error(traceback.format_exc())
             raise
         finally:
             with _signals_held():  # a second Ctrl-C must not cut the final status short
                 if world is not None:
                     try:
-                        writer.log_learner_state(world.learner)
+                        writer.log_learner_state(world.learner.state_dict())
                     except Exception as e:
                         print(f"warning: learner state not saved: {type(e).__name__}: {e}",
                               file=sys.stderr)
-                if writer.run_id:  # a background writer learns it on the way
-                    job["run_id"] = writer.run_id
-                writer.close(status)  # raises if a FINISHED run's records were not stored
+                try:
+                    writer.close(status)  # raises if a FINISHED run's records were not stored
+                except BaseException as e:
+                    err = e
+                    raise
+                finally:  # a background writer may learn the run's id only on the way
+                    if err is not None:
+                        _note_run(err, writer)
+
+
+def _note_run(e: BaseException, writer: Any) -> None:
+    """Name the stored run on the exception that ended it."""
+    if writer.run_id and getattr(e, "run_id", None) is None:
+        with contextlib.suppress(AttributeError):  # (some built-in exceptions refuse)
+            e.run_id = writer.run_id
+
+
+def run_id_of(e: BaseException) -> str | None:
+    """The id of the stored run that ``e`` stopped (see :func:`run`), or None."""
+    return getattr(e, "run_id", None)
 
 
 def _in_main_thread() -> bool:
@@ -178,33 +224,35 @@ def _task(cfg: DictConfig) -> float:
     label = f"job {job.get('job_num')} ({job.get('overrides') or 'no overrides'})"
     try:
         try:
-            summary = _run_job(cfg, job)
+            result = _run_job(cfg, job)
         except _CONFIG_VALUE_ERRORS as e:  # e.g. seed=${foo}: resolved in the run
             raise UserError(_omegaconf_line(e)) from e
     except UserError as e:
         if not in_sweep:
             print(f"error: {e}", file=sys.stderr)
             sys.exit(2)
-        record_job(job, "FAILED", str(e), traceback.format_exc())
+        record_job(job, "FAILED", str(e), traceback.format_exc(), run_id=run_id_of(e))
         print(f"error: {label}: {e}", file=sys.stderr)
         return math.nan
-    except KeyboardInterrupt:
-        record_job(job, "KILLED", "interrupted")
+    except KeyboardInterrupt as e:
+        record_job(job, "KILLED", "interrupted", run_id=run_id_of(e))
         raise
     except Exception as e:
         if not in_sweep:
             raise
-        record_job(job, "FAILED", f"{type(e).__name__}: {e}", traceback.format_exc())
+        record_job(job, "FAILED", f"{type(e).__name__}: {e}", traceback.format_exc(),
+                   run_id=run_id_of(e))
         where = Path(job["output_dir"]) / "error.txt" if job.get("output_dir") else "the run"
         print(f"error: {label} failed: {type(e).__name__}: {e} (traceback: {where})",
               file=sys.stderr)
         return math.nan
-    record_job(job, "SKIPPED" if "resumed_from" in summary else "FINISHED")
-    return float(summary["run/success"])
+    record_job(job, "SKIPPED" if result.resumed_from else "FINISHED", run_id=result.run_id)
+    return float(result.summary["run/success"])
 
 
-def _run_job(cfg: DictConfig, job: dict[str, Any]) -> dict[str, Any]:
-    """One job: a plain run, or every phase of a multi-phase experiment (transfer)."""
+def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
+    """One job: a plain run, or every phase of a multi-phase experiment (transfer); the
+    result of the last."""
     exp = cfg.get("experiment", {})
     if not (exp.get("phases") or exp.get("arms")):
         return run(cfg, job)
@@ -215,10 +263,10 @@ def _run_job(cfg: DictConfig, job: dict[str, Any]) -> dict[str, Any]:
     from hcnm_lab.tracking.sweep import overrides_of
 
     overrides = overrides_of(HydraConfig.get().overrides.task)
-    summaries = run_phases(cfg, job, overrides, run,
-                           lambda ovs: compose(config_name="config", overrides=ovs),
-                           state_dir=job.get("output_dir"))
-    return summaries[-1]
+    results = run_phases(cfg, job, overrides, run,
+                         lambda ovs: compose(config_name="config", overrides=ovs),
+                         state_dir=job.get("output_dir"))
+    return results[-1]
 
 
 #: OmegaConf errors a config value causes (an interpolation that cannot be resolved, a

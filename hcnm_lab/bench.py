@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from hcnm_lab.app import compose
-from hcnm_lab.tracking.console import NullWriter
+from hcnm_lab.tracking.writer import NullWriter
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
@@ -151,7 +151,6 @@ class _Collisions(NullWriter):
     """A writer that keeps each learning round's collision count (and logs nothing)."""
 
     def __init__(self):
-        super().__init__(progress=False)
         self.learning: list[float] = []
 
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:

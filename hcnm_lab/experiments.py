@@ -55,20 +55,21 @@ def phase_configs(cfg: DictConfig, job_overrides: list[str]) -> list[tuple[str, 
 
 
 def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],
-               run: Callable[[DictConfig, dict[str, Any]], dict[str, Any]],
-               compose: Callable[[list[str]], DictConfig],
-               state_dir: str | Path | None = None) -> list[dict[str, Any]]:
-    """Run every phase in order; returns their summaries (each tagged ``phase``).
+               run: Callable[..., Any], compose: Callable[[list[str]], DictConfig],
+               state_dir: str | Path | None = None) -> list[Any]:
+    """Run every phase in order; returns their results (:class:`hcnm_lab.app.RunResult`,
+    each with its ``phase``).
 
     Args:
         cfg: The job's composed config (its ``experiment.phases`` say what to run).
         job: The job's tags; each phase adds ``phase``.
         job_overrides: The job's command-line overrides.
-        run: Runs one composed config (:func:`hcnm_lab.app.run`).
+        run: Runs one composed config with a job and ``save_state``
+            (:func:`hcnm_lab.app.run`).
         compose: Composes the app config with overrides.
         state_dir: Where phases hand the learner state on (default: a temporary folder).
     """
-    summaries = []
+    results = []
     prev_state: str | None = None
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(state_dir or tmp)
@@ -80,9 +81,7 @@ def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],
             OmegaConf.set_struct(pcfg, False)
             pcfg.experiment.phases = []  # a phase is a plain run
             pcfg.experiment.arms = {}
-            # ``save_state``: the run writes its learner's final state there.
-            summary = run(pcfg, {**job, "phase": name, "save_state": str(state)})
-            summary["phase"] = name
-            summaries.append(summary)
+            # the run writes its learner's final state where the next phase reads it
+            results.append(run(pcfg, {**job, "phase": name}, save_state=str(state)))
             prev_state = str(state)
-    return summaries
+    return results

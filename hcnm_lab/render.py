@@ -45,7 +45,7 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
-    from hcnm_lab.report.figures import COLLISION_COLOR, draw_scene
+    from hcnm_lab.figures import COLLISION_COLOR, draw_scene
     from hcnm_lab.report.runs import ReportError, run_config, run_scene, trajectories
 
     try:

@@ -11,24 +11,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.base import Learner
+from hcnm_lab.metrics import evaluation_means, evaluation_records
 from hcnm_lab.sensing.sensor import Sensor
 from hcnm_lab.sensing.states import SUBTASKS, StateSpace
-
-
-class Writer(Protocol):
-    """Where records go. Implementations live in :mod:`hcnm_lab.tracking`."""
-
-    def log_round(self, step: int, records: dict[str, float], result: RoundResult) -> None:
-        """One finished round (``step`` counts learning and evaluation rounds from 1)."""
-
-    def log_summary(self, summary: dict[str, float]) -> None:
-        """The run's summary once all rounds are done."""
+from hcnm_lab.tracking.writer import Writer
 
 
 @dataclass
@@ -127,7 +119,7 @@ def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | Non
     Summary keys: ``run/converged_round`` (first round reaching the goal with no
     collision; NaN if none), ``run/convergence_time_s`` (simulated seconds from the start
     of round 1 to the end of that round), ``run/success``, ``run/rounds``, and the mean of
-    each evaluation record under ``eval/``.
+    each evaluation record under ``eval/`` (:mod:`hcnm_lab.metrics`).
     """
     converged, elapsed, conv_time = math.nan, 0.0, math.nan
     step = 0
@@ -149,8 +141,7 @@ def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | Non
         step += 1
         evals.append(res.records)
         if writer is not None:
-            writer.log_round(step, {"eval/" + k.split("/", 1)[1]: v
-                                    for k, v in res.records.items()}, res)
+            writer.log_round(step, evaluation_records(res.records), res)
     summary: dict[str, Any] = {
         "run/converged_round": converged,
         "run/convergence_time_s": conv_time,
@@ -158,8 +149,7 @@ def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | Non
         "run/rounds": float(len(rounds)),
         "run/collisions_round1": rounds[0]["round/collisions"] if rounds else math.nan,
     }
-    for key in evals[0] if evals else []:
-        summary["eval/" + key.split("/", 1)[1]] = float(np.mean([e[key] for e in evals]))
+    summary.update(evaluation_means(evals))
     if writer is not None:
         writer.log_summary(summary)
     summary["rounds"] = rounds

@@ -95,5 +95,6 @@ def test_unknown_behaviour_key(cfg_for):
 
 
 def test_run_returns_the_summary(cfg_for):
-    s = run(cfg_for("env=utrap", *QUICK))
-    assert s["run/rounds"] == 1 and "rounds" in s
+    r = run(cfg_for("env=utrap", *QUICK))
+    assert r.summary["run/rounds"] == 1 and len(r.rounds) == 1
+    assert "rounds" not in r.summary and r.resumed_from is None

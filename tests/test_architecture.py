@@ -1,6 +1,7 @@
 """The layering the README promises, read from the source: the engine imports simpy,
-shapely and numpy only (STYLE rule 1), and neither the engine, the sensing nor the
-learners import tracking, plotting or config machinery."""
+shapely and numpy only (STYLE rule 1); neither the engine, the sensing nor the learners
+import tracking, plotting or config machinery; tracking never imports the simulation or
+the report; and no module or package imports one that imports it back."""
 
 import ast
 import sys
@@ -21,6 +22,76 @@ def imported_roots(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             out.add(node.module)
     return out
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PKG.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in sorted(PKG.rglob("*.py"))}
+
+
+def _type_only(tree: ast.Module) -> set[int]:
+    """Ids of the import nodes inside ``if TYPE_CHECKING:`` blocks (they run nothing)."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            out |= {id(n) for b in node.body for n in ast.walk(b)}
+    return out
+
+
+def package_imports(path: Path) -> set[str]:
+    """The modules of this package that ``path`` imports at run time (at the top or in
+    a function body; ``from a import b`` counts ``a`` and, if it is a module, ``a.b``)."""
+    tree = ast.parse(path.read_text(), str(path))
+    skip = _type_only(tree)
+    out = set()
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
+    return {n for n in out if n in MODULES} - {module_name(path)}
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def package_of(module: str) -> str:
+    """``hcnm_lab.tracking.store`` -> ``hcnm_lab.tracking``; a top-level module is its own."""
+    return ".".join(module.split(".")[:2])
 
 
 def third_party(names: set[str]) -> set[str]:
@@ -47,7 +118,47 @@ def test_engine_imports_simpy_shapely_numpy_only(path):
     ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_simulation_never_imports_tracking_plotting_or_hydra(path):
     names = imported_roots(path)
+    # the writer protocol the runner hands its records to imports the standard library
+    # only (test_writer_protocol_imports_the_standard_library_only)
     banned = {n for n in names
               if n.split(".")[0] in {"mlflow", "matplotlib", "hydra", "omegaconf"}
-              or n.startswith(("hcnm_lab.tracking", "hcnm_lab.report"))}
+              or (n.startswith(("hcnm_lab.tracking", "hcnm_lab.report"))
+                  and n != "hcnm_lab.tracking.writer")}
     assert not banned, f"{path.name} imports {sorted(banned)}"
+
+
+def test_writer_protocol_imports_the_standard_library_only():
+    path = PKG / "tracking" / "writer.py"
+    names = imported_roots(path)
+    assert not third_party(names), sorted(third_party(names))
+    assert not {n for n in names if n.startswith("hcnm_lab")}, sorted(names)
+
+
+@pytest.mark.parametrize("path", sorted((PKG / "tracking").glob("*.py")),
+                         ids=lambda p: p.name)
+def test_tracking_never_sees_the_simulation_or_the_report(path):
+    """Writers get plain data (records, a RunLayout, a state dict), never the engine's
+    or the learner's objects; figures are a module of their own that report shares."""
+    inner = package_imports(path)
+    banned = {n for n in inner if n.startswith(
+        ("hcnm_lab.engine", "hcnm_lab.learning", "hcnm_lab.sensing", "hcnm_lab.runner",
+         "hcnm_lab.build", "hcnm_lab.report", "hcnm_lab.app"))}
+    assert not banned, f"{path.name} imports {sorted(banned)}"
+
+
+def test_no_module_imports_one_that_imports_it_back():
+    graph = {m: package_imports(p) for m, p in MODULES.items()}
+    assert cycles(graph) == []
+
+
+def test_no_package_imports_one_that_imports_it_back():
+    graph: dict[str, set[str]] = {}
+    for m, p in MODULES.items():
+        graph.setdefault(package_of(m), set()).update(
+            package_of(d) for d in package_imports(p) if package_of(d) != package_of(m))
+    assert cycles(graph) == []
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []

@@ -61,7 +61,7 @@ def helpers_in(d: Path) -> list[int]:
     found = []
     for proc in Path("/proc").glob("[0-9]*"):
         try:
-            if (b"hcnm_lab.tracking.background" in (proc / "cmdline").read_bytes()
+            if (b"hcnm_lab.tracking.helper" in (proc / "cmdline").read_bytes()
                     and Path(os.readlink(proc / "cwd")).is_relative_to(d)):
                 found.append(int(proc.name))
         except OSError:

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from mlflow.tracking import MlflowClient
 
 from hcnm_lab.app import compose, run
-from hcnm_lab.report.figures import path_figure, probability_figure
+from hcnm_lab.figures import path_figure, probability_figure
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.mlflow_writer import write_trajectory
 
@@ -96,6 +96,66 @@ def test_mlflow_telemetry_is_off_unless_the_environment_says_otherwise(given, ex
         assert out[1] == "True"
 
 
+def test_every_writer_has_the_whole_protocol():
+    """A writer missing one call would fail only on the path that makes it (``ready``
+    after a store error, say): each of them has every call of the protocol."""
+    import inspect
+
+    from hcnm_lab.tracking.background import BackgroundWriter
+    from hcnm_lab.tracking.console import ConsoleWriter
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+    from hcnm_lab.tracking.writer import FanOut, NullWriter, Writer
+
+    calls = [n for n, v in vars(Writer).items() if inspect.isfunction(v) and n[0] != "_"]
+    assert len(calls) == 9
+    for cls in (NullWriter, ConsoleWriter, FanOut, MlflowWriter, BackgroundWriter):
+        missing = [n for n in calls if not callable(getattr(cls, n, None))]
+        assert not missing, f"{cls.__name__} lacks {missing}"
+        params = {n: list(inspect.signature(getattr(cls, n)).parameters) for n in calls}
+        assert params == {n: list(inspect.signature(getattr(Writer, n)).parameters)
+                          for n in calls}, cls.__name__
+
+
+def test_console_and_store_are_two_writers_fanned_out(tmp_path):
+    """``tracking=mlflow`` with progress is the MLflow writer and the console side by
+    side, neither inheriting from the other; a writer that fails to close does not keep
+    the others from closing."""
+    import io
+
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.registry import TRACKERS
+    from hcnm_lab.tracking.console import ConsoleWriter
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+    from hcnm_lab.tracking.writer import FanOut, NullWriter
+
+    cfg = compose_cfg(f"tracking.uri=sqlite:///{tmp_path / 'm.db'}", "tracking.progress=true",
+                      "tracking.background=false")
+    w = TRACKERS.get("mlflow").obj(settings_from(cfg), cfg, {})
+    assert isinstance(w, FanOut)
+    assert [type(x) for x in w.writers] == [MlflowWriter, ConsoleWriter]
+    assert not issubclass(MlflowWriter, ConsoleWriter)
+    w.close()  # nothing started: nothing stored
+
+    closed = []
+
+    class Failing(NullWriter):
+        def close(self, status="FINISHED"):
+            closed.append("failing")
+            raise RuntimeError("no")
+
+    class Kept(NullWriter):
+        def close(self, status="FINISHED"):
+            closed.append(status)
+
+    out = io.StringIO()
+    fan = FanOut([Failing(), ConsoleWriter(out), Kept()])
+    fan.log_summary({"run/converged_round": 2.0, "run/convergence_time_s": 3.0})
+    assert out.getvalue().startswith("summary: converged in round 2")
+    with pytest.raises(RuntimeError, match="no"):
+        fan.close("KILLED")
+    assert closed == ["failing", "KILLED"]
+
+
 def test_trajectory_parquet_joins_decisions(tmp_path):
     # tick, x, y, heading, decision index, collision
     traj = np.array([[0, 1.0, 1.0, 0.0, -1, 0], [1, 1.1, 1.0, 0.0, 0, 0],
@@ -142,13 +202,14 @@ def test_run_figures_draw_the_plain_figures_pixel_for_pixel(tmp_path):
     the plain way."""
     from hcnm_lab.build import build_world
     from hcnm_lab.config import settings_from
+    from hcnm_lab.figures import RunFigures
+    from hcnm_lab.layout import run_layout
     from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.report.figures import RunFigures
-    from hcnm_lab.tracking.mlflow_writer import behaviour_paths, figure_scene
 
     load_plugins()
     world = build_world(settings_from(compose_cfg("env=mixed")), path_ratio=False)
-    scene, paths = figure_scene(world.engine.scene), behaviour_paths(world.learner)
+    layout = run_layout(world)
+    scene, paths = layout.scene, layout.paths
     rng = np.random.default_rng(0)
     steps = [(1, False), (2, False), (3, True)]
 
@@ -193,9 +254,10 @@ def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     cfg = compose_cfg("env=mixed", "learner=hcnm", "seed=3", *SHORT, f"tracking.uri={uri}",
                       "tracking.progress=false")
-    summary = run(cfg, {"overrides": "seed=3"})
+    result = run(cfg, {"overrides": "seed=3"})
+    summary = result.summary
     c, r = only_run(uri, "hcnm-mixed")
-    assert r.info.status == "FINISHED"
+    assert r.info.status == "FINISHED" and result.run_id == r.info.run_id
     t = r.data.tags
     assert (t["learner"], t["scene"], t["seed"], t["overrides"]) == ("hcnm", "mixed", "3", "seed=3")
     assert t["version"] and len(t["config_hash"]) == 20
@@ -323,8 +385,14 @@ def test_resume_skips_an_identical_finished_run(tmp_path, capsys):
     first = run(compose_cfg(*base))
     again = run(compose_cfg(*base, "resume=true"))
     c, r = only_run(uri, "hcnm-mixed")
-    assert again["resumed_from"] == r.info.run_id
-    assert again["run/success"] == first["run/success"]
+    assert again.resumed_from == again.run_id == first.run_id == r.info.run_id
+    # the same summary, key for key and value for value, as the run it stands in for
+    assert sorted(again.summary) == sorted(first.summary)
+    assert {k for k in first.summary if k.startswith("eval/")}  # (an evaluation round)
+    same = {k: math.isnan(v) and math.isnan(first.summary[k]) or v == first.summary[k]
+            for k, v in again.summary.items()}
+    assert all(same.values()), same
+    assert first.resumed_from is None and first.rounds and not again.rounds
     assert "resume: skipped" in capsys.readouterr().err
     run(compose_cfg(*base, "resume=true", "seed=1"))  # another config: runs
     assert len(c.search_runs([r.info.experiment_id])) == 2

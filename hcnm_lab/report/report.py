@@ -758,8 +758,8 @@ def representative(g: pd.DataFrame) -> pd.Series:
 def run_figures(run: pd.Series, uri: str | None = None) -> tuple[Figure, Figure]:
     """A run's path figure (every round over the scene) and behaviour-path probability
     evolution, recomputed from its trajectory artifacts and ``paths/*`` metrics with
-    :mod:`hcnm_lab.report.figures`."""
-    from hcnm_lab.report.figures import path_figure, probability_figure
+    :mod:`hcnm_lab.figures`."""
+    from hcnm_lab.figures import path_figure, probability_figure
 
     rid = str(run["run_id"])
     cr = run["converged_round"]

@@ -2,7 +2,7 @@
 
 The layout read here is the one :mod:`hcnm_lab.tracking.mlflow_writer` writes: tags
 ``learner``, ``scene``, ``seed``, ``sweep_id`` (``sweep_parent`` on a sweep's parent run);
-summary metrics ``run/*`` and ``eval_mean/*``; per-round ``round/*``, ``eval/*`` and
+summary metrics ``run/*`` and ``eval_mean/*`` (names: :mod:`hcnm_lab.metrics`); per-round ``round/*``, ``eval/*`` and
 ``paths/<sub-task>/<behaviour path>`` with ``step`` = round; artifacts ``config.yaml`` and
 ``trajectories/{round,eval}_NNN.parquet``.
 """
@@ -21,24 +21,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hcnm_lab import metrics
 from hcnm_lab.errors import UserError
 from hcnm_lab.tracking import store
 
 #: Environment variable naming the store when ``--tracking-uri`` is not given.
 ENV_URI = "MLFLOW_TRACKING_URI"
 
-#: Column -> metric keys tried in order (the writer's summary first, older names after).
-METRICS = {
-    "success": ("run/success",),
-    "converged_round": ("run/converged_round",),
-    "convergence_time_s": ("run/convergence_time_s",),
-    "rounds": ("run/rounds",),
-    "collisions_round1": ("run/collisions_round1",),
-    "eval_success": ("eval_mean/success", "eval/success"),
-    "eval_path_ratio": ("eval_mean/path_ratio", "eval/path_ratio"),
-    "eval_collisions": ("eval_mean/collisions", "eval/collisions"),
-    "eval_sim_time_s": ("eval_mean/sim_time_s", "eval/sim_time_s"),
-}
+#: Column -> metric keys tried in order (the writer's summary first, older names after;
+#: :func:`hcnm_lab.metrics.report_keys`).
+METRICS = {col: metrics.report_keys(col) for col in metrics.REPORT_COLUMNS}
 #: Column -> param key (the flattened resolved config).
 PARAMS = {
     "max_rounds": "max_rounds",

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hcnm_lab.engine.world import Scene
 from hcnm_lab.sensing.kernels import sector_disks, sector_segments
+
+if TYPE_CHECKING:  # the engine imports sensing's kernels: sensing names its Scene only
+    from hcnm_lab.engine.world import Scene
 
 TWO_PI = 2.0 * math.pi
 

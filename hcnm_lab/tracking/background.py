@@ -1,9 +1,10 @@
-"""MLflow logging from a helper process, so a run never waits for its store.
+"""MLflow logging from a helper process, so a run never waits for its store: the run's
+side (the client; the helper's side is :mod:`hcnm_lab.tracking.helper`).
 
 :class:`BackgroundWriter` is what ``tracking=mlflow`` hands a run by default. It has the
 writer's interface but only passes each call on, through a pipe, to an
 :class:`~hcnm_lab.tracking.mlflow_writer.MlflowWriter` in a helper process
-(``python -m hcnm_lab.tracking.background``), which makes the store calls, writes the
+(``python -m hcnm_lab.tracking.helper``), which makes the store calls, writes the
 Parquet files and draws the figures while the simulation goes on. The helper imports
 MLflow once and serves one run after another for its Python process (a reused sweep
 worker's runs share it; each run gets a new writer, so nothing of a run is kept).
@@ -40,7 +41,6 @@ import signal
 import subprocess
 import sys
 import threading
-import traceback
 from collections.abc import Iterator
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -48,7 +48,6 @@ from types import SimpleNamespace
 from typing import Any, ClassVar
 
 from hcnm_lab.errors import StoreError, UserError
-from hcnm_lab.tracking.console import NullWriter
 
 #: Bytes a pipe holds before a send waits for the helper to read (Linux F_SETPIPE_SZ;
 #: several rounds' trajectories).
@@ -79,7 +78,7 @@ class _Helper:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
         try:
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "hcnm_lab.tracking.background", str(down_r),
+                [sys.executable, "-m", "hcnm_lab.tracking.helper", str(down_r),
                  str(up_w)],
                 pass_fds=(down_r, up_w), stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL, env=env,
@@ -130,16 +129,14 @@ class _Helper:
                 h.proc.wait()
 
 
-class BackgroundWriter(NullWriter):
+class BackgroundWriter:
     """The run's side of a writer in a helper process (see the module docstring).
 
     Args:
-        spec: The run (a :class:`~hcnm_lab.tracking.mlflow_writer.RunSpec`).
-        progress: Print a line per round and the summary (here, not in the helper).
+        spec: The run (a :class:`~hcnm_lab.tracking.spec.RunSpec`).
     """
 
-    def __init__(self, spec: Any, *, progress: bool = False):
-        super().__init__(progress=progress)
+    def __init__(self, spec: Any):
         self.uri = spec.uri
         self.run_id: str | None = None
         self._helper: _Helper | None = _Helper.take()
@@ -236,7 +233,8 @@ class BackgroundWriter(NullWriter):
         self._check()
         return self._reply.pop()
 
-    def start(self, **_: Any) -> None:
+    def start(self) -> None:
+        """Have the helper create the run (:meth:`ready` waits for it)."""
         self._send("start")
 
     def ready(self) -> None:
@@ -245,13 +243,12 @@ class BackgroundWriter(NullWriter):
         self._pump(lambda: self.run_id is not None or len(self._errors) > self._reported)
         self._check()
 
-    def bind(self, world: Any) -> None:
-        from hcnm_lab.tracking.mlflow_writer import behaviour_paths, figure_scene
-
-        self._send("bind_scene", figure_scene(world.engine.scene),
-                   behaviour_paths(world.learner))
+    def describe(self, layout: Any) -> None:
+        """Send the run's layout (plain data) to the helper."""
+        self._send("describe", layout)
 
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
+        """Raise what the helper reported so far; send the round's plain data."""
         self._check()
         self._send("log_round", step, records, SimpleNamespace(
             trajectory=getattr(result, "trajectory", None),
@@ -259,17 +256,18 @@ class BackgroundWriter(NullWriter):
             path_probs=dict(getattr(result, "path_probs", None) or {}),
             states=dict(getattr(result, "states", None) or {}),
             evaluation=bool(getattr(result, "evaluation", False))))
-        super().log_round(step, records, result)
 
     def log_summary(self, summary: dict[str, Any]) -> None:
+        """Raise what the helper reported so far; send the summary."""
         self._check()
         self._send("log_summary", {k: v for k, v in summary.items() if k != "rounds"})
-        super().log_summary(summary)
 
-    def log_learner_state(self, learner: Any) -> None:
-        self._send("log_learner_data", learner.state_dict())
+    def log_learner_state(self, state: dict[str, Any]) -> None:
+        """Send the learner's ``state_dict()``."""
+        self._send("log_learner_state", state)
 
     def log_error(self, text: str) -> None:
+        """Send a failure's traceback."""
         self._send("log_error", text)
 
     def close(self, status: str = "FINISHED") -> None:
@@ -305,92 +303,3 @@ def _uninterrupted() -> Iterator[None]:
         yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-# -- the helper process ---------------------------------------------------------------
-def serve(down: Connection, up: Connection) -> None:
-    """Serve runs: one :class:`MlflowWriter` per ``open``, its calls in order, until the
-    pipe closes. Metrics are logged whenever nothing else is queued. A failure is told
-    to the run as one line (its traceback goes to the run's ``error.txt``), never
-    printed here."""
-    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
-
-    def tell(msg: tuple) -> None:
-        # the run's process may be gone (killed): what it sent is still served
-        with contextlib.suppress(OSError):
-            up.send(msg)
-
-    writer: MlflowWriter | None = None
-    while True:
-        try:
-            op, *args = down.recv()
-        except (EOFError, OSError):  # the run's process is gone
-            if writer is not None and writer.run_id is not None:
-                with contextlib.suppress(Exception):
-                    writer.close("KILLED")
-            return
-        try:
-            if op == "open":
-                writer = None
-                os.chdir(args[0].cwd)  # the run's, which may have moved since the last
-                writer = MlflowWriter(args[0], defer=True)
-                writer.open()
-            elif op == "close":
-                w, writer = writer, None
-                try:
-                    if w is not None:
-                        w.close(*args)
-                except Exception as e:
-                    tell(_failure(e, op, None))  # before "closed": the run stops reading
-                tell(("closed",))
-            elif writer is None:
-                continue  # the run could not be opened: only its close matters
-            elif op == "finished_run":
-                tell(("reply", writer.finished_run()))
-            else:
-                getattr(writer, op)(*args)
-                if op == "start":
-                    tell(("run_id", writer.run_id))
-            if writer is not None and writer.run_id is not None and not down.poll():
-                writer.flush()
-        except Exception as e:
-            tell(_failure(e, op, writer))
-            if op == "open":
-                writer = None  # the run could not be opened
-
-
-def _failure(e: Exception, op: str, writer: Any) -> tuple:
-    """The message that tells the run about ``e`` (raised by ``op``); the traceback is
-    kept for the run's ``error.txt``."""
-    from hcnm_lab.tracking.store import first_line
-
-    if writer is not None:
-        writer.trace = traceback.format_exc()
-    if isinstance(e, StoreError):
-        return ("store_error", e.uri, e.cause)
-    if isinstance(e, UserError):
-        return ("user_error", str(e))
-    if writer is not None:  # a bug, not the store: store nothing more for this run
-        writer.failed = writer.failed or f"{op} failed in the tracking helper ({e!r})"
-
-    return ("store_error", getattr(writer, "uri", "?"), f"{op} failed in the tracking "
-            f"helper ({first_line(e)})")
-
-
-def _main(argv: list[str]) -> None:
-    # Ctrl-C and a scheduler's SIGTERM are the run's to handle: it tells the helper
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    down = Connection(int(argv[0]), writable=False)
-    up = Connection(int(argv[1]), readable=False)
-    import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
-
-    serve(down, up)
-    # every run it served is ended and stored: skip the interpreter's teardown of
-    # MLflow and SQLAlchemy (a few tenths of a second a caller may be waiting on)
-    sys.stderr.flush()
-    os._exit(0)
-
-
-if __name__ == "__main__":
-    _main(sys.argv[1:])

@@ -9,8 +9,10 @@ ends, whatever its status; if the upload fails the folder is kept and named.
 
 :class:`MlflowWriter` makes the store calls itself, in the thread that calls it. By
 default (``tracking.background=true``) it runs in a helper process instead
-(:mod:`hcnm_lab.tracking.background`), so the simulation never waits for the store; the
-run is described by a :class:`RunSpec`, built without importing MLflow.
+(:mod:`hcnm_lab.tracking.helper`, driven by :mod:`hcnm_lab.tracking.background`), so the
+simulation never waits for the store; the run is described by a
+:class:`~hcnm_lab.tracking.spec.RunSpec`, built without importing MLflow. The console's
+rows are another writer beside it (:class:`~hcnm_lab.tracking.writer.FanOut`).
 
 Layout of a run's artifacts::
 
@@ -30,72 +32,26 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
-import os
 import shutil
 import sys
 import tempfile
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from hcnm_lab import metrics
 from hcnm_lab.errors import StoreError
 from hcnm_lab.registry import TRACKERS
 from hcnm_lab.tracking import store
-from hcnm_lab.tracking.console import NullWriter
-
-# Kept importable from here: older code and notebooks use these names.
-default_uri = store.default_uri
-flatten = store.flatten
-
-#: Keys of the ``job`` dict that route a job or come back from it (not tags); ``run_id``
-#: is filled in by :func:`hcnm_lab.app.run`, so a job of several runs (the phases of an
-#: experiment) must not tag the next run with the previous one's id.
-ROUTING_KEYS = ("tracking_uri", "experiment_id", "parent_run_id", "output_dir", "run_id",
-                "save_state")
+from hcnm_lab.tracking.console import progress_writers
+from hcnm_lab.tracking.spec import RunSpec, run_spec
+from hcnm_lab.tracking.writer import fan_out
 
 
-@dataclass
-class RunSpec:
-    """Everything a writer needs to log one run, as plain data.
-
-    Attributes:
-        uri: The store.
-        experiment: Experiment name (found or created when the writer opens), unless
-            ``experiment_id`` is given (a sweep's job: the sweep made it).
-        run_name, tags: The run's display name and tags.
-        config: The resolved config as plain data (logged flattened as params, and as
-            ``config.yaml``).
-        dt: Seconds per tick (trajectory times are derived from integer ticks).
-        output_dir: The Hydra job's output folder (holds ``.hydra/`` and the staging
-            folder); None stages in a temporary folder.
-        artifacts, figures: Log artifacts at all; draw the two figures.
-        steps: (step, evaluation) of every round the run will play (the figures are
-            laid out for them before the first round).
-        cwd: The run's working directory (relative paths, such as MLflow's default
-            artifact root ``./mlruns``, are taken from it wherever the writer runs).
-    """
-
-    uri: str
-    experiment: str | None
-    experiment_id: str | None
-    run_name: str
-    tags: dict[str, str]
-    config: dict[str, Any]
-    dt: float
-    output_dir: str | None = None
-    artifacts: bool = True
-    figures: bool = True
-    steps: list[tuple[int, bool]] = field(default_factory=list)
-    cwd: str = field(default_factory=os.getcwd)
-
-
-class MlflowWriter(NullWriter):
+class MlflowWriter:
     """Logs one run: params, per-round metrics, summary, artifacts, final status.
 
     Call :meth:`open` first (it finds the experiment). Each round's metrics are logged
@@ -109,8 +65,7 @@ class MlflowWriter(NullWriter):
     and :meth:`close` only tries to end the run as FAILED.
     """
 
-    def __init__(self, spec: RunSpec, *, progress: bool = False, defer: bool = False):
-        super().__init__(progress=progress)
+    def __init__(self, spec: RunSpec, *, defer: bool = False):
         self.spec = spec
         self.uri = spec.uri
         self.defer = defer
@@ -158,7 +113,7 @@ class MlflowWriter(NullWriter):
 
     def finished_run(self) -> dict[str, Any] | None:
         """For ``resume=true``: the summary of a FINISHED run with this exact config in
-        the experiment, or None."""
+        the experiment, under a fresh run's keys, and ``resumed_from``; or None."""
         h = self.spec.tags.get("config_hash")
         if not h:
             return None
@@ -170,13 +125,11 @@ class MlflowWriter(NullWriter):
         if not runs:
             return None
         r = runs[0]
-        out: dict[str, Any] = {k: v for k, v in r.data.metrics.items()
-                               if k.startswith(("run/", "eval_mean/"))}
-        out.setdefault("run/success", math.nan)
+        out: dict[str, Any] = metrics.summary_from_stored(r.data.metrics)
         out["resumed_from"] = r.info.run_id
         return out
 
-    def start(self, **_: Any) -> None:
+    def start(self) -> None:
         """Create the MLflow run and log the params and the resolved config."""
         from mlflow.entities import Param
 
@@ -210,20 +163,22 @@ class MlflowWriter(NullWriter):
                 self._staging = Path(tempfile.mkdtemp(prefix="hcnm-run-"))
         return self._staging
 
-    def bind(self, world: Any) -> None:
-        """Lay out the figures for the run's scene and behaviour paths."""
-        self.bind_scene(figure_scene(world.engine.scene), behaviour_paths(world.learner))
-
-    def bind_scene(self, scene: Any, paths: dict[str, list[str]]) -> None:
-        """:meth:`bind` from plain data (see :func:`figure_scene`)."""
+    def describe(self, layout: Any) -> None:
+        """Lay out the figures for the run's scene and behaviour paths (a
+        :class:`~hcnm_lab.layout.RunLayout`)."""
         if not (self.spec.artifacts and self.spec.figures):
             return
-        from hcnm_lab.report.figures import RunFigures
+        from hcnm_lab.figures import RunFigures  # matplotlib: only for a run that draws
 
         try:
-            self._figures = RunFigures(scene, paths, self.spec.steps, title=self.spec.run_name)
+            self._figures = RunFigures(layout.scene, layout.paths, self.spec.steps,
+                                       title=self.spec.run_name)
         except Exception as e:  # a figure must not cost the run its status
             self.problems.append(f"figures: {type(e).__name__}: {e}")
+
+    def ready(self) -> None:
+        """Return at once: :meth:`start` made its store calls in this thread, so the
+        store holds the run (or the call raised)."""
 
     # -- during the run ------------------------------------------------------------
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
@@ -235,13 +190,13 @@ class MlflowWriter(NullWriter):
             return
         ts = int(time.time() * 1000)
         self._batch += [Metric(store.metric_key(k), float(v), ts, step)
-                        for k, v in records.items() if _is_number(v)]
+                        for k, v in records.items() if metrics.is_number(v)]
         evaluation = bool(getattr(result, "evaluation", False))
         probs = getattr(result, "path_probs", None) or {}
         if not evaluation:  # a greedy round learns nothing: its P is the last round's
             for sub, ps in probs.items():
-                self._batch += [Metric(store.metric_key(f"paths/{sub}/{p}"), float(q), ts,
-                                       step) for p, q in ps.items()]
+                self._batch += [Metric(store.metric_key(metrics.path_key(sub, p)), float(q),
+                                       ts, step) for p, q in ps.items()]
         self.rounds += 1
         self._last_step = step
         traj = getattr(result, "trajectory", None)
@@ -263,7 +218,6 @@ class MlflowWriter(NullWriter):
                 except Exception as e:
                     self.problems.append(f"figures: {type(e).__name__}: {e}")
                     self._figures = None
-        super().log_round(step, records, result)
 
     def flush(self, force: bool = False) -> None:
         """Log the metrics handed over since the last call, in one call (MLflow takes
@@ -286,30 +240,24 @@ class MlflowWriter(NullWriter):
             raise
 
     def log_summary(self, summary: dict[str, Any]) -> None:
-        """``run/*`` summary metrics, and the mean of the evaluation rounds as
-        ``eval_mean/*`` (the per-round ``eval/*`` history is already logged)."""
+        """The summary under its stored names (:func:`hcnm_lab.metrics.stored_summary`:
+        ``run/*``, and the evaluation means as ``eval_mean/*`` beside the per-round
+        ``eval/*`` history)."""
         from mlflow.entities import Metric
 
         if self.failed:
             return
         ts = int(time.time() * 1000)
-        for k, v in summary.items():
-            if _is_number(v):
-                key = k if k.startswith("run/") else "eval_mean/" + k.split("/", 1)[-1]
-                self._batch.append(Metric(store.metric_key(key), float(v), ts,
-                                          self._last_step))
+        self._batch += [Metric(store.metric_key(k), v, ts, self._last_step)
+                        for k, v in metrics.stored_summary(summary).items()]
         if not self.defer:
             self.flush()
-        super().log_summary(summary)
 
-    def log_learner_state(self, learner: Any) -> None:
-        """The learner's state as ``learner_state.json`` (``init_from`` can load it)."""
-        self.log_learner_data(learner.state_dict())
-
-    def log_learner_data(self, data: dict[str, Any]) -> None:
-        """:meth:`log_learner_state` from the learner's ``state_dict()``."""
+    def log_learner_state(self, state: dict[str, Any]) -> None:
+        """The learner's ``state_dict()`` as ``learner_state.json`` (``init_from`` can
+        load it)."""
         if self.spec.artifacts and self.run_id is not None:
-            (self.staging / "learner_state.json").write_text(json.dumps(data))
+            (self.staging / "learner_state.json").write_text(json.dumps(state))
 
     def log_error(self, text: str) -> None:
         """A failure's traceback, logged as ``error.txt`` whatever ``artifacts`` says."""
@@ -379,24 +327,6 @@ class MlflowWriter(NullWriter):
             print(f"warning: {err}", file=sys.stderr)
 
 
-def figure_scene(scene: Any) -> SimpleNamespace:
-    """What the figures draw of a scene, as plain data (picklable, engine-free): size,
-    static obstacles, start, goal, and each mover's path, radius and mode."""
-    return SimpleNamespace(
-        width=scene.width, height=scene.height, obstacles=list(scene.obstacles),
-        start=tuple(scene.start), goal=tuple(scene.goal),
-        goal_tolerance=float(getattr(scene, "goal_tolerance", 0.0) or 0.0),
-        dynamic=[SimpleNamespace(waypoints=np.asarray(d.waypoints, dtype=float),
-                                 radius=float(d.radius), mode=getattr(d, "mode", ""))
-                 for d in getattr(scene, "dynamic", []) or []])
-
-
-def behaviour_paths(learner: Any) -> dict[str, list[str]]:
-    """Sub-task -> its behaviour paths (Eq. 4), in the learner's order."""
-    h = learner.h
-    return {br.name: [name for name, _ in h.paths(b)] for b, br in enumerate(h.branches)}
-
-
 def _yaml(data: dict[str, Any]) -> str:
     """``data`` as YAML, with libyaml when present (OmegaConf.to_yaml takes ~60 ms on this
     config, a tenth of a short run)."""
@@ -404,10 +334,6 @@ def _yaml(data: dict[str, Any]) -> str:
 
     dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
     return yaml.dump(data, Dumper=dumper, sort_keys=False, default_flow_style=False)
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float | np.floating | np.integer) and not isinstance(v, bool)
 
 
 def write_trajectory(path: Path, traj: np.ndarray, decisions: list[tuple], dt: float) -> None:
@@ -434,38 +360,11 @@ def write_trajectory(path: Path, traj: np.ndarray, decisions: list[tuple], dt: f
     pq.write_table(table, path)
 
 
-def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec:
-    """The :class:`RunSpec` of a run from its settings, config and job routing."""
-    from omegaconf import OmegaConf
-
-    job = dict(job or {})
-    t = settings.tracking
-    container = OmegaConf.to_container(cfg, resolve=True) if cfg is not None else {}
-    tags = store.base_tags()
-    tags.update({"learner": settings.learner.name, "scene": settings.env.name,
-                 "seed": str(settings.seed), "config_hash": store.config_hash(container)})
-    tags.update({k: v for k, v in job.items() if k not in ROUTING_KEYS})
-    if job.get("parent_run_id"):
-        tags["mlflow.parentRunId"] = job["parent_run_id"]
-    name = f"{settings.learner.name}-{settings.env.name}-s{settings.seed}"
-    if job.get("job_num"):
-        name += f"-j{job['job_num']}"
-    m, e = int(settings.max_rounds), int(settings.eval_rounds)
-    return RunSpec(
-        uri=store.resolve_uri(t.uri, job.get("tracking_uri")),
-        experiment=store.experiment_name(t.experiment, settings.experiment.name,
-                                         settings.env.name),
-        experiment_id=job.get("experiment_id") or None,
-        run_name=name, tags=store.clip_tags(tags), config=container, dt=settings.sim.dt,
-        output_dir=job.get("output_dir"), artifacts=bool(t.artifacts),
-        figures=bool(t.figures),
-        steps=[(i, False) for i in range(1, m + 1)] + [(m + i, True) for i in range(1, e + 1)])
-
-
 @TRACKERS.register("mlflow")
-def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> NullWriter:
+def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> Any:
     """Every round of every run to MLflow (embedded SQLite unless tracking.uri is set),
-    from a helper process unless ``tracking.background=false``.
+    from a helper process unless ``tracking.background=false``; fanned out with the
+    console's rows when ``tracking.progress`` (default: on outside a sweep).
 
     Raises:
         UserError: The store is unreachable (one line naming the URI), before any
@@ -478,7 +377,8 @@ def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> Nu
     if t.background:
         from hcnm_lab.tracking.background import BackgroundWriter
 
-        return BackgroundWriter(spec, progress=progress)
-    writer = MlflowWriter(spec, progress=progress)
-    writer.open()
-    return writer
+        writer: Any = BackgroundWriter(spec)
+    else:
+        writer = MlflowWriter(spec)
+        writer.open()
+    return fan_out([writer, *progress_writers(progress)])

@@ -55,7 +55,8 @@ def overrides_of(node: Any) -> list[str]:
 
 
 def job_context() -> dict[str, str]:
-    """The running Hydra job as a ``job`` dict for :func:`hcnm_lab.app.run`.
+    """The running Hydra job as a ``job`` dict for :func:`hcnm_lab.app.run` (its tags and
+    routing; the run reads it and never writes to it).
 
     Keys: ``overrides`` (the job's override string), ``output_dir``, ``worker_pid``; in
     a multirun also ``job_num``, ``sweep_id`` and, when the sweep logs to MLflow,
@@ -78,12 +79,15 @@ def job_context() -> dict[str, str]:
     return job
 
 
-def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "") -> None:
-    """Write the job's ``hcnm_status.json``; for a sweep job that failed before its MLflow
-    run existed (a config error, say), create that run as FAILED with the traceback."""
+def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "",
+               run_id: str | None = None) -> None:
+    """Write the job's ``hcnm_status.json`` (with ``run_id``, the job's stored run); for
+    a sweep job that failed before its MLflow run existed (a config error, say), create
+    that run as FAILED with the traceback."""
     if not job.get("output_dir"):
         return
-    if status == "FAILED" and not job.get("run_id") and job.get("parent_run_id"):
+    job = {**job, "run_id": run_id or ""}
+    if status == "FAILED" and not run_id and job.get("parent_run_id"):
         try:
             job["run_id"] = _failed_run(job, error, trace)
         except Exception as e:  # the status file below still records the failure

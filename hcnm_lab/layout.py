@@ -1,0 +1,66 @@
+"""A run's layout as plain data: what writers and figures need to know of a run's scene
+and learner, built once when the world is built, so that tracking never sees the
+simulation's objects (the engine, the learner) and the layout can be pickled to the
+tracking helper process."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MoverLayout:
+    """A dynamic obstacle as drawn: its path, radius and mode (``loop``, ...)."""
+
+    waypoints: np.ndarray
+    radius: float
+    mode: str = ""
+
+
+@dataclass(frozen=True)
+class SceneLayout:
+    """What the figures draw of a scene (:func:`hcnm_lab.figures.draw_scene`): size,
+    static obstacles (shapely polygons), start (x, y, heading), goal, and the movers."""
+
+    width: float
+    height: float
+    obstacles: list[Any]
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    goal_tolerance: float = 0.0
+    dynamic: list[MoverLayout] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class RunLayout:
+    """The run's scene and, per sub-task, its behaviour paths (Eq. 4) in the learner's
+    order."""
+
+    scene: SceneLayout
+    paths: dict[str, list[str]]
+
+
+def scene_layout(scene: Any) -> SceneLayout:
+    """The :class:`SceneLayout` of an :class:`hcnm_lab.engine.world.Scene` (or any object
+    with its attributes)."""
+    return SceneLayout(
+        width=scene.width, height=scene.height, obstacles=list(scene.obstacles),
+        start=tuple(scene.start), goal=tuple(scene.goal),
+        goal_tolerance=float(getattr(scene, "goal_tolerance", 0.0) or 0.0),
+        dynamic=[MoverLayout(np.asarray(d.waypoints, dtype=float), float(d.radius),
+                             getattr(d, "mode", ""))
+                 for d in getattr(scene, "dynamic", []) or []])
+
+
+def behaviour_paths(learner: Any) -> dict[str, list[str]]:
+    """Sub-task -> its behaviour paths (Eq. 4), in the learner's order."""
+    h = learner.h
+    return {br.name: [name for name, _ in h.paths(b)] for b, br in enumerate(h.branches)}
+
+
+def run_layout(world: Any) -> RunLayout:
+    """The layout of a built :class:`hcnm_lab.runner.World`."""
+    return RunLayout(scene_layout(world.engine.scene), behaviour_paths(world.learner))

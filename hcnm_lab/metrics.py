@@ -1,0 +1,103 @@
+"""Metric names: the one place that says what a record is called where.
+
+A round's records are ``round/*`` (the engine's measures) and ``learner/*`` (the
+learner's schedule, such as its temperature); a greedy evaluation round's records are
+the same measures under ``eval/*``. A run's summary is ``run/*`` (convergence, over the
+learning rounds) and ``eval/*`` (the mean of each evaluation record). MLflow keeps each
+key's history under one name, so the stored summary puts those means under
+``eval_mean/*`` beside the per-round ``eval/*`` history; :func:`stored_summary` and
+:func:`summary_from_stored` are the two directions of that mapping, so a run resumed
+from the store returns the keys of a fresh run. Behaviour-path probabilities (Eq. 4) are
+``paths/<sub-task>/<behaviour path>``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+ROUND = "round/"
+LEARNER = "learner/"
+EVAL = "eval/"
+RUN = "run/"
+PATHS = "paths/"
+#: The stored name of the summary's ``eval/*`` means.
+EVAL_MEAN = "eval_mean/"
+
+#: Report column -> the summary key it reads (``hcnm_lab.report.runs``).
+REPORT_COLUMNS = {
+    "success": "run/success",
+    "converged_round": "run/converged_round",
+    "convergence_time_s": "run/convergence_time_s",
+    "rounds": "run/rounds",
+    "collisions_round1": "run/collisions_round1",
+    "eval_success": "eval/success",
+    "eval_path_ratio": "eval/path_ratio",
+    "eval_collisions": "eval/collisions",
+    "eval_sim_time_s": "eval/sim_time_s",
+}
+
+
+def eval_key(key: str) -> str:
+    """A round record's name in an evaluation round: ``round/x`` and ``learner/x``
+    become ``eval/x``."""
+    return EVAL + key.split("/", 1)[1]
+
+
+def evaluation_records(records: Mapping[str, float]) -> dict[str, float]:
+    """A greedy round's records under their ``eval/*`` names."""
+    return {eval_key(k): v for k, v in records.items()}
+
+
+def evaluation_means(evals: list[Mapping[str, float]]) -> dict[str, float]:
+    """The summary's ``eval/*`` part: the mean of each record over the evaluation
+    rounds (their raw ``round/*`` records); empty without evaluation rounds."""
+    return {eval_key(k): float(np.mean([e[k] for e in evals])) for k in (evals[0] if evals else [])}
+
+
+def path_key(subtask: str, path: str) -> str:
+    """The metric of a behaviour path's Eq. 4 probability in ``subtask``."""
+    return f"{PATHS}{subtask}/{path}"
+
+
+def stored_key(summary_key: str) -> str:
+    """The name a summary value is stored under: ``run/*`` as it is, the ``eval/*``
+    means as ``eval_mean/*``."""
+    return summary_key if summary_key.startswith(RUN) else EVAL_MEAN + summary_key.split("/", 1)[-1]
+
+
+def stored_summary(summary: Mapping[str, Any]) -> dict[str, float]:
+    """The summary's numbers under their stored names (:func:`stored_key`)."""
+    return {stored_key(k): float(v) for k, v in summary.items() if is_number(v)}
+
+
+def summary_from_stored(metrics: Mapping[str, float]) -> dict[str, float]:
+    """A stored run's summary under the keys of a fresh run's (``run/*``, ``eval/*``);
+    ``run/success`` is NaN if the run did not store it."""
+    out = {k: float(v) for k, v in metrics.items() if k.startswith(RUN)}
+    out.update({EVAL + k[len(EVAL_MEAN):]: float(v) for k, v in metrics.items()
+                if k.startswith(EVAL_MEAN)})
+    out.setdefault("run/success", math.nan)
+    return out
+
+
+def report_keys(column: str) -> tuple[str, ...]:
+    """The stored keys a report column is read from, in order of preference: the stored
+    summary, then (for ``eval/*``) the per-round history's last value, which runs logged
+    before the ``eval_mean/*`` summary carry."""
+    key = REPORT_COLUMNS[column]
+    stored = stored_key(key)
+    return (stored,) if stored == key else (stored, key)
+
+
+def is_number(v: Any) -> bool:
+    """A value a metric can hold (booleans and text are not)."""
+    return isinstance(v, int | float | np.floating | np.integer) and not isinstance(v, bool)
+
+
+def numbers(records: Mapping[str, Any]) -> Iterable[tuple[str, float]]:
+    """The numeric (key, value) pairs of ``records``."""
+    return ((k, float(v)) for k, v in records.items() if is_number(v))

@@ -1,0 +1,108 @@
+"""The tracking helper process: the server side of :mod:`hcnm_lab.tracking.background`.
+
+``python -m hcnm_lab.tracking.helper <read fd> <write fd>`` serves the runs of one
+Python process, one after another: each ``open`` makes a new
+:class:`~hcnm_lab.tracking.mlflow_writer.MlflowWriter`, whose calls arrive in order
+through the pipe (the writer protocol's methods by name). It tells the run its run id,
+replies, and failures, each as one message; it prints nothing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import traceback
+from multiprocessing.connection import Connection
+from typing import Any
+
+from hcnm_lab.errors import StoreError, UserError
+
+
+def serve(down: Connection, up: Connection) -> None:
+    """Serve runs: one :class:`MlflowWriter` per ``open``, its calls in order, until the
+    pipe closes. Metrics are logged whenever nothing else is queued. A failure is told
+    to the run as one line (its traceback goes to the run's ``error.txt``), never
+    printed here."""
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+
+    def tell(msg: tuple) -> None:
+        # the run's process may be gone (killed): what it sent is still served
+        with contextlib.suppress(OSError):
+            up.send(msg)
+
+    writer: MlflowWriter | None = None
+    while True:
+        try:
+            op, *args = down.recv()
+        except (EOFError, OSError):  # the run's process is gone
+            if writer is not None and writer.run_id is not None:
+                with contextlib.suppress(Exception):
+                    writer.close("KILLED")
+            return
+        try:
+            if op == "open":
+                writer = None
+                os.chdir(args[0].cwd)  # the run's, which may have moved since the last
+                writer = MlflowWriter(args[0], defer=True)
+                writer.open()
+            elif op == "close":
+                w, writer = writer, None
+                try:
+                    if w is not None:
+                        w.close(*args)
+                except Exception as e:
+                    tell(_failure(e, op, None))  # before "closed": the run stops reading
+                tell(("closed",))
+            elif writer is None:
+                continue  # the run could not be opened: only its close matters
+            elif op == "finished_run":
+                tell(("reply", writer.finished_run()))
+            else:
+                getattr(writer, op)(*args)
+                if op == "start":
+                    tell(("run_id", writer.run_id))
+            if writer is not None and writer.run_id is not None and not down.poll():
+                writer.flush()
+        except Exception as e:
+            tell(_failure(e, op, writer))
+            if op == "open":
+                writer = None  # the run could not be opened
+
+
+def _failure(e: Exception, op: str, writer: Any) -> tuple:
+    """The message that tells the run about ``e`` (raised by ``op``); the traceback is
+    kept for the run's ``error.txt``."""
+    from hcnm_lab.tracking.store import first_line
+
+    if writer is not None:
+        writer.trace = traceback.format_exc()
+    if isinstance(e, StoreError):
+        return ("store_error", e.uri, e.cause)
+    if isinstance(e, UserError):
+        return ("user_error", str(e))
+    if writer is not None:  # a bug, not the store: store nothing more for this run
+        writer.failed = writer.failed or f"{op} failed in the tracking helper ({e!r})"
+
+    return ("store_error", getattr(writer, "uri", "?"), f"{op} failed in the tracking "
+            f"helper ({first_line(e)})")
+
+
+def _main(argv: list[str]) -> None:
+    # Ctrl-C and a scheduler's SIGTERM are the run's to handle: it tells the helper
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    down = Connection(int(argv[0]), writable=False)
+    up = Connection(int(argv[1]), readable=False)
+    import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
+
+    serve(down, up)
+    # every run it served is ended and stored: skip the interpreter's teardown of
+    # MLflow and SQLAlchemy (a few tenths of a second a caller may be waiting on)
+    sys.stderr.flush()
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    _main(sys.argv[1:])
