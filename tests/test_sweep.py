@@ -4,7 +4,9 @@ reuse without leaked state. Each sweep is a subprocess, as a user would type it.
 
 from __future__ import annotations
 
+import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -43,6 +45,44 @@ def history(c: MlflowClient, run_id: str, key: str) -> list[tuple[int, float | s
             for m in c.get_metric_history(run_id, key)]
 
 
+def progress_lines(stderr: str) -> list[tuple[int, int, int]]:
+    """(done, total, failed) of each progress line a sweep printed."""
+    out = []
+    for line in stderr.splitlines():
+        m = re.match(r"sweep \S+: (\d+) of (\d+) jobs done, (\d+) failed \(\d+ s\)$", line)
+        if m:
+            out.append(tuple(int(g) for g in m.groups()))
+    return out
+
+
+def test_progress_counts_the_jobs_of_its_sweep_as_they_end(tmp_path):
+    """Each look reads the status files not read yet and prints a line only when more
+    jobs are done; another sweep's files in the same folder are not counted."""
+    import io
+
+    from hcnm_lab.tracking.sweep import STATUS_FILE, Progress
+
+    out = io.StringIO()
+    prog = Progress(tmp_path, "s1", 3, stream=out)
+
+    def job(num: int, status: str, sweep_id: str = "s1") -> None:
+        (tmp_path / str(num)).mkdir(exist_ok=True)
+        (tmp_path / str(num) / STATUS_FILE).write_text(
+            json.dumps({"sweep_id": sweep_id, "job_num": num, "status": status}))
+
+    prog.check()
+    job(0, "FINISHED")
+    prog.check()
+    prog.check()  # nothing new: no line
+    job(1, "FAILED")
+    job(9, "FAILED", sweep_id="another")
+    prog.check()
+    job(2, "SKIPPED")
+    prog.start()
+    prog.stop()  # a last look, whatever the thread saw
+    assert progress_lines(out.getvalue()) == [(1, 3, 0), (2, 3, 1), (3, 3, 1)]
+
+
 def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
     db = tmp_path / "store" / "mlflow.db"
     db.parent.mkdir()
@@ -51,6 +91,8 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
               "learner=hcnm,hrlm", "seed=0,0", *SHORT, f"tracking.uri={uri}")
     assert p.returncode == 0, p.stderr
     assert p.stderr.strip().splitlines()[-1].endswith("all 4 jobs finished"), p.stderr
+    shown = progress_lines(p.stderr)  # while the jobs ran: one line per job that ended
+    assert shown and shown == sorted(shown) and shown[-1] == (4, 4, 0), p.stderr
     c, parent, children = runs_of(uri, "hcnm-mixed")
     sweep_id = parent.data.tags["sweep_id"]
     assert parent.info.status == "FINISHED"
@@ -98,6 +140,7 @@ def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path):
     assert p.returncode == 1, p.stderr
     last = p.stderr.strip().splitlines()[-1]
     assert "3 of 4 jobs failed" in last and "failed_jobs.txt" in last, p.stderr
+    assert progress_lines(p.stderr)[-1] == (4, 4, 3), p.stderr  # failures so far
     listing = (tmp_path / "sweep" / "failed_jobs.txt").read_text().splitlines()
     assert len(listing) == 1 + 3
     c, parent, children = runs_of(uri, "hcnm-mixed")

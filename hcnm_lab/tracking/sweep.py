@@ -7,14 +7,18 @@ to create them) and hands every job the sweep id, the parent run, the experiment
 store URI through ``hydra.job.env_set``, which every launcher (basic, joblib, Ray,
 submitit) ships with the job's config and which Hydra restores after each job, so nothing
 leaks into the next job of a reused worker. Each job writes ``hcnm_status.json`` into its
-output folder; when the multirun ends the callback prints one line counting the failed
-jobs, lists them in ``<sweep dir>/failed_jobs.txt``, ends the parent run and exits with
-status 1 if any job failed.
+output folder. While the jobs run, a thread of the launching process watches those files
+and prints a line whenever a job ends (:class:`Progress`: jobs done of total, failures so
+far), whichever launcher runs the jobs, as long as their output folders are on a file
+system the launching process sees. When the multirun ends the callback prints one line
+counting the failed jobs, lists them in ``<sweep dir>/failed_jobs.txt``, ends the parent
+run and exits with status 1 if any job failed.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import json
 import math
 import os
@@ -41,6 +45,8 @@ ENV_TO_JOB = {ENV_SWEEP_ID: "sweep_id", ENV_PARENT_RUN: "parent_run_id",
               ENV_EXPERIMENT: "experiment_id", ENV_URI: "tracking_uri"}
 STATUS_FILE = "hcnm_status.json"
 FAILED_LIST = "failed_jobs.txt"
+#: Seconds between two looks at the sweep folder for finished jobs.
+PROGRESS_INTERVAL_S = 1.0
 
 
 def new_sweep_id() -> str:
@@ -118,6 +124,71 @@ def _failed_run(job: dict[str, str], error: str, trace: str) -> str:
     return run.info.run_id
 
 
+class Progress:
+    """Prints ``sweep <id>: 3 of 12 jobs done, 1 failed (42 s)`` each time another job of
+    the sweep has written its status file.
+
+    :meth:`check` looks once (each file is read once); :meth:`start` looks every
+    :data:`PROGRESS_INTERVAL_S` seconds from a daemon thread until :meth:`stop`.
+    """
+
+    def __init__(self, sweep_dir: Path, sweep_id: str, total: int | None,
+                 stream: Any = None, interval: float = PROGRESS_INTERVAL_S):
+        self.sweep_dir, self.sweep_id, self.total = Path(sweep_dir), sweep_id, total
+        self.stream = stream or sys.stderr
+        self.interval = interval
+        self.status: dict[Path, str] = {}
+        self._shown: tuple[int, int] = (0, 0)
+        self._t0 = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()
+
+    def counts(self) -> tuple[int, int]:
+        """(jobs done, of which failed or killed) so far."""
+        failed = sum(1 for st in self.status.values() if st in ("FAILED", "KILLED"))
+        return len(self.status), failed
+
+    def check(self) -> None:
+        """Read the status files not read yet; print a line if more jobs are done."""
+        with self._lock:
+            for f in self.sweep_dir.rglob(STATUS_FILE) if self.sweep_dir.is_dir() else ():
+                if f in self.status:
+                    continue
+                try:
+                    info = json.loads(f.read_text())
+                except (OSError, json.JSONDecodeError):
+                    continue  # being written: read at the next look
+                if info.get("sweep_id") == self.sweep_id:
+                    self.status[f] = str(info.get("status", ""))
+            done, failed = self.counts()
+            if (done, failed) == self._shown:
+                return
+            self._shown = (done, failed)
+            of = "?" if self.total is None else str(max(self.total, done))
+            print(f"sweep {self.sweep_id}: {done} of {of} jobs done, {failed} failed "
+                  f"({time.perf_counter() - self._t0:.0f} s)", file=self.stream, flush=True)
+
+    def start(self) -> None:
+        """Look every :attr:`interval` seconds until :meth:`stop`."""
+        def watch() -> None:
+            while not self._stop.wait(self.interval):
+                with contextlib.suppress(Exception):  # progress must never end a sweep
+                    self.check()
+
+        self._thread = threading.Thread(target=watch, name="hcnm-sweep-progress", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop watching, after a last look."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        with contextlib.suppress(Exception):
+            self.check()
+
+
 def _quote(value: str) -> str:
     """``value`` as a quoted Hydra override value."""
     return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
@@ -160,6 +231,14 @@ class SweepCallback(Callback):
         self.uri = ""
         self._t0 = 0.0
         self._old_term: Any = None
+        self._progress: Progress | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Launchers ship the callback to their workers: without the progress watcher,
+        a thread of the launching process."""
+        state = dict(self.__dict__)
+        state["_progress"] = None
+        return state
 
     # -- Hydra hooks -----------------------------------------------------------------
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
@@ -215,8 +294,13 @@ class SweepCallback(Callback):
             self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         jobs = "?" if n_jobs is None else str(n_jobs)
         print(f"sweep {self.sweep_id}: {jobs} jobs -> {where}", file=sys.stderr, flush=True)
+        self._progress = Progress(Path(str(config.hydra.sweep.dir)), self.sweep_id, n_jobs)
+        self._progress.start()
 
     def _finish(self, config: DictConfig) -> int:
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
         if self._old_term is not None:
             signal.signal(signal.SIGTERM, self._old_term)
             self._old_term = None
