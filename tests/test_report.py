@@ -1,5 +1,7 @@
-"""The report on a small real sweep (made here, in tmp_path), and its statistics helpers
-against published values.
+"""The report on a small real sweep (made here, in tmp_path), end to end: what is read
+from the store, the files and figures written, the command line; and the statistics
+helpers against published values. The claims, tables and verdicts are tested on an
+in-memory table of runs in tests/test_report_claims.py.
 
 The sweep is 2 learners x 2 scenes x 3 seeds, 3 rounds of at most 40 s, with the goal
 moved next to the start so that some runs converge and some do not: every number the
@@ -80,46 +82,20 @@ def test_success_counts_match_the_store(sweep):
             assert row["convergence_time_mean"] == pytest.approx(np.mean(conv))
 
 
-def _inside(df: pd.DataFrame, est: str, lo: str, hi: str) -> None:
-    ok = df[lo].notna() & df[hi].notna() & df[est].notna()
-    assert (df.loc[ok, lo] <= df.loc[ok, est] + 1e-12).all(), df.loc[ok, [lo, est, hi]]
-    assert (df.loc[ok, est] <= df.loc[ok, hi] + 1e-12).all(), df.loc[ok, [lo, est, hi]]
+def test_the_report_files_hold_the_tables_claims_and_verdicts(sweep):
+    """End to end on the real store: the CSVs and report.md are written, one claim per
+    row with a verdict; the statistics and claims themselves are tested on an in-memory
+    table (tests/test_report_claims.py)."""
+    from hcnm_lab.report.claims import CLAIMS
 
-
-def test_intervals_contain_the_point_estimates(sweep):
-    s = pd.read_csv(sweep["out"] / "summary.csv")
-    assert s["success_lo"].notna().all()
-    for q in ("success", "convergence_time", "eval_path_ratio", "collisions_round1"):
-        est = "success_rate" if q == "success" else f"{q}_mean"
-        _inside(s, est, f"{q}_lo", f"{q}_hi")
-    _inside(s, "converged_round_median", "converged_round_q25", "converged_round_q75")
-    _inside(pd.read_csv(sweep["out"] / "claims.csv"), "est", "lo", "hi")
-    comp = pd.read_csv(sweep["out"] / "comparisons.csv")
-    assert len(comp) == len(SCENES)  # HCNM vs CNM in each scene
-    for q in ("success_diff", "p_fewer_rounds", "p_sooner", "time_diff"):
-        _inside(comp, q, f"{q}_lo", f"{q}_hi")
-
-
-def test_verdicts_follow_the_intervals(sweep):
     claims = pd.read_csv(sweep["out"] / "claims.csv")
+    assert list(claims["id"]) == [c.id for c in CLAIMS]
     assert set(claims["verdict"]) <= VERDICTS
-    for _, c in claims.iterrows():
-        iv = Interval(c["est"], c["lo"], c["hi"])
-        if c["kind"] == "above":
-            assert c["verdict"] == stats.verdict_above(iv, c["target"])
-        elif c["kind"] == "near":
-            assert c["verdict"] == stats.verdict_near(iv, c["target"], c["tolerance"])
-        else:
-            assert c["verdict"] == stats.CANNOT_TELL
     # the scenes this sweep lacks are reported as not measured, not guessed
     assert (claims.loc[claims["scene"].isin(["mixed", "utrap"]), "verdict"]
             == stats.CANNOT_TELL).all()
     comp = pd.read_csv(sweep["out"] / "comparisons.csv")
-    for _, r in comp.iterrows():
-        iv = Interval(r["success_diff"], r["success_diff_lo"], r["success_diff_hi"])
-        assert r["more_successful"] == stats.verdict_above(iv, 0.0)
-        iv = Interval(r["p_sooner"], r["p_sooner_lo"], r["p_sooner_hi"])
-        assert r["converges_sooner"] == stats.verdict_above(iv, 0.5)
+    assert len(comp) == len(SCENES)  # HCNM vs CNM in each scene
     md = (sweep["out"] / "report.md").read_text()
     assert "## The paper's claims" in md and "94% vs 80%" in md
 
@@ -300,20 +276,6 @@ def test_verdict_rules():
     assert stats.verdict_near(Interval(3, 1, 8), 3, 1) == stats.CANNOT_TELL  # too wide
     assert stats.verdict_near(Interval(7, 6, 9), 3, 1) == stats.DOES_NOT_HOLD
     assert stats.verdict_near(Interval(math.inf, 6, math.inf), 3, 1) == stats.DOES_NOT_HOLD
-
-
-def test_censored_rounds_do_not_overreach():
-    """'Never converged within max_rounds' means 'at least max_rounds + 1': with
-    max_rounds = 4 it cannot refute the paper's 4 +- 1 rounds; with 10 it can."""
-    from hcnm_lab.report.report import _rounds_claim
-
-    def claim(max_rounds: int):
-        g = pd.DataFrame({"converged_round": [math.nan] * 5, "success": [0.0] * 5,
-                          "max_rounds": [max_rounds] * 5})
-        return _rounds_claim("x", "x", 4, "dynamic", g, "")
-
-    assert claim(4).verdict == stats.CANNOT_TELL and claim(4).lo == 5
-    assert claim(10).verdict == stats.DOES_NOT_HOLD
 
 
 def test_registered_sections_are_appended_and_a_failing_one_is_a_warning(sweep, tmp_path):

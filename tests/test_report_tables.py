@@ -6,7 +6,8 @@ import math
 import pandas as pd
 import pytest
 
-from hcnm_lab.report.report import heldout_markdown, summarize, transfer_comparison
+from hcnm_lab.report.markdown import heldout_markdown
+from hcnm_lab.report.tables import summarize, transfer_comparison
 
 
 def runs(rows):
