@@ -235,8 +235,10 @@ def experiment_id(c: Any, name: str) -> str:
             raise UserError(f"tracking.experiment {name!r} is deleted in the store; restore "
                             "it (mlflow experiments restore) or choose another name")
         return exp.experiment_id
-    try:
-        return c.create_experiment(name)
+    from hcnm_lab.tracking.ui import experiment_tags
+
+    try:  # tagged so that MLflow's UI opens it on training runs, learners compared
+        return c.create_experiment(name, tags=experiment_tags())
     except MlflowException:  # another job created it first
         exp = c.get_experiment_by_name(name)
         if exp is None:
