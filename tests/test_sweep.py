@@ -94,6 +94,7 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
     shown = progress_lines(p.stderr)  # while the jobs ran: one line per job that ended
     assert shown and shown == sorted(shown) and shown[-1] == (4, 4, 0), p.stderr
     c, parent, children = runs_of(uri, "hcnm-mixed")
+    assert "mlflow.sharedViewState.hcnm" in c.get_experiment_by_name("hcnm-mixed").tags
     sweep_id = parent.data.tags["sweep_id"]
     assert parent.info.status == "FINISHED"
     assert parent.data.metrics["sweep/jobs"] == 4 and parent.data.metrics["sweep/failed"] == 0

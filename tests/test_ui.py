@@ -23,8 +23,15 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 def test_new_experiments_are_tagged_for_the_ui(tmp_path):
+    from hcnm_lab.app import compose, run
+
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    c, eid = store.open_experiment(uri, "tagged")
+    run(compose(["max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5",
+                 f"tracking.uri={uri}", "tracking.experiment=by-a-run",
+                 "tracking.progress=false", "tracking.artifacts=false"]))
+    exp = MlflowClient(uri).get_experiment_by_name("by-a-run")
+    assert exp.tags[ui.KIND_TAG] == ui.KIND  # a run's experiment is tagged
+    c, eid = store.open_experiment(uri, "tagged", tags=ui.experiment_tags())
     tags = c.get_experiment(eid).tags
     assert tags[ui.KIND_TAG] == "custom_model_development"
     view = json.loads(tags[ui.VIEW_TAG_PREFIX + ui.VIEW_KEY])
@@ -68,7 +75,7 @@ def test_the_ui_opens_on_the_learners_compared(tmp_path, mlflow_server):  # noqa
     """Three learners' runs in a tagged experiment: the runs table opens in the Model
     training view with the runs grouped by learner and the summary columns; the charts
     open with the per-round comparison first. Screenshots are left in tmp_path."""
-    c, eid = store.open_experiment(mlflow_server, "ui")
+    c, eid = store.open_experiment(mlflow_server, "ui", tags=ui.experiment_tags())
     for learner in ("hcnm", "cnm", "hrlm"):
         r = c.create_run(eid, tags={"learner": learner, "scene": "mixed", "seed": "0"},
                          run_name=f"{learner}-mixed-s0")

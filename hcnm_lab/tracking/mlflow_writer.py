@@ -48,6 +48,7 @@ from hcnm_lab.registry import TRACKERS
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.console import progress_writers
 from hcnm_lab.tracking.spec import RunSpec, run_spec
+from hcnm_lab.tracking.ui import experiment_tags
 from hcnm_lab.tracking.writer import fan_out
 
 
@@ -109,7 +110,7 @@ class MlflowWriter:
             self.client = store.open_store(self.uri)
         else:
             self.client, self.experiment_id = store.open_experiment(
-                self.uri, str(self.spec.experiment), probe=False)
+                self.uri, str(self.spec.experiment), probe=False, tags=experiment_tags())
 
     def finished_run(self) -> dict[str, Any] | None:
         """For ``resume=true``: the summary of a FINISHED run with this exact config in

@@ -198,10 +198,11 @@ def open_store(uri: str) -> Any:
     return c
 
 
-def open_experiment(uri: str, name: str, probe: bool = True) -> tuple[Any, str]:
+def open_experiment(uri: str, name: str, probe: bool = True,
+                    tags: dict[str, str] | None = None) -> tuple[Any, str]:
     """A client for ``uri`` (:func:`open_store`) and the id of experiment ``name``
-    (created if missing); ``probe=False`` when :func:`check_reachable` has just been
-    called.
+    (created with ``tags`` if missing); ``probe=False`` when :func:`check_reachable` has
+    just been called.
 
     Raises:
         StoreError: The store is unreachable or cannot be opened.
@@ -211,7 +212,7 @@ def open_experiment(uri: str, name: str, probe: bool = True) -> tuple[Any, str]:
         check_reachable(uri)
     c = open_store(uri)
     try:
-        return c, experiment_id(c, name)
+        return c, experiment_id(c, name, tags)
     except UserError:
         raise
     except Exception as e:
@@ -225,8 +226,9 @@ def first_line(e: BaseException) -> str:
     return f"{type(e).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
 
 
-def experiment_id(c: Any, name: str) -> str:
-    """The id of experiment ``name``, created if missing (safe when jobs race)."""
+def experiment_id(c: Any, name: str, tags: dict[str, str] | None = None) -> str:
+    """The id of experiment ``name``, created (with ``tags``) if missing (safe when jobs
+    race)."""
     from mlflow.exceptions import MlflowException
 
     exp = c.get_experiment_by_name(name)
@@ -235,10 +237,8 @@ def experiment_id(c: Any, name: str) -> str:
             raise UserError(f"tracking.experiment {name!r} is deleted in the store; restore "
                             "it (mlflow experiments restore) or choose another name")
         return exp.experiment_id
-    from hcnm_lab.tracking.ui import experiment_tags
-
-    try:  # tagged so that MLflow's UI opens it on training runs, learners compared
-        return c.create_experiment(name, tags=experiment_tags())
+    try:
+        return c.create_experiment(name, tags=tags)
     except MlflowException:  # another job created it first
         exp = c.get_experiment_by_name(name)
         if exp is None:

@@ -35,6 +35,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from hcnm_lab.errors import UserError
 from hcnm_lab.tracking import store
+from hcnm_lab.tracking.ui import experiment_tags
 
 ENV_SWEEP_ID = "HCNM_SWEEP_ID"
 ENV_PARENT_RUN = "HCNM_PARENT_RUN_ID"
@@ -270,7 +271,8 @@ class SweepCallback(Callback):
             name = store.experiment_name(t.get("experiment"),
                                          OmegaConf.select(config, "experiment.name"),
                                          "+".join(scenes))
-            self.client, exp_id = store.open_experiment(self.uri, name)
+            self.client, exp_id = store.open_experiment(self.uri, name,
+                                                        tags=experiment_tags())
             tags = store.base_tags()
             tags.update({
                 "sweep_id": self.sweep_id, "sweep_parent": "true",

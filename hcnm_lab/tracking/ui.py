@@ -3,7 +3,8 @@ comparison of learners first.
 
 MLflow 3's UI opens an experiment in its GenAI view ("Send your first trace") unless told
 otherwise. Two experiment tags, set when this package creates an experiment
-(:func:`hcnm_lab.tracking.store.experiment_id`), tell it:
+(the MLflow writer and the sweep callback pass them to
+:func:`hcnm_lab.tracking.store.open_experiment`), tell it:
 
 - ``mlflow.experimentKind = custom_model_development``: the experiment holds training
   runs (read by the MLflow 3 UIs that pick the view per experiment; the 3.18 UI this was
@@ -25,6 +26,8 @@ import json
 from typing import Any
 
 from hcnm_lab import metrics
+from hcnm_lab.errors import UserError
+from hcnm_lab.tracking import store
 
 KIND_TAG = "mlflow.experimentKind"
 #: MLflow's name for an experiment of training runs.
@@ -95,9 +98,6 @@ def tag_experiment(uri: str, name: str) -> str:
     Raises:
         UserError: No such experiment (one line naming the ones there are).
     """
-    from hcnm_lab.errors import UserError
-    from hcnm_lab.tracking import store
-
     c = store.open_store(uri)
     exp = c.get_experiment_by_name(name)
     if exp is None:
@@ -114,9 +114,6 @@ def main(argv: list[str] | None = None) -> int:
     (table, charts) that open it in ``mlflow ui``."""
     import argparse
     import sys
-
-    from hcnm_lab.errors import UserError
-    from hcnm_lab.tracking import store
 
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.tracking.ui", description=main.__doc__)
     p.add_argument("--experiment", required=True)
