@@ -2,8 +2,9 @@
 
 The layout read here is the one :mod:`hcnm_lab.tracking.mlflow_writer` writes: tags
 ``learner``, ``scene``, ``seed``, ``sweep_id`` (``sweep_parent`` on a sweep's parent run);
-summary metrics ``run/*`` and ``eval_mean/*`` (names: :mod:`hcnm_lab.metrics`); per-round ``round/*``, ``eval/*`` and
-``paths/<sub-task>/<behaviour path>`` with ``step`` = round; artifacts ``config.yaml`` and
+summary metrics ``run/*`` and ``eval_mean/*``; per-round ``round/*``, ``eval/*`` and
+``paths/<sub-task>/<behaviour path>`` with ``step`` = round (the names:
+:mod:`hcnm_lab.metrics`); artifacts ``config.yaml`` and
 ``trajectories/{round,eval}_NNN.parquet``.
 """
 

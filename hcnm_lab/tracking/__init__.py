@@ -1,10 +1,14 @@
 """Tracking writers: where a run's records go (console, MLflow, nowhere).
 
 Writers are chosen by ``tracking.name`` from :data:`hcnm_lab.registry.TRACKERS` and
-built at the edge (the app); the runner only calls ``log_round`` and ``log_summary``.
-``mlflow_writer`` logs one run to MLflow; by default it does so from a helper process
-(``background``), so the simulation never waits for the store; ``store`` names and finds
-runs; ``sweep`` is the multirun callback (the parent run, the failure count).
+built at the edge (the app); the runner only calls ``log_round`` and ``log_summary`` of
+the protocol in ``writer`` (which also holds the null writer and the fan-out of several
+writers). ``console`` prints rows; ``mlflow_writer`` logs one run to MLflow, by default
+from a helper process (``background`` is the run's side, ``helper`` the helper's);
+``spec`` describes the run for it as plain data; ``store`` names and finds runs; ``ui``
+tags experiments for MLflow's UI; ``sweep`` is the multirun callback (the parent run,
+progress, the failure count). Writers see plain data only (records, a
+:class:`~hcnm_lab.layout.RunLayout`, a learner's state dict).
 
 Importing this package turns MLflow's anonymous usage telemetry off unless the
 environment already says otherwise (``MLFLOW_DISABLE_TELEMETRY=false`` keeps it on): a
