@@ -14,7 +14,7 @@ from the store returns the keys of a fresh run. Behaviour-path probabilities (Eq
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -55,7 +55,8 @@ def evaluation_records(records: Mapping[str, float]) -> dict[str, float]:
 def evaluation_means(evals: list[Mapping[str, float]]) -> dict[str, float]:
     """The summary's ``eval/*`` part: the mean of each record over the evaluation
     rounds (their raw ``round/*`` records); empty without evaluation rounds."""
-    return {eval_key(k): float(np.mean([e[k] for e in evals])) for k in (evals[0] if evals else [])}
+    keys = evals[0] if evals else []
+    return {eval_key(k): float(np.mean([e[k] for e in evals])) for k in keys}
 
 
 def path_key(subtask: str, path: str) -> str:
@@ -66,7 +67,9 @@ def path_key(subtask: str, path: str) -> str:
 def stored_key(summary_key: str) -> str:
     """The name a summary value is stored under: ``run/*`` as it is, the ``eval/*``
     means as ``eval_mean/*``."""
-    return summary_key if summary_key.startswith(RUN) else EVAL_MEAN + summary_key.split("/", 1)[-1]
+    if summary_key.startswith(RUN):
+        return summary_key
+    return EVAL_MEAN + summary_key.split("/", 1)[-1]
 
 
 def stored_summary(summary: Mapping[str, Any]) -> dict[str, float]:
@@ -97,7 +100,3 @@ def is_number(v: Any) -> bool:
     """A value a metric can hold (booleans and text are not)."""
     return isinstance(v, int | float | np.floating | np.integer) and not isinstance(v, bool)
 
-
-def numbers(records: Mapping[str, Any]) -> Iterable[tuple[str, float]]:
-    """The numeric (key, value) pairs of ``records``."""
-    return ((k, float(v)) for k, v in records.items() if is_number(v))
