@@ -44,7 +44,7 @@ import numpy as np
 
 from hcnm_lab.app import compose
 from hcnm_lab.engine.sim import ENGINES
-from hcnm_lab.tracking.console import NullWriter
+from hcnm_lab.tracking.writer import NullWriter
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
@@ -53,9 +53,11 @@ LEARNERS = ("hcnm", "cnm", "hrlm")
 def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") -> dict[str, Any]:
     """Ticks per second of engine + sensing + collision checks under a random policy."""
     from hcnm_lab.assemble import assemble
+    from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
+    warm_up_engine()
     s, w = assemble([f"env={scene}", f"sim.engine={engine}"], record=False,
                     path_ratio=False)
     leaves = [b for tree in s.behaviours.subtasks.values() for root in tree
@@ -87,10 +89,12 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
     """Ticks and decisions per second of whole learning rounds (engine, sensing and the
     learner's act and learn), trajectory recording on, tracking off."""
     from hcnm_lab.assemble import assemble
+    from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
+    warm_up_engine()
     _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
                      f"sim.engine={engine}"])
     play_round(w)  # compiles the engine's free-region grid, outside the timed region
@@ -120,10 +124,12 @@ def profile(learner: str, scene: str = "mixed", rounds: int = 5, seed: int = 0,
     process CPU time (so another job on the machine does not inflate it; the timers
     themselves add about 0.5 us per stage)."""
     from hcnm_lab.assemble import assemble
+    from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
 
     warm_up()
+    warm_up_engine()
     _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
                      f"sim.engine={engine}"])
     play_round(w)
@@ -196,7 +202,6 @@ class _Collisions(NullWriter):
     """A writer that keeps each learning round's collision count (and logs nothing)."""
 
     def __init__(self):
-        super().__init__(progress=False)
         self.learning: list[float] = []
 
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:

@@ -182,6 +182,17 @@ def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref
 
 
 @njit(cache=True, nogil=True)
+def any_within(xs, ys, x, y, reach2):  # pragma: no cover - compiled
+    """True when some (xs[i], ys[i]) lies closer than sqrt(reach2[i]) to (x, y)."""
+    for i in range(xs.shape[0]):
+        dx = xs[i] - x
+        dy = ys[i] - y
+        if dx * dx + dy * dy < reach2[i]:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
 def _touching(dyn_x, dyn_y, t, x, y, reach2):  # pragma: no cover - compiled
     for i in range(dyn_x.shape[1]):
         dx = dyn_x[t, i] - x
@@ -311,3 +322,18 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
     st[3], st[4], st[5] = rem_turn, rem_adv, rem_wait
     st[6], st[7], st[8] = path, ticks, float(waiting)
     return code, t, n, timed_out
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the engine's kernels once, outside any timed
+    region."""
+    free = shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0))
+    grid = Grid(free, cell=0.5)
+    st = np.zeros(13)
+    st[0] = st[1] = st[11] = st[12] = 0.25
+    st[4] = 0.05
+    none = np.zeros((1, 0))
+    run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, none, none, np.zeros(0), True,
+             np.zeros((12, 6)), 0, 0, *grid.arrays())
+    v = np.zeros(1)
+    any_within(v, v, 0.0, 0.0, v)

@@ -27,9 +27,9 @@ import numpy as np
 import simpy
 
 from hcnm_lab.engine import kernels
+from hcnm_lab.engine.kernels import any_within
 from hcnm_lab.engine.robots import Command, DiskRobot, RobotState
 from hcnm_lab.engine.world import Scene
-from hcnm_lab.sensing.kernels import any_within
 
 #: ``sim.engine`` choices.
 ENGINES = ("events", "ticks")

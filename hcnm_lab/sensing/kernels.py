@@ -1,8 +1,7 @@
 """Compiled geometry kernels for the hot path (numba, cached to disk).
 
-Sector sensing runs at every decision and the mover check at every tick; as numpy
-expressions over a few dozen segments they cost ~100 us of call overhead, compiled they
-cost a few microseconds. Each kernel has a plain-geometry reference in the tests.
+Sector sensing runs at every decision; as numpy expressions over a few dozen segments it
+cost ~100 us of call overhead, compiled it costs a few microseconds. Each kernel has a plain-geometry reference in the tests.
 """
 
 from __future__ import annotations
@@ -115,17 +114,6 @@ def sector_disks(cxs, cys, radii, x, y, heading, lo_ang, hi_ang, cx, sx, out):  
 
 
 @njit(cache=True, nogil=True)
-def any_within(xs, ys, x, y, reach2):  # pragma: no cover - compiled
-    """True when some (xs[i], ys[i]) lies closer than sqrt(reach2[i]) to (x, y)."""
-    for i in range(xs.shape[0]):
-        dx = xs[i] - x
-        dy = ys[i] - y
-        if dx * dx + dy * dy < reach2[i]:
-            return True
-    return False
-
-
-@njit(cache=True, nogil=True)
 def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, reach,
                  sensor_range, r, dyn_x, dyn_y, dyn_r, lo_ang, hi_ang, moving,
                  out):  # pragma: no cover - compiled
@@ -180,6 +168,5 @@ def warm_up() -> None:
     sector_segments(segs, 0.0, 0.0, c, c, 1.0, out)
     v = np.zeros(1)
     sector_disks(v, v, v + 1, 0.0, 0.0, 0.0, out, out, c, c, out.copy())
-    any_within(v, v, 0.0, 0.0, v)
     read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, v, v, v + 1, out, out,
                  np.ones(1, dtype=np.bool_), np.zeros(6))

@@ -7,14 +7,18 @@ to create them) and hands every job the sweep id, the parent run, the experiment
 store URI through ``hydra.job.env_set``, which every launcher (basic, joblib, Ray,
 submitit) ships with the job's config and which Hydra restores after each job, so nothing
 leaks into the next job of a reused worker. Each job writes ``hcnm_status.json`` into its
-output folder; when the multirun ends the callback prints one line counting the failed
-jobs, lists them in ``<sweep dir>/failed_jobs.txt``, ends the parent run and exits with
-status 1 if any job failed.
+output folder. While the jobs run, a thread of the launching process watches those files
+and prints a line whenever a job ends (:class:`Progress`: jobs done of total, failures so
+far), whichever launcher runs the jobs, as long as their output folders are on a file
+system the launching process sees. When the multirun ends the callback prints one line
+counting the failed jobs, lists them in ``<sweep dir>/failed_jobs.txt``, ends the parent
+run and exits with status 1 if any job failed.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import json
 import math
 import os
@@ -31,6 +35,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from hcnm_lab.errors import UserError
 from hcnm_lab.tracking import store
+from hcnm_lab.tracking.ui import experiment_tags
 
 ENV_SWEEP_ID = "HCNM_SWEEP_ID"
 ENV_PARENT_RUN = "HCNM_PARENT_RUN_ID"
@@ -41,6 +46,8 @@ ENV_TO_JOB = {ENV_SWEEP_ID: "sweep_id", ENV_PARENT_RUN: "parent_run_id",
               ENV_EXPERIMENT: "experiment_id", ENV_URI: "tracking_uri"}
 STATUS_FILE = "hcnm_status.json"
 FAILED_LIST = "failed_jobs.txt"
+#: Seconds between two looks at the sweep folder for finished jobs.
+PROGRESS_INTERVAL_S = 1.0
 
 
 def new_sweep_id() -> str:
@@ -55,7 +62,8 @@ def overrides_of(node: Any) -> list[str]:
 
 
 def job_context() -> dict[str, str]:
-    """The running Hydra job as a ``job`` dict for :func:`hcnm_lab.app.run`.
+    """The running Hydra job as a ``job`` dict for :func:`hcnm_lab.app.run` (its tags and
+    routing; the run reads it and never writes to it).
 
     Keys: ``overrides`` (the job's override string), ``output_dir``, ``worker_pid``; in
     a multirun also ``job_num``, ``sweep_id`` and, when the sweep logs to MLflow,
@@ -78,12 +86,15 @@ def job_context() -> dict[str, str]:
     return job
 
 
-def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "") -> None:
-    """Write the job's ``hcnm_status.json``; for a sweep job that failed before its MLflow
-    run existed (a config error, say), create that run as FAILED with the traceback."""
+def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "",
+               run_id: str | None = None) -> None:
+    """Write the job's ``hcnm_status.json`` (with ``run_id``, the job's stored run); for
+    a sweep job that failed before its MLflow run existed (a config error, say), create
+    that run as FAILED with the traceback."""
     if not job.get("output_dir"):
         return
-    if status == "FAILED" and not job.get("run_id") and job.get("parent_run_id"):
+    job = {**job, "run_id": run_id or ""}
+    if status == "FAILED" and not run_id and job.get("parent_run_id"):
         try:
             job["run_id"] = _failed_run(job, error, trace)
         except Exception as e:  # the status file below still records the failure
@@ -112,6 +123,71 @@ def _failed_run(job: dict[str, str], error: str, trace: str) -> str:
     c.log_artifact(run.info.run_id, str(tmp))
     c.set_terminated(run.info.run_id, "FAILED")
     return run.info.run_id
+
+
+class Progress:
+    """Prints ``sweep <id>: 3 of 12 jobs done, 1 failed (42 s)`` each time another job of
+    the sweep has written its status file.
+
+    :meth:`check` looks once (each file is read once); :meth:`start` looks every
+    :data:`PROGRESS_INTERVAL_S` seconds from a daemon thread until :meth:`stop`.
+    """
+
+    def __init__(self, sweep_dir: Path, sweep_id: str, total: int | None,
+                 stream: Any = None, interval: float = PROGRESS_INTERVAL_S):
+        self.sweep_dir, self.sweep_id, self.total = Path(sweep_dir), sweep_id, total
+        self.stream = stream or sys.stderr
+        self.interval = interval
+        self.status: dict[Path, str] = {}
+        self._shown: tuple[int, int] = (0, 0)
+        self._t0 = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()
+
+    def counts(self) -> tuple[int, int]:
+        """(jobs done, of which failed or killed) so far."""
+        failed = sum(1 for st in self.status.values() if st in ("FAILED", "KILLED"))
+        return len(self.status), failed
+
+    def check(self) -> None:
+        """Read the status files not read yet; print a line if more jobs are done."""
+        with self._lock:
+            for f in self.sweep_dir.rglob(STATUS_FILE) if self.sweep_dir.is_dir() else ():
+                if f in self.status:
+                    continue
+                try:
+                    info = json.loads(f.read_text())
+                except (OSError, json.JSONDecodeError):
+                    continue  # being written: read at the next look
+                if info.get("sweep_id") == self.sweep_id:
+                    self.status[f] = str(info.get("status", ""))
+            done, failed = self.counts()
+            if (done, failed) == self._shown:
+                return
+            self._shown = (done, failed)
+            of = "?" if self.total is None else str(max(self.total, done))
+            print(f"sweep {self.sweep_id}: {done} of {of} jobs done, {failed} failed "
+                  f"({time.perf_counter() - self._t0:.0f} s)", file=self.stream, flush=True)
+
+    def start(self) -> None:
+        """Look every :attr:`interval` seconds until :meth:`stop`."""
+        def watch() -> None:
+            while not self._stop.wait(self.interval):
+                with contextlib.suppress(Exception):  # progress must never end a sweep
+                    self.check()
+
+        self._thread = threading.Thread(target=watch, name="hcnm-sweep-progress", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop watching, after a last look."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        with contextlib.suppress(Exception):
+            self.check()
 
 
 def _quote(value: str) -> str:
@@ -156,6 +232,14 @@ class SweepCallback(Callback):
         self.uri = ""
         self._t0 = 0.0
         self._old_term: Any = None
+        self._progress: Progress | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Launchers ship the callback to their workers: without the progress watcher,
+        a thread of the launching process."""
+        state = dict(self.__dict__)
+        state["_progress"] = None
+        return state
 
     # -- Hydra hooks -----------------------------------------------------------------
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
@@ -187,7 +271,8 @@ class SweepCallback(Callback):
             name = store.experiment_name(t.get("experiment"),
                                          OmegaConf.select(config, "experiment.name"),
                                          "+".join(scenes))
-            self.client, exp_id = store.open_experiment(self.uri, name)
+            self.client, exp_id = store.open_experiment(self.uri, name,
+                                                        tags=experiment_tags())
             tags = store.base_tags()
             tags.update({
                 "sweep_id": self.sweep_id, "sweep_parent": "true",
@@ -211,8 +296,13 @@ class SweepCallback(Callback):
             self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         jobs = "?" if n_jobs is None else str(n_jobs)
         print(f"sweep {self.sweep_id}: {jobs} jobs -> {where}", file=sys.stderr, flush=True)
+        self._progress = Progress(Path(str(config.hydra.sweep.dir)), self.sweep_id, n_jobs)
+        self._progress.start()
 
     def _finish(self, config: DictConfig) -> int:
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
         if self._old_term is not None:
             signal.signal(signal.SIGTERM, self._old_term)
             self._old_term = None
