@@ -7,6 +7,7 @@ defaults:
   - robot: disk
   - learner: hcnm
   - tracking: mlflow
+  - override hydra/sweeper: covering   # basic, checking a covering set first (hydra_plugins/hcnm_lab_sweeper)
   - _self_
 
 seed: 0

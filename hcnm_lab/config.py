@@ -72,11 +72,14 @@ def typed(schema: type, data: Any, key: str) -> Any:
         data = {}
     if not isinstance(data, dict | DictConfig):
         raise ConfigError(key, f"must be a mapping; got {data!r}")
-    _typed_parts(schema, data, key)
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), data)
         return OmegaConf.to_object(merged)
     except OmegaConfBaseException as e:
+        # name the nested block (and list entry) at fault when one is: the parts are
+        # checked one by one only on failure, since a valid config (every job of a
+        # sweep) would pay for the check twice
+        _typed_parts(schema, data, key)
         sub = getattr(e, "full_key", None) or ""
         msg = str(getattr(e, "msg", e)).splitlines()[0]
         if "not in" in msg and "Key '" in msg:

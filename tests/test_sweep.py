@@ -195,3 +195,24 @@ def test_submitit_local_launcher(tmp_path):
               "seed=0,1", *SHORT, f"tracking.uri={uri}", timeout=600)
     assert p.returncode == 0, p.stderr
     assert_two_nested_seeds(uri)
+
+
+def test_covering_checks_every_swept_value_once():
+    from hydra_plugins.hcnm_lab_sweeper.covering_sweeper import covering
+
+    batch = [[f"learner={le}", f"env={e}", f"seed={s}"] for le in ("hcnm", "cnm", "hrlm")
+             for e in ("static", "mixed") for s in range(4)]
+    chosen = covering(batch)
+    assert {o for job in chosen for o in job} == {o for job in batch for o in job}
+    # seeds 0-3, then the first job with mixed, with cnm, with hrlm: 7 of 24
+    assert chosen[0] == batch[0] and len(chosen) == 7
+    assert covering([]) == [] and covering([["a=1"], ["a=1"]]) == [["a=1"]]
+
+
+def test_a_bad_swept_value_fails_the_sweep_before_any_job(tmp_path):
+    """The covering check composes a job with each swept value: an unknown scene stops
+    the sweep in one line, and no job ran."""
+    r = sweep(tmp_path, "tracking=none", *SHORT, "env=static,no_such_scene", "seed=0,1")
+    assert r.returncode != 0
+    assert "no_such_scene" in r.stderr
+    assert not list(tmp_path.glob("sweep/*/.hydra")) and not list(tmp_path.glob("sweep/*/*.txt"))

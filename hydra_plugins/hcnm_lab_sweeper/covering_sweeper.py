@@ -1,0 +1,49 @@
+"""The sweeper behind ``-m``: Hydra's basic sweeper, checking a covering set of configs.
+
+Before it launches a batch, Hydra's ``BasicSweeper`` composes every job's config to fail
+early, and then each launched job composes its config again: every config is composed
+twice, and the first pass runs on one core before any job starts (about 0.2 s of CPU per
+job here, a third of a short job's cost). :class:`CoveringSweeper` checks only a covering
+subset of the batch: jobs chosen in order so that every swept override (``key=value``)
+appears in at least one checked job, 20 of the paper sweep's 240. A value that fails on
+its own is still caught before anything is launched; a failure that only a combination
+of values shows is caught when that job composes its config, and fails that job.
+
+Hydra loads sweepers only from its ``hydra_plugins`` namespace, so this lives there (it
+registers ``hydra/sweeper=covering``, which ``conf/config.yaml`` selects).
+"""
+
+# No ``from __future__ import annotations``: Hydra imports plugin modules without
+# registering them in sys.modules, and dataclasses then cannot resolve string annotations.
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
+from hydra.core.config_store import ConfigStore
+
+
+def covering(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
+    """The jobs of ``batch``, in order, that bring an override no earlier one had."""
+    seen: set[str] = set()
+    out = []
+    for job in batch:
+        if not seen.issuperset(job):
+            out.append(job)
+            seen.update(job)
+    return out
+
+
+class CoveringSweeper(BasicSweeper):
+    """:class:`BasicSweeper` that checks :func:`covering` of each batch before launch."""
+
+    def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
+        super().validate_batch_is_legal(covering(batch))
+
+
+@dataclass
+class CoveringSweeperConf(BasicSweeperConf):
+    _target_: str = "hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper"
+
+
+ConfigStore.instance().store(group="hydra/sweeper", name="covering",
+                             node=CoveringSweeperConf, provider="hcnm_lab")
