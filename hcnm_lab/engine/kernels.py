@@ -193,6 +193,18 @@ def any_within(xs, ys, x, y, reach2):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compiled
+    """Write trajectory row ``n`` (tick, x, y, heading, decision, collision flag)."""
+    traj[n, 0] = t
+    traj[n, 1] = x
+    traj[n, 2] = y
+    traj[n, 3] = hd
+    traj[n, 4] = decision
+    traj[n, 5] = flag
+    return n + 1
+
+
+@njit(cache=True, nogil=True)
 def _touching(dyn_x, dyn_y, t, x, y, reach2):  # pragma: no cover - compiled
     for i in range(dyn_x.shape[1]):
         dx = dyn_x[t, i] - x
@@ -228,13 +240,7 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
             ticks += 1
             t = tn
             if rec:
-                traj[n, 0] = t
-                traj[n, 1] = x
-                traj[n, 2] = y
-                traj[n, 3] = hd
-                traj[n, 4] = decision
-                traj[n, 5] = 1.0
-                n += 1
+                n = _record(traj, n, t, x, y, hd, decision, 1.0)
             if t >= limit:
                 timed_out = True
             if timed_out or not _touching(dyn_x, dyn_y, t, x, y, reach2):
@@ -285,13 +291,7 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
             rem_turn = rem_adv = 0.0
             rem_wait = 0
             if rec:
-                traj[n, 0] = t
-                traj[n, 1] = x
-                traj[n, 2] = y
-                traj[n, 3] = hd
-                traj[n, 4] = decision
-                traj[n, 5] = 1.0
-                n += 1
+                n = _record(traj, n, t, x, y, hd, decision, 1.0)
             timed_out = out_of_time
             if (wait_clear and not out_of_time and has_dyn
                     and _touching(dyn_x, dyn_y, t, x, y, reach2)):
@@ -302,13 +302,7 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
         x, y, hd = nx_, ny_, nh
         rem_turn, rem_adv, rem_wait = n_turn, n_adv, n_wait
         if rec:
-            traj[n, 0] = t
-            traj[n, 1] = x
-            traj[n, 2] = y
-            traj[n, 3] = hd
-            traj[n, 4] = decision
-            traj[n, 5] = 0.0
-            n += 1
+            n = _record(traj, n, t, x, y, hd, decision, 0.0)
         ex = x - gx
         ey = y - gy
         if ex * ex + ey * ey <= tol2:

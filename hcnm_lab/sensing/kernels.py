@@ -15,6 +15,18 @@ INF = math.inf
 
 
 @njit(cache=True, nogil=True)
+def _half_plane(c, d, lo, hi):  # pragma: no cover - compiled
+    """[lo, hi] cut to the parameters t where c + d t >= 0 (empty: lo > hi)."""
+    if d > 0.0:
+        lo = max(lo, -c / d)
+    elif d < 0.0:
+        hi = min(hi, -c / d)
+    elif c < 0.0:
+        return 1.0, 0.0
+    return lo, hi
+
+
+@njit(cache=True, nogil=True)
 def sector_segments(segs, x, y, cx, sx, reach, out):  # pragma: no cover - compiled
     """Per sector, the least distance from (x, y) to the segments' parts inside it.
 
@@ -48,26 +60,11 @@ def sector_segments(segs, x, y, cx, sx, reach, out):  # pragma: no cover - compi
         dd = dx * dx + dy * dy
         tp = -(ax * dx + ay * dy) / dd if dd > 0.0 else 0.0
         for j in range(k):
-            lo = 0.0
-            hi = 1.0
-            # cross(u0, P(t)) >= 0
-            c = cx[j, 0] * ay - sx[j, 0] * ax
-            d = cx[j, 0] * dy - sx[j, 0] * dx
-            if d > 0.0:
-                lo = max(lo, -c / d)
-            elif d < 0.0:
-                hi = min(hi, -c / d)
-            elif c < 0.0:
-                continue
-            # cross(P(t), u1) >= 0
-            c = ax * sx[j, 1] - ay * cx[j, 1]
-            d = dx * sx[j, 1] - dy * cx[j, 1]
-            if d > 0.0:
-                lo = max(lo, -c / d)
-            elif d < 0.0:
-                hi = min(hi, -c / d)
-            elif c < 0.0:
-                continue
+            # cross(u0, P(t)) >= 0, then cross(P(t), u1) >= 0
+            lo, hi = _half_plane(cx[j, 0] * ay - sx[j, 0] * ax,
+                                 cx[j, 0] * dy - sx[j, 0] * dx, 0.0, 1.0)
+            lo, hi = _half_plane(ax * sx[j, 1] - ay * cx[j, 1],
+                                 dx * sx[j, 1] - dy * cx[j, 1], lo, hi)
             if lo > hi:
                 continue
             t = min(max(tp, lo), hi)
@@ -114,6 +111,16 @@ def sector_disks(cxs, cys, radii, x, y, heading, lo_ang, hi_ang, cx, sx, out):  
 
 
 @njit(cache=True, nogil=True)
+def _bound_directions(bounds, heading, cx, sx):  # pragma: no cover - compiled
+    """cos and sin of each sector bound (relative to the heading) turned by ``heading``."""
+    for j in range(bounds.shape[0]):
+        for e in range(2):
+            a = bounds[j, e] + heading
+            cx[j, e] = math.cos(a)
+            sx[j, e] = math.sin(a)
+
+
+@njit(cache=True, nogil=True)
 def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, reach,
                  sensor_range, r, dyn_x, dyn_y, dyn_r, lo_ang, hi_ang, moving,
                  out):  # pragma: no cover - compiled
@@ -127,11 +134,7 @@ def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, re
     """
     cx = np.empty((3, 2))
     sx = np.empty((3, 2))
-    for j in range(3):
-        for e in range(2):
-            a = bounds[j, e] + heading
-            cx[j, e] = math.cos(a)
-            sx[j, e] = math.sin(a)
+    _bound_directions(bounds, heading, cx, sx)
     st = np.empty(3)
     sector_segments(segs, x, y, cx, sx, reach, st)
     for j in range(3):
@@ -142,11 +145,7 @@ def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, re
             out[3 + j] = min(INF - r, sensor_range)
         return -1, INF
     if own_mover_bounds:
-        for j in range(3):
-            for e in range(2):
-                a = mover_bounds[j, e] + heading
-                cx[j, e] = math.cos(a)
-                sx[j, e] = math.sin(a)
+        _bound_directions(mover_bounds, heading, cx, sx)
     dy = np.empty(3)
     sector_disks(dyn_x, dyn_y, dyn_r, x, y, heading, lo_ang, hi_ang, cx, sx, dy)
     for j in range(3):

@@ -207,12 +207,13 @@ def _sweep_values(config: DictConfig, key: str) -> list[str] | None:
 
 
 def count_jobs(config: DictConfig) -> int | None:
-    """How many jobs the basic sweeper will launch (None for other sweepers)."""
+    """How many jobs the basic sweeper (or ``hydra/sweeper=covering``, the same grid)
+    will launch (None for other sweepers)."""
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     target = OmegaConf.select(config, "hydra.sweeper._target_") or ""
-    if not target.endswith("BasicSweeper"):
+    if not target.endswith(("BasicSweeper", "CoveringSweeper")):
         return None
     params = OmegaConf.select(config, "hydra.sweeper.params") or {}
     args = [f"{k}={v}" for k, v in params.items()] + overrides_of(config.hydra.overrides.task)
