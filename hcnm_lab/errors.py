@@ -1,10 +1,28 @@
 """Errors a user can cause and fix: each prints as one line, without a traceback."""
 
+import functools
 import math
+import sys
+from collections.abc import Callable
 
 
 class UserError(Exception):
     """An error caused by input (config, file, name); the app prints it as one line."""
+
+
+def one_line_errors(main: Callable[..., int]) -> Callable[..., int]:
+    """A command line's ``main``: a :class:`UserError` prints as one line ``error: ...``
+    on stderr and the exit status is 2."""
+
+    @functools.wraps(main)
+    def wrapped(*args, **kwargs) -> int:
+        try:
+            return main(*args, **kwargs)
+        except UserError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+
+    return wrapped
 
 
 class ConfigError(UserError):

@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from hcnm_lab.errors import one_line_errors
+
 #: Trail colour per sub-task (the mover orange and the collision red are taken).
 SUBTASK_COLORS = {"static": "#9467bd", "dynamic": "#e377c2", "target": "#17becf",
                   "": "0.6"}
@@ -126,6 +128,7 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     return out
 
 
+@one_line_errors
 def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.render",
@@ -140,13 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-frames", type=int, default=150,
                    help="at most this many frames, evenly spaced over the round")
     a = p.parse_args(argv)
-    from hcnm_lab.errors import UserError
-
-    try:
-        path = animate(a.run, a.round, a.out, a.tracking_uri, a.fps, a.max_frames)
-    except UserError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    path = animate(a.run, a.round, a.out, a.tracking_uri, a.fps, a.max_frames)
     print(f"wrote {path}")
     return 0
 

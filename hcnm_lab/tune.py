@@ -43,7 +43,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hcnm_lab.errors import ConfigError, UserError
+from hcnm_lab.errors import ConfigError, UserError, one_line_errors
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -465,6 +465,7 @@ def parse(argv: list[str]) -> tuple[str, list[str], list[str]]:
     return learner, mine, runs
 
 
+@one_line_errors
 def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
@@ -474,9 +475,6 @@ def main(argv: list[str] | None = None) -> int:
     show, check = "--show" in argv, "--validate" in argv
     try:
         return _main([a for a in argv if a not in ("--show", "--validate")], show, check)
-    except UserError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("tune: interrupted; run the same command to resume", file=sys.stderr)
         return 130

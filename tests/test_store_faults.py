@@ -57,6 +57,23 @@ def finish(procs: dict[str, subprocess.Popen], timeout: float = 120) -> dict[str
     return out
 
 
+def fault_mid_run(tmp_path: Path, template: Path, fault, *args: str) -> tuple[tuple, str]:
+    """A long run into a copy of the ``template`` store; ``fault(path)`` once round 2's
+    trajectory file is stored. Returns :func:`finish`'s (exit status, stderr lines,
+    seconds) and the store's URI."""
+    shutil.copy(template, tmp_path / "mlflow.db")
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    proc = start(*LONG, f"tracking.uri={uri}", "tracking.progress=false",
+                 "hydra.run.dir=out", *args, cwd=tmp_path)
+    try:
+        fault(wait_for("mlruns/*/*/artifacts/trajectories/round_002.parquet", tmp_path, proc))
+        (result,) = finish({"run": proc}, timeout=60).values()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    return result, uri
+
+
 def helpers_in(d: Path) -> list[int]:
     """Tracking helper processes still alive that work in ``d`` (Linux /proc)."""
     found = []
@@ -249,18 +266,9 @@ def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
         tmp_path, template, request, background):
     """The artifact folder stops taking files after round 2: the run ends FAILED at
     once, in one line, with rounds 1..k stored and the rest of its artifacts on disk."""
-    shutil.copy(template, tmp_path / "mlflow.db")
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    proc = start(*LONG, f"tracking.uri={uri}", f"tracking.background={background}",
-                 "tracking.progress=false", "hydra.run.dir=out", cwd=tmp_path)
-    try:
-        trajs = wait_for("mlruns/*/*/artifacts/trajectories/round_002.parquet", tmp_path,
-                         proc).parent
-        make_read_only(trajs, request)
-        (code, lines, elapsed), = finish({"run": proc}, timeout=60).values()
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    (code, lines, elapsed), uri = fault_mid_run(
+        tmp_path, template, lambda round_2: make_read_only(round_2.parent, request),
+        f"tracking.background={background}")
     assert code == 2, lines
     assert len(lines) == 1, "\n".join(lines)
     assert lines[0].startswith(f"error: tracking store {uri}: the trajectory of round "), lines
@@ -278,18 +286,11 @@ def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
 
 def test_a_helper_that_dies_mid_run_fails_the_run_and_leaves_nothing_running(
         tmp_path, template):
-    shutil.copy(template, tmp_path / "mlflow.db")
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    proc = start(*LONG, f"tracking.uri={uri}", "tracking.progress=false",
-                 "hydra.run.dir=out", cwd=tmp_path)
-    try:
-        wait_for("mlruns/*/*/artifacts/trajectories/round_002.parquet", tmp_path, proc)
+    def kill_the_helper(_round_2: Path) -> None:
         [helper] = helpers_in(tmp_path)
         os.kill(helper, signal.SIGKILL)
-        (code, lines, elapsed), = finish({"run": proc}, timeout=60).values()
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+
+    (code, lines, elapsed), uri = fault_mid_run(tmp_path, template, kill_the_helper)
     assert code == 2, lines
     assert len(lines) == 1, "\n".join(lines)
     assert lines[0] == (f"error: tracking store {uri}: the tracking helper process ended "

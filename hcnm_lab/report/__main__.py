@@ -10,7 +10,10 @@ import argparse
 import sys
 import time
 
+from hcnm_lab.errors import one_line_errors
 
+
+@one_line_errors
 def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
     p = argparse.ArgumentParser(
@@ -26,16 +29,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-figures", action="store_true", help="tables and claims only")
     a = p.parse_args(argv)
 
-    from hcnm_lab.errors import UserError
     from hcnm_lab.report.report import write_report
 
     t0 = time.perf_counter()
-    try:
-        res = write_report(a.experiment, a.out, a.tracking_uri, a.sweep,
-                           figures=not a.no_figures)
-    except UserError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    res = write_report(a.experiment, a.out, a.tracking_uri, a.sweep, figures=not a.no_figures)
     for prob in res.problems:
         print(f"warning: {prob}", file=sys.stderr)
     print(f"report of {len(res.runs)} runs ({len(res.summary)} scene/learner groups, "

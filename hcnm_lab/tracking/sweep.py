@@ -207,13 +207,17 @@ def _sweep_values(config: DictConfig, key: str) -> list[str] | None:
 
 
 def count_jobs(config: DictConfig) -> int | None:
-    """How many jobs the basic sweeper (or ``hydra/sweeper=covering``, the same grid)
+    """How many jobs the basic sweeper, or one built on it (``hydra/sweeper=covering``),
     will launch (None for other sweepers)."""
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.utils import get_class
 
-    target = OmegaConf.select(config, "hydra.sweeper._target_") or ""
-    if not target.endswith(("BasicSweeper", "CoveringSweeper")):
+    try:
+        sweeper = get_class(OmegaConf.select(config, "hydra.sweeper._target_") or "")
+    except (ImportError, ValueError):
+        return None
+    if not (isinstance(sweeper, type) and issubclass(sweeper, BasicSweeper)):
         return None
     params = OmegaConf.select(config, "hydra.sweeper.params") or {}
     args = [f"{k}={v}" for k, v in params.items()] + overrides_of(config.hydra.overrides.task)

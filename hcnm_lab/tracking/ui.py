@@ -26,7 +26,7 @@ import json
 from typing import Any
 
 from hcnm_lab import metrics
-from hcnm_lab.errors import UserError
+from hcnm_lab.errors import UserError, one_line_errors
 from hcnm_lab.tracking import store
 
 KIND_TAG = "mlflow.experimentKind"
@@ -108,12 +108,12 @@ def tag_experiment(uri: str, name: str) -> str:
     return exp.experiment_id
 
 
+@one_line_errors
 def main(argv: list[str] | None = None) -> int:
     """``python -m hcnm_lab.tracking.ui --experiment <name> [--tracking-uri <uri>]
     [--server http://127.0.0.1:5000]``: tag the experiment and print the two addresses
     (table, charts) that open it in ``mlflow ui``."""
     import argparse
-    import sys
 
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.tracking.ui", description=main.__doc__)
     p.add_argument("--experiment", required=True)
@@ -121,11 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--server", default="http://127.0.0.1:5000",
                    help="where mlflow ui serves (default %(default)s)")
     a = p.parse_args(argv)
-    try:
-        eid = tag_experiment(store.resolve_uri(a.tracking_uri), a.experiment)
-    except UserError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    eid = tag_experiment(store.resolve_uri(a.tracking_uri), a.experiment)
     print(f"runs table: {runs_url(a.server, eid)}\ncharts:     {runs_url(a.server, eid, True)}")
     return 0
 
