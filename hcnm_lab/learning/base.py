@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,7 +60,6 @@ class Learner:
         rng: The learner's own generator.
     """
 
-    name = "learner"
     #: The exploration schedule's name in records: ``temperature`` or ``epsilon``.
     schedule = "temperature"
 
@@ -85,6 +85,31 @@ class Learner:
         #: Collisions in a row so far this round (learners may lift their exploration
         #: floor with it: ``collision_reheat``).
         self.streak = 0
+        #: Which children have been tried, per node (the evaluation's ``learned`` rule).
+        self.tried = self.node_tables(0.0)
+        self._rate_key: tuple[int, int] | None = None
+        self._rate = 0.0
+
+    def node_tables(self, value: float) -> list[np.ndarray]:
+        """One (conditioning states x children) array per node, filled with ``value``."""
+        return [np.full((n.n_cond, len(n.names)), float(value)) for n in self.h.nodes]
+
+    def exploration(self, counter: int, rate: Callable[[], float]) -> float:
+        """The exploration rate now (temperature or epsilon): 0 when this round does not
+        explore, else ``rate()``, computed once per (``counter``, collision streak): it
+        changes once per decision at most."""
+        if not self.explores():
+            return 0.0
+        key = (counter, self.streak)
+        if key != self._rate_key:
+            self._rate_key = key
+            self._rate = rate()
+        return self._rate
+
+    @property
+    def name(self) -> str:
+        """The learner's registry name (its parameters' ``name``)."""
+        return self.params.name
 
     # -- acting ----------------------------------------------------------------------
     def branch_of(self, obs: Perception) -> int:

@@ -84,7 +84,6 @@ class CNMParams(HCNMParams):
 class HCNM(Learner):
     """The hierarchical cognitive navigation model."""
 
-    name = "hcnm"
     schedule = "temperature"
 
     def __init__(self, params: HCNMParams, *args, **kwargs):
@@ -95,26 +94,17 @@ class HCNM(Learner):
                 f"[p_min, p_max] = [{params.p_min}, {params.p_max}]; need p_min <= "
                 f"{1 / max(sizes):.4g} and p_max >= {1 / min(sizes):.4g}")
         self.P = [np.full((n.n_cond, len(n.names)), 1.0 / len(n.names)) for n in self.h.nodes]
-        self.V = [np.full((n.n_cond, len(n.names)), float(params.v_init)) for n in self.h.nodes]
-        self.tried = [np.zeros((n.n_cond, len(n.names))) for n in self.h.nodes]
+        self.V = self.node_tables(params.v_init)
         self.t_step = 0
-        self._kt_key: tuple[int, int] | None = None
-        self._kt = 0.0
 
     def kt(self) -> float:
         """K_B T now: lambda^n T_0, floored at t_min; during a run of c collisions in a row
         the floor is t_min * collision_reheat^c, at most reheat_max; 0 in evaluation
         rounds unless ``eval_policy: final``. (``learner/temperature`` records the
         schedule without that lift.)"""
-        if not self.explores():
-            return 0.0
-        key = (self.t_step, self.streak)
-        if key != self._kt_key:  # it changes once per decision at most: reuse it
-            p = self.params
-            self._kt_key = key
-            self._kt = temperature(p.kb_t0, p.cooling, self.t_step,
-                                   max(p.t_min, self.reheated(p.t_min)))
-        return self._kt
+        p = self.params
+        return self.exploration(self.t_step, lambda: temperature(
+            p.kb_t0, p.cooling, self.t_step, max(p.t_min, self.reheated(p.t_min))))
 
     def schedule_value(self) -> float:
         p = self.params
@@ -190,4 +180,3 @@ class HCNM(Learner):
 class SingleCNM(HCNM):
     """The single-structure cognitive model: one node over all leaf behaviours."""
 
-    name = "cnm"

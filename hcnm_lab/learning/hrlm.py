@@ -57,27 +57,18 @@ class HRLMParams(LearnerCfg):
 class HRLM(Learner):
     """Hierarchical reinforcement learning model: SMDP Q-learning per node."""
 
-    name = "hrlm"
     schedule = "epsilon"
 
     def __init__(self, params: HRLMParams, *args, **kwargs):
         super().__init__(params, *args, **kwargs)
-        self.Q = [np.full((n.n_cond, len(n.names)), float(params.q_init)) for n in self.h.nodes]
-        self.tried = [np.zeros_like(q) for q in self.Q]
-        self._eps_key: tuple[int, int] | None = None
-        self._eps = 0.0
+        self.Q = self.node_tables(params.q_init)
 
     def epsilon(self) -> float:
         """Exploration rate now: the schedule's, at least eps_min * collision_reheat^c (at
         most reheat_max) after c collisions in a row; 0 in evaluation rounds unless
         ``eval_policy: final``."""
-        if not self.explores():
-            return 0.0
-        key = (self.decisions, self.streak)
-        if key != self._eps_key:  # it changes once per decision at most: reuse it
-            self._eps_key = key
-            self._eps = max(self.schedule_value(), self.reheated(self.params.eps_min))
-        return self._eps
+        return self.exploration(self.decisions, lambda: max(
+            self.schedule_value(), self.reheated(self.params.eps_min)))
 
     def schedule_value(self) -> float:
         p = self.params

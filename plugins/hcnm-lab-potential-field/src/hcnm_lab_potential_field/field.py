@@ -71,7 +71,6 @@ class PotentialFieldParams(LearnerCfg):
 class PotentialField(Learner):
     """Artificial potential field on the behaviour tree; see the module docstring."""
 
-    name = "potential_field"
     schedule = "temperature"
 
     def __init__(self, params: PotentialFieldParams, *args, **kwargs):
