@@ -20,3 +20,17 @@ def cfg_for():
         return compose(["tracking=none", *overrides])
 
     return make
+
+
+def pytest_collection_modifyitems(items):
+    """The suite runs on every core (pytest-xdist, ``-n auto --dist loadgroup`` in
+    pyproject.toml): the tests that share a module-scoped fixture (a real sweep, a batch of
+    runs started together) are kept on one worker, so it is built once."""
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None:
+            continue
+        shared = sorted(name for name, defs in info.name2fixturedefs.items()
+                        if defs and defs[-1].scope == "module" and name in item.fixturenames)
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}:{shared[0]}"))

@@ -16,10 +16,14 @@ registers ``hydra/sweeper=covering``, which ``conf/config.yaml`` selects).
 # No ``from __future__ import annotations``: Hydra imports plugin modules without
 # registering them in sys.modules, and dataclasses then cannot resolve string annotations.
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.config_store import ConfigStore
+from hydra.types import HydraContext
+
+from hcnm_lab.compose_cache import ReusingConfigLoader
 
 
 def covering(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
@@ -34,15 +38,33 @@ def covering(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
 
 
 class CoveringSweeper(BasicSweeper):
-    """:class:`BasicSweeper` that checks :func:`covering` of each batch before launch."""
+    """:class:`BasicSweeper` that checks :func:`covering` of each batch before launch,
+    with jobs composed once per config-group choice (``reuse_compose``)."""
+
+    def __init__(self, max_batch_size: Any = None, params: Any = None,
+                 reuse_compose: bool = True) -> None:
+        super().__init__(max_batch_size=max_batch_size, params=params)
+        self.reuse_compose = reuse_compose
+
+    def setup(self, *, hydra_context: HydraContext, task_function: Any, config: Any) -> None:
+        if self.reuse_compose:
+            loader = ReusingConfigLoader.wrapping(hydra_context.config_loader)
+            hydra_context = replace(hydra_context, config_loader=loader)
+        super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
-        super().validate_batch_is_legal(covering(batch))
+        checked = covering(batch)
+        loader = self.hydra_context.config_loader
+        if isinstance(loader, ReusingConfigLoader) and loader.enabled:
+            loader.check_against_hydra(self.config, [list(j) for j in checked])
+        else:
+            super().validate_batch_is_legal(checked)
 
 
 @dataclass
 class CoveringSweeperConf(BasicSweeperConf):
     _target_: str = "hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper"
+    reuse_compose: bool = True
 
 
 ConfigStore.instance().store(group="hydra/sweeper", name="covering",

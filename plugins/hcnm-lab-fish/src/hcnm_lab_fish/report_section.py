@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from hcnm_lab_fish.navigation import LABELS, ROBOTS, figure, per_round, run_result
 
@@ -22,10 +22,15 @@ SCENE = "fishpond"
 #: File name of the figure in the report folder.
 FIGURE = "fig18_navigation_error.png"
 
+if TYPE_CHECKING:  # pandas is imported where a report runs, not when the plugin loads
+    import pandas as pd
+
 
 def fishpond_runs(runs: pd.DataFrame) -> pd.DataFrame:
     """The HCNM runs in the fish pond with ``robot=disk`` or ``robot=fish``, with a
     ``robot`` column."""
+    import pandas as pd
+
     if runs.empty:
         return runs
     cfg = runs["config"] if "config" in runs else pd.Series([{}] * len(runs), index=runs.index)

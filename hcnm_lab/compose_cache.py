@@ -1,0 +1,112 @@
+"""A sweep's job configs, composed once per choice of config groups.
+
+Hydra composes every job of a multirun from scratch (``ConfigLoaderImpl.
+load_sweep_config``): it builds the defaults tree, loads and merges every config file,
+then applies the job's ``key=value`` overrides. Jobs that differ only in values
+(``seed=0..19``) share everything but the last step, and composing was about 40% of a
+short job's CPU time here. :class:`ReusingConfigLoader` composes once per config-group
+choice (the job's overrides that name a config group, and every ``hydra.*`` override)
+and gives each job a copy with its value overrides applied the way Hydra applies them:
+the same config, key for key, with the same ``hydra.overrides`` and
+``hydra.job.override_dirname`` (``tests/test_compose_cache.py`` holds it to Hydra's own
+composition). The cache lives in the process: each launcher worker keeps its own.
+
+:class:`hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper` installs it, and
+compares it with Hydra's composition on the jobs it checks before launch: where they
+differ it falls back to Hydra's for the whole sweep, with a warning.
+"""
+
+from __future__ import annotations
+
+import copy
+import warnings
+from typing import Any
+
+from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+#: (config name, group overrides) -> the composed config without value overrides.
+_BASES: dict[tuple[Any, ...], DictConfig] = {}
+#: (config name, hydra overrides) -> a repository that answers which keys are groups.
+_REPOS: dict[tuple[Any, ...], Any] = {}
+
+
+class ReusingConfigLoader(ConfigLoaderImpl):
+    """Hydra's config loader, composing a sweep's jobs once per config-group choice."""
+
+    def __init__(self, config_search_path: Any) -> None:
+        super().__init__(config_search_path=config_search_path)
+        #: False once a check found a difference: every job is then composed by Hydra
+        #: (an attribute of the instance, so launcher workers receive it with it).
+        self.enabled = True
+
+    @classmethod
+    def wrapping(cls, loader: ConfigLoaderImpl) -> ReusingConfigLoader:
+        """A reusing loader with ``loader``'s search path."""
+        return cls(config_search_path=loader.config_search_path)
+
+    def load_sweep_config(self, master_config: DictConfig,
+                          sweep_overrides: list[str]) -> DictConfig:
+        if not self.enabled:
+            return super().load_sweep_config(master_config, sweep_overrides)
+        name = master_config.hydra.job.config_name
+        hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
+        parsed = OverridesParser.create().parse_overrides(hydra_lines + list(sweep_overrides))
+        repo = self._repo(name, hydra_lines)
+        groups = [o for o in parsed if o.is_hydra_override() or _is_group(repo, o)]
+        values = [o for o in parsed if not (o.is_hydra_override() or _is_group(repo, o))]
+        key = (name, tuple(o.input_line for o in groups))
+        if key not in _BASES:  # the job's own overrides that are groups or hydra's
+            own = [o.input_line for o in groups[len(hydra_lines):]]
+            _BASES[key] = super().load_sweep_config(master_config, own)
+        cfg = copy.deepcopy(_BASES[key])
+        ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
+        app = [o for o in parsed if not o.is_hydra_override()]
+        job = cfg.hydra.job
+        with open_dict(cfg.hydra):
+            cfg.hydra.overrides.task = [o.input_line for o in app]
+            job.override_dirname = get_overrides_dirname(
+                overrides=app, kv_sep=job.config.override_dirname.kv_sep,
+                item_sep=job.config.override_dirname.item_sep,
+                exclude_keys=job.config.override_dirname.exclude_keys)
+        OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
+        return cfg
+
+    def _repo(self, name: Any, hydra_lines: list[str]) -> Any:
+        """The repository Hydra would compose with (search path as the primary config
+        and the hydra overrides set it), made once per process."""
+        key = (name, tuple(hydra_lines))
+        if key not in _REPOS:
+            _REPOS[key] = self._parse_overrides_and_create_caching_repo(name, hydra_lines)[1]
+        return _REPOS[key]
+
+    def check_against_hydra(self, master_config: DictConfig,
+                            jobs: list[list[str]]) -> bool:
+        """Compose ``jobs`` both ways; on any difference warn, turn reuse off and return
+        False."""
+        for job in jobs:
+            mine = self.load_sweep_config(master_config, list(job))
+            hydras = super().load_sweep_config(master_config, list(job))
+            if _comparable(mine) != _comparable(hydras):
+                warnings.warn(f"composing job {' '.join(job)} once per config-group choice "
+                              "differs from Hydra's composition; every job is composed by "
+                              "Hydra in this sweep", stacklevel=2)
+                self.enabled = False
+                return False
+        return True
+
+
+def _is_group(repo: Any, o: Override) -> bool:
+    """Whether Hydra reads ``o`` as a config-group choice (its ``Overrides`` rule: the
+    key names a group and the value is not a dict)."""
+    return repo.group_exists(o.key_or_group) and not isinstance(o.value(), dict)
+
+
+def _comparable(cfg: DictConfig) -> str:
+    """The config as YAML, unresolved, without the process's working directory."""
+    c = copy.deepcopy(cfg)
+    with open_dict(c.hydra):
+        c.hydra.runtime.cwd = ""
+    return OmegaConf.to_yaml(c)

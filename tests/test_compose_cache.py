@@ -1,0 +1,92 @@
+"""A sweep's jobs composed once per config-group choice (hcnm_lab/compose_cache.py) give
+Hydra's own configs, key for key; a difference turns the reuse off."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import pytest
+from hydra import initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import ConfigCompositionException, MissingConfigException
+from hydra.types import RunMode
+
+from hcnm_lab import compose_cache
+from hcnm_lab.compose_cache import ReusingConfigLoader, _comparable
+
+CONF = Path(__file__).resolve().parent.parent / "conf"
+# The sweep's own overrides (its master config's hydra.overrides.hydra among them).
+MASTER = ["hydra.sweep.dir=/tmp/x", "hydra.job.chdir=true", "tracking=none"]
+JOBS = [
+    *([f"learner={le}", f"env={e}", f"seed={s}"]
+      for le, e, s in itertools.product(("hcnm", "cnm", "hrlm"), ("static", "utrap"), (0, 7))),
+    ["learner=hcnm", "learner.kb_t0=2.5", "seed=3"],          # a value inside a group
+    ["seed=4", "learner=hrlm", "learner.alpha=0.3"],          # values before the group
+    ["+experiment=transfer", "seed=1"],                       # an appended group
+    ["+experiment=paper", "env=mixed", "seed=2"],
+    ["env=heldout_clutter", "max_rounds=3", "env.goal_tolerance=0.3"],
+    ["subtasks=paper_binary", "+extra_key=5", "learner=cnm"],  # a new key, force-added
+    ["robot=fish", "env=fishpond", "seed=0"],                 # a plugin's groups
+    ["learner=hcnm", "hydra.job.name=other", "seed=9"],       # a hydra override per job
+]
+
+
+@pytest.fixture(scope="module")
+def loaders():
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        hydra_loader = GlobalHydra.instance().config_loader()
+        master = hydra_loader.load_configuration("config", MASTER, RunMode.MULTIRUN)
+        yield master, hydra_loader, ReusingConfigLoader.wrapping(hydra_loader)
+
+
+@pytest.mark.parametrize("job", JOBS, ids=[" ".join(j) for j in JOBS])
+def test_a_reused_composition_is_hydras(loaders, job):
+    master, hydra_loader, mine = loaders
+    ours = mine.load_sweep_config(master, list(job))
+    theirs = hydra_loader.load_sweep_config(master, list(job))
+    assert _comparable(ours) == _comparable(theirs)
+    assert list(ours.hydra.overrides.task) == [o for o in job if not o.startswith("hydra.")]
+    # ... and the next job of the same groups starts from a copy, not from this one
+    again = mine.load_sweep_config(master, list(job))
+    assert _comparable(again) == _comparable(theirs)
+
+
+def test_jobs_of_one_group_choice_compose_once(loaders):
+    master, _, mine = loaders
+    compose_cache._BASES.clear()
+    for s in range(5):
+        cfg = mine.load_sweep_config(master, ["learner=hrlm", "env=dynamic", f"seed={s}"])
+        assert cfg.seed == s
+    assert len(compose_cache._BASES) == 1
+
+
+@pytest.mark.parametrize(("job", "error"), [
+    (["env=no_such_scene"], MissingConfigException),
+    (["no_such_key=1"], ConfigCompositionException),
+])
+def test_bad_jobs_fail_as_hydra_fails(loaders, job, error):
+    master, hydra_loader, mine = loaders
+    with pytest.raises(error) as theirs:
+        hydra_loader.load_sweep_config(master, job)
+    with pytest.raises(error) as ours:
+        mine.load_sweep_config(master, job)
+    assert str(ours.value) == str(theirs.value)
+
+
+def test_a_difference_from_hydra_turns_the_reuse_off(loaders):
+    master, hydra_loader, _ = loaders
+    mine = ReusingConfigLoader.wrapping(hydra_loader)
+    job = ["learner=hcnm", "env=static", "seed=0"]
+    assert mine.check_against_hydra(master, [job]) and mine.enabled
+    [key] = [k for k in compose_cache._BASES if "env=static" in k[1] and "learner=hcnm" in k[1]]
+    base = compose_cache._BASES[key]
+    try:
+        compose_cache._BASES[key] = hydra_loader.load_sweep_config(master, ["env=utrap"])
+        with pytest.warns(UserWarning, match="composed by Hydra in this sweep"):
+            assert not mine.check_against_hydra(master, [job])
+        assert not mine.enabled
+        cfg = mine.load_sweep_config(master, job)  # now Hydra's composition
+        assert cfg.env.name == "static"
+    finally:
+        compose_cache._BASES[key] = base
