@@ -99,8 +99,25 @@ class ObstacleCfg:
 
 
 @dataclass
+class MoverBodyCfg:
+    """A mover's body other than a disk, in the mover's own frame (x forward, y to its
+    left, metres from its reference point, which follows the path): ``polygon``
+    (vertices) or ``box`` (size, center, angle_deg); the keys of each are defined once in
+    :data:`hcnm_lab.engine.world.BODY_SHAPES`. With ``rotate`` (the default) the body
+    turns with the heading of the leg the mover is on; without, it keeps its axes."""
+
+    shape: str = "polygon"
+    vertices: list[Any] | None = None
+    center: list[float] | None = None
+    size: list[float] | None = None
+    angle_deg: float = 0.0
+    rotate: bool = True
+
+
+@dataclass
 class DynamicObstacleCfg:
-    """A disk moving along ``path`` (waypoints), ``ping_pong`` or ``loop``.
+    """A mover along ``path`` (waypoints), ``ping_pong`` or ``loop``: a disk of
+    ``radius``, or a polygon ``body`` (one of the two).
 
     By default it starts at the first waypoint at t = 0 and moves at one ``speed``;
     ``speeds`` (one per segment), ``pauses`` (seconds at each waypoint), ``delay_s``,
@@ -109,7 +126,8 @@ class DynamicObstacleCfg:
     """
 
     path: list[Any] = field(default_factory=list)
-    radius: float = 0.25
+    radius: float | None = None
+    body: MoverBodyCfg | None = None
     speed: float = 0.2
     mode: str = "ping_pong"
     name: str = ""

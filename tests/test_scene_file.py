@@ -19,7 +19,7 @@ round_time_limit_s: 120.0
 obstacles:
   - {name: bend, shape: wall, points: [[3.0, 0.0], [3.0, 3.5], [6.0, 3.5]], thickness: 0.3}
 dynamic_obstacles:
-  - {name: late, path: [[7.5, 0.6], [7.5, 5.4]], delay_s: 10.0, pauses: [2.0, 0.0]}
+  - {name: late, path: [[7.5, 0.6], [7.5, 5.4]], radius: 0.25, delay_s: 10.0, pauses: [2.0, 0.0]}
 """
 
 

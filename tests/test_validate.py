@@ -35,7 +35,7 @@ def good_env() -> EnvCfg:
             ObstacleCfg(shape="circle", center=[3.0, 7.0], radius=0.5),
             ObstacleCfg(shape="polygon", vertices=[[7.0, 2.0], [8.0, 2.0], [7.5, 3.0]]),
         ],
-        dynamic_obstacles=[DynamicObstacleCfg(path=[[2.0, 8.0], [5.0, 8.0]], name="m")],
+        dynamic_obstacles=[DynamicObstacleCfg(path=[[2.0, 8.0], [5.0, 8.0]], radius=0.25, name="m")],
     )
 
 

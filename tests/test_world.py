@@ -9,8 +9,8 @@ import pytest
 import shapely
 from scene_helpers import scene
 
-from hcnm_lab.engine.world import SHAPES, DynamicObstacle, make_polygon
-from hcnm_lab.schema import ObstacleCfg
+from hcnm_lab.engine.world import BODY_SHAPES, SHAPES, DynamicObstacle, make_body, make_polygon
+from hcnm_lab.schema import MoverBodyCfg, ObstacleCfg
 
 
 def test_a_wall_is_a_flat_ended_mitred_buffer_of_its_polyline():
@@ -118,7 +118,7 @@ def test_the_timetable_agrees_with_the_uniform_track():
         m = mover([[0, 0], [2, 0], [2, 1.5], [0.5, 3]], speed=0.3, mode=mode)
         assert m.uniform
         pos, head = m.track(500, 0.1)
-        tpos, thead = m._timed_track(np.arange(501) * 0.1)
+        tpos, thead, _ = m._timed_track(np.arange(501) * 0.1)
         np.testing.assert_allclose(tpos, pos, atol=1e-9)
         np.testing.assert_allclose(np.cos(thead), np.cos(head), atol=1e-9)
 
@@ -126,3 +126,98 @@ def test_the_timetable_agrees_with_the_uniform_track():
 def test_a_one_point_mover_stands_still_with_any_timing():
     pos, _ = at(mover([[3, 3]], delay_s=1.0, pauses=(2.0,)), 0, 50)
     assert pos == [(3, 3), (3, 3)]
+
+
+def test_a_one_point_mover_and_a_delay_have_speed_zero():
+    parked = mover([[3, 3]])
+    assert not parked.motion(5, 0.1)[2].any()
+    uniform = mover([[0, 0], [1, 0]], speed=0.3)
+    assert (uniform.motion(50, 0.1)[2] == 0.3).all()
+
+
+def test_a_timed_mover_moves_at_its_segments_speeds():
+    # 1 s delay; 1 m at 1 m/s (t 1..2), 2 s pause at (1, 0), 1 m at 0.5 m/s (4..6), back
+    # at 0.5 m/s (6..8) with no pause at (1, 1), 2 s at (1, 0) again (8..10), then 1 m at
+    # 1 m/s (10..11)
+    m = mover([[0, 0], [1, 0], [1, 1]], speeds=(1.0, 0.5), pauses=(0.0, 2.0, 0.0),
+              delay_s=1.0)
+    pos, head, speed = m.motion(110, 0.1)
+    ticks = [5, 15, 30, 50, 70, 85, 105]
+    assert [float(speed[t]) for t in ticks] == [0.0, 1.0, 0.0, 0.5, 0.5, 0.0, 1.0]
+    assert [tuple(np.round(pos[t], 9)) for t in ticks] == [
+        (0, 0), (0.5, 0), (1, 0), (1, 0.5), (1, 0.5), (1, 0), (0.5, 0)]
+    assert head[50] == pytest.approx(math.pi / 2) and head[70] == pytest.approx(-math.pi / 2)
+
+
+# -- polygon bodies ----------------------------------------------------------------------
+def body_mover(path, body, rotate=True, **kw):
+    return DynamicObstacle(np.array(path, dtype=float), 0.0, kw.pop("speed", 0.5),
+                           body=body, rotate=rotate, **kw)
+
+
+def test_body_shapes_in_the_movers_frame():
+    box = make_body("box", size=[0.6, 0.2])
+    assert sorted(map(tuple, box)) == [(-0.3, -0.1), (-0.3, 0.1), (0.3, -0.1), (0.3, 0.1)]
+    turned = make_body("box", size=[0.6, 0.2], center=[0.5, 0.0], angle_deg=90)
+    assert shapely.Polygon(turned).bounds == pytest.approx((0.4, -0.3, 0.6, 0.3))
+    tri = make_body("polygon", vertices=[[0, 0], [1, 0], [0, 1]])
+    assert tri.tolist() == [[0, 0], [1, 0], [0, 1]]
+    fields = {f.name for f in dataclasses.fields(MoverBodyCfg)}
+    for spec in BODY_SHAPES.values():
+        assert set(spec.keys) | set(spec.optional) <= fields, spec.name
+
+
+def test_a_body_turns_with_its_heading_unless_told_not_to():
+    box = make_body("box", size=[0.6, 0.2])
+    turning, fixed = body_mover([[1, 2]], box), body_mover([[1, 2]], box, rotate=False)
+    assert shapely.Polygon(turning.outline_at(1, 2, math.pi / 2)).bounds == pytest.approx(
+        (0.9, 1.7, 1.1, 2.3))
+    assert shapely.Polygon(fixed.outline_at(1, 2, math.pi / 2)).bounds == pytest.approx(
+        (0.7, 1.9, 1.3, 2.1))
+    # k poses at once: (k, n, 2), pose by pose the same as one at a time
+    xs, ys, hs = np.array([1.0, 3.0]), np.array([2.0, 4.0]), np.array([0.3, -2.0])
+    many = turning.outline_at(xs, ys, hs)
+    assert many.shape == (2, 4, 2)
+    np.testing.assert_array_equal(many[1], turning.outline_at(3.0, 4.0, -2.0))
+    assert turning.extent == pytest.approx(math.hypot(0.3, 0.1))
+    assert mover([[0, 0]]).outline_at(0, 0, 0) is None and mover([[0, 0]]).extent == 0.2
+
+
+def test_a_box_swept_along_a_straight_path():
+    # 0.6 x 0.2 from (1, 1) to (3, 1) and back: a 2.6 x 0.2 strip (turned or not: the
+    # way back is the box turned by 180 degrees)
+    box = make_body("box", size=[0.6, 0.2])
+    for rotate in (True, False):
+        place, pad = body_mover([[1, 1], [3, 1]], box, rotate).place()
+        assert pad == 0.0
+        assert shapely.symmetric_difference(place, shapely.box(0.7, 0.9, 3.3, 1.1)).area \
+            < 1e-12
+    disk = mover([[1, 1], [3, 1]])
+    assert disk.place() == (shapely.LineString([(1, 1), (3, 1)]), 0.2)
+
+
+@pytest.mark.parametrize(("mode", "rotate"), [("ping_pong", True), ("loop", True),
+                                              ("ping_pong", False)])
+def test_a_polygon_body_sweeps_what_its_track_covers(mode, rotate):
+    """The swept body (place) against shapely's union of the body at 0.5 mm steps of
+    its track: it covers every one, and they leave almost none of it uncovered."""
+    L = np.array([[-0.4, -0.3], [0.4, -0.3], [0.4, -0.05], [-0.15, -0.05], [-0.15, 0.4],
+                  [-0.4, 0.4]])
+    m = body_mover([[1, 1], [3, 1.5], [2.5, 3]], L, rotate, mode=mode, speed=0.5,
+                   pauses=(1.0, 0.0, 0.5))
+    place, _ = m.place()
+    period = m.timetable()[0][-1]
+    pos, head = m.track(int(period / 0.001) + 1, 0.001)
+    samples = shapely.union_all(shapely.polygons(m.outline_at(pos[:, 0], pos[:, 1], head)))
+    assert place.buffer(1e-9).covers(samples)
+    assert shapely.difference(place, samples).area < 2e-3 * place.area
+
+
+def test_where_a_body_starts():
+    box = make_body("box", size=[0.6, 0.2])
+    m = body_mover([[0, 0], [2, 0], [2, 2]], box, start_point=(2.0, 1.0))
+    assert m.start_pose() == pytest.approx((2.0, 1.0, math.pi / 2))
+    body, pad = m.start_place()
+    assert pad == 0.0 and body.bounds == pytest.approx((1.9, 0.7, 2.1, 1.3))
+    disk = mover([[0, 0], [2, 0]], phase=0.25)
+    assert disk.start_place()[0].equals(shapely.Point(1, 0)) and disk.start_place()[1] == 0.2

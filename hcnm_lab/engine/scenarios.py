@@ -12,9 +12,16 @@ from typing import Any
 import numpy as np
 import shapely
 
-from hcnm_lab.engine.world import SHAPES, DynamicObstacle, Scene, make_polygon
+from hcnm_lab.engine.world import (
+    BODY_SHAPES,
+    SHAPES,
+    DynamicObstacle,
+    Scene,
+    make_body,
+    make_polygon,
+)
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, ObstacleCfg
+from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, MoverBodyCfg, ObstacleCfg
 
 #: Held-out scenes (conf/env/heldout_*.yaml, ``env=<name>``): the paper's family, never
 #: used for tuning; for measuring how learners generalise.
@@ -47,21 +54,26 @@ def literal(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
     )
 
 
-def shape_keys(o: ObstacleCfg) -> dict[str, Any]:
-    """The keys of an obstacle entry that its shape takes (:data:`world.SHAPES`)."""
-    spec = SHAPES.get(o.shape)
+def shape_keys(o: ObstacleCfg | MoverBodyCfg, table: dict = SHAPES) -> dict[str, Any]:
+    """The keys of an obstacle entry (or, with ``BODY_SHAPES``, a mover's body) that its
+    shape takes."""
+    spec = table.get(o.shape)
     names = [*spec.keys, *spec.optional] if spec else []
     return {k: getattr(o, k) for k in names if getattr(o, k, None) is not None}
 
 
 def mover(d: DynamicObstacleCfg) -> DynamicObstacle:
     """The moving obstacle of one ``dynamic_obstacles`` entry."""
+    b = d.body
     return DynamicObstacle(
-        np.asarray(d.path, dtype=float), float(d.radius), float(d.speed), d.mode, d.name,
+        np.asarray(d.path, dtype=float), 0.0 if d.radius is None else float(d.radius),
+        float(d.speed), d.mode, d.name,
         speeds=tuple(map(float, d.speeds)) if d.speeds else None,
         pauses=tuple(map(float, d.pauses)) if d.pauses else None,
         delay_s=float(d.delay_s), phase=float(d.phase),
-        start_point=tuple(map(float, d.start_point)) if d.start_point is not None else None)
+        start_point=tuple(map(float, d.start_point)) if d.start_point is not None else None,
+        body=None if b is None else make_body(b.shape, **shape_keys(b, BODY_SHAPES)),
+        rotate=True if b is None else bool(b.rotate))
 
 
 @SCENARIOS.register("random_field")

@@ -27,14 +27,20 @@ QUAD_SEGS = 16
 
 @dataclass
 class DynamicObstacle:
-    """A disk moving along waypoints.
+    """A body moving along waypoints: a disk, or a polygon.
 
     By default it starts at its first waypoint at t = 0 and moves at one uniform speed;
     the timing options change that (each defaults to today's behaviour).
 
+    Its reference point follows the path (:meth:`track`). A disk is centred on it. A
+    polygon body is given in the mover's own frame (x forward, y to its left, metres from
+    the reference point); with ``rotate`` the frame turns with the heading of the leg the
+    mover is on (at a waypoint it turns at once to the next leg's), without it the frame
+    keeps the world's axes.
+
     Attributes:
         waypoints: (k, 2) array, k >= 2 (k == 1 or speed 0 means it stands still).
-        radius: Disk radius in metres.
+        radius: Disk radius in metres (0 for a polygon body).
         speed: Metres per second along the path (every segment without its own speed).
         mode: ``ping_pong`` (reverse at the ends) or ``loop`` (return to the first point).
         speeds: Metres per second per path segment (``loop``: the closing one last);
@@ -43,6 +49,9 @@ class DynamicObstacle:
         delay_s: Seconds it stands at its start position before it moves.
         phase: Where in its cycle it starts, as a fraction of the cycle time [0, 1).
         start_point: Where on its path it starts (the first pass; replaces ``phase``).
+        body: (n, 2) polygon vertices in the mover's frame, or None for a disk of
+            ``radius``.
+        rotate: A polygon body turns with the mover's heading.
     """
 
     waypoints: np.ndarray
@@ -55,6 +64,8 @@ class DynamicObstacle:
     delay_s: float = 0.0
     phase: float = 0.0
     start_point: tuple[float, float] | None = None
+    body: np.ndarray | None = None
+    rotate: bool = True
 
     @property
     def uniform(self) -> bool:
@@ -73,6 +84,13 @@ class DynamicObstacle:
         Arc length at tick k is ``speed * k * dt`` (integer tick times: no drift). A
         mover with timing options follows its timetable (:meth:`timetable`) instead.
         """
+        pos, heading, _ = self.motion(n_ticks, dt)
+        return pos, heading
+
+    def motion(self, n_ticks: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`track` and the speed (n_ticks + 1,) along the heading at each tick: 0
+        while it waits (a delay, a pause, a parked mover), else its segment's speed
+        (``speed`` itself for a mover without timing options)."""
         if not self.uniform:
             return self._timed_track(np.arange(n_ticks + 1) * dt)
         pts = np.asarray(self.waypoints, dtype=float)
@@ -84,7 +102,7 @@ class DynamicObstacle:
         ticks = np.arange(n_ticks + 1)
         if total <= 0 or self.speed <= 0:
             pos = np.repeat(pts[:1], n_ticks + 1, axis=0)
-            return pos, np.zeros(n_ticks + 1)
+            return pos, np.zeros(n_ticks + 1), np.zeros(n_ticks + 1)
         s = self.speed * ticks * dt
         direction = np.ones_like(s)
         if self.mode == "ping_pong":
@@ -99,13 +117,14 @@ class DynamicObstacle:
         frac = (s - cum[idx]) / np.where(lengths[idx] > 0, lengths[idx], 1.0)
         pos = pts[idx] + seg[idx] * frac[:, None]
         heading = np.arctan2(seg[idx, 1] * direction, seg[idx, 0] * direction)
-        return pos, heading
+        return pos, heading, np.full(n_ticks + 1, float(self.speed))
 
-    def timetable(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One cycle as knots: times (n,), positions (n, 2) and the heading held from
-        each knot to the next (n,). Positions between knots are linear in time; a pause
-        is two knots at one place. The cycle starts at the first waypoint at time 0 and
-        ends back there (ping-pong: after the way back) at ``times[-1]``."""
+    def timetable(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One cycle as knots: times (n,), positions (n, 2), and the heading and speed
+        held from each knot to the next (n,; the last knot's: its predecessor's heading,
+        speed 0). Positions between knots are linear in time; a pause is two knots at one
+        place (speed 0). The cycle starts at the first waypoint at time 0 and ends back
+        there (ping-pong: after the way back) at ``times[-1]``."""
         pts = np.asarray(self.waypoints, dtype=float)
         n_seg = len(pts) - 1 + (self.mode == "loop" and len(pts) > 1)
         speeds = list(self.speeds) if self.speeds else [self.speed] * n_seg
@@ -116,22 +135,25 @@ class DynamicObstacle:
         else:
             legs = [(i, i + 1, i) for i in order[:-1]]
             legs += [(i + 1, i, i) for i in reversed(order[:-1])]
-        times, where, heads = [0.0], [pts[0]], []
+        times, where, heads, moving = [0.0], [pts[0]], [], []
         for a, b, k in legs:
             d = pts[b] - pts[a]
             heads.append(math.atan2(d[1], d[0]))
+            moving.append(float(speeds[k]))
             times.append(times[-1] + math.hypot(d[0], d[1]) / speeds[k])
             where.append(pts[b])
             if pauses[b] > 0:
                 heads.append(heads[-1])
+                moving.append(0.0)
                 times.append(times[-1] + pauses[b])
                 where.append(pts[b])
         heads.append(heads[-1] if heads else 0.0)
-        return np.array(times), np.array(where), np.array(heads)
+        moving.append(0.0)
+        return np.array(times), np.array(where), np.array(heads), np.array(moving)
 
     def start_time(self) -> float:
         """The cycle time at which the mover starts (from ``phase`` or ``start_point``)."""
-        times, where, _ = self.timetable()
+        times, where, _, _ = self.timetable()
         if self.start_point is None:
             return self.phase * times[-1]
         # the first knot interval whose segment passes through the start point
@@ -145,16 +167,94 @@ class DynamicObstacle:
                 return times[i] + u * (times[i + 1] - times[i])
         raise ValueError(f"start_point {tuple(p)} is not on the path")
 
-    def _timed_track(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        times, where, heads = self.timetable()
+    def _timed_track(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        times, where, heads, speeds = self.timetable()
         period = times[-1]
         if period <= 0:
-            return np.repeat(where[:1], len(t), axis=0), np.zeros(len(t))
+            return np.repeat(where[:1], len(t), axis=0), np.zeros(len(t)), np.zeros(len(t))
         tau = np.mod(self.start_time() + np.maximum(t - self.delay_s, 0.0), period)
         pos = np.column_stack([np.interp(tau, times, where[:, 0]),
                                np.interp(tau, times, where[:, 1])])
         idx = np.clip(np.searchsorted(times, tau, side="right") - 1, 0, len(heads) - 1)
-        return pos, heads[idx]
+        return pos, heads[idx], np.where(t < self.delay_s, 0.0, speeds[idx])
+
+    # -- the body ----------------------------------------------------------------------
+    @property
+    def extent(self) -> float:
+        """How far its body reaches from its reference point (a disk: its radius)."""
+        if self.body is None:
+            return self.radius
+        return float(np.hypot(self.body[:, 0], self.body[:, 1]).max())
+
+    def outline_at(self, x: Any, y: Any, heading: Any) -> np.ndarray | None:
+        """The polygon body's vertices in the world, its reference point at (x, y) and
+        the mover heading ``heading``: (n, 2), or (k, n, 2) for arrays of k poses; None
+        for a disk."""
+        if self.body is None:
+            return None
+        x, y, h = (np.asarray(v, dtype=float)[..., None] for v in (x, y, heading))
+        c, s = (np.cos(h), np.sin(h)) if self.rotate else (1.0, 0.0)
+        bx, by = self.body[:, 0], self.body[:, 1]
+        return np.stack([x + c * bx - s * by, y + s * bx + c * by], axis=-1)
+
+    def body_at(self, x: float, y: float, heading: float) -> Polygon:
+        """The body as a shapely polygon at one pose (a disk: a 4 * QUAD_SEGS-gon)."""
+        outline = self.outline_at(x, y, heading)
+        if outline is None:
+            return shapely.Point(x, y).buffer(self.radius, quad_segs=QUAD_SEGS)
+        return Polygon(outline)
+
+    def start_pose(self) -> tuple[float, float, float]:
+        """Where it is and its heading at t = 0."""
+        pos, head = self.track(0, 1.0)
+        return float(pos[0, 0]), float(pos[0, 1]), float(head[0])
+
+    def route(self) -> shapely.Geometry:
+        """The line its reference point travels (a point when parked; a loop: closed)."""
+        pts = np.asarray(self.waypoints, dtype=float)
+        if len(pts) == 1:
+            return shapely.Point(pts[0])
+        closed = self.mode == "loop" and len(pts) > 2
+        return shapely.LineString(np.vstack([pts, pts[:1]]) if closed else pts)
+
+    def place(self) -> tuple[shapely.Geometry, float]:
+        """Everywhere its body goes, as a geometry and a padding: all points within the
+        padding of the geometry, over a whole cycle. A disk: its route and its radius; a
+        polygon: the union of its body swept along each leg of :meth:`timetable` (at
+        that leg's heading) and 0."""
+        if self.body is None:
+            return self.route(), self.radius
+        _, where, heads, _ = self.timetable()
+        if len(where) == 1:
+            return self.body_at(*where[0], heads[0]), 0.0
+        parts = []
+        for a, b, h in zip(where[:-1], where[1:], heads[:-1], strict=True):
+            parts += _swept(self.outline_at(0.0, 0.0, h), a, b)
+        return shapely.union_all(parts), 0.0
+
+    def start_place(self) -> tuple[shapely.Geometry, float]:
+        """Where its body is at t = 0, as :meth:`place` has it."""
+        x, y, h = self.start_pose()
+        if self.body is None:
+            return shapely.Point(x, y), self.radius
+        return self.body_at(x, y, h), 0.0
+
+
+def _swept(outline: np.ndarray, a: np.ndarray, b: np.ndarray) -> list[Polygon]:
+    """A polygon (vertices ``outline`` about the origin) translated from ``a`` to ``b``,
+    as parts whose union is the swept region: the polygon at ``a`` and, for each edge,
+    the parallelogram the edge sweeps (a point the polygon sweeps is in the polygon at
+    ``a`` or on an edge's path)."""
+    d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    parts = [Polygon(outline + a)]
+    if not d.any():
+        return parts
+    ends = np.roll(outline, -1, axis=0)
+    for p, q in zip(outline, ends, strict=True):
+        e = q - p
+        if abs(e[0] * d[1] - e[1] * d[0]) > 1e-12 * (np.hypot(*e) * np.hypot(*d)):
+            parts.append(Polygon([p + a, q + a, q + b, p + b]))
+    return parts
 
 
 #: How far (metres) a mover's ``start_point`` may lie from its path.
@@ -262,12 +362,29 @@ class Scene:
 
     def dynamic_tracks(self, n_ticks: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n_ticks + 1, m, 2) and headings (n_ticks + 1, m) of the m movers."""
-        if not self.dynamic:
-            return np.zeros((n_ticks + 1, 0, 2)), np.zeros((n_ticks + 1, 0))
-        tracks = [d.track(n_ticks, dt) for d in self.dynamic]
-        pos = np.stack([t[0] for t in tracks], axis=1)
-        head = np.stack([t[1] for t in tracks], axis=1)
+        pos, head, _ = self.dynamic_motion(n_ticks, dt)
         return pos, head
+
+    def dynamic_motion(self, n_ticks: int, dt: float
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`dynamic_tracks` and the movers' speeds (n_ticks + 1, m)
+        (:meth:`DynamicObstacle.motion`)."""
+        m = len(self.dynamic)
+        if not m:
+            return np.zeros((n_ticks + 1, 0, 2)), *np.zeros((2, n_ticks + 1, 0))
+        tracks = [d.motion(n_ticks, dt) for d in self.dynamic]
+        return tuple(np.stack([t[k] for t in tracks], axis=1) for k in range(3))
+
+    def mover_bodies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The movers' polygon bodies as the kernels take them: offsets (m + 1,) into
+        vertices (n, 2) in each mover's frame (mover i's are ``vertices[start[i]:start[i +
+        1]]``, none for a disk) and whether each turns with its heading (m,)."""
+        bodies = [np.zeros((0, 2)) if d.body is None else np.asarray(d.body, dtype=float)
+                  for d in self.dynamic]
+        start = np.concatenate([[0], np.cumsum([len(b) for b in bodies])]).astype(np.int64)
+        verts = np.ascontiguousarray(np.vstack([np.zeros((0, 2)), *bodies]))
+        rotates = np.array([d.rotate for d in self.dynamic], dtype=np.bool_)
+        return start, verts, rotates
 
 
 def _edges(polys: list[Polygon]) -> np.ndarray:
@@ -353,6 +470,22 @@ SHAPES: dict[str, Shape] = {s.name: s for s in (
 )}
 
 
+def _body_box(size, center=(0.0, 0.0), angle_deg=0.0) -> Polygon:
+    return _box(center, size, angle_deg)
+
+
+#: The shapes a mover's body may take besides a disk (``radius``), in the mover's own
+#: frame: x forward, y to its left, metres from its reference point.
+BODY_SHAPES: dict[str, Shape] = {s.name: s for s in (
+    Shape("polygon", {"vertices": "ring"}, {}, _polygon,
+          "vertices in order round the body, in the mover's frame"),
+    Shape("box", {"size": "size"},
+          {"center": ("point", (0.0, 0.0)), "angle_deg": ("degrees", 0.0)}, _body_box,
+          "a rectangle by size, centred on center (default: the reference point), turned "
+          "by angle_deg"),
+)}
+
+
 def make_polygon(shape: str, **keys: Any) -> Polygon:
     """A shapely polygon for one obstacle spec (a :data:`SHAPES` name and its keys).
 
@@ -362,9 +495,19 @@ def make_polygon(shape: str, **keys: Any) -> Polygon:
         ValueError: The shape is unknown or a required key is missing; the message
             names it.
     """
-    spec = SHAPES.get(shape)
+    return _build(SHAPES, shape, keys)
+
+
+def make_body(shape: str, **keys: Any) -> np.ndarray:
+    """A mover body's vertices (n, 2) in the mover's frame, for one ``body`` spec (a
+    :data:`BODY_SHAPES` name and its keys), as :func:`make_polygon` builds obstacles."""
+    return np.asarray(_build(BODY_SHAPES, shape, keys).exterior.coords, dtype=float)[:-1]
+
+
+def _build(table: dict[str, Shape], shape: str, keys: dict[str, Any]) -> Polygon:
+    spec = table.get(shape)
     if spec is None:
-        raise ValueError(f"shape: unknown shape {shape!r}; known: {', '.join(sorted(SHAPES))}")
+        raise ValueError(f"shape: unknown shape {shape!r}; known: {', '.join(sorted(table))}")
     args = {k: v for k, v in keys.items() if v is not None and (k in spec.keys or k in spec.optional)}
     missing = [k for k in spec.keys if k not in args]
     if missing:
