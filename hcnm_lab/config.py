@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any
@@ -104,7 +105,7 @@ def _typed_parts(schema: type, data: Any, key: str) -> None:
         value = data[f.name]
         if value is None or isinstance(value, str):
             continue
-        hint = hints[f.name]
+        hint = _block_of(hints[f.name])
         if dataclasses.is_dataclass(hint):
             typed(hint, value, f"{key}.{f.name}")
         elif typing.get_origin(hint) is list and isinstance(value, list | ListConfig):
@@ -112,6 +113,15 @@ def _typed_parts(schema: type, data: Any, key: str) -> None:
             if dataclasses.is_dataclass(item):
                 for i, entry in enumerate(value):
                     typed(item, entry, f"{key}.{f.name}[{i}]")
+
+
+def _block_of(hint: Any) -> Any:
+    """The dataclass of an optional block (``X | None``), else the hint itself."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        blocks = [a for a in typing.get_args(hint) if dataclasses.is_dataclass(a)]
+        if len(blocks) == 1:
+            return blocks[0]
+    return hint
 
 
 def _entry_params(reg: Registry, data: Any, key: str) -> Any:

@@ -21,16 +21,25 @@ from shapely.validation import explain_validity
 
 from hcnm_lab.engine.scenarios import build_scene, mover
 from hcnm_lab.engine.world import (
+    BODY_SHAPES,
     KEY_KINDS,
     SHAPES,
     START_POINT_TOL,
     DynamicObstacle,
     Scene,
+    Shape,
 )
 from hcnm_lab.errors import ConfigError, UnknownNameError, require, require_positive
 from hcnm_lab.planning import GraphTooLargeError, path_exists, shortest_path
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import EnvCfg, ObstacleCfg, RobotCfg, SimCfg, SubtasksCfg
+from hcnm_lab.schema import (
+    EnvCfg,
+    MoverBodyCfg,
+    ObstacleCfg,
+    RobotCfg,
+    SimCfg,
+    SubtasksCfg,
+)
 
 MODES = ("loop", "ping_pong")
 #: A gap narrower than this many body radii reads as closed (no gap warning): the body
@@ -156,12 +165,13 @@ def validate_scene_config(
         raise ConfigError(f"{p}.kind", str(err)) from None
     # Generated scenes (``random_field``) add movers the per-entry checks never saw.
     for k, gen in enumerate(scene.dynamic[len(env_cfg.dynamic_obstacles) :]):
-        gap = shapely.Point(gen.waypoints[0]).distance(start)
-        if gap < gen.radius + inflate:
+        core, pad = gen.start_place()
+        gap = core.distance(start)
+        if gap < pad + inflate:
             raise ConfigError(
                 f"{p}.params",
                 f"generated mover {k} starts {gap:.3g} m from the robot's start, less than "
-                f"radius + r + d_s = {gen.radius + inflate:g} m; choose another seed",
+                f"{_terms(pad)} = {pad + inflate:g} m; choose another seed",
             )
     if not path_exists(scene, inflate):
         raise ConfigError(
@@ -218,16 +228,32 @@ def _arena(key: str, arena: Any) -> tuple[float, float]:
 
 
 def _obstacle(key: str, o: Any, arena: shapely.Polygon, w: float, h: float) -> shapely.Polygon:
-    """The polygon of one obstacle spec, after checking its keys against its shape's
-    definition (:data:`hcnm_lab.engine.world.SHAPES`)."""
-    spec = SHAPES.get(o.shape)
+    """The polygon of one obstacle spec (:func:`_shape`), inside the arena."""
+    poly = _shape(key, o, SHAPES, ObstacleCfg, "name")
+    if not arena.covers(poly):
+        x0, y0, x1, y1 = poly.bounds
+        raise ConfigError(
+            key,
+            f"{_label(o)}lies partly outside the arena [0, {w:g}] x [0, {h:g}] (its bounds "
+            f"are x {x0:.3g}..{x1:.3g}, y {y0:.3g}..{y1:.3g}); move or shrink it",
+        )
+    return poly
+
+
+def _shape(key: str, o: Any, table: dict[str, Shape], schema: type, common: str
+           ) -> shapely.Polygon:
+    """The polygon of one shape spec ``o`` (an obstacle, or a mover's body), after
+    checking its keys against its shape's definition in ``table``
+    (:data:`hcnm_lab.engine.world.SHAPES` or ``BODY_SHAPES``); ``schema`` is the config
+    dataclass of ``o`` and ``common`` the key every shape takes besides ``shape``."""
+    spec = table.get(o.shape)
     if spec is None:
         raise ConfigError(f"{key}.shape",
-                          f"unknown shape {o.shape!r}; known: {', '.join(sorted(SHAPES))}")
+                          f"unknown shape {o.shape!r}; known: {', '.join(sorted(table))}")
     takes = [*spec.keys, *spec.optional]
-    for f in dataclasses.fields(ObstacleCfg):
+    for f in dataclasses.fields(schema):
         v = getattr(o, f.name)
-        if f.name not in ("shape", "name", *takes) and v is not None and v != f.default:
+        if f.name not in ("shape", common, *takes) and v is not None and v != f.default:
             raise ConfigError(f"{key}.{f.name}",
                               f"a {o.shape} takes no {f.name}; its keys: {', '.join(takes)}")
     required = {k: _kind(f"{key}.{k}", kind, getattr(o, k)) for k, kind in spec.keys.items()}
@@ -245,13 +271,6 @@ def _obstacle(key: str, o: Any, arena: shapely.Polygon, w: float, h: float) -> s
                 f"{key}.{blame}",
                 f"not a valid {o.shape} ({why}); {spec.doc}, without crossings or repeats",
             )
-    if not arena.covers(poly):
-        x0, y0, x1, y1 = poly.bounds
-        raise ConfigError(
-            key,
-            f"{_label(o)}lies partly outside the arena [0, {w:g}] x [0, {h:g}] (its bounds "
-            f"are x {x0:.3g}..{x1:.3g}, y {y0:.3g}..{y1:.3g}); move or shrink it",
-        )
     return poly
 
 
@@ -335,9 +354,9 @@ def _mover(
     inflate: float,
     dt: float,
 ) -> list[SceneWarning]:
-    """Check one dynamic obstacle: path, radius, speeds, timing and mode; that it keeps
-    inside the arena and out of static obstacles, starts clear of the robot, and does
-    not stand on the goal."""
+    """Check one dynamic obstacle: path, body (radius or polygon), speeds, timing and
+    mode; that its body keeps inside the arena and out of static obstacles, starts clear
+    of the robot, and does not stand on the goal."""
     path = d.path
     if not _is_list(path) or len(path) < 1:
         raise ConfigError(
@@ -346,65 +365,99 @@ def _mover(
             f"it stands still); got {_show(path)}",
         )
     pts = np.array([_pair(f"{key}.path[{j}]", v) for j, v in enumerate(path)])
-    radius = _positive(f"{key}.radius", d.radius, "metres, e.g. 0.25")
+    _mover_body(key, d)
     _positive(
         f"{key}.speed", d.speed, "metres per second, e.g. 0.2; a one-point path stands still"
     )
     if d.mode not in MODES:
         raise ConfigError(f"{key}.mode", f"unknown mode {d.mode!r}; known: {', '.join(MODES)}")
     _mover_timing(key, d, len(pts))
-    line = shapely.Point(pts[0]) if len(pts) == 1 else _route(pts, d.mode)
-    _mover_start_point(key, d, line)
+    body = mover(d)
+    _mover_start_point(key, d, body.route())
     label = f"mover {d.name!r}" if d.name else "the mover"
-    sweep = shapely.buffer(line, radius)
+    core, pad = body.place()
+    sweep = _area(core, pad)
     if not arena.covers(sweep):
         raise ConfigError(
             f"{key}.path",
-            f"the disk (radius {radius:g} m) leaves the arena along "
-            f"this path; keep it at least {radius:g} m inside the walls",
+            (f"the disk (radius {pad:g} m)" if pad else "its body")
+            + " leaves the arena along this path; keep it "
+            + (f"at least {pad:g} m inside the walls" if pad else "inside the walls"),
         )
-    body = mover(d)
-    (x0, y0), = body.track(0, dt)[0]
-    gap = shapely.Point(x0, y0).distance(start)
-    if gap < radius + inflate:
+    core0, pad0 = body.start_place()
+    gap = core0.distance(start)
+    if gap < pad0 + inflate:
         raise ConfigError(
             f"{key}.path",
-            f"starts {gap:.3g} m from the robot's start; it must be "
-            f"at least radius + r + d_s = {radius + inflate:g} m away",
+            f"{'starts' if pad0 else 'its body starts'} {gap:.3g} m from the robot's start; "
+            f"it must be at least {_terms(pad0)} = {pad0 + inflate:g} m away",
         )
     # Collisions are checked once per tick: a mover stepping further than the reach
-    # between the two centres could pass through the robot unseen.
+    # between the robot's centre and its body (a disk's: its centre) could pass unseen.
     step = body.max_speed * dt
-    if step >= radius + inflate:
+    if step >= pad + inflate:
         raise ConfigError(
             f"{key}.speeds" if d.speeds is not None else f"{key}.speed",
             f"moves {step:g} m per tick (dt = {dt:g} s), not less "
-            f"than radius + r + d_s = {radius + inflate:g} m; "
+            f"than {_terms(pad)} = {pad + inflate:g} m; "
             "lower it or sim.dt",
         )
     for i, poly in enumerate(polys):
         overlap = shapely.intersection(sweep, poly)
         if overlap.area > 1e-9:
             c = overlap.representative_point()
+            what = f"(radius {pad:g} m)" if pad else "(its body)"
             raise ConfigError(
                 f"{key}.path",
-                f"{label} (radius {radius:g} m) runs through {_obstacle_name(env_cfg, i)} "
-                f"at ({c.x:.3g}, {c.y:.3g}); keep its path at least {radius:g} m clear of it",
+                f"{label} {what} runs through {_obstacle_name(env_cfg, i)} at ({c.x:.3g}, "
+                f"{c.y:.3g}); keep " + (f"its path at least {pad:g} m clear of it" if pad
+                                        else "its body clear of it"),
             )
-    reach = radius + inflate
-    near_goal = line.distance(goal)
-    if len(pts) == 1 and near_goal < reach:
+    return _mover_and_goal(key, label, core, pad, len(pts) == 1, goal, inflate)
+
+
+def _terms(pad: float) -> str:
+    """What the least distance from a mover's place is made of (:meth:`DynamicObstacle.
+    place`): a disk's route keeps its radius + r + d_s, a polygon's body r + d_s."""
+    return "radius + r + d_s" if pad else "r + d_s"
+
+
+def _area(core: shapely.Geometry, pad: float, quad_segs: int = 8) -> shapely.Geometry:
+    """A mover's place (:meth:`DynamicObstacle.place`) as one region."""
+    return shapely.buffer(core, pad, quad_segs=quad_segs) if pad else core
+
+
+def _mover_body(key: str, d: Any) -> None:
+    """A mover's body: ``radius`` (a disk) or ``body`` (a polygon or box), not both."""
+    if d.body is None:
+        if d.radius is None:
+            raise ConfigError(f"{key}.radius", "missing; a mover needs radius (a disk, in "
+                              "metres, e.g. 0.25) or body (shape: polygon or box)")
+        _positive(f"{key}.radius", d.radius, "metres, e.g. 0.25")
+        return
+    if d.radius is not None:
+        raise ConfigError(f"{key}.body", f"a mover is a disk (radius) or a body, not both; "
+                          f"got radius {d.radius!r} and a {d.body.shape} body")
+    _shape(f"{key}.body", d.body, BODY_SHAPES, MoverBodyCfg, "rotate")
+
+
+def _mover_and_goal(key: str, label: str, core: shapely.Geometry, pad: float, parked: bool,
+                    goal: shapely.Point, inflate: float) -> list[SceneWarning]:
+    """A parked mover must not stand on the goal; one passing over it is a warning."""
+    reach = pad + inflate
+    near_goal = core.distance(goal)
+    if parked and near_goal < reach:
         raise ConfigError(
             f"{key}.path",
             f"{label} stands {near_goal:.3g} m from the goal ({goal.x:g}, {goal.y:g}), less "
-            f"than radius + r + d_s = {reach:g} m: the goal can never be reached",
+            f"than {_terms(pad)} = {reach:g} m: the goal can never be reached",
         )
     if near_goal < reach:
-        c = shapely.ops.nearest_points(line, goal)[0]
+        c = shapely.ops.nearest_points(core, goal)[0]
         return [SceneWarning(
             f"{key}.path",
             f"{label} passes {near_goal:.3g} m from the goal (at ({c.x:.3g}, {c.y:.3g})), less "
-            f"than radius + r + d_s = {reach:g} m: the goal is blocked while it passes",
+            f"than {_terms(pad)} = {reach:g} m: the goal is blocked while it passes",
         )]
     return []
 
@@ -444,12 +497,6 @@ def _mover_start_point(key: str, d: Any, line: shapely.Geometry) -> None:
                           f"lie on it (within {START_POINT_TOL:g} m)")
 
 
-def _route(pts: np.ndarray, mode: str) -> shapely.LineString:
-    """The line a mover of two or more waypoints travels (a loop: closed)."""
-    return shapely.LineString(np.vstack([pts, pts[:1]]) if mode == "loop" and len(pts) > 2
-                              else pts)
-
-
 def _numbers(key: str, v: Any, n: int, what: str) -> None:
     if not _is_list(v) or not all(_is_number(x) for x in v):
         raise ConfigError(key, f"must be a list of numbers ({what}); got {_show(v)}")
@@ -476,8 +523,7 @@ def _movers_on_the_way(
     """Error for parked movers that cut the start from the goal for all time; warning
     for movers whose sweep cuts every path (passable only between their passes)."""
     parked = [i for i, m in enumerate(movers) if len(m.waypoints) == 1]
-    bodies = {i: shapely.Point(movers[i].waypoints[0]).buffer(movers[i].radius, quad_segs=16)
-              for i in parked}
+    bodies = {i: _area(*movers[i].place(), quad_segs=16) for i in parked}
     if parked and _blocks(scene, list(bodies.values()), inflate):
         alone = [i for i in parked if _blocks(scene, [bodies[i]], inflate)] or parked
         i = alone[0]
@@ -489,13 +535,12 @@ def _movers_on_the_way(
             f"of radius r + d_s = {inflate:g} m; give it a path or move it",
         )
     ends = shapely.MultiPoint([scene.start[:2], scene.goal])
-    lines = {i: _route(m.waypoints, m.mode) for i, m in enumerate(movers)
-             if len(m.waypoints) > 1}
+    places = {i: m.place() for i, m in enumerate(movers) if len(m.waypoints) > 1}
     # one sweeping start or goal cuts every path trivially: it has its own warning
-    moving = [i for i, line in lines.items() if line.distance(ends) >= movers[i].radius + inflate]
+    moving = [i for i, (core, pad) in places.items() if core.distance(ends) >= pad + inflate]
     if not moving:
         return []
-    sweeps = {i: shapely.buffer(lines[i], movers[i].radius) for i in moving}
+    sweeps = {i: _area(*places[i]) for i in moving}
     if not _blocks(scene, list(sweeps.values()), inflate):
         return []
     alone = [i for i in moving if _blocks(scene, [sweeps[i]], inflate)] or moving

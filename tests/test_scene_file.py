@@ -109,6 +109,11 @@ def test_a_wrong_nested_key_names_its_own_path(cfg_for):
     assert err.key == "env.obstacles[0].bogus" and "known keys: shape, vertices" in err.message
     err = error_of(cfg_for, "env=dynamic", "env.dynamic_obstacles.0.speed=[1]")
     assert err.key == "env.dynamic_obstacles[0].speed"
+    # inside a mover's optional body block: its own keys
+    err = error_of(cfg_for, "env=dynamic", "env.dynamic_obstacles.0.radius=null",
+                   "+env.dynamic_obstacles.0.body={shape: box, sizes: [1, 1]}")
+    assert str(err) == ("env.dynamic_obstacles[0].body.sizes: unknown key; known keys: shape, "
+                        "vertices, center, size, angle_deg, rotate")
 
 
 def test_bench_takes_a_scene_path(scene_file):

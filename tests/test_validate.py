@@ -10,7 +10,14 @@ from hcnm_lab.engine.scenarios import literal
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, ObstacleCfg, PointCfg, PoseCfg
+from hcnm_lab.schema import (
+    DynamicObstacleCfg,
+    EnvCfg,
+    MoverBodyCfg,
+    ObstacleCfg,
+    PointCfg,
+    PoseCfg,
+)
 from hcnm_lab.validate import validate_common, validate_scene_config
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
@@ -416,3 +423,117 @@ def test_the_fish_pond_gaps_are_passable_and_the_old_one_warned():
     (w,) = validate_scene_config(env, fish[0], fish[1], D_M, DT)
     assert "gap of 0.17 m between obstacles[2] ('left_rock') and obstacles[3] ('goal_screen')" \
         in w.message and "0.2 m" in w.message
+
+
+# -- mover bodies ------------------------------------------------------------------------
+def body_env(body: dict | None, **mover) -> EnvCfg:
+    """good_env with its mover a polygon body (``body`` as MoverBodyCfg keys)."""
+    env = good_env()
+    d = env.dynamic_obstacles[0]
+    d.radius, d.body = None, None if body is None else MoverBodyCfg(**body)
+    for k, v in mover.items():
+        setattr(d, k, v)
+    return env
+
+
+BAR = {"shape": "box", "size": [1.2, 0.2]}
+
+
+def test_a_polygon_or_box_body_passes():
+    assert validate_scene_config(body_env(BAR), R, D_S, D_M, DT) == []
+    L = [[-0.4, -0.3], [0.4, -0.3], [0.4, -0.05], [-0.15, -0.05], [-0.15, 0.4], [-0.4, 0.4]]
+    assert validate_scene_config(body_env({"vertices": L, "rotate": False}), R, D_S, D_M,
+                                 DT) == []
+
+
+def test_a_mover_is_a_disk_or_a_body_not_both_nor_neither():
+    env = body_env(BAR, radius=0.25)
+    check(env, "env.dynamic_obstacles[0].body",
+          "a mover is a disk (radius) or a body, not both; got radius 0.25 and a box body")
+    check(body_env(None), "env.dynamic_obstacles[0].radius",
+          "missing; a mover needs radius (a disk, in metres, e.g. 0.25) or body")
+
+
+@pytest.mark.parametrize(("body", "key", "fragment"), [
+    ({"shape": "disk"}, "shape", "unknown shape 'disk'; known: box, polygon"),
+    ({"vertices": [[0, 0], [1, 0]]}, "vertices", "needs at least 3 [x, y] vertices; got 2"),
+    ({"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}, "vertices", "Self-intersection"),
+    ({"vertices": [[0, 0], [1, "a"], [0, 1]]}, "vertices[1]", "pair of numbers"),
+    ({"vertices": [[0, 0], [1, 0], [0, 1]], "size": [1, 1]}, "size",
+     "a polygon takes no size; its keys: vertices"),
+    ({"shape": "box"}, "size", "missing; it must be [width, height] in positive metres"),
+    ({"shape": "box", "size": [0.5, 0.0]}, "size", "width and height must be positive"),
+    ({"shape": "box", "size": [0.5, 0.2], "center": [1]}, "center", "pair of numbers"),
+    ({"shape": "box", "size": [0.5, 0.2], "vertices": [[0, 0], [1, 0], [0, 1]]},
+     "vertices", "a box takes no vertices; its keys: size, center, angle_deg"),
+])
+def test_bad_body_keys(body, key, fragment):
+    check(body_env(body), f"env.dynamic_obstacles[0].body.{key}", fragment)
+
+
+def test_a_body_turned_or_not_along_its_path_past_an_obstacle():
+    # north along x = 6, 0.5 m east of box 'b' (x 4.5..5.5): the 1.2 m bar turned with
+    # its heading lies along its path, 0.1 m to either side; keeping its axes it lies
+    # east-west, 0.6 m to either side, into the box
+    path = [[6.0, 3.0], [6.0, 7.0]]
+    assert validate_scene_config(body_env(BAR, path=path), R, D_S, D_M, DT) == []
+    check(body_env({**BAR, "rotate": False}, path=path), "env.dynamic_obstacles[0].path",
+          "mover 'm' (its body) runs through obstacles[0] ('b') at (")
+
+
+def test_a_body_off_its_reference_point_runs_through_an_obstacle():
+    # east along y = 6.5, 1 m over 'b' (x 4.5..5.5, y 4.5..5.5), the bar centred 1 m to
+    # its right (south): y 5.4..5.6, 0.1 m into the box
+    off = {**BAR, "center": [0.0, -1.0]}
+    check(body_env(off, path=[[3.0, 6.5], [7.0, 6.5]]), "env.dynamic_obstacles[0].path",
+          "mover 'm' (its body) runs through obstacles[0] ('b') at (5, 5.45); keep its body "
+          "clear of it")
+
+
+def test_a_body_leaving_the_arena():
+    check(body_env(BAR, path=[[2.0, 9.95], [5.0, 9.95]]), "env.dynamic_obstacles[0].path",
+          "its body leaves the arena along this path; keep it inside the walls")
+
+
+def test_a_body_starting_on_the_robot():
+    # keeping its axes, the bar's west end (0.6 m from its reference point at (2.1, 1.5))
+    # is on the start (1.5, 1.5)
+    check(body_env({**BAR, "rotate": False}, path=[[2.1, 1.5], [2.1, 4.0]]),
+          "env.dynamic_obstacles[0].path",
+          "its body starts 0 m from the robot's start; it must be at least r + d_s = 0.35 m away")
+
+
+def test_a_body_stepping_over_the_robot_in_a_tick():
+    check(body_env(BAR, speed=4.0), "env.dynamic_obstacles[0].speed",
+          "moves 0.4 m per tick (dt = 0.1 s), not less than r + d_s = 0.35 m")
+
+
+def test_a_parked_body_on_the_goal_and_one_passing_over_it():
+    # parked at (8.5, 8.1), heading 0: the bar spans y 8.0..8.2, 0.3 m below the goal
+    check(body_env(BAR, path=[[8.5, 8.1]]), "env.dynamic_obstacles[0].path",
+          "mover 'm' stands 0.3 m from the goal (8.5, 8.5), less than r + d_s = 0.35 m: the "
+          "goal can never be reached")
+    (w,) = validate_scene_config(body_env(BAR, path=[[8.5, 6.0], [8.5, 9.0]]), R, D_S, D_M, DT)
+    assert str(w) == ("env.dynamic_obstacles[0].path: mover 'm' passes 0 m from the goal "
+                      "(at (8.5, 8.5)), less than r + d_s = 0.35 m: the goal is blocked while "
+                      "it passes")
+
+
+def test_a_parked_body_blocking_the_only_corridor():
+    # the 1.4 m corridor (y 4.3..5.7) through the wall at x 4.8..5.2: a 0.4 x 1.2 box in
+    # it leaves 0.1 m either side
+    env = corridor_env(DynamicObstacleCfg(path=[[5.0, 5.0]], name="plug",
+                                          body=MoverBodyCfg(shape="box", size=[0.4, 1.2])))
+    check(env, "env.dynamic_obstacles[0]",
+          "parked mover 'plug' at (5, 5) cuts every path from start to goal")
+    # parked west of the wall, beside the corridor's mouth: the way stays open
+    env.dynamic_obstacles[0].path = [[4.4, 3.6]]
+    assert validate_scene_config(env, R, D_S, D_M, DT) == []
+
+
+def test_a_body_sweeping_the_only_corridor_warns():
+    env = corridor_env(DynamicObstacleCfg(path=[[5.0, 4.8], [5.0, 5.2]], name="door",
+                                          body=MoverBodyCfg(shape="box", size=[0.5, 0.3])))
+    (w,) = validate_scene_config(env, R, D_S, D_M, DT)
+    assert str(w) == ("env.dynamic_obstacles[0]: every path from start to goal crosses the "
+                      "sweep of mover 'door': the robot can pass only between its passes")
