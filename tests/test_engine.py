@@ -151,3 +151,21 @@ def test_same_commands_same_trajectory_and_min_clearance():
     run_commands(b, cmds)
     np.testing.assert_array_equal(a.trajectory(), b.trajectory())
     assert a.min_clearance() == b.min_clearance() >= 0.1 - 1e-9
+
+
+@pytest.mark.parametrize(("rotate", "tick", "face"), [(True, 123, 4.8), (False, 108, 4.5)])
+def test_a_polygon_mover_is_hit_at_its_body(rotate, tick, face):
+    # A 1.0 x 0.4 box creeping north from (5, 5): turned with its heading, its long side
+    # runs north-south and its west face is at x = 4.8; keeping its axes, at x = 4.5.
+    # The robot drives east from (2, 5) at 0.02 m per tick and touches it once its centre
+    # is closer than r + d_s = 0.35 m: past 4.45 at tick 123 (4.46), or past 4.15 at tick
+    # 108 (4.16). The mover moves 0.001 m per tick: its body still spans y = 5.
+    sc = scene(start={"x": 2, "y": 5, "heading_deg": 0},
+               dynamic_obstacles=[{"path": [[5, 5], [5, 9]], "speed": 0.01,
+                                   "body": {"shape": "box", "size": [1.0, 0.4],
+                                            "rotate": rotate}}])
+    eng = engine(sc)
+    (out,) = run_commands(eng, [Command(0.0, 3.0)])
+    assert out.collided and out.obstacle == "dynamic" and out.ticks == tick
+    # nearest before the hit: the tick before, 0.02 m short; clearance from the body
+    assert eng.min_clearance() == pytest.approx(face - (2 + 0.02 * (tick - 1)) - 0.25, abs=1e-9)

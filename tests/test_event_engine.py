@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import shapely
 from scene_helpers import scene
+from shapely import affinity
 
 from hcnm_lab.app import compose
 from hcnm_lab.build import build_world
@@ -23,15 +24,21 @@ from hcnm_lab.config import settings_from
 from hcnm_lab.engine import kernels
 from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.sim import Engine
+from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.runner import play_round
 from hcnm_lab.schema import RobotCfg
 
 SCENES = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "env").glob("*.yaml"))
+#: Polygon movers (a turning box, a non-rotating L on a timetable) beside a disk.
+POLYGON_MOVERS = Path(__file__).parent / "scenes" / "polygon_movers.yaml"
 CASES = [[f"env={name}", "learner=hcnm"] for name in SCENES] + [
     ["env=mixed", "learner=hrlm", "sim.recovery=restore"],
     ["env=dynamic", "learner=cnm"],
     ["env=fishpond", "robot=fish", "subtasks=pond", "learner=hcnm"],
     ["env=static", "robot=fish", "learner=hcnm"],
+    [f"env={POLYGON_MOVERS}", "learner=hcnm"],
+    [f"env={POLYGON_MOVERS}", "learner=hrlm", "sim.recovery=restore"],
+    [f"env={POLYGON_MOVERS}", "robot=fish", "learner=hcnm"],
 ]
 
 
@@ -48,7 +55,8 @@ def _rounds(overrides: list[str], engine: str, rounds: int = 2) -> list:
     return out
 
 
-@pytest.mark.parametrize("overrides", CASES, ids=lambda o: "-".join(v.split("=")[1] for v in o))
+@pytest.mark.parametrize("overrides", CASES,
+                         ids=lambda o: "-".join(Path(v.split("=")[1]).stem for v in o))
 def test_engines_agree(overrides):
     ticks, events = _rounds(overrides, "ticks"), _rounds(overrides, "events")
     for i, ((rt, tt, dt), (re, te, de)) in enumerate(zip(ticks, events, strict=True), 1):
@@ -116,3 +124,50 @@ def test_ticks_on_an_edge_line_are_played_by_shapely():
     assert trajs["ticks"].tobytes() == trajs["events"].tobytes()
     assert deferred["events"] > 0 and deferred["ticks"] == 0
     assert any(c for _, c, _ in outs["events"])  # it drove onto the boundary and collided
+
+
+#: Mover bodies for the geometry tests: a turned box, a non-convex L, a thin sliver.
+BODIES = [np.asarray(affinity.rotate(shapely.box(-0.45, -0.2, 0.45, 0.2), 25).exterior.coords)[:-1],
+          np.array([[-0.4, -0.3], [0.4, -0.3], [0.4, -0.05], [-0.15, -0.05], [-0.15, 0.4],
+                    [-0.4, 0.4]]),
+          np.array([[0.0, 0.0], [1.0, 0.02], [0.0, 0.04]])]
+
+
+@pytest.mark.parametrize("body", BODIES, ids=["box", "L", "sliver"])
+def test_the_kernels_point_polygon_distance_is_shapelys(body):
+    poly = shapely.Polygon(body)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1.2, 1.2, size=(4000, 2))
+    # and points within a few micrometres of the edges, both sides
+    i = rng.integers(len(body), size=1000)
+    u = rng.uniform(0, 1, size=(1000, 1))
+    near = body[i] + u * (np.roll(body, -1, axis=0)[i] - body[i])
+    pts = np.vstack([pts, near + rng.normal(0, 1e-6, size=near.shape)])
+    want = shapely.distance(poly, shapely.points(pts))
+    got = np.sqrt([kernels.polygon_dist2(x, y, body, 0, len(body)) for x, y in pts])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    inside = shapely.contains_xy(poly, pts[:, 0], pts[:, 1])
+    assert (got[inside] == 0).all() and (got[:4000][~inside[:4000]] > 0).all()
+
+
+@pytest.mark.parametrize("rotate", [True, False])
+def test_a_body_turned_by_its_heading_is_shapelys(rotate):
+    """kernels.body_dist2 (the mover at a pose) against the body's shapely polygon there
+    (world.DynamicObstacle.body_at), and kernels.touching against that distance."""
+    body = BODIES[1]
+    m = DynamicObstacle(np.array([[0.0, 0.0]]), 0.0, 0.2, body=body, rotate=rotate)
+    rng = np.random.default_rng(4)
+    verts, start = np.ascontiguousarray(body), np.array([0, len(body)])
+    inflate = 0.35
+    for mx, my, h in rng.uniform([2, 2, -math.pi], [4, 4, math.pi], size=(20, 3)):
+        poly = m.body_at(mx, my, h)
+        pts = rng.uniform([mx - 1.5, my - 1.5], [mx + 1.5, my + 1.5], size=(200, 2))
+        want = shapely.distance(poly, shapely.points(pts))
+        got = np.sqrt([kernels.body_dist2(x, y, mx, my, h, rotate, verts, 0, len(body))
+                       for x, y in pts])
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        grid = (np.array([[mx]]), np.array([[my]]), np.array([[h]]))
+        touch = [kernels.touching(*grid, 0, x, y, np.array([(m.extent + inflate) ** 2]), start,
+                                  verts, np.array([rotate]), inflate ** 2) for x, y in pts]
+        keep = np.abs(want - inflate) > 1e-9
+        assert np.array_equal(np.array(touch)[keep], (want < inflate)[keep])

@@ -32,6 +32,8 @@ REF_CLEAR = 1e-6
 #: Side of a grid cell (m).
 CELL = 0.25
 
+INF = math.inf
+
 # Kernel results (``code``).
 RUNNING, DONE, ARRIVED, TIMED_OUT, STATIC, DYNAMIC, DEFER = 0, 1, 2, 3, 4, 5, 6
 
@@ -182,13 +184,71 @@ def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref
 
 
 @njit(cache=True, nogil=True)
-def any_within(xs, ys, x, y, reach2):  # pragma: no cover - compiled
-    """True when some (xs[i], ys[i]) lies closer than sqrt(reach2[i]) to (x, y)."""
-    for i in range(xs.shape[0]):
-        dx = xs[i] - x
-        dy = ys[i] - y
+def polygon_dist2(qx, qy, verts, a, b):  # pragma: no cover - compiled
+    """Squared distance from (qx, qy) to the polygon ``verts[a:b]`` (a ring, its last
+    vertex joined to its first), 0 inside it (crossing number)."""
+    best = INF
+    inside = False
+    x1 = verts[b - 1, 0]
+    y1 = verts[b - 1, 1]
+    for k in range(a, b):
+        x2 = verts[k, 0]
+        y2 = verts[k, 1]
+        ex = x2 - x1
+        ey = y2 - y1
+        wx = qx - x1
+        wy = qy - y1
+        ee = ex * ex + ey * ey
+        u = 0.0 if ee <= 0.0 else min(max((wx * ex + wy * ey) / ee, 0.0), 1.0)
+        px = wx - u * ex
+        py = wy - u * ey
+        d2 = px * px + py * py
+        if d2 < best:
+            best = d2
+        if (y1 > qy) != (y2 > qy) and qx < x1 + (qy - y1) * ex / ey:
+            inside = not inside
+        x1 = x2
+        y1 = y2
+    return 0.0 if inside else best
+
+
+@njit(cache=True, nogil=True)
+def body_dist2(px, py, mx, my, heading, rotates, verts, a, b):  # pragma: no cover
+    """Squared distance from (px, py) to a polygon body (``verts[a:b]`` in its own
+    frame) whose reference point is at (mx, my), turned by ``heading`` if it rotates."""
+    wx = px - mx
+    wy = py - my
+    if rotates:
+        c = math.cos(heading)
+        s = math.sin(heading)
+        wx, wy = c * wx + s * wy, c * wy - s * wx
+    return polygon_dist2(wx, wy, verts, a, b)
+
+
+@njit(cache=True, nogil=True)
+def touching(dyn_x, dyn_y, dyn_h, t, x, y, reach2, vstart, verts, rotates,
+             inflate2):  # pragma: no cover - compiled
+    """True when a robot disk centred at (x, y) touches a mover at tick ``t``.
+
+    Mover i at (dyn_x[t, i], dyn_y[t, i]) is a disk when ``vstart[i] == vstart[i + 1]``:
+    touching when the centres are closer than sqrt(reach2[i]) (radius + inflate).
+    Otherwise it is the polygon ``verts[vstart[i]:vstart[i + 1]]`` in its own frame,
+    turned by its heading dyn_h[t, i] when ``rotates[i]``: reach2[i] is (its extent +
+    inflate)^2, a bound tested first, and it touches when the robot's centre is inside
+    the polygon or closer to it than sqrt(inflate2). A scene of disks never leaves the
+    first test.
+    """
+    for i in range(dyn_x.shape[1]):
+        dx = dyn_x[t, i] - x
+        dy = dyn_y[t, i] - y
         if dx * dx + dy * dy < reach2[i]:
-            return True
+            a = vstart[i]
+            b = vstart[i + 1]
+            if a == b:
+                return True
+            if body_dist2(x, y, dyn_x[t, i], dyn_y[t, i], dyn_h[t, i], rotates[i], verts,
+                          a, b) < inflate2:
+                return True
     return False
 
 
@@ -205,31 +265,24 @@ def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compile
 
 
 @njit(cache=True, nogil=True)
-def _touching(dyn_x, dyn_y, t, x, y, reach2):  # pragma: no cover - compiled
-    for i in range(dyn_x.shape[1]):
-        dx = dyn_x[t, i] - x
-        dy = dyn_y[t, i] - y
-        if dx * dx + dy * dy < reach2[i]:
-            return True
-    return False
-
-
-@njit(cache=True, nogil=True)
-def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reach2,
-             wait_clear, traj, n, decision,
+def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear, traj, n,
+             decision,
              x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
     """Play the disk's behaviour from tick ``t`` (the last tick played) on.
 
     ``st`` is a float array: x, y, heading, rem_turn, rem_adv, rem_wait, path length,
     ticks of the behaviour so far, waiting (0, or the collision's code while a mover still
     overlaps the restored robot), collisions, dynamic collisions, and the behaviour's
-    start x, y; updated in place. Trajectory rows go to
+    start x, y; updated in place. ``movers`` are :func:`touching`'s arguments but the
+    tick and the point: (dyn_x, dyn_y, dyn_h, reach2, vstart, verts, rotates, inflate2).
+    Trajectory rows go to
     ``traj`` from row ``n`` when ``traj`` has rows. Returns (code, tick, rows, timed_out):
     the outcome (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
     """
     x, y, hd = st[0], st[1], st[2]
     rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
     path, ticks, waiting = st[6], int(st[7]), int(st[8])
+    dyn_x, dyn_y, dyn_h, reach2, vstart, verts, rotates, inflate2 = movers
     rec = traj.shape[0] > 0
     has_dyn = dyn_x.shape[1] > 0
     code = RUNNING
@@ -243,7 +296,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             if t >= limit:
                 timed_out = True
-            if timed_out or not _touching(dyn_x, dyn_y, t, x, y, reach2):
+            if timed_out or not touching(dyn_x, dyn_y, dyn_h, t, x, y, reach2, vstart,
+                                            verts, rotates, inflate2):
                 code = waiting
                 waiting = 0
             continue
@@ -278,7 +332,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
         hit = 0
         if free == 0:
             hit = STATIC
-        elif has_dyn and _touching(dyn_x, dyn_y, t, nx_, ny_, reach2):
+        elif has_dyn and touching(dyn_x, dyn_y, dyn_h, t, nx_, ny_, reach2, vstart, verts,
+                                  rotates, inflate2):
             hit = DYNAMIC
         out_of_time = t >= limit
         if hit:
@@ -294,7 +349,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             timed_out = out_of_time
             if (wait_clear and not out_of_time and has_dyn
-                    and _touching(dyn_x, dyn_y, t, x, y, reach2)):
+                    and touching(dyn_x, dyn_y, dyn_h, t, x, y, reach2, vstart, verts,
+                                 rotates, inflate2)):
                 waiting = hit
                 continue
             code = hit
@@ -318,16 +374,26 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
     return code, t, n, timed_out
 
 
+def no_movers(n_ticks: int = 1) -> tuple:
+    """:func:`run_disk`'s ``movers`` for a scene without any."""
+    none = np.zeros((n_ticks, 0))
+    return (none, none, none, np.zeros(0), np.zeros(1, dtype=np.int64), np.zeros((0, 2)),
+            np.zeros(0, dtype=np.bool_), 0.0)
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) the engine's kernels once, outside any timed
-    region."""
+    region: a scene without movers, and one with a disk and a polygon mover."""
     free = shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0))
     grid = Grid(free, cell=0.5)
     st = np.zeros(13)
-    st[0] = st[1] = st[11] = st[12] = 0.25
-    st[4] = 0.05
-    none = np.zeros((1, 0))
-    run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, none, none, np.zeros(0), True,
-             np.zeros((12, 6)), 0, 0, *grid.arrays())
-    v = np.zeros(1)
-    any_within(v, v, 0.0, 0.0, v)
+    square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+    two = np.full((12, 2), 1.5)
+    movers = (two, two, np.zeros((12, 2)), np.full(2, 0.25), np.array([0, 0, 4]), square,
+              np.ones(2, dtype=np.bool_), 0.04)
+    for m in (no_movers(), movers):
+        st[:] = 0.0
+        st[0] = st[1] = st[11] = st[12] = 0.25
+        st[4] = 0.05
+        run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, m, True, np.zeros((12, 6)), 0, 0,
+                 *grid.arrays())

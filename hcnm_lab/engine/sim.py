@@ -27,7 +27,6 @@ import numpy as np
 import simpy
 
 from hcnm_lab.engine import kernels
-from hcnm_lab.engine.kernels import any_within
 from hcnm_lab.engine.robots import Command, DiskRobot, RobotState
 from hcnm_lab.engine.world import Scene
 
@@ -92,10 +91,17 @@ class Engine:
         self.limit_ticks = int(round(round_time_limit_s / dt))
         self.inflate = robot.body_radius + robot.d_s
         self.field = scene.field(self.inflate)
-        self.dyn_pos, self.dyn_head = scene.dynamic_tracks(self.limit_ticks, self.dt)
+        self.dyn_pos, self.dyn_head, self.dyn_speed = scene.dynamic_motion(self.limit_ticks,
+                                                                           self.dt)
         self.dyn_x = np.ascontiguousarray(self.dyn_pos[:, :, 0])
         self.dyn_y = np.ascontiguousarray(self.dyn_pos[:, :, 1])
-        self.dyn_reach2 = np.array([(d.radius + self.inflate) ** 2 for d in scene.dynamic])
+        self.dyn_head = np.ascontiguousarray(self.dyn_head)
+        # a disk: (radius + inflate)^2; a polygon: (its extent + inflate)^2, the bound
+        # kernels.touching tests before the polygon itself
+        self.dyn_reach2 = np.array([(d.extent + self.inflate) ** 2 for d in scene.dynamic])
+        #: kernels.touching's arguments but the tick and the point
+        self.dyn_movers = (self.dyn_x, self.dyn_y, self.dyn_head, self.dyn_reach2,
+                           *scene.mover_bodies(), self.inflate ** 2)
         self.dyn_moving = np.array([d.speed > 0 for d in scene.dynamic], dtype=bool)
         self.has_dynamic = len(scene.dynamic) > 0
         self.record = record
@@ -201,8 +207,7 @@ class Engine:
             if self.field.collides(bx, by):
                 hit = "static"
                 break
-            if self.has_dynamic and any_within(self.dyn_x[t], self.dyn_y[t], bx, by,
-                                               self.dyn_reach2):
+            if self.has_dynamic and self._touches(t, bx, by):
                 hit = "dynamic"
                 break
         out_of_time = t >= self.limit_ticks
@@ -229,10 +234,14 @@ class Engine:
             return Outcome(self._cmd_ticks, timed_out=True)
         return Outcome(self._cmd_ticks) if done else None
 
+    def _touches(self, t: int, x: float, y: float) -> bool:
+        """A body circle centred at (x, y) touches a mover at tick ``t``."""
+        m = self.dyn_movers
+        return kernels.touching(m[0], m[1], m[2], t, x, y, *m[3:])
+
     def _touching_mover(self, t: int) -> bool:
         s = self.state
-        return any(any_within(self.dyn_x[t], self.dyn_y[t], bx, by, self.dyn_reach2)
-                   for bx, by in self.robot.bodies(s, t))
+        return any(self._touches(t, bx, by) for bx, by in self.robot.bodies(s, t))
 
     # -- the per-tick reference --------------------------------------------------------
     def _physics(self):
@@ -279,7 +288,7 @@ class Engine:
                      self.collisions, self.collisions_dynamic, *self._cmd_start)
             code, t, self.rows, timed_out = kernels.run_disk(
                 st, t, self.limit_ticks, robot.turn_step, robot.adv_step, *scene.goal,
-                scene.goal_tolerance ** 2, self.dyn_x, self.dyn_y, self.dyn_reach2,
+                scene.goal_tolerance ** 2, self.dyn_movers,
                 self.recovery == "wait_clear", self.traj, self.rows, self.decision,
                 *self._grid)
             (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
@@ -335,6 +344,11 @@ class Engine:
         if self.has_dynamic:
             ticks = tr[:, 0].astype(int)
             for j, d in enumerate(sc.dynamic):
-                dd = np.hypot(self.dyn_x[ticks, j] - tr[:, 1], self.dyn_y[ticks, j] - tr[:, 2])
-                best = np.minimum(best, dd - d.radius - r)
+                mx, my = self.dyn_x[ticks, j], self.dyn_y[ticks, j]
+                if d.body is None:
+                    dd = np.hypot(mx - tr[:, 1], my - tr[:, 2]) - d.radius
+                else:
+                    dd = shapely.distance(
+                        shapely.polygons(d.outline_at(mx, my, self.dyn_head[ticks, j])), pts)
+                best = np.minimum(best, dd - r)
         return float(best.min())
