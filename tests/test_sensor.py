@@ -155,3 +155,69 @@ def test_cpa_head_on_and_parallel():
     apart = s.read(2.0, 1.0, 0.0, np.array([[3.5, 1.0]]), np.array([0.0]))
     assert apart.cpa == pytest.approx(1.0)
     assert Sensor(sc, 0.25).read(2.0, 1.0, 0.0, np.array([[9.0, 9.0]]), np.zeros(1)).cpa is None
+
+
+# -- polygon movers ----------------------------------------------------------------------
+L_BODY = {"shape": "polygon", "rotate": True,
+          "vertices": [[-0.4, -0.3], [0.4, -0.3], [0.4, -0.05], [-0.15, -0.05], [-0.15, 0.4],
+                       [-0.4, 0.4]]}
+BOX_BODY = {"shape": "box", "size": [0.6, 0.2]}
+
+
+def _mover_reference(bodies, x, y, heading, r, rng, side=90):
+    """Mover sector clearances by shapely: each wedge against the bodies' union."""
+    out = []
+    for lo, hi in [(30, side), (-30, 30), (-side, -30)]:
+        angs = np.radians(np.linspace(lo, hi, 64)) + heading
+        wedge = shapely.Polygon([(x, y)] + [(x + 50 * math.cos(a), y + 50 * math.sin(a))
+                                            for a in angs])
+        part = shapely.intersection(shapely.union_all(bodies), wedge)
+        d = shapely.distance(shapely.Point(x, y), part) if not part.is_empty else math.inf
+        out.append(min(d - r, rng))
+    return tuple(out)
+
+
+@settings(max_examples=80, deadline=None)
+@given(x=st.floats(0.5, 9.5), y=st.floats(0.5, 9.5), h=st.floats(-math.pi, math.pi),
+       hb=st.floats(-math.pi, math.pi), side=st.sampled_from([90.0, 180.0]))
+def test_polygon_mover_sectors_match_shapely(x, y, h, hb, side):
+    sc = scene(dynamic_obstacles=[
+        {"path": [[4, 4], [4, 5]], "body": L_BODY},
+        {"path": [[6, 5], [7, 5]], "body": {**BOX_BODY, "rotate": False}},
+        {"path": [[5, 7], [5, 8]], "radius": 0.4}])
+    pos, heads = np.array([[4.0, 4.5], [6.5, 5.0], [5.0, 7.5]]), np.array([hb, hb, hb])
+    bodies = [m.body_at(*p, hd) for m, p, hd in zip(sc.dynamic, pos, heads, strict=True)]
+    got = Sensor(sc, 0.25, sensor_range=3.0, mover_side_deg=side).read(x, y, h, pos, heads)
+    if shapely.union_all(bodies).contains(shapely.Point(x, y)):
+        assert got.dynamic == (-0.25, -0.25, -0.25)  # inside a body: touching everywhere
+        return
+    # the reference's disk and wedge are 64-gons (chord errors below 2e-3 here); a point
+    # on a sector's edge may count on either side
+    wants = [_mover_reference(bodies, x, y, h + dh, 0.25, 3.0, side) for dh in (0, -1e-7, 1e-7)]
+    assert any(got.dynamic == pytest.approx(w, abs=2e-3) for w in wants), (got.dynamic, wants)
+    # the nearest mover (any bearing) is in range when its body's clearance is
+    clear = [b.distance(shapely.Point(x, y)) - 0.25 for b in bodies[:2]]
+    clear.append(math.hypot(x - 5.0, y - 7.5) - 0.4 - 0.25)
+    if abs(min(clear) - 3.0) > 1e-9:
+        assert (got.theta_d is not None) == (min(clear) < 3.0)
+
+
+def test_a_turned_box_ahead_reads_from_its_nearest_face():
+    sc = scene(dynamic_obstacles=[{"path": [[4, 1], [4, 5]], "body": BOX_BODY}])
+    # heading north, the box's long side runs north-south: its west face is at x = 3.9
+    r = read(sc, 2.0, 1.0, 0.0, np.array([[4.0, 1.0]]), np.array([math.pi / 2]))
+    assert r.dynamic[1] == pytest.approx(3.9 - 2.0 - 0.25)
+    r = read(sc, 2.0, 1.0, 0.0, np.array([[4.0, 1.0]]), np.array([0.0]))
+    assert r.dynamic[1] == pytest.approx(3.7 - 2.0 - 0.25)
+    assert r.dynamic[0] == r.dynamic[2] == 2.0
+
+
+def test_cpa_of_a_polygon_body():
+    sc = scene(dynamic_obstacles=[{"path": [[0.5, 0.5], [0.5, 1.5]], "body": BOX_BODY}])
+    s = Sensor(sc, 0.25, robot_speed=0.2, course_horizon_s=5.0)
+    # head-on: the box (x 3.2..3.8) and the robot close at 0.4 m/s over 1.2 m: they meet
+    head_on = s.read(2.0, 1.0, 0.0, np.array([[3.5, 1.0]]), np.array([math.pi]))
+    assert head_on.cpa == pytest.approx(-0.25)
+    # side by side, same velocity: the box's near side (y 1.9) stays 0.9 m off
+    parallel = s.read(2.0, 1.0, 0.0, np.array([[2.0, 2.0]]), np.array([0.0]))
+    assert parallel.cpa == pytest.approx(0.9 - 0.25)

@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numba import njit
 
+from hcnm_lab.engine.kernels import body_dist2
+
 INF = math.inf
 
 
@@ -80,15 +82,18 @@ def sector_disks(cxs, cys, radii, x, y, heading, lo_ang, hi_ang, cx, sx, out):  
     """Per sector, the least distance from (x, y) to the disks' parts inside it.
 
     A disk whose centre lies in the sector is nearest along the centre's direction;
-    otherwise its nearest point in the sector lies on one of the two bounding rays.
+    otherwise its nearest point in the sector lies on one of the two bounding rays. An
+    entry of negative radius is not a disk (a polygon body) and is skipped.
     """
     k = out.shape[0]
     for j in range(k):
         out[j] = INF
     for i in range(cxs.shape[0]):
+        r = radii[i]
+        if r < 0.0:
+            continue
         px = cxs[i] - x
         py = cys[i] - y
-        r = radii[i]
         dc = math.sqrt(px * px + py * py)
         b = math.atan2(py, px) - heading
         b = (b + math.pi) % (2.0 * math.pi) - math.pi
@@ -121,17 +126,86 @@ def _bound_directions(bounds, heading, cx, sx):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def body_edges(dyn_x, dyn_y, dyn_h, rotates, vstart, verts, edges):  # pragma: no cover
+    """The polygon bodies' edges in the world: row k of ``edges`` (n, 4) runs from
+    vertex k of ``verts`` to the next of its body's ring, the body at (dyn_x[i],
+    dyn_y[i]) and turned by dyn_h[i] if rotates[i] (see
+    :meth:`hcnm_lab.engine.world.Scene.mover_bodies`)."""
+    for i in range(dyn_x.shape[0]):
+        a = vstart[i]
+        b = vstart[i + 1]
+        c = 1.0
+        s = 0.0
+        if rotates[i]:
+            c = math.cos(dyn_h[i])
+            s = math.sin(dyn_h[i])
+        for k in range(a, b):
+            j = k + 1 if k + 1 < b else a
+            edges[k, 0] = dyn_x[i] + c * verts[k, 0] - s * verts[k, 1]
+            edges[k, 1] = dyn_y[i] + s * verts[k, 0] + c * verts[k, 1]
+            edges[k, 2] = dyn_x[i] + c * verts[j, 0] - s * verts[j, 1]
+            edges[k, 3] = dyn_y[i] + s * verts[j, 0] + c * verts[j, 1]
+
+
+@njit(cache=True, nogil=True)
+def _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, rotates, vstart, verts, reach, cx, sx,
+                   out):  # pragma: no cover - compiled
+    """Lower ``out`` (per sector) to the least distance from (x, y) to the polygon
+    bodies' parts inside it: their edges' (:func:`sector_segments`), or 0 in every
+    sector when (x, y) lies inside a body."""
+    edges = np.empty((verts.shape[0], 4))
+    body_edges(dyn_x, dyn_y, dyn_h, rotates, vstart, verts, edges)
+    ds = np.empty(out.shape[0])
+    sector_segments(edges, x, y, cx, sx, reach, ds)
+    for i in range(dyn_x.shape[0]):
+        a = vstart[i]
+        b = vstart[i + 1]
+        if a < b and body_dist2(x, y, dyn_x[i], dyn_y[i], dyn_h[i], rotates[i], verts,
+                                a, b) == 0.0:
+            ds[:] = 0.0
+    for j in range(out.shape[0]):
+        out[j] = min(out[j], ds[j])
+
+
+@njit(cache=True, nogil=True)
+def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, dyn_r, rotates, vstart, verts,
+                   moving):  # pragma: no cover - compiled
+    """The index of the nearest moving mover and its clearance (-1 and inf: none): a
+    disk's ``hypot(mover - robot) - radius - r``, a polygon's distance - r."""
+    best, best_clear = -1, INF
+    for i in range(dyn_x.shape[0]):
+        a = vstart[i]
+        b = vstart[i + 1]
+        if not moving[i]:
+            c = INF
+        elif a == b:
+            c = math.hypot(dyn_x[i] - x, dyn_y[i] - y) - dyn_r[i] - r
+        else:
+            c = math.sqrt(body_dist2(x, y, dyn_x[i], dyn_y[i], dyn_h[i], rotates[i], verts,
+                                     a, b)) - r
+        if best < 0 or c < best_clear:  # np.argmin: the first of equal minima
+            best, best_clear = i, c
+    return best, best_clear
+
+
+@njit(cache=True, nogil=True)
 def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, reach,
-                 sensor_range, r, dyn_x, dyn_y, dyn_r, lo_ang, hi_ang, moving,
+                 sensor_range, r, movers, lo_ang, hi_ang, moving,
                  out):  # pragma: no cover - compiled
     """One reading of :meth:`hcnm_lab.sensing.sensor.Sensor.read`, in one call.
 
+    ``movers`` is (dyn_x, dyn_y, dyn_h, dyn_r, vstart, verts, rotates): the movers'
+    positions and headings now, disk radii (-1 for a polygon body) and the polygon
+    bodies (:meth:`hcnm_lab.engine.world.Scene.mover_bodies`).
+
     Writes ``out`` with the static clearances (left, front, right) then the moving ones,
     each capped at ``sensor_range``, and returns the index of the nearest moving mover
-    and its clearance (-1 and inf when there is none). The same floats as the NumPy
-    expressions it replaced: the sector bounds' cos and sin, then :func:`sector_segments`
-    and :func:`sector_disks`, then ``hypot(mover - robot) - radius - r``.
+    and its clearance (-1 and inf when there is none). For disks, the same floats as the
+    NumPy expressions it replaced: the sector bounds' cos and sin, then
+    :func:`sector_segments` and :func:`sector_disks`, then ``hypot(mover - robot) -
+    radius - r``; polygon bodies are read from their edges (:func:`_sector_bodies`).
     """
+    dyn_x, dyn_y, dyn_h, dyn_r, vstart, verts, rotates = movers
     cx = np.empty((3, 2))
     sx = np.empty((3, 2))
     _bound_directions(bounds, heading, cx, sx)
@@ -148,14 +222,12 @@ def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, re
         _bound_directions(mover_bounds, heading, cx, sx)
     dy = np.empty(3)
     sector_disks(dyn_x, dyn_y, dyn_r, x, y, heading, lo_ang, hi_ang, cx, sx, dy)
+    if verts.shape[0] > 0:
+        _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, rotates, vstart, verts, reach, cx, sx, dy)
     for j in range(3):
         out[3 + j] = min(dy[j] - r, sensor_range)
-    best, best_clear = -1, INF
-    for i in range(n):
-        c = math.hypot(dyn_x[i] - x, dyn_y[i] - y) - dyn_r[i] - r if moving[i] else INF
-        if best < 0 or c < best_clear:  # np.argmin: the first of equal minima
-            best, best_clear = i, c
-    return best, best_clear
+    return _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, dyn_r, rotates, vstart, verts,
+                          moving)
 
 
 def warm_up() -> None:
@@ -167,5 +239,9 @@ def warm_up() -> None:
     sector_segments(segs, 0.0, 0.0, c, c, 1.0, out)
     v = np.zeros(1)
     sector_disks(v, v, v + 1, 0.0, 0.0, 0.0, out, out, c, c, out.copy())
-    read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, v, v, v + 1, out, out,
-                 np.ones(1, dtype=np.bool_), np.zeros(6))
+    square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+    for start, verts in ((np.zeros(2, dtype=np.int64), np.zeros((0, 2))),
+                         (np.array([0, 4]), square)):
+        movers = (v, v, v, v + 1, start, verts, np.ones(1, dtype=np.bool_))
+        read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, movers, out, out,
+                     np.ones(1, dtype=np.bool_), np.zeros(6))

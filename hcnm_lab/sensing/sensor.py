@@ -3,7 +3,9 @@
 Readings are clearances (distance from the robot's body, not its centre) to the nearest
 static and, separately, dynamic obstacle in the left, front and right sectors, capped at
 the sensor range; plus the target's distance and bearing (theta) and the angle between
-the robot's and the nearest mover's directions of motion (theta_d, Eq. 23).
+the robot's and the nearest mover's directions of motion (theta_d, Eq. 23). A mover's
+clearance is from its body: a disk's centre distance less its radius, a polygon's
+distance (its nearest point).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from hcnm_lab.engine.world import Scene
 from hcnm_lab.sensing.kernels import read_sectors
@@ -40,8 +43,8 @@ class Readings:
             (radians), or None when no moving obstacle is in range.
         cpa: Least clearance (m) between the robot and that mover over the next
             ``course_horizon_s`` if both kept their heading and speed (the robot at its
-            nominal speed), or None when no moving obstacle is in range. It feeds the
-            ``subtasks.danger: course`` option.
+            nominal speed; a polygon body not turning), or None when no moving obstacle
+            is in range. It feeds the ``subtasks.danger: course`` option.
     """
 
     static: tuple[float, float, float]
@@ -89,8 +92,11 @@ class Sensor:
         self._own_mover_bounds = m != s
         self._lo = np.ascontiguousarray(self.mover_bounds[:, 0])
         self._hi = np.ascontiguousarray(self.mover_bounds[:, 1])
-        self._dyn_r = np.array([d.radius for d in scene.dynamic], dtype=float)
+        # a polygon body reads from its edges; -1 marks it in the disk radii
+        self._dyn_r = np.array([d.radius if d.body is None else -1.0 for d in scene.dynamic],
+                               dtype=float)
         self._dyn_v = np.array([d.speed for d in scene.dynamic], dtype=float)
+        self._bodies = scene.mover_bodies()
         self._v = float(robot_speed)
         self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
@@ -105,10 +111,12 @@ class Sensor:
         n_dyn = len(self._dyn_r)
         moving = self._all_moving if dyn_moving is None else dyn_moving
         out = self._out
+        vstart, verts, rotates = self._bodies
+        movers = (np.ascontiguousarray(dyn_xy[:, 0]), np.ascontiguousarray(dyn_xy[:, 1]),
+                  np.ascontiguousarray(dyn_heading, dtype=float), self._dyn_r, vstart, verts,
+                  rotates)
         k, clear = read_sectors(segs, x, y, heading, self.bounds, self.mover_bounds,
-                                self._own_mover_bounds, reach, self.range, self.r,
-                                np.ascontiguousarray(dyn_xy[:, 0]),
-                                np.ascontiguousarray(dyn_xy[:, 1]), self._dyn_r,
+                                self._own_mover_bounds, reach, self.range, self.r, movers,
                                 self._lo, self._hi, moving, out)
         static = (out[0], out[1], out[2])
         dyn = (out[3], out[4], out[5]) if n_dyn else (self.range,) * 3
@@ -119,11 +127,15 @@ class Sensor:
             hk = float(dyn_heading[k])
             theta_d = wrap_angle(hk - heading)
             if self._horizon is not None:
-                cpa = self._cpa(
-                    float(dyn_xy[k, 0]) - x, float(dyn_xy[k, 1]) - y,
-                    self._dyn_v[k] * math.cos(hk) - self._v * math.cos(heading),
-                    self._dyn_v[k] * math.sin(hk) - self._v * math.sin(heading),
-                    float(self._dyn_r[k]))
+                v = self._dyn_v[k]
+                mx, my = float(dyn_xy[k, 0]), float(dyn_xy[k, 1])
+                wx = v * math.cos(hk) - self._v * math.cos(heading)
+                wy = v * math.sin(hk) - self._v * math.sin(heading)
+                body = self.scene.dynamic[k]
+                if body.body is None:
+                    cpa = self._cpa(mx - x, my - y, wx, wy, float(self._dyn_r[k]))
+                else:
+                    cpa = self._cpa_body(body.body_at(mx, my, hk), x, y, wx, wy)
         return Readings(static, dyn, math.hypot(dx, dy), theta, theta_d, cpa)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
@@ -132,3 +144,13 @@ class Sensor:
         ww = wx * wx + wy * wy
         t = 0.0 if ww <= 0.0 else min(max(-(px * wx + py * wy) / ww, 0.0), self._horizon)
         return math.hypot(px + wx * t, py + wy * t) - r_m - self.r
+
+    def _cpa_body(self, body: shapely.Polygon, x: float, y: float, wx: float,
+                  wy: float) -> float:
+        """:meth:`_cpa` for a polygon body as it is now: the robot's centre moves from
+        (x, y) at the velocity (-wx, -wy) relative to it; the least distance of that
+        stretch of the horizon from the body, less the robot's radius."""
+        h = self._horizon
+        seen = shapely.LineString([(x, y), (x - wx * h, y - wy * h)]) if wx or wy \
+            else shapely.Point(x, y)
+        return float(shapely.distance(seen, body)) - self.r
