@@ -60,9 +60,9 @@ class World:
         (Defs. 4-5, Eqs. 20-24): what the learner sees before each decision."""
         eng = self.engine
         s = eng.state
-        pos, head = eng.movers()
+        pos, head, speed = eng.movers()
         return self.space.perceive(self.sensor.read(s.x, s.y, s.heading, pos, head,
-                                                    eng.dyn_moving))
+                                                    eng.dyn_moving, speed))
 
 
 def play_round(w: World, greedy: bool = False) -> RoundResult:

@@ -9,6 +9,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scene_helpers import scene
 
+from hcnm_lab.engine.robots import DiskRobot
+from hcnm_lab.engine.sim import Engine
+from hcnm_lab.schema import RobotCfg
 from hcnm_lab.sensing.sensor import Sensor, wrap_angle
 
 NONE = np.zeros((0, 2))
@@ -221,3 +224,37 @@ def test_cpa_of_a_polygon_body():
     # side by side, same velocity: the box's near side (y 1.9) stays 0.9 m off
     parallel = s.read(2.0, 1.0, 0.0, np.array([[2.0, 2.0]]), np.array([0.0]))
     assert parallel.cpa == pytest.approx(0.9 - 0.25)
+    # the robot 1 m behind it, the box 0.3 m/s ahead of it: the closest is now, 0.7 m
+    behind = s.read(2.0, 1.0, 0.0, np.array([[3.0, 1.0]]), np.array([0.0]), None,
+                    np.array([0.5]))
+    assert behind.cpa == pytest.approx(0.7 - 0.25)
+
+
+def test_cpa_uses_the_movers_speed_now_not_its_nominal_speed():
+    """A timed mover going north along x = 5: 2 m at 0.1 m/s, then on at 0.4 m/s. At
+    t = 22.5 s it is at (5, 4) at 0.4 m/s; the robot at (2, 6) heads east at 0.2 m/s:
+    relative position (3, -2), velocity (-0.2, 0.4); the closest approach falls past the
+    5 s horizon, at (2, 0): clearance 2 - 0.25 - 0.25 = 1.5. At the nominal 0.2 m/s it
+    would be sqrt(5) - 0.5."""
+    sc = scene(dynamic_obstacles=[{"path": [[5, 1], [5, 3], [5, 9]], "radius": 0.25,
+                                   "speeds": [0.1, 0.4]}])
+    eng = Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0)
+    eng.reset()
+    eng.env.run(until=225)
+    pos, head, speed = eng.movers()
+    assert tuple(np.round(pos[0], 9)) == (5.0, 4.0) and float(speed[0]) == 0.4
+    s = Sensor(sc, 0.25, sensor_range=4.0, robot_speed=0.2, course_horizon_s=5.0)
+    assert s.read(2.0, 6.0, 0.0, pos, head, None, speed).cpa == pytest.approx(1.5)
+    assert s.read(2.0, 6.0, 0.0, pos, head).cpa == pytest.approx(math.sqrt(5) - 0.5)
+    # while it pauses or waits out a delay it stands: a speed of 0
+    parked = scene(dynamic_obstacles=[{"path": [[5, 4], [5, 9]], "radius": 0.25,
+                                       "delay_s": 30.0}])
+    eng = Engine(parked, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0)
+    eng.reset()
+    eng.env.run(until=100)
+    pos, head, speed = eng.movers()
+    assert float(speed[0]) == 0.0
+    # standing at (5, 4) while the robot goes 1 m east in the 5 s: closest at (3, 6)
+    # (moving north at its nominal 0.2 m/s, it would come to sqrt(5) - 0.5)
+    still = Sensor(parked, 0.25, sensor_range=4.0).read(2.0, 6.0, 0.0, pos, head, None, speed)
+    assert still.cpa == pytest.approx(math.sqrt(8) - 0.5)

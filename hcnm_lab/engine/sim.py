@@ -148,10 +148,10 @@ class Engine:
         """Simulated seconds since the round began (derived from ticks)."""
         return self.tick * self.dt
 
-    def movers(self) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (m, 2) and headings (m,) of the dynamic obstacles now."""
+    def movers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions (m, 2), headings (m,) and speeds (m,) of the dynamic obstacles now."""
         t = min(self.tick, self.limit_ticks)
-        return self.dyn_pos[t], self.dyn_head[t]
+        return self.dyn_pos[t], self.dyn_head[t], self.dyn_speed[t]
 
     def execute(self, cmd: Command) -> simpy.Event:
         """Start ``cmd``; the returned event succeeds with its :class:`Outcome`."""

@@ -42,9 +42,10 @@ class Readings:
         theta_d: Angle between the robot's and the nearest mover's directions of motion
             (radians), or None when no moving obstacle is in range.
         cpa: Least clearance (m) between the robot and that mover over the next
-            ``course_horizon_s`` if both kept their heading and speed (the robot at its
-            nominal speed; a polygon body not turning), or None when no moving obstacle
-            is in range. It feeds the ``subtasks.danger: course`` option.
+            ``course_horizon_s`` if both kept their velocity (the robot at its nominal
+            speed along its heading, the mover at its speed now along its heading; a
+            polygon body not turning), or None when no moving obstacle is in range. It
+            feeds the ``subtasks.danger: course`` option.
     """
 
     static: tuple[float, float, float]
@@ -104,8 +105,11 @@ class Sensor:
         self._all_moving = np.ones(len(scene.dynamic), dtype=np.bool_)
 
     def read(self, x: float, y: float, heading: float, dyn_xy: np.ndarray,
-             dyn_heading: np.ndarray, dyn_moving: np.ndarray | None = None) -> Readings:
-        """Readings at pose (x, y, heading) with movers at ``dyn_xy`` (m, 2)."""
+             dyn_heading: np.ndarray, dyn_moving: np.ndarray | None = None,
+             dyn_speed: np.ndarray | None = None) -> Readings:
+        """Readings at pose (x, y, heading) with movers at ``dyn_xy`` (m, 2), heading
+        ``dyn_heading`` (m,) at speeds ``dyn_speed`` (m,; default: each mover's
+        ``speed``), for :attr:`Readings.cpa`."""
         reach = self.range + self.r
         segs = self.field.candidate_segments(x, y, reach)
         n_dyn = len(self._dyn_r)
@@ -127,7 +131,7 @@ class Sensor:
             hk = float(dyn_heading[k])
             theta_d = wrap_angle(hk - heading)
             if self._horizon is not None:
-                v = self._dyn_v[k]
+                v = self._dyn_v[k] if dyn_speed is None else float(dyn_speed[k])
                 mx, my = float(dyn_xy[k, 0]), float(dyn_xy[k, 1])
                 wx = v * math.cos(hk) - self._v * math.cos(heading)
                 wy = v * math.sin(hk) - self._v * math.sin(heading)
