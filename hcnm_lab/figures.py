@@ -25,12 +25,13 @@ from matplotlib.axis import Axis
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle
-from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.patches import Circle, PathPatch
+from matplotlib.path import Path as MplPath
 from matplotlib.spines import Spine
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import Bbox
 from PIL import Image
+from shapely.geometry.polygon import orient
 
 #: Colour of collision marks and of the goal region.
 COLLISION_COLOR = "#d62728"
@@ -55,7 +56,7 @@ def _xy_collision(traj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def draw_scene(ax: Any, scene: Any) -> None:
-    """Arena, static obstacles, mover paths, start and goal on ``ax``.
+    """Arena, static obstacles (their holes open), mover paths, start and goal on ``ax``.
 
     ``scene`` needs ``width``, ``height``, ``obstacles`` (shapely polygons), ``start``
     (x, y, heading in radians), ``goal`` (x, y) and may have ``goal_tolerance`` and
@@ -65,8 +66,8 @@ def draw_scene(ax: Any, scene: Any) -> None:
     w, h = float(scene.width), float(scene.height)
     ax.plot([0, w, w, 0, 0], [0, 0, h, h, 0], color="black", lw=1.0)
     for poly in scene.obstacles:
-        ax.add_patch(PolygonPatch(np.asarray(poly.exterior.coords), closed=True,
-                                  facecolor="0.55", edgecolor="0.2", lw=0.8, zorder=2))
+        ax.add_patch(PathPatch(polygon_path(poly), facecolor="0.55", edgecolor="0.2", lw=0.8,
+                               zorder=2))
     for i, d in enumerate(getattr(scene, "dynamic", []) or []):
         pts = np.asarray(d.waypoints, dtype=float).reshape(-1, 2)
         if getattr(d, "mode", "") == "loop" and len(pts) > 1:
@@ -89,6 +90,16 @@ def draw_scene(ax: Any, scene: Any) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+
+
+def polygon_path(poly: Any) -> MplPath:
+    """A shapely polygon as a matplotlib path: its shell counter-clockwise, its holes
+    clockwise, so either fill rule leaves the holes open."""
+    poly = orient(poly, 1.0)
+    rings = [np.asarray(r.coords)[:, :2] for r in [poly.exterior, *poly.interiors]]
+    codes = [np.r_[MplPath.MOVETO, [MplPath.LINETO] * (len(r) - 2), MplPath.CLOSEPOLY]
+             for r in rings]
+    return MplPath(np.vstack(rings), np.concatenate(codes))
 
 
 def _path_axes(scene: Any, labels: Sequence[str], evaluation: Sequence[bool], *,
