@@ -25,13 +25,16 @@ from matplotlib.axis import Axis
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, PathPatch
+from matplotlib.patches import Circle, Patch, PathPatch
+from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.path import Path as MplPath
 from matplotlib.spines import Spine
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import Bbox
 from PIL import Image
 from shapely.geometry.polygon import orient
+
+from hcnm_lab.layout import SceneLayout, scene_layout
 
 #: Colour of collision marks and of the goal region.
 COLLISION_COLOR = "#d62728"
@@ -56,26 +59,26 @@ def _xy_collision(traj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def draw_scene(ax: Any, scene: Any) -> None:
-    """Arena, static obstacles (their holes open), mover paths, start and goal on ``ax``.
+    """Arena, static obstacles (their holes open), mover paths and each mover where it
+    is at t = 0, start and goal on ``ax``.
 
-    ``scene`` needs ``width``, ``height``, ``obstacles`` (shapely polygons), ``start``
-    (x, y, heading in radians), ``goal`` (x, y) and may have ``goal_tolerance`` and
-    ``dynamic`` (objects with ``waypoints`` and ``radius``), like
-    :class:`hcnm_lab.engine.world.Scene`.
+    ``scene`` is a :class:`hcnm_lab.layout.SceneLayout`, or a
+    :class:`hcnm_lab.engine.world.Scene` (drawn through its layout).
     """
+    scene = as_layout(scene)
     w, h = float(scene.width), float(scene.height)
     ax.plot([0, w, w, 0, 0], [0, 0, h, h, 0], color="black", lw=1.0)
     for poly in scene.obstacles:
         ax.add_patch(PathPatch(polygon_path(poly), facecolor="0.55", edgecolor="0.2", lw=0.8,
                                zorder=2))
-    for i, d in enumerate(getattr(scene, "dynamic", []) or []):
+    for i, d in enumerate(scene.dynamic):
         pts = np.asarray(d.waypoints, dtype=float).reshape(-1, 2)
-        if getattr(d, "mode", "") == "loop" and len(pts) > 1:
+        if d.mode == "loop" and len(pts) > 1:
             pts = np.vstack([pts, pts[:1]])
         ax.plot(pts[:, 0], pts[:, 1], ls="--", color="tab:orange", lw=1.0, zorder=2,
                 label="dynamic obstacle path" if i == 0 else None)
-        ax.add_patch(Circle(tuple(pts[0]), float(d.radius), facecolor="tab:orange",
-                            alpha=0.5, edgecolor="tab:orange", zorder=2))
+        ax.add_patch(body_patch(d.outline, d.start, d.radius, facecolor="tab:orange",
+                                alpha=0.5, edgecolor="tab:orange", zorder=2))
     sx, sy, sh = scene.start
     ax.plot([sx], [sy], marker="o", color="tab:blue", ms=7, zorder=5, ls="", label="start")
     ax.annotate("", xy=(sx + 0.5 * math.cos(sh), sy + 0.5 * math.sin(sh)), xytext=(sx, sy),
@@ -92,6 +95,11 @@ def draw_scene(ax: Any, scene: Any) -> None:
     ax.set_ylabel("y (m)")
 
 
+def as_layout(scene: Any) -> SceneLayout:
+    """``scene`` as the :class:`SceneLayout` the figures draw."""
+    return scene if isinstance(scene, SceneLayout) else scene_layout(scene)
+
+
 def polygon_path(poly: Any) -> MplPath:
     """A shapely polygon as a matplotlib path: its shell counter-clockwise, its holes
     clockwise, so either fill rule leaves the holes open."""
@@ -100,6 +108,23 @@ def polygon_path(poly: Any) -> MplPath:
     codes = [np.r_[MplPath.MOVETO, [MplPath.LINETO] * (len(r) - 2), MplPath.CLOSEPOLY]
              for r in rings]
     return MplPath(np.vstack(rings), np.concatenate(codes))
+
+
+def body_patch(outline: np.ndarray | None, centre: Sequence[float], radius: float,
+               **style: Any) -> Patch:
+    """A mover's body: its polygon outline (world vertices), or a disk of ``radius`` at
+    ``centre`` when ``outline`` is None. :func:`place_body` moves it."""
+    if outline is None:
+        return Circle(tuple(centre), float(radius), **style)
+    return PolygonPatch(np.asarray(outline), closed=True, **style)
+
+
+def place_body(patch: Patch, outline: np.ndarray | None, centre: Sequence[float]) -> None:
+    """Move a :func:`body_patch` to a new pose: its outline there, or its centre."""
+    if outline is None:
+        patch.center = tuple(centre)
+    else:
+        patch.set_xy(outline)
 
 
 def _path_axes(scene: Any, labels: Sequence[str], evaluation: Sequence[bool], *,
@@ -400,11 +425,13 @@ _LAYOUTS: dict[tuple, _Layout] = {}
 
 def _scene_key(scene: Any) -> tuple:
     """What the figures show of a scene, as a hashable value."""
+    scene = as_layout(scene)
     return (float(scene.width), float(scene.height),
             tuple(p.wkb for p in scene.obstacles), tuple(map(float, scene.start)),
-            tuple(map(float, scene.goal)), float(getattr(scene, "goal_tolerance", 0) or 0),
-            tuple((np.asarray(d.waypoints, dtype=float).tobytes(), float(d.radius),
-                   getattr(d, "mode", "")) for d in getattr(scene, "dynamic", []) or []))
+            tuple(map(float, scene.goal)), float(scene.goal_tolerance),
+            tuple((np.asarray(d.waypoints, dtype=float).tobytes(), float(d.radius), d.mode,
+                   tuple(d.start), None if d.outline is None else d.outline.tobytes())
+                  for d in scene.dynamic))
 
 
 def _label(step: int, evaluation: bool) -> str:

@@ -115,7 +115,7 @@ class NavEnv(gymnasium.Env):
             self.observation_space = spaces.Discrete(int(sum(sizes)))
         else:
             r, rng = self.engine.robot.body_radius, s.subtasks.sensor_range
-            big = max([d.radius for d in self.engine.scene.dynamic], default=0.0)
+            big = max([d.extent for d in self.engine.scene.dynamic], default=0.0)
             diag = math.hypot(self.engine.scene.width, self.engine.scene.height)
             low = np.array([-r] * 3 + [-(r + big)] * 3 + [0.0, -math.pi, -math.pi, 0.0])
             high = np.array([rng] * 6 + [diag, math.pi, math.pi, 1.0])

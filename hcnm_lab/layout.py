@@ -13,11 +13,15 @@ import numpy as np
 
 @dataclass(frozen=True)
 class MoverLayout:
-    """A dynamic obstacle as drawn: its path, radius and mode (``loop``, ...)."""
+    """A dynamic obstacle as drawn: its path, radius and mode (``loop``, ...), where it
+    is at t = 0 (``start``) and, for a polygon body, its outline there (world vertices;
+    None for a disk of ``radius``)."""
 
     waypoints: np.ndarray
     radius: float
     mode: str = ""
+    start: tuple[float, float] = (0.0, 0.0)
+    outline: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -50,9 +54,15 @@ def scene_layout(scene: Any) -> SceneLayout:
         width=scene.width, height=scene.height, obstacles=list(scene.obstacles),
         start=tuple(scene.start), goal=tuple(scene.goal),
         goal_tolerance=float(getattr(scene, "goal_tolerance", 0.0) or 0.0),
-        dynamic=[MoverLayout(np.asarray(d.waypoints, dtype=float), float(d.radius),
-                             getattr(d, "mode", ""))
-                 for d in getattr(scene, "dynamic", []) or []])
+        dynamic=[mover_layout(d) for d in getattr(scene, "dynamic", []) or []])
+
+
+def mover_layout(d: Any) -> MoverLayout:
+    """The :class:`MoverLayout` of an :class:`hcnm_lab.engine.world.DynamicObstacle`: its
+    body where its track puts it at t = 0."""
+    x, y, h = d.start_pose()
+    return MoverLayout(np.asarray(d.waypoints, dtype=float), float(d.radius),
+                       getattr(d, "mode", ""), (x, y), d.outline_at(x, y, h))
 
 
 def behaviour_paths(learner: Any) -> dict[str, list[str]]:

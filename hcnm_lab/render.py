@@ -4,7 +4,7 @@
 The animation is rebuilt from what the run logged, nothing is simulated again: the scene
 from its resolved config (``config.yaml`` artifact, else its params), the robot's path
 from the round's trajectory artifact (``trajectories/round_NNN.parquet``), and the movers
-from the scene's own uniform-speed tracks at the logged times. The trail is coloured by
+(disks or polygon bodies) from the scene's own tracks at the logged times. The trail is coloured by
 the sub-task in charge; collisions are marked where the robot was on the tick before the
 impact (the logged row of a collision holds the restored position).
 """
@@ -47,7 +47,7 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
-    from hcnm_lab.figures import COLLISION_COLOR, draw_scene
+    from hcnm_lab.figures import COLLISION_COLOR, body_patch, draw_scene, place_body
     from hcnm_lab.report.runs import ReportError, run_config, run_scene, trajectories
 
     try:
@@ -66,7 +66,7 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     hit = tr["collision"].to_numpy(bool)
     subs = tr["subtask"].fillna("").astype(str).to_numpy()
     ticks = np.rint(t / dt).astype(int)
-    pos, _ = scene.dynamic_tracks(int(ticks.max()) if len(ticks) else 0, dt)
+    pos, heads = scene.dynamic_tracks(int(ticks.max()) if len(ticks) else 0, dt)
     # where each collision happened: the row before it (at most one tick's travel away)
     hx = np.where(hit, np.roll(x, 1), np.nan)
     hy = np.where(hit, np.roll(y, 1), np.nan)
@@ -85,9 +85,9 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     ax.add_patch(robot)
     nose, = ax.plot([], [], color="black", lw=1.5, zorder=6)
     movers = []
-    for d in scene.dynamic:
-        c = Circle(tuple(pos[0, len(movers)]), float(d.radius), facecolor="tab:orange",
-                   edgecolor="black", zorder=5)
+    for j, d in enumerate(scene.dynamic):
+        c = body_patch(d.outline_at(*pos[0, j], heads[0, j]), pos[0, j], d.radius,
+                       facecolor="tab:orange", edgecolor="black", zorder=5)
         ax.add_patch(c)
         movers.append(c)
     present = [s for s in ("static", "dynamic", "target") if s in set(subs)]
@@ -114,8 +114,9 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
         robot.center = (x[i], y[i])
         nose.set_data([x[i], x[i] + 1.6 * radius * math.cos(head[i])],
                       [y[i], y[i] + 1.6 * radius * math.sin(head[i])])
-        for j, c in enumerate(movers):
-            c.center = tuple(pos[min(ticks[i], len(pos) - 1), j])
+        k = min(ticks[i], len(pos) - 1)
+        for j, (c, d) in enumerate(zip(movers, scene.dynamic, strict=True)):
+            place_body(c, d.outline_at(*pos[k, j], heads[k, j]), pos[k, j])
         title.set_text(f"{learner} in {env}, run {run_id[:8]}, {kind} {step}: "
                        f"t = {t[i]:.1f} s, collisions {int(hit[: i + 1].sum())}, "
                        f"sub-task {subs[i] or '-'}")
