@@ -157,8 +157,10 @@ def test_a_body_turned_by_its_heading_is_shapelys(rotate):
     body = BODIES[1]
     m = DynamicObstacle(np.array([[0.0, 0.0]]), 0.0, 0.2, body=body, rotate=rotate)
     rng = np.random.default_rng(4)
-    verts, start = np.ascontiguousarray(body), np.array([0, len(body)])
+    verts = np.ascontiguousarray(body)
+    bodies = np.array([[0.0, 0, len(body), float(rotate)]])
     inflate = 0.35
+    bodies[0, 0] = (m.extent + inflate) ** 2
     for mx, my, h in rng.uniform([2, 2, -math.pi], [4, 4, math.pi], size=(20, 3)):
         poly = m.body_at(mx, my, h)
         pts = rng.uniform([mx - 1.5, my - 1.5], [mx + 1.5, my + 1.5], size=(200, 2))
@@ -166,8 +168,7 @@ def test_a_body_turned_by_its_heading_is_shapelys(rotate):
         got = np.sqrt([kernels.body_dist2(x, y, mx, my, h, rotate, verts, 0, len(body))
                        for x, y in pts])
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
-        grid = (np.array([[mx]]), np.array([[my]]), np.array([[h]]))
-        touch = [kernels.touching(*grid, 0, x, y, np.array([(m.extent + inflate) ** 2]), start,
-                                  verts, np.array([rotate]), inflate ** 2) for x, y in pts]
+        dyn = np.array([[[mx, my, h]]])
+        touch = [kernels.touching(dyn, 0, x, y, bodies, verts, inflate ** 2) for x, y in pts]
         keep = np.abs(want - inflate) > 1e-9
         assert np.array_equal(np.array(touch)[keep], (want < inflate)[keep])

@@ -226,29 +226,40 @@ def body_dist2(px, py, mx, my, heading, rotates, verts, a, b):  # pragma: no cov
 
 
 @njit(cache=True, nogil=True)
-def touching(dyn_x, dyn_y, dyn_h, t, x, y, reach2, vstart, verts, rotates,
-             inflate2):  # pragma: no cover - compiled
-    """True when a robot disk centred at (x, y) touches a mover at tick ``t``.
+def near_mover(dyn, t, x, y, bodies, i0):  # pragma: no cover - compiled
+    """The first mover from ``i0`` on whose bound a point (x, y) is inside at tick ``t``
+    (-1: none): closer to its reference point than sqrt(bodies[i, 0]). ``dyn`` (ticks,
+    m, 3) holds each mover's x, y and heading per tick; ``bodies`` (m, 4) its reach2, the
+    first and the end row of its polygon in the vertices (equal: a disk) and 1.0 if the
+    polygon turns with its heading. For a disk, reach2 is (radius + inflate)^2 and inside
+    the bound is touching; for a polygon, (its extent + inflate)^2.
 
-    Mover i at (dyn_x[t, i], dyn_y[t, i]) is a disk when ``vstart[i] == vstart[i + 1]``:
-    touching when the centres are closer than sqrt(reach2[i]) (radius + inflate).
-    Otherwise it is the polygon ``verts[vstart[i]:vstart[i + 1]]`` in its own frame,
-    turned by its heading dyn_h[t, i] when ``rotates[i]``: reach2[i] is (its extent +
-    inflate)^2, a bound tested first, and it touches when the robot's centre is inside
-    the polygon or closer to it than sqrt(inflate2). A scene of disks never leaves the
-    first test.
-    """
-    for i in range(dyn_x.shape[1]):
-        dx = dyn_x[t, i] - x
-        dy = dyn_y[t, i] - y
-        if dx * dx + dy * dy < reach2[i]:
-            a = vstart[i]
-            b = vstart[i + 1]
-            if a == b:
-                return True
-            if body_dist2(x, y, dyn_x[t, i], dyn_y[t, i], dyn_h[t, i], rotates[i], verts,
-                          a, b) < inflate2:
-                return True
+    Small enough for the compiler to fold into its caller: :func:`run_disk` tests it
+    before it calls :func:`touching`, so a tick far from every mover makes no call (a
+    call costs some 40 ns, about a tenth of a tick)."""
+    for i in range(i0, dyn.shape[1]):
+        dx = dyn[t, i, 0] - x
+        dy = dyn[t, i, 1] - y
+        if dx * dx + dy * dy < bodies[i, 0]:
+            return i
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def touching(dyn, t, x, y, bodies, verts, inflate2):  # pragma: no cover - compiled
+    """True when a robot disk centred at (x, y) touches a mover at tick ``t``: a disk
+    when it is inside its bound (:func:`near_mover`), a polygon body (``verts`` rows of
+    ``bodies[i, 1]`` to ``bodies[i, 2]``, in its own frame) when, inside its bound, the
+    robot's centre is inside the polygon or closer to it than sqrt(inflate2). A scene of
+    disks never reaches the polygon test."""
+    i = near_mover(dyn, t, x, y, bodies, 0)
+    while i >= 0:
+        a = int(bodies[i, 1])
+        b = int(bodies[i, 2])
+        if a == b or body_dist2(x, y, dyn[t, i, 0], dyn[t, i, 1], dyn[t, i, 2],
+                                bodies[i, 3] != 0.0, verts, a, b) < inflate2:
+            return True
+        i = near_mover(dyn, t, x, y, bodies, i + 1)
     return False
 
 
@@ -265,16 +276,16 @@ def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compile
 
 
 @njit(cache=True, nogil=True)
-def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear, traj, n,
-             decision,
+def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn, bodies, verts, inflate2,
+             wait_clear, traj, n, decision,
              x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
     """Play the disk's behaviour from tick ``t`` (the last tick played) on.
 
     ``st`` is a float array: x, y, heading, rem_turn, rem_adv, rem_wait, path length,
     ticks of the behaviour so far, waiting (0, or the collision's code while a mover still
     overlaps the restored robot), collisions, dynamic collisions, and the behaviour's
-    start x, y; updated in place. ``movers`` are :func:`touching`'s arguments but the
-    tick and the point: (dyn_x, dyn_y, dyn_h, reach2, vstart, verts, rotates, inflate2).
+    start x, y; updated in place. ``dyn`` to ``inflate2`` are the movers as
+    :func:`touching` takes them (packed: every array argument costs a call time).
     Trajectory rows go to
     ``traj`` from row ``n`` when ``traj`` has rows. Returns (code, tick, rows, timed_out):
     the outcome (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
@@ -282,9 +293,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear
     x, y, hd = st[0], st[1], st[2]
     rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
     path, ticks, waiting = st[6], int(st[7]), int(st[8])
-    dyn_x, dyn_y, dyn_h, reach2, vstart, verts, rotates, inflate2 = movers
     rec = traj.shape[0] > 0
-    has_dyn = dyn_x.shape[1] > 0
+    has_dyn = dyn.shape[1] > 0
     code = RUNNING
     timed_out = False
     while code == RUNNING:
@@ -296,8 +306,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             if t >= limit:
                 timed_out = True
-            if timed_out or not touching(dyn_x, dyn_y, dyn_h, t, x, y, reach2, vstart,
-                                            verts, rotates, inflate2):
+            if timed_out or not (near_mover(dyn, t, x, y, bodies, 0) >= 0
+                                 and touching(dyn, t, x, y, bodies, verts, inflate2)):
                 code = waiting
                 waiting = 0
             continue
@@ -332,8 +342,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear
         hit = 0
         if free == 0:
             hit = STATIC
-        elif has_dyn and touching(dyn_x, dyn_y, dyn_h, t, nx_, ny_, reach2, vstart, verts,
-                                  rotates, inflate2):
+        elif (has_dyn and near_mover(dyn, t, nx_, ny_, bodies, 0) >= 0
+              and touching(dyn, t, nx_, ny_, bodies, verts, inflate2)):
             hit = DYNAMIC
         out_of_time = t >= limit
         if hit:
@@ -349,8 +359,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             timed_out = out_of_time
             if (wait_clear and not out_of_time and has_dyn
-                    and touching(dyn_x, dyn_y, dyn_h, t, x, y, reach2, vstart, verts,
-                                 rotates, inflate2)):
+                    and near_mover(dyn, t, x, y, bodies, 0) >= 0
+                    and touching(dyn, t, x, y, bodies, verts, inflate2)):
                 waiting = hit
                 continue
             code = hit
@@ -375,10 +385,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, movers, wait_clear
 
 
 def no_movers(n_ticks: int = 1) -> tuple:
-    """:func:`run_disk`'s ``movers`` for a scene without any."""
-    none = np.zeros((n_ticks, 0))
-    return (none, none, none, np.zeros(0), np.zeros(1, dtype=np.int64), np.zeros((0, 2)),
-            np.zeros(0, dtype=np.bool_), 0.0)
+    """:func:`run_disk`'s ``dyn`` to ``inflate2`` for a scene without movers."""
+    return np.zeros((n_ticks, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2)), 0.0
 
 
 def warm_up() -> None:
@@ -388,12 +396,12 @@ def warm_up() -> None:
     grid = Grid(free, cell=0.5)
     st = np.zeros(13)
     square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
-    two = np.full((12, 2), 1.5)
-    movers = (two, two, np.zeros((12, 2)), np.full(2, 0.25), np.array([0, 0, 4]), square,
-              np.ones(2, dtype=np.bool_), 0.04)
+    dyn = np.zeros((12, 2, 3))
+    dyn[:, :, :2] = 1.5
+    movers = (dyn, np.array([[0.25, 0.0, 0.0, 1.0], [0.25, 0.0, 4.0, 1.0]]), square, 0.04)
     for m in (no_movers(), movers):
         st[:] = 0.0
         st[0] = st[1] = st[11] = st[12] = 0.25
         st[4] = 0.05
-        run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, m, True, np.zeros((12, 6)), 0, 0,
+        run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, *m, True, np.zeros((12, 6)), 0, 0,
                  *grid.arrays())

@@ -95,13 +95,15 @@ class Engine:
                                                                            self.dt)
         self.dyn_x = np.ascontiguousarray(self.dyn_pos[:, :, 0])
         self.dyn_y = np.ascontiguousarray(self.dyn_pos[:, :, 1])
-        self.dyn_head = np.ascontiguousarray(self.dyn_head)
         # a disk: (radius + inflate)^2; a polygon: (its extent + inflate)^2, the bound
         # kernels.touching tests before the polygon itself
         self.dyn_reach2 = np.array([(d.extent + self.inflate) ** 2 for d in scene.dynamic])
-        #: kernels.touching's arguments but the tick and the point
-        self.dyn_movers = (self.dyn_x, self.dyn_y, self.dyn_head, self.dyn_reach2,
-                           *scene.mover_bodies(), self.inflate ** 2)
+        spans, verts = scene.mover_bodies()
+        #: kernels.touching's movers: per tick x, y, heading; per mover reach2 and body
+        self.dyn_movers = (np.ascontiguousarray(np.stack([self.dyn_x, self.dyn_y,
+                                                          self.dyn_head], axis=-1)),
+                           np.column_stack([self.dyn_reach2, spans]), verts,
+                           self.inflate ** 2)
         self.dyn_moving = np.array([d.speed > 0 for d in scene.dynamic], dtype=bool)
         self.has_dynamic = len(scene.dynamic) > 0
         self.record = record
@@ -236,8 +238,8 @@ class Engine:
 
     def _touches(self, t: int, x: float, y: float) -> bool:
         """A body circle centred at (x, y) touches a mover at tick ``t``."""
-        m = self.dyn_movers
-        return kernels.touching(m[0], m[1], m[2], t, x, y, *m[3:])
+        dyn, bodies, verts, inflate2 = self.dyn_movers
+        return kernels.touching(dyn, t, x, y, bodies, verts, inflate2)
 
     def _touching_mover(self, t: int) -> bool:
         s = self.state
@@ -288,7 +290,7 @@ class Engine:
                      self.collisions, self.collisions_dynamic, *self._cmd_start)
             code, t, self.rows, timed_out = kernels.run_disk(
                 st, t, self.limit_ticks, robot.turn_step, robot.adv_step, *scene.goal,
-                scene.goal_tolerance ** 2, self.dyn_movers,
+                scene.goal_tolerance ** 2, *self.dyn_movers,
                 self.recovery == "wait_clear", self.traj, self.rows, self.decision,
                 *self._grid)
             (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,

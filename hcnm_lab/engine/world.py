@@ -375,16 +375,18 @@ class Scene:
         tracks = [d.motion(n_ticks, dt) for d in self.dynamic]
         return tuple(np.stack([t[k] for t in tracks], axis=1) for k in range(3))
 
-    def mover_bodies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The movers' polygon bodies as the kernels take them: offsets (m + 1,) into
-        vertices (n, 2) in each mover's frame (mover i's are ``vertices[start[i]:start[i +
-        1]]``, none for a disk) and whether each turns with its heading (m,)."""
+    def mover_bodies(self) -> tuple[np.ndarray, np.ndarray]:
+        """The movers' polygon bodies as the kernels take them: per mover (m, 3) the
+        first and the end row of its vertices in ``vertices`` (equal for a disk: none)
+        and 1.0 if it turns with its heading, and vertices (n, 2) in each mover's own
+        frame."""
         bodies = [np.zeros((0, 2)) if d.body is None else np.asarray(d.body, dtype=float)
                   for d in self.dynamic]
-        start = np.concatenate([[0], np.cumsum([len(b) for b in bodies])]).astype(np.int64)
+        ends = np.cumsum([len(b) for b in bodies], dtype=float)
+        spans = np.column_stack([ends - [len(b) for b in bodies], ends,
+                                 [float(d.rotate) for d in self.dynamic]]).reshape(-1, 3)
         verts = np.ascontiguousarray(np.vstack([np.zeros((0, 2)), *bodies]))
-        rotates = np.array([d.rotate for d in self.dynamic], dtype=np.bool_)
-        return start, verts, rotates
+        return spans, verts
 
 
 def _edges(polys: list[Polygon]) -> np.ndarray:

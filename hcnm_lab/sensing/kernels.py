@@ -126,17 +126,17 @@ def _bound_directions(bounds, heading, cx, sx):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def body_edges(dyn_x, dyn_y, dyn_h, rotates, vstart, verts, edges):  # pragma: no cover
+def body_edges(dyn_x, dyn_y, dyn_h, bodies, verts, edges):  # pragma: no cover - compiled
     """The polygon bodies' edges in the world: row k of ``edges`` (n, 4) runs from
-    vertex k of ``verts`` to the next of its body's ring, the body at (dyn_x[i],
-    dyn_y[i]) and turned by dyn_h[i] if rotates[i] (see
-    :meth:`hcnm_lab.engine.world.Scene.mover_bodies`)."""
+    vertex k of ``verts`` to the next of its body's ring; mover i's rows are
+    ``bodies[i, 1]`` to ``bodies[i, 2]``, placed at (dyn_x[i], dyn_y[i]) and turned by
+    dyn_h[i] if ``bodies[i, 3]`` (see :meth:`hcnm_lab.engine.world.Scene.mover_bodies`)."""
     for i in range(dyn_x.shape[0]):
-        a = vstart[i]
-        b = vstart[i + 1]
+        a = int(bodies[i, 1])
+        b = int(bodies[i, 2])
         c = 1.0
         s = 0.0
-        if rotates[i]:
+        if bodies[i, 3] != 0.0:
             c = math.cos(dyn_h[i])
             s = math.sin(dyn_h[i])
         for k in range(a, b):
@@ -148,41 +148,43 @@ def body_edges(dyn_x, dyn_y, dyn_h, rotates, vstart, verts, edges):  # pragma: n
 
 
 @njit(cache=True, nogil=True)
-def _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, rotates, vstart, verts, reach, cx, sx,
+def _body_dist2(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, i):  # pragma: no cover
+    """Squared distance from (x, y) to mover i's polygon body (0 inside)."""
+    return body_dist2(x, y, dyn_x[i], dyn_y[i], dyn_h[i], bodies[i, 3] != 0.0, verts,
+                      int(bodies[i, 1]), int(bodies[i, 2]))
+
+
+@njit(cache=True, nogil=True)
+def _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, reach, cx, sx,
                    out):  # pragma: no cover - compiled
     """Lower ``out`` (per sector) to the least distance from (x, y) to the polygon
     bodies' parts inside it: their edges' (:func:`sector_segments`), or 0 in every
     sector when (x, y) lies inside a body."""
     edges = np.empty((verts.shape[0], 4))
-    body_edges(dyn_x, dyn_y, dyn_h, rotates, vstart, verts, edges)
+    body_edges(dyn_x, dyn_y, dyn_h, bodies, verts, edges)
     ds = np.empty(out.shape[0])
     sector_segments(edges, x, y, cx, sx, reach, ds)
     for i in range(dyn_x.shape[0]):
-        a = vstart[i]
-        b = vstart[i + 1]
-        if a < b and body_dist2(x, y, dyn_x[i], dyn_y[i], dyn_h[i], rotates[i], verts,
-                                a, b) == 0.0:
+        if bodies[i, 1] < bodies[i, 2] and _body_dist2(x, y, dyn_x, dyn_y, dyn_h, bodies,
+                                                       verts, i) == 0.0:
             ds[:] = 0.0
     for j in range(out.shape[0]):
         out[j] = min(out[j], ds[j])
 
 
 @njit(cache=True, nogil=True)
-def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, dyn_r, rotates, vstart, verts,
+def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, bodies, verts,
                    moving):  # pragma: no cover - compiled
     """The index of the nearest moving mover and its clearance (-1 and inf: none): a
     disk's ``hypot(mover - robot) - radius - r``, a polygon's distance - r."""
     best, best_clear = -1, INF
     for i in range(dyn_x.shape[0]):
-        a = vstart[i]
-        b = vstart[i + 1]
         if not moving[i]:
             c = INF
-        elif a == b:
-            c = math.hypot(dyn_x[i] - x, dyn_y[i] - y) - dyn_r[i] - r
+        elif bodies[i, 1] == bodies[i, 2]:
+            c = math.hypot(dyn_x[i] - x, dyn_y[i] - y) - bodies[i, 0] - r
         else:
-            c = math.sqrt(body_dist2(x, y, dyn_x[i], dyn_y[i], dyn_h[i], rotates[i], verts,
-                                     a, b)) - r
+            c = math.sqrt(_body_dist2(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, i)) - r
         if best < 0 or c < best_clear:  # np.argmin: the first of equal minima
             best, best_clear = i, c
     return best, best_clear
@@ -190,13 +192,14 @@ def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, dyn_r, rotates, vstart, verts,
 
 @njit(cache=True, nogil=True)
 def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, reach,
-                 sensor_range, r, movers, lo_ang, hi_ang, moving,
+                 sensor_range, r, dyn_x, dyn_y, dyn_h, bodies, verts, lo_ang, hi_ang, moving,
                  out):  # pragma: no cover - compiled
     """One reading of :meth:`hcnm_lab.sensing.sensor.Sensor.read`, in one call.
 
-    ``movers`` is (dyn_x, dyn_y, dyn_h, dyn_r, vstart, verts, rotates): the movers'
-    positions and headings now, disk radii (-1 for a polygon body) and the polygon
-    bodies (:meth:`hcnm_lab.engine.world.Scene.mover_bodies`).
+    The movers are their positions and headings now (dyn_x, dyn_y, dyn_h) and their
+    bodies: per mover (m, 4) its disk radius (-1 for a polygon body) and the rows of its
+    polygon in ``verts`` with whether it turns (as
+    :meth:`hcnm_lab.engine.world.Scene.mover_bodies`).
 
     Writes ``out`` with the static clearances (left, front, right) then the moving ones,
     each capped at ``sensor_range``, and returns the index of the nearest moving mover
@@ -205,7 +208,6 @@ def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, re
     :func:`sector_segments` and :func:`sector_disks`, then ``hypot(mover - robot) -
     radius - r``; polygon bodies are read from their edges (:func:`_sector_bodies`).
     """
-    dyn_x, dyn_y, dyn_h, dyn_r, vstart, verts, rotates = movers
     cx = np.empty((3, 2))
     sx = np.empty((3, 2))
     _bound_directions(bounds, heading, cx, sx)
@@ -221,13 +223,12 @@ def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, re
     if own_mover_bounds:
         _bound_directions(mover_bounds, heading, cx, sx)
     dy = np.empty(3)
-    sector_disks(dyn_x, dyn_y, dyn_r, x, y, heading, lo_ang, hi_ang, cx, sx, dy)
+    sector_disks(dyn_x, dyn_y, bodies[:, 0], x, y, heading, lo_ang, hi_ang, cx, sx, dy)
     if verts.shape[0] > 0:
-        _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, rotates, vstart, verts, reach, cx, sx, dy)
+        _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, reach, cx, sx, dy)
     for j in range(3):
         out[3 + j] = min(dy[j] - r, sensor_range)
-    return _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, dyn_r, rotates, vstart, verts,
-                          moving)
+    return _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, bodies, verts, moving)
 
 
 def warm_up() -> None:
@@ -240,8 +241,7 @@ def warm_up() -> None:
     v = np.zeros(1)
     sector_disks(v, v, v + 1, 0.0, 0.0, 0.0, out, out, c, c, out.copy())
     square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
-    for start, verts in ((np.zeros(2, dtype=np.int64), np.zeros((0, 2))),
-                         (np.array([0, 4]), square)):
-        movers = (v, v, v, v + 1, start, verts, np.ones(1, dtype=np.bool_))
-        read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, movers, out, out,
-                     np.ones(1, dtype=np.bool_), np.zeros(6))
+    for bodies, verts in ((np.array([[0.1, 0.0, 0.0, 1.0]]), np.zeros((0, 2))),
+                          (np.array([[-1.0, 0.0, 4.0, 1.0]]), square)):
+        read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, v, v, v, bodies, verts,
+                     out, out, np.ones(1, dtype=np.bool_), np.zeros(6))

@@ -93,11 +93,12 @@ class Sensor:
         self._own_mover_bounds = m != s
         self._lo = np.ascontiguousarray(self.mover_bounds[:, 0])
         self._hi = np.ascontiguousarray(self.mover_bounds[:, 1])
-        # a polygon body reads from its edges; -1 marks it in the disk radii
+        # per mover its disk radius (-1: a polygon body, read from its edges) and body
         self._dyn_r = np.array([d.radius if d.body is None else -1.0 for d in scene.dynamic],
                                dtype=float)
         self._dyn_v = np.array([d.speed for d in scene.dynamic], dtype=float)
-        self._bodies = scene.mover_bodies()
+        spans, self._verts = scene.mover_bodies()
+        self._bodies = np.column_stack([self._dyn_r, spans])
         self._v = float(robot_speed)
         self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
@@ -115,13 +116,12 @@ class Sensor:
         n_dyn = len(self._dyn_r)
         moving = self._all_moving if dyn_moving is None else dyn_moving
         out = self._out
-        vstart, verts, rotates = self._bodies
-        movers = (np.ascontiguousarray(dyn_xy[:, 0]), np.ascontiguousarray(dyn_xy[:, 1]),
-                  np.ascontiguousarray(dyn_heading, dtype=float), self._dyn_r, vstart, verts,
-                  rotates)
         k, clear = read_sectors(segs, x, y, heading, self.bounds, self.mover_bounds,
-                                self._own_mover_bounds, reach, self.range, self.r, movers,
-                                self._lo, self._hi, moving, out)
+                                self._own_mover_bounds, reach, self.range, self.r,
+                                np.ascontiguousarray(dyn_xy[:, 0]),
+                                np.ascontiguousarray(dyn_xy[:, 1]),
+                                np.ascontiguousarray(dyn_heading, dtype=float),
+                                self._bodies, self._verts, self._lo, self._hi, moving, out)
         static = (out[0], out[1], out[2])
         dyn = (out[3], out[4], out[5]) if n_dyn else (self.range,) * 3
         dx, dy = self._gx - x, self._gy - y
