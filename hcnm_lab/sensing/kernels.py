@@ -243,5 +243,6 @@ def warm_up() -> None:
     square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
     for bodies, verts in ((np.array([[0.1, 0.0, 0.0, 1.0]]), np.zeros((0, 2))),
                           (np.array([[-1.0, 0.0, 4.0, 1.0]]), square)):
-        read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, v, v, v, bodies, verts,
-                     out, out, np.ones(1, dtype=np.bool_), np.zeros(6))
+        xy = np.zeros((1, 2))  # the movers' x and y: columns of their positions
+        read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, xy[:, 0], xy[:, 1], v,
+                     bodies, verts, out, out, np.ones(1, dtype=np.bool_), np.zeros(6))

@@ -118,10 +118,8 @@ class Sensor:
         out = self._out
         k, clear = read_sectors(segs, x, y, heading, self.bounds, self.mover_bounds,
                                 self._own_mover_bounds, reach, self.range, self.r,
-                                np.ascontiguousarray(dyn_xy[:, 0]),
-                                np.ascontiguousarray(dyn_xy[:, 1]),
-                                np.ascontiguousarray(dyn_heading, dtype=float),
-                                self._bodies, self._verts, self._lo, self._hi, moving, out)
+                                dyn_xy[:, 0], dyn_xy[:, 1], dyn_heading, self._bodies,
+                                self._verts, self._lo, self._hi, moving, out)
         static = (out[0], out[1], out[2])
         dyn = (out[3], out[4], out[5]) if n_dyn else (self.range,) * 3
         dx, dy = self._gx - x, self._gy - y
