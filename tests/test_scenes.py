@@ -63,3 +63,14 @@ def test_benchmark_scene_builds_at_scale():
     assert len(scene.obstacles) == env.params["n_static"]
     assert len(scene.dynamic) == env.params["n_dynamic"]
     validate_scene_config(env, R, D_S, D_M, DT)
+
+
+def test_a_logged_mover_without_radius_or_body_is_the_former_default_disk():
+    """A run logged when radius had a default (0.25 m) is rebuilt as it ran (the report,
+    the animation); a scene given now needs one of the two (test_validate)."""
+    from hcnm_lab.config import typed
+
+    logged = {"arena": [10, 10], "start": {"x": 1, "y": 1}, "goal": {"x": 9, "y": 9},
+              "dynamic_obstacles": [{"path": [[3, 3], [5, 5]]}]}
+    (m,) = build_scene(typed(EnvCfg, OmegaConf.create(logged), "env")).dynamic
+    assert m.radius == 0.25 and m.body is None

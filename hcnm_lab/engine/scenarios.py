@@ -62,12 +62,19 @@ def shape_keys(o: ObstacleCfg | MoverBodyCfg, table: dict = SHAPES) -> dict[str,
     return {k: getattr(o, k) for k in names if getattr(o, k, None) is not None}
 
 
+#: The radius a mover had when ``radius`` had a default: a config logged then (a run
+#: rebuilt by the report or the animation) may give neither radius nor body.
+FORMER_DEFAULT_RADIUS = 0.25
+
+
 def mover(d: DynamicObstacleCfg) -> DynamicObstacle:
-    """The moving obstacle of one ``dynamic_obstacles`` entry."""
+    """The moving obstacle of one ``dynamic_obstacles`` entry (validated: a disk of
+    ``radius`` or a ``body``; neither, in a config logged before that, is the disk of
+    :data:`FORMER_DEFAULT_RADIUS` it was then)."""
     b = d.body
+    radius = 0.0 if b is not None else FORMER_DEFAULT_RADIUS if d.radius is None else d.radius
     return DynamicObstacle(
-        np.asarray(d.path, dtype=float), 0.0 if d.radius is None else float(d.radius),
-        float(d.speed), d.mode, d.name,
+        np.asarray(d.path, dtype=float), float(radius), float(d.speed), d.mode, d.name,
         speeds=tuple(map(float, d.speeds)) if d.speeds else None,
         pauses=tuple(map(float, d.pauses)) if d.pauses else None,
         delay_s=float(d.delay_s), phase=float(d.phase),
