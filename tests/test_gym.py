@@ -149,6 +149,20 @@ def test_collision_is_punished_and_truncated_at_the_time_limit():
     assert steps > 2
 
 
+def test_a_polygon_mover_bounds_the_raw_observation_by_its_extent():
+    cfg = corridor(goal={"x": 5.0, "y": 1.5},
+                   dynamic_obstacles=[{"path": [[3.0, 0.6], [3.0, 2.4]],
+                                       "body": {"shape": "box", "size": [0.6, 0.2]}}])
+    env = hgym.NavEnv(cfg=cfg, observation="raw")
+    # dynamic clearances (entries 3..5) reach down to -(r + the body's reach, 0.316 m)
+    low = env.observation_space.low
+    assert low[3:6] == pytest.approx([-(0.25 + math.hypot(0.3, 0.1))] * 3)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env, skip_render_check=True)  # built without gym.make: no spec
+    assert [str(w.message) for w in caught] == []
+
+
 def test_errors_are_one_line():
     with pytest.raises(UnknownNameError, match=r"unknown scene 'statc' \(did you mean "
                                                r"'static'\?\); known: .*static"):
