@@ -32,6 +32,8 @@ REF_CLEAR = 1e-6
 #: Side of a grid cell (m).
 CELL = 0.25
 
+INF = math.inf
+
 # Kernel results (``code``).
 RUNNING, DONE, ARRIVED, TIMED_OUT, STATIC, DYNAMIC, DEFER = 0, 1, 2, 3, 4, 5, 6
 
@@ -182,13 +184,82 @@ def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref
 
 
 @njit(cache=True, nogil=True)
-def any_within(xs, ys, x, y, reach2):  # pragma: no cover - compiled
-    """True when some (xs[i], ys[i]) lies closer than sqrt(reach2[i]) to (x, y)."""
-    for i in range(xs.shape[0]):
-        dx = xs[i] - x
-        dy = ys[i] - y
-        if dx * dx + dy * dy < reach2[i]:
+def polygon_dist2(qx, qy, verts, a, b):  # pragma: no cover - compiled
+    """Squared distance from (qx, qy) to the polygon ``verts[a:b]`` (a ring, its last
+    vertex joined to its first), 0 inside it (crossing number)."""
+    best = INF
+    inside = False
+    x1 = verts[b - 1, 0]
+    y1 = verts[b - 1, 1]
+    for k in range(a, b):
+        x2 = verts[k, 0]
+        y2 = verts[k, 1]
+        ex = x2 - x1
+        ey = y2 - y1
+        wx = qx - x1
+        wy = qy - y1
+        ee = ex * ex + ey * ey
+        u = 0.0 if ee <= 0.0 else min(max((wx * ex + wy * ey) / ee, 0.0), 1.0)
+        px = wx - u * ex
+        py = wy - u * ey
+        d2 = px * px + py * py
+        if d2 < best:
+            best = d2
+        if (y1 > qy) != (y2 > qy) and qx < x1 + (qy - y1) * ex / ey:
+            inside = not inside
+        x1 = x2
+        y1 = y2
+    return 0.0 if inside else best
+
+
+@njit(cache=True, nogil=True)
+def body_dist2(px, py, mx, my, heading, rotates, verts, a, b):  # pragma: no cover
+    """Squared distance from (px, py) to a polygon body (``verts[a:b]`` in its own
+    frame) whose reference point is at (mx, my), turned by ``heading`` if it rotates."""
+    wx = px - mx
+    wy = py - my
+    if rotates:
+        c = math.cos(heading)
+        s = math.sin(heading)
+        wx, wy = c * wx + s * wy, c * wy - s * wx
+    return polygon_dist2(wx, wy, verts, a, b)
+
+
+@njit(cache=True, nogil=True)
+def near_mover(dyn, t, x, y, bodies, i0):  # pragma: no cover - compiled
+    """The first mover from ``i0`` on whose bound a point (x, y) is inside at tick ``t``
+    (-1: none): closer to its reference point than sqrt(bodies[i, 0]). ``dyn`` (ticks,
+    m, 3) holds each mover's x, y and heading per tick; ``bodies`` (m, 4) its reach2, the
+    first and the end row of its polygon in the vertices (equal: a disk) and 1.0 if the
+    polygon turns with its heading. For a disk, reach2 is (radius + inflate)^2 and inside
+    the bound is touching; for a polygon, (its extent + inflate)^2.
+
+    Small enough for the compiler to fold into its caller: :func:`run_disk` tests it
+    before it calls :func:`touching`, so a tick far from every mover makes no call (a
+    call costs some 40 ns, about a tenth of a tick)."""
+    for i in range(i0, dyn.shape[1]):
+        dx = dyn[t, i, 0] - x
+        dy = dyn[t, i, 1] - y
+        if dx * dx + dy * dy < bodies[i, 0]:
+            return i
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def touching(dyn, t, x, y, bodies, verts, inflate2):  # pragma: no cover - compiled
+    """True when a robot disk centred at (x, y) touches a mover at tick ``t``: a disk
+    when it is inside its bound (:func:`near_mover`), a polygon body (``verts`` rows of
+    ``bodies[i, 1]`` to ``bodies[i, 2]``, in its own frame) when, inside its bound, the
+    robot's centre is inside the polygon or closer to it than sqrt(inflate2). A scene of
+    disks never reaches the polygon test."""
+    i = near_mover(dyn, t, x, y, bodies, 0)
+    while i >= 0:
+        a = int(bodies[i, 1])
+        b = int(bodies[i, 2])
+        if a == b or body_dist2(x, y, dyn[t, i, 0], dyn[t, i, 1], dyn[t, i, 2],
+                                bodies[i, 3] != 0.0, verts, a, b) < inflate2:
             return True
+        i = near_mover(dyn, t, x, y, bodies, i + 1)
     return False
 
 
@@ -205,17 +276,7 @@ def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compile
 
 
 @njit(cache=True, nogil=True)
-def _touching(dyn_x, dyn_y, t, x, y, reach2):  # pragma: no cover - compiled
-    for i in range(dyn_x.shape[1]):
-        dx = dyn_x[t, i] - x
-        dy = dyn_y[t, i] - y
-        if dx * dx + dy * dy < reach2[i]:
-            return True
-    return False
-
-
-@njit(cache=True, nogil=True)
-def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reach2,
+def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn, bodies, verts, inflate2,
              wait_clear, traj, n, decision,
              x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
     """Play the disk's behaviour from tick ``t`` (the last tick played) on.
@@ -223,7 +284,9 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
     ``st`` is a float array: x, y, heading, rem_turn, rem_adv, rem_wait, path length,
     ticks of the behaviour so far, waiting (0, or the collision's code while a mover still
     overlaps the restored robot), collisions, dynamic collisions, and the behaviour's
-    start x, y; updated in place. Trajectory rows go to
+    start x, y; updated in place. ``dyn`` to ``inflate2`` are the movers as
+    :func:`touching` takes them (packed: every array argument costs a call time).
+    Trajectory rows go to
     ``traj`` from row ``n`` when ``traj`` has rows. Returns (code, tick, rows, timed_out):
     the outcome (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
     """
@@ -231,7 +294,7 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
     rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
     path, ticks, waiting = st[6], int(st[7]), int(st[8])
     rec = traj.shape[0] > 0
-    has_dyn = dyn_x.shape[1] > 0
+    has_dyn = dyn.shape[1] > 0
     code = RUNNING
     timed_out = False
     while code == RUNNING:
@@ -243,7 +306,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             if t >= limit:
                 timed_out = True
-            if timed_out or not _touching(dyn_x, dyn_y, t, x, y, reach2):
+            if timed_out or not (near_mover(dyn, t, x, y, bodies, 0) >= 0
+                                 and touching(dyn, t, x, y, bodies, verts, inflate2)):
                 code = waiting
                 waiting = 0
             continue
@@ -278,7 +342,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
         hit = 0
         if free == 0:
             hit = STATIC
-        elif has_dyn and _touching(dyn_x, dyn_y, t, nx_, ny_, reach2):
+        elif (has_dyn and near_mover(dyn, t, nx_, ny_, bodies, 0) >= 0
+              and touching(dyn, t, nx_, ny_, bodies, verts, inflate2)):
             hit = DYNAMIC
         out_of_time = t >= limit
         if hit:
@@ -294,7 +359,8 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             timed_out = out_of_time
             if (wait_clear and not out_of_time and has_dyn
-                    and _touching(dyn_x, dyn_y, t, x, y, reach2)):
+                    and near_mover(dyn, t, x, y, bodies, 0) >= 0
+                    and touching(dyn, t, x, y, bodies, verts, inflate2)):
                 waiting = hit
                 continue
             code = hit
@@ -318,16 +384,24 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn_x, dyn_y, reac
     return code, t, n, timed_out
 
 
+def no_movers(n_ticks: int = 1) -> tuple:
+    """:func:`run_disk`'s ``dyn`` to ``inflate2`` for a scene without movers."""
+    return np.zeros((n_ticks, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2)), 0.0
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) the engine's kernels once, outside any timed
-    region."""
+    region: a scene without movers, and one with a disk and a polygon mover."""
     free = shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0))
     grid = Grid(free, cell=0.5)
     st = np.zeros(13)
-    st[0] = st[1] = st[11] = st[12] = 0.25
-    st[4] = 0.05
-    none = np.zeros((1, 0))
-    run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, none, none, np.zeros(0), True,
-             np.zeros((12, 6)), 0, 0, *grid.arrays())
-    v = np.zeros(1)
-    any_within(v, v, 0.0, 0.0, v)
+    square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+    dyn = np.zeros((12, 2, 3))
+    dyn[:, :, :2] = 1.5
+    movers = (dyn, np.array([[0.25, 0.0, 0.0, 1.0], [0.25, 0.0, 4.0, 1.0]]), square, 0.04)
+    for m in (no_movers(), movers):
+        st[:] = 0.0
+        st[0] = st[1] = st[11] = st[12] = 0.25
+        st[4] = 0.05
+        run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, *m, True, np.zeros((12, 6)), 0, 0,
+                 *grid.arrays())
