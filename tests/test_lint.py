@@ -30,3 +30,25 @@ def test_readme_links_resolve():
     for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
         for target in re.findall(r"\]\(([^)#:]+)(?:#[^)]*)?\)", page.read_text()):
             assert (page.parent / target).exists(), f"{page.name}: {target}"
+
+
+def test_the_scene_files_of_readme_and_docs_are_valid_scenes(tmp_path):
+    """The YAML scene examples of README.md and docs/scenarios.md pass the scene checks
+    and build a world (run by path, as they tell a user to)."""
+    import re
+
+    from hcnm_lab.assemble import assemble
+
+    found = 0
+    for page in (ROOT / "README.md", ROOT / "docs" / "scenarios.md"):
+        for i, text in enumerate(re.findall(r"```yaml\n(.*?)```", page.read_text(), re.S)):
+            if "arena:" not in text:
+                continue
+            name = re.search(r"^name: (\w+)", text, re.M)  # a scene is named by its file
+            f = tmp_path / f"{page.stem}_{i}" / f"{name.group(1) if name else 'scene'}.yaml"
+            f.parent.mkdir()
+            f.write_text(text)
+            _, world = assemble([f"env={f}", "max_rounds=1"], path_ratio=False)
+            assert world.engine.scene.obstacles, f"{page.name}: example {i}"
+            found += 1
+    assert found >= 2
