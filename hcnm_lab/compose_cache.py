@@ -12,7 +12,8 @@ the same config, key for key, with the same ``hydra.overrides`` and
 composition). The cache lives in the process: each launcher worker keeps its own.
 
 :class:`hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper` installs it, and
-compares it with Hydra's composition on the jobs it checks before launch: where they
+composes every job it checks before launch through it (a bad value fails there, as it
+would in Hydra) and the first of each config-group choice by Hydra as well: where the two
 differ it falls back to Hydra's for the whole sweep, with a warning.
 """
 
@@ -51,19 +52,11 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                           sweep_overrides: list[str]) -> DictConfig:
         if not self.enabled:
             return super().load_sweep_config(master_config, sweep_overrides)
-        name = master_config.hydra.job.config_name
-        hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
-        parsed = OverridesParser.create().parse_overrides(hydra_lines + list(sweep_overrides))
-        repo = self._repo(name, hydra_lines)
-        groups = [o for o in parsed if o.is_hydra_override() or _is_group(repo, o)]
-        values = [o for o in parsed if not (o.is_hydra_override() or _is_group(repo, o))]
-        key = (name, tuple(o.input_line for o in groups))
-        if key not in _BASES:  # the job's own overrides that are groups or hydra's
-            own = [o.input_line for o in groups[len(hydra_lines):]]
+        key, own, values, app = self._split(master_config, sweep_overrides)
+        if key not in _BASES:
             _BASES[key] = super().load_sweep_config(master_config, own)
         cfg = copy.deepcopy(_BASES[key])
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
-        app = [o for o in parsed if not o.is_hydra_override()]
         job = cfg.hydra.job
         with open_dict(cfg.hydra):
             cfg.hydra.overrides.task = [o.input_line for o in app]
@@ -73,6 +66,21 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                 exclude_keys=job.config.override_dirname.exclude_keys)
         OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
         return cfg
+
+    def _split(self, master_config: DictConfig, sweep_overrides: list[str]
+               ) -> tuple[tuple[Any, ...], list[str], list[Override], list[Override]]:
+        """The job's base key (config name, every group choice and hydra override), its
+        own group and hydra override lines, its value overrides and its app overrides."""
+        name = master_config.hydra.job.config_name
+        hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
+        parsed = OverridesParser.create().parse_overrides(hydra_lines + list(sweep_overrides))
+        repo = self._repo(name, hydra_lines)
+        grouped = [o.is_hydra_override() or _is_group(repo, o) for o in parsed]
+        groups = [o for o, g in zip(parsed, grouped, strict=True) if g]
+        values = [o for o, g in zip(parsed, grouped, strict=True) if not g]
+        own = [o.input_line for o in groups[len(hydra_lines):]]  # after the master's
+        app = [o for o in parsed if not o.is_hydra_override()]
+        return (name, tuple(o.input_line for o in groups)), own, values, app
 
     def _repo(self, name: Any, hydra_lines: list[str]) -> Any:
         """The repository Hydra would compose with (search path as the primary config
@@ -84,10 +92,16 @@ class ReusingConfigLoader(ConfigLoaderImpl):
 
     def check_against_hydra(self, master_config: DictConfig,
                             jobs: list[list[str]]) -> bool:
-        """Compose ``jobs`` both ways; on any difference warn, turn reuse off and return
-        False."""
+        """Compose ``jobs`` (a value that fails fails here, as in Hydra), and the first
+        job of each config-group choice both ways as well; on a difference warn, turn
+        reuse off and return False."""
+        checked: set[tuple[Any, ...]] = set()
         for job in jobs:
             mine = self.load_sweep_config(master_config, list(job))
+            key = self._split(master_config, list(job))[0]
+            if key in checked:
+                continue
+            checked.add(key)
             hydras = super().load_sweep_config(master_config, list(job))
             if _comparable(mine) != _comparable(hydras):
                 warnings.warn(f"composing job {' '.join(job)} once per config-group choice "

@@ -90,3 +90,11 @@ def test_a_difference_from_hydra_turns_the_reuse_off(loaders):
         assert cfg.env.name == "static"
     finally:
         compose_cache._BASES[key] = base
+
+
+def test_the_check_composes_every_job_so_a_bad_value_fails_before_launch(loaders):
+    master, hydra_loader, _ = loaders
+    mine = ReusingConfigLoader.wrapping(hydra_loader)
+    good, bad = ["learner=hcnm", "seed=0"], ["learner=hcnm", "learner.no_such_key=1"]
+    with pytest.raises(ConfigCompositionException, match="no_such_key"):
+        mine.check_against_hydra(master, [good, bad])  # the same groups as a good job

@@ -9,6 +9,12 @@ appears in at least one checked job, 20 of the paper sweep's 240. A value that f
 its own is still caught before anything is launched; a failure that only a combination
 of values shows is caught when that job composes its config, and fails that job.
 
+It also hands the launcher :class:`hcnm_lab.compose_cache.ReusingConfigLoader`, which
+composes a job's config once per config-group choice and applies the job's values to a
+copy. The covering jobs are composed through it before launch, and the first of each
+config-group choice by Hydra as well; a difference turns the reuse off for the sweep
+(``hydra.sweeper.reuse_compose=false`` turns it off from the start).
+
 Hydra loads sweepers only from its ``hydra_plugins`` namespace, so this lives there (it
 registers ``hydra/sweeper=covering``, which ``conf/config.yaml`` selects).
 """
