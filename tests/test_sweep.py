@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from mlflow.tracking import MlflowClient
 
@@ -120,6 +121,28 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
                 assert history(c, ra.info.run_id, key) == history(c, rb.info.run_id, key), key
     # the job folders keep nothing twice: artifacts went to the store
     assert not list((tmp_path / "sweep").glob("*/mlflow_artifacts"))
+
+    # a job of the sweep is the run alone, bit for bit (its config composed once per
+    # group choice in the worker, hcnm_lab/compose_cache.py; alone, by Hydra)
+    alone = f"sqlite:///{tmp_path / 'alone.db'}"
+    p = subprocess.run([sys.executable, "-m", "hcnm_lab", "learner=hcnm", "seed=0", *SHORT,
+                        f"tracking.uri={alone}", "hydra.run.dir=alone"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    c1 = MlflowClient(alone)
+    [lone] = c1.search_runs([c1.get_experiment_by_name("hcnm-mixed").experiment_id])
+    job = next(r for r in children.values() if r.data.tags["learner"] == "hcnm")
+    assert lone.data.tags["config_hash"] == job.data.tags["config_hash"]
+    for key in job.data.metrics:
+        if "wall_time" not in key:
+            assert history(c1, lone.info.run_id, key) == history(c, job.info.run_id, key), key
+    paths = [f.path for f in c1.list_artifacts(lone.info.run_id, "trajectories")]
+    assert paths == [f.path for f in c.list_artifacts(job.info.run_id, "trajectories")]
+    assert len(paths) >= 2
+    for path in paths:
+        a = pd.read_parquet(c1.download_artifacts(lone.info.run_id, path, str(tmp_path)))
+        b = pd.read_parquet(c.download_artifacts(job.info.run_id, path, str(tmp_path)))
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
 
     # resume=true: the same sweep again (basic launcher, in one process) skips every job
     p = sweep(tmp_path, "learner=hcnm,hrlm", "seed=0,0", *SHORT, f"tracking.uri={uri}",
