@@ -11,10 +11,8 @@
 #   python -m hcnm_lab -m +experiment=transfer seed='range(20)' hydra/launcher=joblib \
 #       hydra.launcher.n_jobs=2
 #   python -m hcnm_lab.report --experiment paper --experiment transfer --out report/
-# Measured on this 2-core machine (2026-12-13, nothing else running, figures on):
-# 169 s for these 240 runs, 27 s for the 20 transfer jobs (both phases), 15 s for the
-# report (python -m hcnm_lab.study: 212 s in all). Timed on their own: 153 s for the
-# 240 runs, 101 s with tracking=none.
+# Measured on this 2-core machine (2026-12-16, nothing else running, figures on):
+# 116.9 s for these 240 runs with MLflow, 56.9 s with tracking=none (docs/speed.md).
 #
 # Every run logs to the MLflow experiment "paper" (sqlite:///mlflow.db in the directory
 # you ran from unless tracking.uri is set). Any key can still be overridden on the
