@@ -165,14 +165,11 @@ def validate_scene_config(
         raise ConfigError(f"{p}.kind", str(err)) from None
     # Generated scenes (``random_field``) add movers the per-entry checks never saw.
     for k, gen in enumerate(scene.dynamic[len(env_cfg.dynamic_obstacles) :]):
-        core, pad = gen.start_place()
-        gap = core.distance(start)
-        if gap < pad + inflate:
-            raise ConfigError(
-                f"{p}.params",
-                f"generated mover {k} starts {gap:.3g} m from the robot's start, less than "
-                f"{_terms(pad)} = {pad + inflate:g} m; choose another seed",
-            )
+        if near := _too_near_start(gen, start, inflate):
+            gap, pad = near
+            raise ConfigError(f"{p}.params", f"generated mover {k} starts {gap:.3g} m from "
+                              f"the robot's start, less than {_terms(pad)} = "
+                              f"{pad + inflate:g} m; choose another seed")
     if not path_exists(scene, inflate):
         raise ConfigError(
             p,
@@ -384,14 +381,11 @@ def _mover(
             + " leaves the arena along this path; keep it "
             + (f"at least {pad:g} m inside the walls" if pad else "inside the walls"),
         )
-    core0, pad0 = body.start_place()
-    gap = core0.distance(start)
-    if gap < pad0 + inflate:
-        raise ConfigError(
-            f"{key}.path",
-            f"{'starts' if pad0 else 'its body starts'} {gap:.3g} m from the robot's start; "
-            f"it must be at least {_terms(pad0)} = {pad0 + inflate:g} m away",
-        )
+    if near := _too_near_start(body, start, inflate):
+        gap, pad0 = near
+        raise ConfigError(f"{key}.path", f"{'starts' if pad0 else 'its body starts'} "
+                          f"{gap:.3g} m from the robot's start; it must be at least "
+                          f"{_terms(pad0)} = {pad0 + inflate:g} m away")
     # Collisions are checked once per tick: a mover stepping further than the reach
     # between the robot's centre and its body (a disk's: its centre) could pass unseen.
     step = body.max_speed * dt
@@ -415,6 +409,13 @@ def _mover(
             )
     return _mover_and_goal(key, label, core, pad, len(pts) == 1, goal, inflate)
 
+
+def _too_near_start(mover: Any, start: Any, inflate: float) -> tuple[float, float] | None:
+    """(gap, pad) when ``mover`` starts closer to the robot's start (a point) than its
+    pad (a disk's radius, 0 for a polygon body) plus ``inflate``; else None."""
+    core, pad = mover.start_place()
+    gap = core.distance(start)
+    return (gap, pad) if gap < pad + inflate else None
 
 def _terms(pad: float) -> str:
     """What the least distance from a mover's place is made of (:meth:`DynamicObstacle.
