@@ -52,6 +52,11 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                           sweep_overrides: list[str]) -> DictConfig:
         if not self.enabled:
             return super().load_sweep_config(master_config, sweep_overrides)
+        return self._compose(master_config, sweep_overrides)[1]
+
+    def _compose(self, master_config: DictConfig, sweep_overrides: list[str]
+                 ) -> tuple[tuple[Any, ...], DictConfig]:
+        """The job's base key and its config, from the base composed for its groups."""
         key, own, values, app = self._split(master_config, sweep_overrides)
         if key not in _BASES:
             _BASES[key] = super().load_sweep_config(master_config, own)
@@ -65,7 +70,7 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                 item_sep=job.config.override_dirname.item_sep,
                 exclude_keys=job.config.override_dirname.exclude_keys)
         OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
-        return cfg
+        return key, cfg
 
     def _split(self, master_config: DictConfig, sweep_overrides: list[str]
                ) -> tuple[tuple[Any, ...], list[str], list[Override], list[Override]]:
@@ -97,8 +102,7 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         reuse off and return False."""
         checked: set[tuple[Any, ...]] = set()
         for job in jobs:
-            mine = self.load_sweep_config(master_config, list(job))
-            key = self._split(master_config, list(job))[0]
+            key, mine = self._compose(master_config, list(job))
             if key in checked:
                 continue
             checked.add(key)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 from collections import Counter
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -94,17 +93,22 @@ class Learner:
         """One (conditioning states x children) array per node, filled with ``value``."""
         return [np.full((n.n_cond, len(n.names)), float(value)) for n in self.h.nodes]
 
-    def exploration(self, counter: int, rate: Callable[[], float]) -> float:
+    def exploration(self, counter: int) -> float:
         """The exploration rate now (temperature or epsilon): 0 when this round does not
-        explore, else ``rate()``, computed once per (``counter``, collision streak): it
-        changes once per decision at most."""
+        explore, else :meth:`exploration_rate`, computed once per (``counter``, collision
+        streak): it changes once per decision at most."""
         if not self.explores():
             return 0.0
         key = (counter, self.streak)
         if key != self._rate_key:
             self._rate_key = key
-            self._rate = rate()
+            self._rate = self.exploration_rate()
         return self._rate
+
+    def exploration_rate(self) -> float:
+        """The exploration rate of the schedule now, with its collision lift (for
+        :meth:`exploration`; learners that use it say how)."""
+        raise NotImplementedError
 
     @property
     def name(self) -> str:

@@ -102,9 +102,11 @@ class HCNM(Learner):
         the floor is t_min * collision_reheat^c, at most reheat_max; 0 in evaluation
         rounds unless ``eval_policy: final``. (``learner/temperature`` records the
         schedule without that lift.)"""
+        return self.exploration(self.t_step)
+
+    def exploration_rate(self) -> float:
         p = self.params
-        return self.exploration(self.t_step, lambda: temperature(
-            p.kb_t0, p.cooling, self.t_step, max(p.t_min, self.reheated(p.t_min))))
+        return temperature(p.kb_t0, p.cooling, self.t_step, max(p.t_min, self.reheated(p.t_min)))
 
     def schedule_value(self) -> float:
         p = self.params

@@ -67,8 +67,10 @@ class HRLM(Learner):
         """Exploration rate now: the schedule's, at least eps_min * collision_reheat^c (at
         most reheat_max) after c collisions in a row; 0 in evaluation rounds unless
         ``eval_policy: final``."""
-        return self.exploration(self.decisions, lambda: max(
-            self.schedule_value(), self.reheated(self.params.eps_min)))
+        return self.exploration(self.decisions)
+
+    def exploration_rate(self) -> float:
+        return max(self.schedule_value(), self.reheated(self.params.eps_min))
 
     def schedule_value(self) -> float:
         p = self.params
