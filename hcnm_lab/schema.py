@@ -3,7 +3,8 @@
 Hydra composes plain YAML from ``conf/``; :func:`hcnm_lab.config.settings_from` merges each
 block into these dataclasses (wrong type, unknown key -> one-line error). A block that is a
 :class:`Block` checks itself when it is built: its choices (``Annotated[str, Literal[...]]``)
-and the ranges of its own values. What spans blocks, and the geometry, is
+and the bounds declared on its numbers (``Annotated[float, Gt(0)]``, with
+:mod:`annotated_types`), each written once on its field. What spans blocks, and the geometry, is
 :mod:`hcnm_lab.validate`'s. Learners and robots add their own parameter dataclasses, built
 on :class:`LearnerCfg` and :class:`RobotCfg`, through their registry entries.
 """
@@ -11,11 +12,14 @@ on :class:`LearnerCfg` and :class:`RobotCfg`, through their registry entries.
 from __future__ import annotations
 
 import functools
+import math
 import typing
 from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar, Literal
 
-from hcnm_lab.errors import require, require_positive
+from annotated_types import BaseMetadata, Ge, GroupedMetadata, Gt, Interval, Le, Lt, Predicate
+
+from hcnm_lab.errors import require
 
 #: OmegaConf's marker of a required value (``omegaconf.MISSING``), spelt out so the
 #: schema does not import OmegaConf: a key left at it must be given.
@@ -23,20 +27,69 @@ MISSING: Any = "???"
 
 
 @functools.cache
+def _hints(schema: type) -> dict[str, Any]:
+    try:
+        return typing.get_type_hints(schema, include_extras=True)
+    except (NameError, TypeError):  # a plugin's annotations that do not resolve here
+        return {}
+
+
+def _metadata(hint: Any) -> tuple[Any, ...]:
+    return hint.__metadata__ if typing.get_origin(hint) is Annotated else ()
+
+
+@functools.cache
 def choices(schema: type) -> dict[str, tuple[str, ...]]:
     """The choice fields of dataclass ``schema`` (``Annotated[str, Literal[...]]``) and
     their options."""
-    try:
-        hints = typing.get_type_hints(schema, include_extras=True)
-    except (NameError, TypeError):  # a plugin's annotations that do not resolve here
-        return {}
+    return {name: typing.get_args(meta) for name, hint in _hints(schema).items()
+            for meta in _metadata(hint) if typing.get_origin(meta) is Literal}
+
+
+@functools.cache
+def bounds(schema: type) -> dict[str, tuple[BaseMetadata, ...]]:
+    """The numeric fields of dataclass ``schema`` with declared bounds
+    (``Annotated[float, Gt(0)]``, ``Interval(gt=0, le=1)``, ``IsFinite``: the
+    :mod:`annotated_types` constraints) and their constraints, an ``Interval`` split into
+    its ends."""
     found = {}
-    for name, hint in hints.items():
-        if typing.get_origin(hint) is Annotated:
-            for meta in hint.__metadata__:
-                if typing.get_origin(meta) is Literal:
-                    found[name] = typing.get_args(meta)
+    for name, hint in _hints(schema).items():
+        rules = []
+        for meta in _metadata(hint):
+            parts = list(meta) if isinstance(meta, GroupedMetadata) else [meta]
+            rules += [m for m in parts if isinstance(m, Gt | Ge | Lt | Le | Predicate)]
+        if rules:
+            found[name] = tuple(rules)
     return found
+
+
+def _in_bounds(value: Any, rules: tuple[BaseMetadata, ...]) -> bool:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return False
+    for r in rules:
+        ok = (value > r.gt if isinstance(r, Gt) else value >= r.ge if isinstance(r, Ge)
+              else value < r.lt if isinstance(r, Lt) else value <= r.le if isinstance(r, Le)
+              else r.func(value))
+        if not ok:
+            return False
+    return True
+
+
+def _bounds_text(rules: tuple[BaseMetadata, ...]) -> str:
+    """``a positive number``, ``a number >= 1``, ``a number in (0, 1]``, ``a finite
+    number``: what the one-line error says a value must be."""
+    lo = next(((f"{r.gt:g}", "(") for r in rules if isinstance(r, Gt)), None) \
+        or next(((f"{r.ge:g}", "[") for r in rules if isinstance(r, Ge)), None)
+    hi = next(((f"{r.lt:g}", ")") for r in rules if isinstance(r, Lt)), None) \
+        or next(((f"{r.le:g}", "]") for r in rules if isinstance(r, Le)), None)
+    if lo and hi:
+        return f"a number in {lo[1]}{lo[0]}, {hi[0]}{hi[1]}"
+    if lo == ("0", "("):
+        return "a positive number"
+    if lo or hi:
+        (v, b), sign = (lo, {"(": ">", "[": ">="}) if lo else (hi, {")": "<", "]": "<="})
+        return f"a number {sign[b]} {v}"
+    return "a finite number"
 
 
 def _one_of(options: tuple[str, ...]) -> str:
@@ -46,8 +99,11 @@ def _one_of(options: tuple[str, ...]) -> str:
 
 class Block:
     """A config block that checks itself when built (``__post_init__``): every choice
-    field against its ``Literal`` options, then :meth:`check`. ``key`` names the block in
-    the one-line errors (``sim.recovery: must be 'wait_clear' or 'restore'; got ...``)."""
+    field against its ``Literal`` options, every bounded number against its declared
+    bounds (finite, and within them; None passes where a field may be None), then
+    :meth:`check` for what relates one field to another. ``key`` names the block in the
+    one-line errors (``sim.recovery: must be 'wait_clear' or 'restore'; got ...``,
+    ``learner.cooling: must be a number in (0, 1]; got 2.0``)."""
 
     key: ClassVar[str] = ""
 
@@ -56,10 +112,15 @@ class Block:
             value = getattr(self, name)
             require(f"{self.key}.{name}", value in options,
                     f"must be {_one_of(options)}; got {value!r}")
+        for name, rules in bounds(type(self)).items():
+            value = getattr(self, name)
+            require(f"{self.key}.{name}", value is None or _in_bounds(value, rules),
+                    f"must be {_bounds_text(rules)}; got {value!r}")
         self.check()
 
     def check(self) -> None:
-        """The ranges of this block's own values (none unless a block says so)."""
+        """What relates this block's values to each other (nothing unless a block says
+        so); each value's own bounds are declared on its field."""
 
 
 @dataclass
@@ -169,15 +230,13 @@ class SimCfg(Block):
     plays the ticks (``events``, or ``ticks``: the per-tick reference; the same run)."""
 
     key: ClassVar[str] = "sim"
-    dt: float = 0.1
-    round_time_limit_s: float = 300.0
+    dt: Annotated[float, Gt(0)] = 0.1
+    round_time_limit_s: Annotated[float, Gt(0)] = 300.0
     recovery: Annotated[str, Literal["wait_clear", "restore"]] = "wait_clear"
     engine: Annotated[str, Literal["events", "ticks"]] = "events"
 
     def check(self) -> None:
-        """``dt`` and the round's limit are positive; the limit is at least one tick."""
-        require_positive("sim.dt", self.dt)
-        require_positive("sim.round_time_limit_s", self.round_time_limit_s)
+        """The round's limit is at least one tick."""
         require("sim.round_time_limit_s", self.round_time_limit_s >= self.dt,
                 "must be at least one tick (sim.dt)")
 
@@ -187,19 +246,11 @@ class OrientationCfg(Block):
     """Eq. 5's gain and the error weights (SPEC section 4)."""
 
     key: ClassVar[str] = "orientation"
-    gamma: float = 0.5
-    zeta: float = 1.5
-    w_head: float = 0.3
-    w_obs: float = 0.3
-    w_danger: float = 0.5
-
-    def check(self) -> None:
-        """Eq. 5's gamma and zeta are positive, the weights at least zero."""
-        require_positive("orientation.gamma", self.gamma)
-        require_positive("orientation.zeta", self.zeta)
-        for name in ("w_head", "w_obs", "w_danger"):
-            v = getattr(self, name)
-            require(f"orientation.{name}", v >= 0, f"must be >= 0; got {v}")
+    gamma: Annotated[float, Gt(0)] = 0.5
+    zeta: Annotated[float, Gt(0)] = 1.5
+    w_head: Annotated[float, Ge(0)] = 0.3
+    w_obs: Annotated[float, Ge(0)] = 0.3
+    w_danger: Annotated[float, Ge(0)] = 0.5
 
 
 @dataclass
@@ -210,29 +261,24 @@ class SubtasksCfg(Block):
     name: str = "signed"
     rules: str = "priority"
     theta: Annotated[str, Literal["signed", "binary"]] = "signed"
-    theta_zero_deg: float = 10.0
-    sensor_range: float = 2.0
-    d_m: float = 0.9
-    d_near_static: float | None = None
-    d_near_dynamic: float | None = None
-    target_near: float = 1.0
-    theta_ds_deg: float = 60.0
+    theta_zero_deg: Annotated[float, Interval(ge=0, lt=180)] = 10.0
+    sensor_range: Annotated[float, Gt(0)] = 2.0
+    d_m: Annotated[float, Gt(0)] = 0.9
+    d_near_static: Annotated[float | None, Gt(0)] = None
+    d_near_dynamic: Annotated[float | None, Gt(0)] = None
+    target_near: Annotated[float, Gt(0)] = 1.0
+    theta_ds_deg: Annotated[float, Interval(ge=0, le=180)] = 60.0
     danger: Annotated[str, Literal["heading", "course"]] = "heading"
-    course_clearance: float = 0.3
-    course_horizon_s: float = 5.0
-    front_half_deg: float = 30.0
-    side_deg: float = 90.0
+    course_clearance: Annotated[float, Ge(0)] = 0.3
+    course_horizon_s: Annotated[float, Gt(0)] = 5.0
+    front_half_deg: Annotated[float, Gt(0)] = 30.0
+    side_deg: Annotated[float, Gt(0)] = 90.0
     mover_side_deg: float | None = None
     walls_are_obstacles: bool = True
 
     def check(self) -> None:
-        """Distances positive and inside the sensor's range, sectors in order. Whether
-        the thresholds clear the robot's ``d_s`` is :mod:`hcnm_lab.validate`'s."""
-        for k in ("sensor_range", "d_m", "target_near", "front_half_deg", "side_deg"):
-            require_positive(f"subtasks.{k}", getattr(self, k))
-        for k in ("d_near_static", "d_near_dynamic"):
-            if getattr(self, k) is not None:
-                require_positive(f"subtasks.{k}", getattr(self, k))
+        """The thresholds inside the sensor's range, the sectors in order. Whether the
+        thresholds clear the robot's ``d_s`` is :mod:`hcnm_lab.validate`'s."""
         for k in ("d_m", "d_near_static", "d_near_dynamic"):
             v = getattr(self, k)
             # Nothing in range reads as the range, so every sector would read N.
@@ -240,9 +286,6 @@ class SubtasksCfg(Block):
                     f"must be below subtasks.sensor_range ({self.sensor_range}); got {v}")
         require("subtasks.side_deg", self.front_half_deg < self.side_deg < 180,
                 "must lie between front_half_deg and 180")
-        require_positive("subtasks.course_horizon_s", self.course_horizon_s)
-        require("subtasks.course_clearance", self.course_clearance >= 0,
-                f"must be >= 0; got {self.course_clearance}")
         require("subtasks.mover_side_deg", self.mover_side_deg is None
                 or self.front_half_deg < self.mover_side_deg <= 180,
                 "must lie between front_half_deg and 180 (or be null: side_deg)")
@@ -251,7 +294,7 @@ class SubtasksCfg(Block):
 @dataclass
 class RobotCfg(Block):
     """The robot's body and motion. Robot plugins subclass this for their parameters,
-    with their own ranges in :meth:`Block.check` and what needs the clock in
+    with their own bounds declared on their fields (:class:`Block`) and what needs the clock in
     :meth:`check_clock`; the shared body values are checked with the clock in
     :func:`hcnm_lab.validate.validate_common`."""
 
@@ -271,7 +314,8 @@ class RobotCfg(Block):
 class LearnerCfg(Block):
     """What every learner's parameters hold: the keys the hierarchy builder and the warm
     start read (:func:`hcnm_lab.build.build_world`). Learner plugins subclass this for
-    their own parameters and add range checks in :meth:`Block.check`.
+    their own parameters, declaring each value's bounds on its field
+    (``Annotated[float, Gt(0)]``) and what relates values in :meth:`Block.check`.
 
     Attributes:
         name: The learner's registry name.

@@ -208,10 +208,17 @@ def test_hrlm_collisions_in_a_row_lift_the_epsilon_floor(cfg_for):
 
 @pytest.mark.parametrize(("learner", "override", "says"), [
     ("hcnm", "learner.update=foo", "learner.update: must be 'boltzmann' or 'linear'"),
-    ("hcnm", "learner.t_min=0", "learner.t_min: must be in (0, kb_t0]"),
-    ("cnm", "learner.collision_reheat=0.5", "learner.collision_reheat: must be >= 1"),
-    ("hcnm", "learner.p_min=0", "learner.p_min: need 0 < p_min < p_max < 1"),
-    ("hrlm", "learner.alpha=0", "learner.alpha: must be in (0, 1]"),
+    ("hcnm", "learner.t_min=0", "learner.t_min: must be a positive number; got 0.0"),
+    ("hcnm", "learner.t_min=20000", "learner.t_min: must be in (0, kb_t0]"),
+    ("hcnm", "learner.cooling=1.5", "learner.cooling: must be a number in (0, 1]; got 1.5"),
+    ("hcnm", "learner.steps_per_temperature=0",
+     "learner.steps_per_temperature: must be a number >= 1; got 0"),
+    ("cnm", "learner.collision_reheat=0.5",
+     "learner.collision_reheat: must be a number >= 1; got 0.5"),
+    ("hcnm", "learner.p_min=0", "learner.p_min: must be a positive number; got 0.0"),
+    ("hcnm", "learner.p_min=0.9999", "learner.p_min: need 0 < p_min < p_max < 1"),
+    ("hrlm", "learner.alpha=0", "learner.alpha: must be a number in (0, 1]; got 0.0"),
+    ("hrlm", "learner.eps_min=-0.1", "learner.eps_min: must be a number in [0, 1]; got -0.1"),
     ("hrlm", "learner.reheat_max=2", "learner.reheat_max: must be in [eps_min, 1]"),
 ])
 def test_bad_learner_values_are_one_line_config_errors(cfg_for, learner, override, says):

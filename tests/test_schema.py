@@ -1,14 +1,24 @@
 """Config blocks check themselves when built (hcnm_lab.schema): choices and own ranges."""
 
 import dataclasses
+import math
 
 import pytest
+from annotated_types import Ge, Gt, Le, Lt
 
 from hcnm_lab.config import TOP_KEYS, Settings
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.plugins import load_plugins
 from hcnm_lab.registry import LEARNERS, ROBOTS
-from hcnm_lab.schema import LearnerCfg, OrientationCfg, RobotCfg, SimCfg, SubtasksCfg, choices
+from hcnm_lab.schema import (
+    LearnerCfg,
+    OrientationCfg,
+    RobotCfg,
+    SimCfg,
+    SubtasksCfg,
+    bounds,
+    choices,
+)
 
 load_plugins()
 BLOCKS = [SimCfg, SubtasksCfg, OrientationCfg,
@@ -16,6 +26,7 @@ BLOCKS = [SimCfg, SubtasksCfg, OrientationCfg,
           *(ROBOTS.get(n).params for n in ROBOTS.names())]
 CHOICES = [(block, name, options) for block in BLOCKS
            for name, options in choices(block).items()]
+BOUNDS = [(block, name, rules) for block in BLOCKS for name, rules in bounds(block).items()]
 
 
 @pytest.mark.parametrize(("block", "name", "options"), CHOICES,
@@ -28,6 +39,57 @@ def test_every_choice_takes_its_options_and_names_them_when_wrong(block, name, o
     assert err.value.key == f"{block.key}.{name}"
     assert all(repr(o) in err.value.message for o in options)
     assert "\n" not in str(err.value)
+
+
+def _outside(rule) -> float | None:
+    """A value just past ``rule``'s bound (None for a predicate)."""
+    for kind, attr, step in ((Gt, "gt", 0.0), (Ge, "ge", -0.5), (Lt, "lt", 0.0), (Le, "le", 0.5)):
+        if isinstance(rule, kind):
+            return getattr(rule, attr) + step
+    return None
+
+
+def test_the_bounds_are_declared_on_every_block_that_has_numbers():
+    assert {b for b, _, _ in BOUNDS} >= {SimCfg, SubtasksCfg, OrientationCfg,
+                                         LEARNERS.get("hcnm").params, LEARNERS.get("hrlm").params}
+
+
+@pytest.mark.parametrize(("block", "name", "rules"), BOUNDS,
+                         ids=[f"{b.__name__}.{n}" for b, n, _ in BOUNDS])
+def test_every_bounded_number_rejects_what_lies_past_its_bounds_in_one_line(block, name, rules):
+    block()  # the defaults lie inside
+    for bad in [_outside(r) for r in rules] + [math.inf, math.nan]:
+        if bad is None:
+            continue
+        with pytest.raises(ConfigError) as err:
+            block(**{name: bad})
+        assert err.value.key == f"{block.key}.{name}", bad
+        assert err.value.message.startswith("must be a") and "\n" not in str(err.value)
+        assert err.value.message.endswith(f"got {bad!r}")
+
+
+@pytest.mark.parametrize(("block", "kw", "says"), [
+    (SimCfg, {"dt": 0.0}, "sim.dt: must be a positive number; got 0.0"),
+    (OrientationCfg, {"w_obs": -1.0}, "orientation.w_obs: must be a number >= 0; got -1.0"),
+    (SubtasksCfg, {"theta_ds_deg": 181.0},
+     "subtasks.theta_ds_deg: must be a number in [0, 180]; got 181.0"),
+    (SubtasksCfg, {"theta_zero_deg": 180.0},
+     "subtasks.theta_zero_deg: must be a number in [0, 180); got 180.0"),
+    (LEARNERS.get("hcnm").params, {"cooling": 0.0},
+     "learner.cooling: must be a number in (0, 1]; got 0.0"),
+    (LEARNERS.get("hcnm").params, {"p_max": 1.0}, "learner.p_max: must be a number < 1; got 1.0"),
+    (ROBOTS.get("fish").params, {"c1": math.inf}, "robot.c1: must be a finite number; got inf"),
+])
+def test_the_bound_says_what_the_value_must_be(block, kw, says):
+    with pytest.raises(ConfigError) as err:
+        block(**kw)
+    assert str(err.value) == says
+
+
+def test_an_optional_bounded_number_may_be_left_out():
+    assert SubtasksCfg(d_near_static=None).d_near_static is None
+    with pytest.raises(ConfigError, match="subtasks.d_near_static: must be a positive number"):
+        SubtasksCfg(d_near_static=0.0)
 
 
 @pytest.mark.parametrize("name", LEARNERS.names())

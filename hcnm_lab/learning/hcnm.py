@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
+from annotated_types import Ge, Gt, Interval, Lt
 
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import require
@@ -42,34 +43,27 @@ class HCNMParams(LearnerCfg):
 
     name: str = "hcnm"
     update: Annotated[str, Literal["boltzmann", "linear"]] = "boltzmann"
-    kb_t0: float = 10000.0
-    cooling: float = 0.9
-    steps_per_temperature: int = 1
-    t_min: float = 1e-6
-    collision_reheat: float = 1.0
+    kb_t0: Annotated[float, Gt(0)] = 10000.0
+    cooling: Annotated[float, Interval(gt=0, le=1)] = 0.9
+    steps_per_temperature: Annotated[int, Ge(1)] = 1
+    t_min: Annotated[float, Gt(0)] = 1e-6
+    collision_reheat: Annotated[float, Ge(1)] = 1.0  # 1 turns the reheating off
     reheat_max: float = 1.0
-    p_min: float = 0.001
-    p_max: float = 0.999
-    beta: float = 0.5
+    p_min: Annotated[float, Gt(0)] = 0.001
+    p_max: Annotated[float, Lt(1)] = 0.999
+    beta: Annotated[float, Interval(gt=0, le=1)] = 0.5
     v_init: float = 1.0
-    eta: float = 0.1
-    delta_scale: float = 0.05
+    eta: Annotated[float, Interval(gt=0, le=1)] = 0.1
+    delta_scale: Annotated[float, Gt(0)] = 0.05
     eval_policy: Annotated[str, Literal["final", "learned", "selection"]] = "final"
     carry: Annotated[str, Literal["both", "P", "V"]] = "both"
     restart_temperature: bool = True
 
     def check(self) -> None:
-        """Reject values the equations cannot take, as one-line config errors."""
-        require("learner.kb_t0", self.kb_t0 > 0, "must be > 0")
-        require("learner.cooling", 0 < self.cooling <= 1, "must be in (0, 1]")
-        require("learner.steps_per_temperature", self.steps_per_temperature >= 1, "must be >= 1")
-        require("learner.t_min", 0 < self.t_min <= self.kb_t0, "must be in (0, kb_t0]")
-        require("learner.collision_reheat", self.collision_reheat >= 1, "must be >= 1 (1 turns it off)")
+        """The bounds that relate one value to another, as one-line config errors."""
+        require("learner.t_min", self.t_min <= self.kb_t0, "must be in (0, kb_t0]")
         require("learner.reheat_max", self.reheat_max >= self.t_min, "must be >= t_min")
-        require("learner.p_min", 0 < self.p_min < self.p_max < 1, "need 0 < p_min < p_max < 1")
-        require("learner.beta", 0 < self.beta <= 1, "must be in (0, 1]")
-        require("learner.eta", 0 < self.eta <= 1, "must be in (0, 1]")
-        require("learner.delta_scale", self.delta_scale > 0, "must be > 0")
+        require("learner.p_min", self.p_min < self.p_max, "need 0 < p_min < p_max < 1")
 
 
 @dataclass

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
+from annotated_types import Ge, Interval
 
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import require
@@ -30,12 +31,12 @@ class HRLMParams(LearnerCfg):
     ones live in conf/learner/tuned/hrlm.yaml."""
 
     name: str = "hrlm"
-    alpha: float = 0.1
-    discount: float = 0.9
-    eps0: float = 1.0
-    eps_decay: float = 0.99
-    eps_min: float = 0.01
-    collision_reheat: float = 1.0
+    alpha: Annotated[float, Interval(gt=0, le=1)] = 0.1
+    discount: Annotated[float, Interval(ge=0, le=1)] = 0.9
+    eps0: Annotated[float, Interval(ge=0, le=1)] = 1.0
+    eps_decay: Annotated[float, Interval(gt=0, le=1)] = 0.99
+    eps_min: Annotated[float, Interval(ge=0, le=1)] = 0.01
+    collision_reheat: Annotated[float, Ge(1)] = 1.0  # 1 turns the reheating off
     reheat_max: float = 1.0
     q_init: float = 0.0
     goal_reward: float = 1.0
@@ -43,14 +44,9 @@ class HRLMParams(LearnerCfg):
     eval_policy: Annotated[str, Literal["final", "learned", "selection"]] = "final"
 
     def check(self) -> None:
-        """Reject values the update or the schedule cannot take, as one-line config errors."""
-        require("learner.alpha", 0 < self.alpha <= 1, "must be in (0, 1]")
-        require("learner.discount", 0 <= self.discount <= 1, "must be in [0, 1]")
-        require("learner.eps0", 0 <= self.eps0 <= 1, "must be in [0, 1]")
-        require("learner.eps_decay", 0 < self.eps_decay <= 1, "must be in (0, 1]")
-        require("learner.eps_min", 0 <= self.eps_min <= 1, "must be in [0, 1]")
-        require("learner.collision_reheat", self.collision_reheat >= 1, "must be >= 1 (1 turns it off)")
-        require("learner.reheat_max", self.eps_min <= self.reheat_max <= 1, "must be in [eps_min, 1]")
+        """The exploration ceiling lies between the floor and 1 (one-line config error)."""
+        require("learner.reheat_max", self.eps_min <= self.reheat_max <= 1,
+                "must be in [eps_min, 1]")
 
 
 @LEARNERS.register("hrlm", params=HRLMParams)

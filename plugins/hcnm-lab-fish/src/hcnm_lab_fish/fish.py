@@ -42,7 +42,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated
 
+from annotated_types import Gt, IsFinite
 from hcnm_lab.engine.robots import EPS, Command, DiskRobot, RobotState
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.schema import RobotCfg
@@ -68,27 +70,20 @@ class FishCfg(RobotCfg):
     """
 
     name: str = "fish"
-    radius: float = 0.05
-    speed: float = 0.1
+    radius: Annotated[float, Gt(0)] = 0.05
+    speed: Annotated[float, Gt(0)] = 0.1
     v_max: float = 0.15
     turn_rate_deg_s: float = 90.0
     d_s: float = 0.05
-    c1: float = 0.05
-    c2: float = 0.2
-    wavelength: float = 0.4
-    f: float = 1.0
-    body_length: float = 0.3
+    c1: IsFinite[float] = 0.05
+    c2: IsFinite[float] = 0.2
+    wavelength: Annotated[float, Gt(0)] = 0.4
+    f: Annotated[float, Gt(0)] = 1.0
+    body_length: Annotated[float, Gt(0)] = 0.3
 
     def check(self) -> None:
-        """The wave and body parameters are in range (one line, keyed ``robot.*``)."""
-        for key in ("radius", "speed", "wavelength", "f", "body_length"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"robot.{key}", f"must be a positive number; got {v!r}")
-        for key in ("c1", "c2"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
-                raise ConfigError(f"robot.{key}", f"must be a finite number; got {v!r}")
+        """The body holds its head circle (one line, keyed ``robot.*``); each value's own
+        bounds are declared on its field."""
         if self.body_length < 2 * self.radius:
             raise ConfigError("robot.body_length", f"must be at least 2 * robot.radius = "
                               f"{2 * self.radius:g} m; got {self.body_length:g}")

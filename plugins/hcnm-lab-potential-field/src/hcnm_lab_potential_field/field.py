@@ -24,10 +24,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from annotated_types import Ge, Gt
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import ConfigError
 from hcnm_lab.learning.base import Decision, Learner
 from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.sensor import Readings, wrap_angle
@@ -52,20 +53,10 @@ class PotentialFieldParams(LearnerCfg):
     """
 
     name: str = "potential_field"
-    k_att: float = 1.0
-    k_rep: float = 0.05
-    influence: float | None = None
+    k_att: Annotated[float, Ge(0)] = 1.0
+    k_rep: Annotated[float, Ge(0)] = 0.05
+    influence: Annotated[float | None, Gt(0)] = None
     vortex: bool = True
-
-    def check(self) -> None:
-        """Gains finite and >= 0; the influence distance, when given, positive."""
-        for key in ("k_att", "k_rep"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ConfigError(f"learner.{key}", f"must be a number >= 0; got {v!r}")
-        d0 = self.influence
-        if d0 is not None and not d0 > 0:
-            raise ConfigError("learner.influence", f"must be a positive distance; got {d0!r}")
 
 
 class PotentialField(Learner):
