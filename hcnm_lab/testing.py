@@ -7,7 +7,7 @@ site-packages view without the plugin's distributions and :func:`run_without` ru
 Python with that view as its only site directory. :func:`wait_for` waits until a
 running process has written a file (a stored round), not for its console output.
 
-A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`,
+A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`, :func:`store_at`,
 :func:`site_without_plugin` and :func:`run_without_plugin` from here and defines one of
 its own, ``plugin_dists``: the distributions to hide.
 """
@@ -15,6 +15,7 @@ its own, ``plugin_dists``: the distributions to hide.
 from __future__ import annotations
 
 import importlib.metadata
+import shutil
 import subprocess
 import sys
 import time
@@ -80,6 +81,27 @@ def compose_cfg():
         if env_file:
             cfg.env = OmegaConf.load(env_file)
         return cfg
+
+    return make
+
+
+@pytest.fixture(scope="session")
+def store_at(tmp_path_factory):
+    """``store_at(db)`` puts an empty MLflow store, created and migrated, at path ``db`` and
+    returns its URI. MLflow makes a fresh SQLite store by running its schema migrations
+    (about 2 s of CPU); the store is made once per test process and copied, so a test
+    that needs a real store, and is not about making one, does not pay for it again."""
+    made: list[Path] = []
+
+    def make(db: Path) -> str:
+        if not made:
+            from mlflow import MlflowClient
+
+            made.append(tmp_path_factory.mktemp("migrated_store") / "mlflow.db")
+            MlflowClient(f"sqlite:///{made[0]}").search_experiments()
+        db.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(made[0], db)
+        return f"sqlite:///{db}"
 
     return make
 

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import pytest  # noqa: E402
 
 from hcnm_lab.app import compose  # noqa: E402
+from hcnm_lab.testing import store_at  # noqa: E402, F401
 
 
 @pytest.fixture

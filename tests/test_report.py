@@ -36,10 +36,10 @@ def _run(args: list[str], cwd: Path, env: dict | None = None, timeout: float = 2
 
 
 @pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
+def sweep(tmp_path_factory, store_at):
     """A real multirun logged to SQLite in a temporary folder, and its report."""
     tmp = tmp_path_factory.mktemp("sweep")
-    uri = f"sqlite:///{tmp / 'mlflow.db'}"
+    uri = store_at(tmp / "mlflow.db")
     p = _run(["-m", "hcnm_lab", "-m", f"learner={','.join(LEARNERS)}",
               f"env={','.join(SCENES)}", f"seed={','.join(map(str, SEEDS))}",
               "max_rounds=3", "sim.round_time_limit_s=40", "env.goal.x=2.3", "env.goal.y=2.4",

@@ -116,11 +116,12 @@ def make_read_only(path: Path, request: pytest.FixtureRequest) -> None:
         request.addfinalizer(lambda: path.chmod(mode))
 
 
-@pytest.fixture(scope="module")
-def template(tmp_path_factory) -> Path:
-    """A store MLflow created and migrated (copied where a test needs an existing one)."""
+@pytest.fixture(scope="session")
+def template(tmp_path_factory, store_at) -> Path:
+    """A store MLflow created and migrated (:func:`hcnm_lab.testing.store_at`), copied
+    where a test needs an existing one."""
     db = tmp_path_factory.mktemp("template") / "mlflow.db"
-    MlflowClient(f"sqlite:///{db}").search_experiments()
+    store_at(db)
     return db
 
 

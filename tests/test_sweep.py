@@ -84,7 +84,7 @@ def test_progress_counts_the_jobs_of_its_sweep_as_they_end(tmp_path):
     assert progress_lines(out.getvalue()) == [(1, 3, 0), (2, 3, 1), (3, 3, 1)]
 
 
-def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
+def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     db = tmp_path / "store" / "mlflow.db"
     db.parent.mkdir()
     uri = f"sqlite:///{db}"
@@ -124,7 +124,7 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
 
     # a job of the sweep is the run alone, bit for bit (its config composed once per
     # group choice in the worker, hcnm_lab/compose_cache.py; alone, by Hydra)
-    alone = f"sqlite:///{tmp_path / 'alone.db'}"
+    alone = store_at(tmp_path / "alone.db")
     p = subprocess.run([sys.executable, "-m", "hcnm_lab", "learner=hcnm", "seed=0", *SHORT,
                         f"tracking.uri={alone}", "hydra.run.dir=alone"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=300)
@@ -153,8 +153,8 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path):
     assert len(c.search_runs([exp.experiment_id])) == 4 + 2  # two parents, no new child
 
 
-def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path, store_at):
+    uri = store_at(tmp_path / "mlflow.db")
     a_dir = tmp_path / "not-a-state-file"
     a_dir.mkdir()
     # (null, 2) runs; max_rounds=0 is a config error (before the run exists); a folder as
@@ -185,11 +185,11 @@ def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path):
 
 
 @pytest.mark.slow
-def test_ray_launcher_local_instance(tmp_path):
+def test_ray_launcher_local_instance(tmp_path, store_at):
     pytest.importorskip("ray", reason="ray is not installed (pip install 'hcnm-lab[ray]')")
     pytest.importorskip("hydra_plugins.hydra_ray_launcher",
                         reason="hydra-ray-launcher is not installed (pip install 'hcnm-lab[ray]')")
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = store_at(tmp_path / "mlflow.db")
     p = sweep(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2",
               "+hydra.launcher.ray.init.include_dashboard=false", "seed=0,1", *SHORT,
               f"tracking.uri={uri}", timeout=600)
@@ -208,12 +208,12 @@ def assert_two_nested_seeds(uri: str) -> None:
 
 
 @pytest.mark.slow
-def test_submitit_local_launcher(tmp_path):
+def test_submitit_local_launcher(tmp_path, store_at):
     """The SLURM route's launcher (hydra-submitit-launcher), run locally without SLURM."""
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher",
                         reason="hydra-submitit-launcher is not installed "
                                "(pip install 'hcnm-lab[slurm]')")
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = store_at(tmp_path / "mlflow.db")
     p = sweep(tmp_path, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10",
               "seed=0,1", *SHORT, f"tracking.uri={uri}", timeout=600)
     assert p.returncode == 0, p.stderr

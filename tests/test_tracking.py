@@ -119,7 +119,7 @@ def test_every_writer_has_the_whole_protocol():
                           for n in calls}, cls.__name__
 
 
-def test_console_and_store_are_two_writers_fanned_out(tmp_path):
+def test_console_and_store_are_two_writers_fanned_out(tmp_path, store_at):
     """``tracking=mlflow`` with progress is the MLflow writer and the console side by
     side, neither inheriting from the other; a writer that fails to close does not keep
     the others from closing."""
@@ -131,7 +131,7 @@ def test_console_and_store_are_two_writers_fanned_out(tmp_path):
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
     from hcnm_lab.tracking.writer import FanOut, NullWriter
 
-    cfg = compose_cfg(f"tracking.uri=sqlite:///{tmp_path / 'm.db'}", "tracking.progress=true",
+    cfg = compose_cfg(f"tracking.uri={store_at(tmp_path / 'm.db')}", "tracking.progress=true",
                       "tracking.background=false")
     w = TRACKERS.get("mlflow").obj(settings_from(cfg), cfg, {})
     assert isinstance(w, FanOut)
@@ -285,9 +285,9 @@ def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     assert set(table.column("subtask").to_pylist()) <= {"", "static", "dynamic", "target"}
 
 
-def test_background_and_inline_writers_store_the_same_run(tmp_path):
+def test_background_and_inline_writers_store_the_same_run(tmp_path, store_at):
     """The helper process changes when the store calls happen, not what is stored."""
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = store_at(tmp_path / "mlflow.db")
     runs = {}
     for background in ("true", "false"):
         cfg = compose_cfg("env=mixed", "seed=5", *SHORT, f"tracking.uri={uri}",
@@ -320,12 +320,12 @@ def test_background_and_inline_writers_store_the_same_run(tmp_path):
     assert files(a) == files(b) and "figures/paths.png" in files(a)
 
 
-def test_the_helper_works_where_the_run_does(tmp_path, monkeypatch):
+def test_the_helper_works_where_the_run_does(tmp_path, monkeypatch, store_at):
     """One helper serves the runs of its process wherever each was started: the default
     store and MLflow's ./mlruns artifact root follow the run's working directory."""
     for name in ("first", "second"):
         d = tmp_path / name
-        d.mkdir()
+        store_at(d / "mlflow.db")  # the default store, where the run starts
         monkeypatch.chdir(d)
         run(compose_cfg("max_rounds=1", "sim.round_time_limit_s=20", "tracking.progress=false"))
         c, r = only_run(f"sqlite:///{d / 'mlflow.db'}", "hcnm-mixed")
@@ -337,10 +337,10 @@ def test_the_helper_works_where_the_run_does(tmp_path, monkeypatch):
                     "seed=1"))
 
 
-def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path):
+def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path, store_at):
     """SIGKILL cannot be caught by the run; its helper process sees the pipe close and
     ends the MLflow run as KILLED, with every round it was sent."""
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = store_at(tmp_path / "mlflow.db")
     proc = subprocess.Popen(
         [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
          f"tracking.uri={uri}", "tracking.progress=true", "hydra.run.dir=out"],
@@ -369,8 +369,8 @@ def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path):
     assert {f"trajectories/round_{i:03d}.parquet" for i in (1, 2, 3)} <= trajs
 
 
-def test_resume_skips_an_identical_finished_run(tmp_path, capsys):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+def test_resume_skips_an_identical_finished_run(tmp_path, capsys, store_at):
+    uri = store_at(tmp_path / "mlflow.db")
     base = ["max_rounds=1", "sim.round_time_limit_s=20", f"tracking.uri={uri}",
             "tracking.progress=false", "tracking.figures=false"]
     first = run(compose_cfg(*base))
@@ -421,7 +421,7 @@ def test_unusable_sqlite_path_is_one_line_user_error(tmp_path):
     assert uri in str(e.value) and "\n" not in str(e.value)
 
 
-def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
+def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at):
     """Ctrl-C (SIGINT) and SIGTERM, each to its own run (run side by side), sent once two
     rounds are stored: each run ends KILLED, long before its 1000 rounds, with every round
     it finished stored (the helper drains what it was sent: on a loaded machine that can
@@ -432,7 +432,7 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
         d.mkdir()
         procs[sig] = (d, subprocess.Popen(
             [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
-             f"tracking.uri=sqlite:///{d / 'mlflow.db'}", "tracking.progress=true",
+             f"tracking.uri={store_at(d / 'mlflow.db')}", "tracking.progress=true",
              "hydra.run.dir=out"],
             cwd=d, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True))
     try:
@@ -460,7 +460,7 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path):
 
 # -- a real tracking server ---------------------------------------------------------------
 @pytest.fixture
-def mlflow_server(tmp_path):
+def mlflow_server(tmp_path, store_at):
     """``mlflow server`` on a free loopback port, stopped (its whole process group) at the
     end."""
     port = free_port()
@@ -468,7 +468,7 @@ def mlflow_server(tmp_path):
     log = open(tmp_path / "server.log", "w")  # noqa: SIM115 (closed in the finalizer)
     proc = subprocess.Popen(
         ["mlflow", "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
-         "--backend-store-uri", f"sqlite:///{tmp_path / 'server.db'}",
+         "--backend-store-uri", store_at(tmp_path / "server.db"),
          "--artifacts-destination", str(tmp_path / "server-artifacts")],
         stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     uri = f"http://127.0.0.1:{port}"

@@ -57,13 +57,13 @@ def test_bad_tuner_input_is_one_line(capsys, argv, says):
 
 
 @pytest.mark.slow
-def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys):
+def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys, store_at):
     import optuna
     from mlflow.tracking import MlflowClient
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = store_at(tmp_path / "mlflow.db")
     args = ["learner=hcnm", f"tune.dir={tmp_path}", f"tune.write={tmp_path / 'tuned'}",
             f"tracking.uri={uri}", *TINY]
     assert main(args) == 0

@@ -22,10 +22,10 @@ from hcnm_lab.tracking import store, ui
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def test_new_experiments_are_tagged_for_the_ui(tmp_path):
+def test_new_experiments_are_tagged_for_the_ui(tmp_path, store_at):
     from hcnm_lab.app import compose, run
 
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    uri = store_at(tmp_path / "mlflow.db")
     run(compose(["max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5",
                  f"tracking.uri={uri}", "tracking.experiment=by-a-run",
                  "tracking.progress=false", "tracking.artifacts=false"]))
@@ -44,8 +44,8 @@ def test_new_experiments_are_tagged_for_the_ui(tmp_path):
     assert view["groupBy"]["groupByKeys"] == [{"mode": "tag", "groupByData": "learner"}]
 
 
-def test_an_older_experiment_can_be_tagged_afterwards(tmp_path, capsys):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+def test_an_older_experiment_can_be_tagged_afterwards(tmp_path, capsys, store_at):
+    uri = store_at(tmp_path / "mlflow.db")
     c = store.open_store(uri)
     eid = c.create_experiment("old")
     assert ui.main(["--experiment", "old", "--tracking-uri", uri]) == 0

@@ -8,7 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import pytest  # noqa: E402
-from hcnm_lab.testing import compose_cfg, run_without_plugin, site_without_plugin  # noqa: E402, F401
+from hcnm_lab.testing import compose_cfg, run_without_plugin, site_without_plugin, store_at  # noqa: E402, F401
 
 
 @pytest.fixture(scope="session")

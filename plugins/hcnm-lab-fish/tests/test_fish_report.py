@@ -21,8 +21,8 @@ def python_m(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300)
 
 
-def test_the_fish_sweep_report_ends_in_fig18(tmp_path):
-    uri = f"sqlite:///{tmp_path}/mlflow.db"
+def test_the_fish_sweep_report_ends_in_fig18(tmp_path, store_at):
+    uri = store_at(tmp_path / "mlflow.db")
     sweep = python_m("hcnm_lab", "-m", "+experiment=fish", "seed=range(2)", "max_rounds=2",
                      "sim.round_time_limit_s=30", f"tracking.uri={uri}",
                      f"hydra.sweep.dir={tmp_path}/multirun", cwd=tmp_path)

@@ -4,7 +4,7 @@ hcnm_lab.testing, for this plugin's distribution."""
 from __future__ import annotations
 
 import pytest
-from hcnm_lab.testing import compose_cfg, run_without_plugin, site_without_plugin  # noqa: F401
+from hcnm_lab.testing import compose_cfg, run_without_plugin, site_without_plugin, store_at  # noqa: F401
 
 
 @pytest.fixture(scope="session")
