@@ -308,14 +308,38 @@ def _hydra_line(e: BaseException) -> str | None:
         group, _, name = str(e.missing_cfg_file).rpartition("/")
         close = difflib.get_close_matches(name, e.options, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
+        broken = _broken_hydra_plugin() if group.startswith("hydra/") else None
+        cause = f"; perhaps it is the Hydra plugin that failed to import: {broken}" \
+            if broken else ""
         return (f"{group}={name}: unknown option {name!r} of config group {group!r}{hint}; "
-                f"options: {', '.join(e.options)}")
+                f"options: {', '.join(e.options)}{cause}")
     if isinstance(e, ConfigCompositionException) and isinstance(e.__cause__,
                                                                  OmegaConfBaseException):
         return _override_line(e)
     if isinstance(e, HydraException):
         text = str(e).split("\nConfig search path:")[0].split("\nSee https://hydra.cc")[0]
         return _joined(text)
+    return None
+
+
+def _broken_hydra_plugin() -> str | None:
+    """The first module under the ``hydra_plugins`` namespace that does not import, with
+    why (``hydra_plugins.x.y (ModuleNotFoundError: No module named 'z')``), else None.
+    Hydra skips such a module with a warning, so the options it would have registered
+    (a sweeper, a launcher) are missing and the error names only the option."""
+    import importlib
+    import pkgutil
+
+    try:
+        import hydra_plugins
+    except ImportError:
+        return None
+    for mod in pkgutil.walk_packages(hydra_plugins.__path__, "hydra_plugins.",
+                                     onerror=lambda _name: None):
+        try:
+            importlib.import_module(mod.name)
+        except Exception as err:  # noqa: BLE001 (any failure is what is reported)
+            return f"{mod.name} ({type(err).__name__}: {err})"
     return None
 
 

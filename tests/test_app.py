@@ -82,6 +82,26 @@ def test_bad_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, case):
     assert fragment in lines[0]
 
 
+def test_an_option_missing_because_its_hydra_plugin_does_not_import_names_the_plugin(tmp_path):
+    """Hydra skips a plugin module that fails to import (with its own warning), so the
+    sweeper it registers is an unknown option: the error line says which module failed
+    and why."""
+    pkg = tmp_path / "site" / "hydra_plugins" / "broken_sweeper"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "broken.py").write_text("import no_such_module_for_this_test\n")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site"), "HYDRA_FULL_ERROR": "0"}
+    out = subprocess.run([sys.executable, "-m", "hcnm_lab", "-m", "hydra/sweeper=broken",
+                          "seed=0,1", *QUICK], cwd=tmp_path, env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 2
+    last = out.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: hydra/sweeper=broken: unknown option 'broken'"), last
+    assert last.endswith("failed to import: hydra_plugins.broken_sweeper.broken "
+                         "(ModuleNotFoundError: No module named "
+                         "'no_such_module_for_this_test')"), last
+
+
 def test_unknown_top_level_key(cfg_for):
     cfg = cfg_for("+bogus=1")
     with pytest.raises(ConfigError, match="bogus: unknown top-level key"):
