@@ -16,8 +16,8 @@ full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (th
 :func:`summarise`): converged share, median converged round, mean convergence time,
 evaluation success and median evaluation collisions, collisions per round, and counts
 over learning rounds 4 and later (``late_collisions``; ``lock_rounds``, rounds with more
-than 100 collisions, the mark of a lock). Config overrides go before the options or after
-``--``; every config is composed and validated once before any run. Seeds of the tuning
+than 100 collisions, the mark of a lock). Config overrides (every ``key=value`` argument)
+may stand anywhere; every config is composed and validated once before any run. Seeds of the tuning
 range (:mod:`hcnm_lab.seedsets`) are refused: a reported number never rests on them.
 Tuning is :mod:`hcnm_lab.tune`.
 
@@ -290,11 +290,7 @@ def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> N
                 settings_from(compose(ov))
             except (UserError, HydraException, OmegaConfBaseException) as e:
                 first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-                hint = ""
-                if "=" in sc or "=" in le:
-                    hint = ("; config overrides go before --scenes/--learners, or after "
-                            "'--'")
-                raise SystemExit(f"bench: env={sc} learner={le}: {first}{hint}") from None
+                raise SystemExit(f"bench: env={sc} learner={le}: {first}") from None
 
 
 def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str],
@@ -371,8 +367,18 @@ def _learning_main(argv: list[str]) -> None:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--json", action="store_true")
     p.add_argument("--markdown", action="store_true", help="rows as a Markdown table")
-    p.add_argument("overrides", nargs="*", help="extra config overrides, e.g. max_rounds=5")
+    p.add_argument("overrides", nargs="*", help="config overrides, e.g. max_rounds=5 "
+                   "(anywhere on the line: every key=value argument is one)")
     a = p.parse_args(argv)
+    # ``--scenes static x=1`` would read the override as a scene: every key=value is an
+    # override, in the order given, wherever it stands.
+    a.overrides = [x for x in argv if "=" in x and not x.startswith("-")]
+    a.scenes = [x for x in a.scenes if "=" not in x]
+    a.learners = [x for x in a.learners if "=" not in x]
+    for name in ("scenes", "learners"):
+        if not getattr(a, name):
+            raise SystemExit(f"bench: --{name} names no {name[:-1]}; "
+                             f"key=value arguments are overrides")
     from hcnm_lab.errors import UserError
     from hcnm_lab.seedsets import check_report_seeds
 

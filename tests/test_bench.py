@@ -12,8 +12,9 @@ SHORT = ["max_rounds=1", "eval_rounds=1", "sim.round_time_limit_s=20"]
 
 
 def test_learning_prints_one_json_object_per_scene_and_learner(capsys):
-    main(["learning", "--json", "--seeds", "2", "--scenes", "static", "utrap",
-          "--learners", "hcnm", "hrlm", "--jobs", "1", "--", *SHORT])
+    # overrides may stand anywhere: one after --scenes' names, the rest after --
+    main(["learning", "--json", "--seeds", "2", "--scenes", "static", "utrap", SHORT[0],
+          "--learners", "hcnm", "hrlm", "--jobs", "1", "--", *SHORT[1:]])
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [(r["scene"], r["learner"]) for r in rows] == [
         ("static", "hcnm"), ("static", "hrlm"), ("utrap", "hcnm"), ("utrap", "hrlm")]
@@ -38,8 +39,9 @@ def test_late_collisions_count_rounds_four_and_later(cfg_for):
 
 
 @pytest.mark.parametrize(("argv", "says"), [
-    # an override swallowed by --learners: named, with where overrides go
-    (["--learners", "hcnm", "learner.t_min=0.1"], "config overrides go before"),
+    # an override after --learners is an override (here a bad one), not a learner
+    (["--learners", "hcnm", "learner.t_min=abc"], "bench: env=static learner=hcnm: learner.t_min"),
+    (["--learners", "sim.dt=0.1"], "--learners names no learner"),
     (["--learners", "hcmn"], "learner/hcmn"),
     (["--", "learner.t_min=abc"], "learner.t_min"),
 ])
