@@ -255,7 +255,17 @@ class OrientationCfg(Block):
 
 @dataclass
 class SubtasksCfg(Block):
-    """Sensing, discretization and sub-task selection (SPEC sections 2-3)."""
+    """Sensing, discretization and sub-task selection (SPEC sections 2-3).
+
+    Attributes:
+        static_levels: Levels of each static sector feature (s_l, s_f, s_r): 2 is the
+            paper's F / N (N within ``d_near_static``); 3 splits N into N and VN ("very
+            near", within ``d_very_near_static``), so S1, S2 and the single structure's
+            state tell a face one step ahead from one far enough to step toward. Shared
+            by every learner (the sensing is).
+        d_very_near_static: The VN threshold (m) with ``static_levels: 3``; null: half
+            the static N threshold (``d_near_static``, else ``d_m``). Ignored at 2.
+    """
 
     key: ClassVar[str] = "subtasks"
     name: str = "signed"
@@ -266,6 +276,8 @@ class SubtasksCfg(Block):
     d_m: Annotated[float, Gt(0)] = 0.9
     d_near_static: Annotated[float | None, Gt(0)] = None
     d_near_dynamic: Annotated[float | None, Gt(0)] = None
+    static_levels: Annotated[int, Interval(ge=2, le=3)] = 2
+    d_very_near_static: Annotated[float | None, Gt(0)] = None
     target_near: Annotated[float, Gt(0)] = 1.0
     theta_ds_deg: Annotated[float, Interval(ge=0, le=180)] = 60.0
     danger: Annotated[str, Literal["heading", "course"]] = "heading"
@@ -284,6 +296,11 @@ class SubtasksCfg(Block):
             # Nothing in range reads as the range, so every sector would read N.
             require(f"subtasks.{k}", v is None or v < self.sensor_range,
                     f"must be below subtasks.sensor_range ({self.sensor_range}); got {v}")
+        if self.d_very_near_static is not None:
+            near = self.d_m if self.d_near_static is None else self.d_near_static
+            require("subtasks.d_very_near_static", self.d_very_near_static < near,
+                    f"must be below the static N threshold ({near}); "
+                    f"got {self.d_very_near_static}")
         require("subtasks.side_deg", self.front_half_deg < self.side_deg < 180,
                 "must lie between front_half_deg and 180")
         require("subtasks.mover_side_deg", self.mover_side_deg is None

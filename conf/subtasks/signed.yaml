@@ -20,6 +20,11 @@ d_near_static: 0.5
 # HRLM 72/85 -> 80/76, 65/76 -> 78/88, 66/84 -> 75/78; CNM (6000-, 7000-7099) 6/2 ->
 # 9/3, 10/4 -> 11/5.
 d_near_dynamic: 1.5
+# Option, off: static sectors graded F / N / VN ("very near", within d_very_near_static;
+# null: half of d_near_static), so a face one step ahead reads apart from one further off.
+# For every learner alike (issue 12; measurements in docs/plugins.md).
+static_levels: 2         # 2: F / N (the paper) | 3: F / N / VN
+d_very_near_static: null # m, the VN threshold with static_levels 3 (null: d_near_static / 2)
 target_near: 1.0         # m; d_r_tar is N when <= this
 theta_ds_deg: 60.0       # Eq. 23: danger when |theta_d| >= this
 danger: heading          # theta_d feature: heading (Eq. 23) | course (on a collision course)

@@ -1,8 +1,9 @@
 """Discrete states and sub-task selection (SPEC sections 2-3; Eqs. 20-24, Sec. 4.1.2).
 
-Readings become binary features (N/F per sector, target near/far, theta zero/left/right,
-theta_d danger/safe); a rule set chooses the sub-task; each sub-task's state space
-S1, S2, S3 encodes its features as one integer.
+Readings become discrete features (N/F per sector, target near/far, theta zero/left/right,
+theta_d danger/safe; with ``subtasks.static_levels: 3`` the static sectors F/N/VN); a
+rule set chooses the sub-task; each sub-task's state space S1, S2, S3 encodes its
+features as one integer (mixed radix).
 """
 
 from __future__ import annotations
@@ -21,6 +22,11 @@ STATIC, DYNAMIC, TARGET = 0, 1, 2
 #: every term of the three sub-task errors (SPEC 5).
 ALL = 3
 
+#: The static sector features, graded F / N (/ VN) by ``subtasks.static_levels``.
+STATIC_SECTORS = ("s_l", "s_f", "s_r")
+#: Words for a static sector's level: F far, N near, VN very near.
+SECTOR_WORDS = ("F", "N", "VN")
+
 #: Feature names, in encoding order, of each state space; ``all`` is the single CNM's.
 STATE_FEATURES = {
     "static": ("s_l", "s_f", "s_r", "tar", "theta"),  # S1, Eq. 20
@@ -33,7 +39,7 @@ STATE_FEATURES = {
 @SUBTASK_RULES.register("priority")
 def priority_rule(f: dict[str, int]) -> int:
     """Sec. 4.1.2: a near mover -> dynamic avoidance; else a near static obstacle ->
-    static avoidance; else tending to target."""
+    static avoidance; else tending to target. (A static sector at N or VN is near.)"""
     if f["d_l"] or f["d_f"] or f["d_r"]:
         return DYNAMIC
     if f["s_l"] or f["s_f"] or f["s_r"]:
@@ -84,6 +90,13 @@ class StateSpace:
         self.danger_mode = cfg.danger  # a checked choice (SubtasksCfg): trusted here
         self.course_clearance = float(cfg.course_clearance)
         self.n_theta = 3 if cfg.theta == "signed" else 2
+        self.static_levels = int(cfg.static_levels)
+        self.d_very_near_static = float(self.d_near_static / 2 if cfg.d_very_near_static is None
+                                        else cfg.d_very_near_static)
+        #: Feature -> number of values, where not binary (:func:`encode`).
+        self.sizes = {"theta": self.n_theta}
+        if self.static_levels == 3:
+            self.sizes.update(dict.fromkeys(STATIC_SECTORS, 3))
         self.rule = SUBTASK_RULES.get(cfg.rules).obj
         self._known: dict[tuple[int, ...], tuple[int, dict[str, int]]] = {}
 
@@ -91,13 +104,14 @@ class StateSpace:
         """Number of states of ``space`` (a sub-task name or ``all``)."""
         n = 1
         for name in STATE_FEATURES[space]:
-            n *= self.n_theta if name == "theta" else 2
+            n *= self.sizes.get(name, 2)
         return n
 
     def features(self, r: Readings) -> dict[str, int]:
-        """Binary features of readings ``r`` (1 = N / near / danger). Static sectors
+        """Discrete features of readings ``r`` (1 = N / near / danger). Static sectors
         are N within ``d_near_static``, moving ones within ``d_near_dynamic`` (both
-        default d_m)."""
+        default d_m); with ``static_levels: 3`` a static sector within
+        ``d_very_near_static`` reads 2 (VN)."""
         dm, ds = self.d_near_dynamic, self.d_near_static
         th = r.theta
         if self.n_theta == 3:  # 0 zero, 1 left (counter-clockwise), 2 right
@@ -105,9 +119,16 @@ class StateSpace:
         else:  # the paper's {zero, not zero}
             theta = 0 if abs(th) <= self.theta_zero else 1
         danger = int(self.danger(r))
+        st = r.static
+        if self.static_levels == 3:  # 0 F, 1 N, 2 VN
+            vn = self.d_very_near_static
+            s_l = int(st[0] <= ds) + int(st[0] <= vn)
+            s_f = int(st[1] <= ds) + int(st[1] <= vn)
+            s_r = int(st[2] <= ds) + int(st[2] <= vn)
+        else:
+            s_l, s_f, s_r = int(st[0] <= ds), int(st[1] <= ds), int(st[2] <= ds)
         return {
-            "s_l": int(r.static[0] <= ds), "s_f": int(r.static[1] <= ds),
-            "s_r": int(r.static[2] <= ds),
+            "s_l": s_l, "s_f": s_f, "s_r": s_r,
             "d_l": int(r.dynamic[0] <= dm), "d_f": int(r.dynamic[1] <= dm),
             "d_r": int(r.dynamic[2] <= dm),
             "theta_d": danger, "tar": int(r.d_target <= self.target_near),
@@ -125,7 +146,7 @@ class StateSpace:
 
     def state(self, f: dict[str, int], space: str) -> int:
         """The integer state of ``space`` (a sub-task name or ``all``) for features ``f``."""
-        return encode(f, STATE_FEATURES[space], {"theta": self.n_theta})
+        return encode(f, STATE_FEATURES[space], self.sizes)
 
     def perceive(self, r: Readings) -> Perception:
         """Features, every space's state and the rule set's sub-task for readings ``r``."""
@@ -138,11 +159,12 @@ class StateSpace:
         return Perception(r, f, known[0], dict(known[1]))
 
     def describe(self, space: str, state: int) -> str:
-        """Human-readable state, e.g. ``s_l=N s_f=F ... theta=left``."""
+        """Human-readable state, e.g. ``s_l=N s_f=F ... theta=left`` (``VN``: very
+        near, with ``static_levels: 3``)."""
         names = STATE_FEATURES[space]
         vals = []
         for n in reversed(names):
-            k = self.n_theta if n == "theta" else 2
+            k = self.sizes.get(n, 2)
             vals.append(state % k)
             state //= k
         vals.reverse()
@@ -153,6 +175,6 @@ class StateSpace:
             elif n == "theta_d":
                 w = ("safe", "danger")[v]
             else:
-                w = "FN"[v]
+                w = SECTOR_WORDS[v]
             words.append(f"{n}={w}")
         return " ".join(words)
