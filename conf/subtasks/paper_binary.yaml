@@ -19,9 +19,13 @@ d_near_static: 0.5
 # HRLM 72/85 -> 80/76, 65/76 -> 78/88, 66/84 -> 75/78; CNM (6000-, 7000-7099) 6/2 ->
 # 9/3, 10/4 -> 11/5.
 d_near_dynamic: 1.5
-# Option, off: static sectors graded F / N / VN ("very near", within d_very_near_static;
-# null: half of d_near_static), so a face one step ahead reads apart from one further off.
-# For every learner alike (issue 12; measurements in docs/plugins.md).
+# Option, off (issue 12, not adopted): static sectors graded F / N / VN ("very near",
+# within d_very_near_static; null: d_near_static / 2), for every learner alike. Tuning
+# seeds 100000-100019, converged, default -> 3 levels (VN null / 0.3 m): HCNM static
+# 100 -> 70 / 85%, dynamic 95 -> 60 / 75%, mixed 95 -> 100 / 85%, utrap 95 -> 80 / 100%,
+# heldout_gap_mover 65 -> 55 / 35%, heldout_timed_door 40 -> 5 / 20%; HRLM 95 -> 65 / 75,
+# 95 -> 50 / 50, 85 -> 100 / 90, 95 -> 95 / 95, 50 -> 20 / 20, 45 -> 25 / 25%. The pond
+# (subtasks=pond) did not gain either (docs/plugins.md).
 static_levels: 2         # 2: F / N (the paper) | 3: F / N / VN
 d_very_near_static: null # m, the VN threshold with static_levels 3 (null: d_near_static / 2)
 target_near: 1.0         # m; d_r_tar is N when <= this
