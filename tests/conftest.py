@@ -3,6 +3,8 @@ name no plugin's tests share, unlike ``conftest``)."""
 
 from __future__ import annotations
 
+import os
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -21,6 +23,14 @@ def cfg_for():
         return compose(["tracking=none", *overrides])
 
     return make
+
+
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto``: one worker more than there are cores. Many tests wait on a process
+    they started (a run, a sweep, a tracking server, a browser); the extra worker keeps
+    the cores busy meanwhile (measured on 2 cores, the whole suite: 226 s and 236 s with 3
+    workers, 244 s with 2, 244 s with 4)."""
+    return (os.cpu_count() or 1) + 1
 
 
 def pytest_collection_modifyitems(items):
