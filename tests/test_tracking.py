@@ -4,6 +4,7 @@ limits); subprocesses run ``python -m hcnm_lab`` exactly as a user would."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import select
@@ -459,10 +460,11 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at
 
 
 # -- a real tracking server ---------------------------------------------------------------
-@pytest.fixture
-def mlflow_server(tmp_path, store_at):
-    """``mlflow server`` on a free loopback port, stopped (its whole process group) at the
-    end."""
+@contextlib.contextmanager
+def served(tmp_path: Path, store_at):
+    """``mlflow server`` on a free loopback port (its store ``server.db``, its artifacts
+    in ``server-artifacts``); yields (URI, process), stopped (its whole process group)
+    at the end."""
     port = free_port()
     env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
     log = open(tmp_path / "server.log", "w")  # noqa: SIM115 (closed in the finalizer)
@@ -482,15 +484,74 @@ def mlflow_server(tmp_path, store_at):
                 assert proc.poll() is None, (tmp_path / "server.log").read_text()
                 assert time.monotonic() < deadline, "mlflow server did not start"
                 time.sleep(0.3)
-        yield uri
+        yield uri, proc
     finally:
-        os.killpg(proc.pid, signal.SIGTERM)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGTERM)
         try:
             proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
         log.close()
+
+
+@pytest.fixture
+def mlflow_server(tmp_path, store_at):
+    """A real tracking server for the test (:func:`served`); yields its URI."""
+    with served(tmp_path, store_at) as (uri, _):
+        yield uri
+
+
+@pytest.mark.server
+def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path, store_at):
+    """The server is killed once round 2 is stored: the run exits 2 with one error line
+    within seconds (MLflow's own retry defaults kept it crawling for many minutes), and
+    every round the server took before it died is in its store."""
+    with served(tmp_path, store_at) as (uri, server):
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+             f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out"],
+            cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+        try:
+            wait_for("server-artifacts/*/*/artifacts/trajectories/round_002.parquet",
+                     tmp_path, proc)
+            os.killpg(server.pid, signal.SIGKILL)
+            server.wait()
+            t0 = time.monotonic()
+            _, err = proc.communicate(timeout=180)
+            elapsed = time.monotonic() - t0
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert proc.returncode == 2, err[-2000:]
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and errors == [err.strip().splitlines()[-1]], err[-2000:]
+    assert errors[0].startswith(f"error: tracking store {uri}: "), errors[0]
+    retries = os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"]  # hcnm_lab.tracking's default
+    assert f"the tracking server did not answer (Connection refused, after {retries} " \
+        "retries)" in errors[0], errors[0]
+    assert elapsed < 60, elapsed
+    c = MlflowClient(f"sqlite:///{tmp_path / 'server.db'}")  # the dead server's own store
+    [r] = c.search_runs([c.get_experiment_by_name("hcnm-mixed").experiment_id])
+    done = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
+    assert len(done) >= 2 and sorted(done) == list(range(1, len(done) + 1))
+    assert (tmp_path / "out" / "mlflow_artifacts" / r.info.run_id).is_dir()  # kept locally
+
+
+def test_a_request_out_of_retries_is_said_in_a_few_words():
+    from mlflow.exceptions import MlflowException
+
+    e = MlflowException(
+        "API request to http://127.0.0.1:5077/api/2.0/mlflow/runs/log-batch failed with "
+        "exception HTTPConnectionPool(host='127.0.0.1', port=5077): Max retries exceeded "
+        "with url: /api/2.0/mlflow/runs/log-batch (Caused by NewConnectionError(\"HTTP"
+        "Connection(host='127.0.0.1', port=5077): Failed to establish a new connection: "
+        "[Errno 111] Connection refused\"))")
+    retries = os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"]
+    assert store.first_line(e) == ("MlflowException: the tracking server did not answer "
+                                   f"(Connection refused, after {retries} retries)")
+    assert store.first_line(ValueError("one\ntwo")) == "ValueError: one"
 
 
 @pytest.mark.server

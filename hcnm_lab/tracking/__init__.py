@@ -20,3 +20,12 @@ measured before the helper process.)
 import os
 
 os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+# A tracking server that stops answering: MLflow's defaults retry a request 7 times with
+# a backoff factor of 2 and a 120 s timeout, so a run whose server died crawled on for
+# many minutes (one round in about 40 s, seen here) before failing. These fail a run in
+# seconds when the server is gone (about 10 s: retries after 0, 2 and 4 s, each with up
+# to 1 s of jitter) and still ride out a blip; the environment's own values win.
+for _key, _value in (("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "3"),
+                     ("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1"),
+                     ("MLFLOW_HTTP_REQUEST_TIMEOUT", "30")):
+    os.environ.setdefault(_key, _value)

@@ -221,8 +221,15 @@ def open_experiment(uri: str, name: str, probe: bool = True,
 
 def first_line(e: BaseException) -> str:
     """``Type: first line of the message`` of an exception from MLflow or a database
-    driver (their messages run to many lines: SQL, hints, links)."""
+    driver (their messages run to many lines: SQL, hints, links). A request to a tracking
+    server that ran out of retries is said in a few words: MLflow's own message names the
+    URL twice and nests three exceptions."""
     text = str(getattr(e, "message", None) or e).strip()
+    if "Max retries exceeded" in text:
+        why = re.search(r"\[Errno -?\d+\] ([^'\")]+)", text) or re.search(r"(\w[\w ]*timed out)", text)
+        retries = os.environ.get("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "7")
+        return (f"{type(e).__name__}: the tracking server did not answer "
+                f"({why.group(1).strip() if why else 'no answer'}, after {retries} retries)")
     return f"{type(e).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
 
 
