@@ -6,7 +6,9 @@ config key and what would be right (:class:`hcnm_lab.errors.ConfigError`).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import json
 import sys
 import types
 import typing
@@ -65,14 +67,46 @@ class Settings:
 TOP_KEYS = frozenset(f.name for f in dataclasses.fields(Settings))
 
 
+#: Blocks already built in this process, by schema, key and content (:func:`typed`).
+_TYPED: dict[tuple[type, str, str], Any] = {}
+#: At most this many are kept (a sweep's jobs share a handful of blocks).
+_TYPED_MAX = 256
+#: The warnings of a scene already validated in this process, by scene and body: a
+#: scene that raised is not kept, so it raises again.
+_SCENE_WARNINGS: dict[tuple, list] = {}
+
+
 def typed(schema: type, data: Any, key: str) -> Any:
     """``data`` merged into dataclass ``schema``; type errors, missing required values
     and unknown keys raise a one-line :class:`ConfigError` naming ``key.<sub key>``,
-    with list indices (``env.obstacles[0].radius``)."""
+    with list indices (``env.obstacles[0].radius``).
+
+    OmegaConf's structured merge is most of a sweep job's set-up (about 40 ms a job, every
+    block every job, though the jobs of a sweep differ in a seed or a group), so a block
+    built once in this process is copied for the same content again (a deep copy: a job
+    never shares a block with another). Only blocks that were built are kept: a bad one
+    is checked, and raises, every time."""
     if data is None:
         data = {}
     if not isinstance(data, dict | DictConfig):
         raise ConfigError(key, f"must be a mapping; got {data!r}")
+    try:
+        seen = (schema, key, json.dumps(OmegaConf.to_container(data, resolve=True)
+                                        if isinstance(data, DictConfig) else data,
+                                        sort_keys=True, default=repr))
+    except Exception:  # noqa: BLE001 (not a key: build it, and let the build say what is wrong)
+        seen = None
+    if seen in _TYPED:
+        return copy.deepcopy(_TYPED[seen])
+    block = _typed(schema, data, key)
+    if seen is not None:
+        if len(_TYPED) >= _TYPED_MAX:
+            _TYPED.clear()
+        _TYPED[seen] = copy.deepcopy(block)
+    return block
+
+
+def _typed(schema: type, data: Any, key: str) -> Any:
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), data)
         return OmegaConf.to_object(merged)
@@ -200,7 +234,13 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     if env.round_time_limit_s is not None:  # the scene's own limit beats sim's
         sim.round_time_limit_s = float(env.round_time_limit_s)
     if env.kind == "literal":
-        for warning in validate_scene_config(env, robot.radius, robot.d_s, sub.d_m, sim.dt):
+        seen = (repr(dataclasses.asdict(env)), robot.radius, robot.d_s, sub.d_m, sim.dt)
+        if seen not in _SCENE_WARNINGS:  # the geometry's checks, once per scene and body
+            if len(_SCENE_WARNINGS) >= _TYPED_MAX:
+                _SCENE_WARNINGS.clear()
+            _SCENE_WARNINGS[seen] = validate_scene_config(env, robot.radius, robot.d_s,
+                                                          sub.d_m, sim.dt)
+        for warning in _SCENE_WARNINGS[seen]:
             print(f"warning: {warning}", file=sys.stderr)
     return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),
                     bool(cfg.get("resume", False)), sim, orient, env, sub, behaviours, robot,

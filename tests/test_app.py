@@ -102,6 +102,37 @@ def test_an_option_missing_because_its_hydra_plugin_does_not_import_names_the_pl
                          "'no_such_module_for_this_test')"), last
 
 
+def test_a_block_built_again_is_a_copy_and_a_bad_one_fails_every_time(cfg_for):
+    """settings_from builds a block once per content in a process and copies it after
+    (a sweep's jobs differ in a seed): no job shares, or sees, another's objects."""
+    a = settings_from(cfg_for("env=static", "seed=1"))
+    cooling, n_obstacles = a.learner.cooling, len(a.env.obstacles)
+    a.learner.cooling = 0.5
+    a.env.obstacles.clear()
+    b = settings_from(cfg_for("env=static", "seed=2"))
+    assert b.seed == 2 and b.learner.cooling == cooling and len(b.env.obstacles) == n_obstacles
+    assert b.learner is not a.learner and b.env is not a.env
+    assert settings_from(cfg_for("env=static", "learner.cooling=0.8")).learner.cooling == 0.8
+    for _ in range(2):
+        with pytest.raises(ConfigError, match=r"^learner.cooling: must be a number in \(0, 1\]"):
+            settings_from(cfg_for("env=static", "learner.cooling=2"))
+
+
+def test_a_scene_warning_is_said_for_every_job(cfg_for, capsys):
+    """The scene's geometry is checked once per scene and body in a process; its warnings
+    are printed for every job all the same."""
+    cfg = cfg_for("env=static")
+    gx, gy = cfg.env.goal.x, cfg.env.goal.y
+    cfg.env.dynamic_obstacles = [{"path": [[gx, gy + 1.1], [gx, gy - 0.5]], "radius": 0.2,
+                                  "name": "over_the_goal"}]
+    for seed in (1, 2):
+        cfg.seed = seed
+        settings_from(cfg)
+        warned = [ln for ln in capsys.readouterr().err.splitlines()
+                  if ln.startswith("warning:") and "over_the_goal" in ln]
+        assert len(warned) == 1, seed
+
+
 def test_unknown_top_level_key(cfg_for):
     cfg = cfg_for("+bogus=1")
     with pytest.raises(ConfigError, match="bogus: unknown top-level key"):
