@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from hcnm_lab.config import Settings, seeds
@@ -13,6 +14,10 @@ from hcnm_lab.registry import LEARNERS, ROBOTS
 from hcnm_lab.runner import World
 from hcnm_lab.sensing.sensor import Sensor
 from hcnm_lab.sensing.states import StateSpace
+
+#: Shortest-path lengths measured in this process, by scene content and body (a sweep
+#: worker builds the same scene for job after job; the visibility graph takes ~20 ms).
+_SHORTEST: dict[tuple[str, bool, float], float] = {}
 
 
 def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> World:
@@ -45,6 +50,12 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
     if path_ratio and s.env.kind == "literal":
         from hcnm_lab.planning import shortest_path_length
 
-        shortest = shortest_path_length(scene, engine.inflate)
+        key = (repr(dataclasses.asdict(s.env)), s.subtasks.walls_are_obstacles,
+               engine.inflate)
+        if key not in _SHORTEST:
+            if len(_SHORTEST) >= 256:
+                _SHORTEST.clear()
+            _SHORTEST[key] = shortest_path_length(scene, engine.inflate)
+        shortest = _SHORTEST[key]
     return World(engine, sensor, space, learner, max(stand, 1), shortest)
 

@@ -13,6 +13,9 @@ from hcnm_lab.registry import ALL, Registry
 
 GROUP = "hcnm_lab.plugins"
 _loaded: dict[str, dict[str, list[str]]] = {}
+#: Every entry point of the group is loaded (reading the installed distributions' metadata
+#: takes about 16 ms, and a sweep worker builds one run after another).
+_scanned = False
 
 
 def load_builtins() -> None:
@@ -32,7 +35,10 @@ def load_plugins() -> dict[str, dict[str, list[str]]]:
     Raises:
         PluginError: A plugin failed to import or register (its name in the message).
     """
+    global _scanned
     load_builtins()
+    if _scanned:
+        return dict(_loaded)
     for ep in entry_points(group=GROUP):
         if ep.name in _loaded:
             continue
@@ -52,6 +58,7 @@ def load_plugins() -> dict[str, dict[str, list[str]]]:
             Registry.current_source = "hcnm_lab"
         _loaded[ep.name] = {k: sorted(set(r.names()) - before[k]) for k, r in ALL.items()
                             if set(r.names()) - before[k]}
+    _scanned = True
     return dict(_loaded)
 
 

@@ -71,3 +71,20 @@ def test_result_is_cached_and_the_cache_is_not_shared_out():
     first[:] = 0.0  # callers get a copy
     assert shortest_path(sc, INFLATE)[0].tolist() == [2.0, 5.0]
     assert shortest_path_length(sc, INFLATE) == shortest_path_length(sc, INFLATE)
+
+
+def test_a_run_measures_its_scene_once_per_body_in_a_process(cfg_for):
+    """build_world keeps a scene's shortest path per scene content and body: a second
+    job of the same scene gets the length measured afresh for it, another body its own."""
+    from hcnm_lab.build import build_world
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.engine.scenarios import build_scene
+
+    a = build_world(settings_from(cfg_for("env=static", "seed=1")))
+    b = build_world(settings_from(cfg_for("env=static", "seed=2")))
+    s = settings_from(cfg_for("env=static", "robot.radius=0.2"))
+    c = build_world(s)
+    fresh = shortest_path_length(build_scene(s.env, s.subtasks.walls_are_obstacles),
+                                 0.2 + s.robot.d_s)
+    assert a.shortest_path == b.shortest_path
+    assert c.shortest_path == fresh != a.shortest_path

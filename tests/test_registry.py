@@ -52,8 +52,38 @@ def test_plugin_import_error_stops_with_the_plugin_name(monkeypatch):
 
     monkeypatch.setattr(plugins, "entry_points", lambda group: [EP()])
     monkeypatch.setattr(plugins, "_loaded", {})
+    monkeypatch.setattr(plugins, "_scanned", False)
     with pytest.raises(PluginError, match="plugin 'broken'.*ModuleNotFoundError"):
         plugins.load_plugins()
+
+
+def test_plugins_are_loaded_once_and_a_failed_load_is_tried_again(monkeypatch):
+    import hcnm_lab.plugins as plugins
+
+    scans = []
+
+    class EP:
+        name = "flaky"
+        value = "flaky:register"
+        dist = None
+
+        def load(self):
+            if len(scans) == 1:
+                raise ImportError("not yet")
+            return lambda: None
+
+    def entry_points(group):
+        scans.append(group)
+        return [EP()]
+
+    monkeypatch.setattr(plugins, "entry_points", entry_points)
+    monkeypatch.setattr(plugins, "_loaded", {})
+    monkeypatch.setattr(plugins, "_scanned", False)
+    with pytest.raises(PluginError, match="plugin 'flaky'"):
+        plugins.load_plugins()
+    assert "flaky" in plugins.load_plugins()  # the failure was not remembered as done
+    plugins.load_plugins()
+    assert len(scans) == 2  # and once loaded, the metadata is not read again
 
 
 def test_plugin_that_registers_is_recorded_with_its_source(monkeypatch):
@@ -73,6 +103,7 @@ def test_plugin_that_registers_is_recorded_with_its_source(monkeypatch):
 
     monkeypatch.setattr(plugins, "entry_points", lambda group: [EP()])
     monkeypatch.setattr(plugins, "_loaded", {})
+    monkeypatch.setattr(plugins, "_scanned", False)
     try:
         added = plugins.load_plugins()
         assert added["demo"] == {"learner": ["demo_learner"]}
