@@ -357,6 +357,11 @@ def main(argv: list[str] | None = None) -> None:
         _speed_main(argv)
 
 
+def _is_override(arg: str) -> bool:
+    """A Hydra override (``key=value``, ``+key=value``, ``~key``), not a name."""
+    return "=" in arg or arg.startswith("~")
+
+
 def _learning_main(argv: list[str]) -> None:
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench learning")
     p.add_argument("--seeds", type=int, default=20)
@@ -368,17 +373,18 @@ def _learning_main(argv: list[str]) -> None:
     p.add_argument("--json", action="store_true")
     p.add_argument("--markdown", action="store_true", help="rows as a Markdown table")
     p.add_argument("overrides", nargs="*", help="config overrides, e.g. max_rounds=5 "
-                   "(anywhere on the line: every key=value argument is one)")
+                   "(anywhere on the line: key=value and ~key are overrides)")
     a = p.parse_args(argv)
-    # ``--scenes static x=1`` would read the override as a scene: every key=value is an
-    # override, in the order given, wherever it stands.
-    a.overrides = [x for x in argv if "=" in x and not x.startswith("-")]
-    a.scenes = [x for x in a.scenes if "=" not in x]
-    a.learners = [x for x in a.learners if "=" not in x]
+    # ``--scenes static x=1`` reads the override as a scene: what --scenes and --learners
+    # took that is an override (key=value, ~key) is one, in the order given.
+    taken = {x for x in a.scenes + a.learners if _is_override(x)}
+    a.overrides = [x for x in argv if x in taken or x in a.overrides]
+    a.scenes = [x for x in a.scenes if x not in taken]
+    a.learners = [x for x in a.learners if x not in taken]
     for name in ("scenes", "learners"):
         if not getattr(a, name):
             raise SystemExit(f"bench: --{name} names no {name[:-1]}; "
-                             f"key=value arguments are overrides")
+                             f"key=value and ~key arguments are overrides")
     from hcnm_lab.errors import UserError
     from hcnm_lab.seedsets import check_report_seeds
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 from hcnm_lab.config import Settings, seeds
@@ -10,6 +9,7 @@ from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.hierarchy import build_hierarchy
 from hcnm_lab.learning.orientation import Orientation
+from hcnm_lab.memo import content_key, remembered
 from hcnm_lab.registry import LEARNERS, ROBOTS
 from hcnm_lab.runner import World
 from hcnm_lab.sensing.sensor import Sensor
@@ -50,12 +50,8 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
     if path_ratio and s.env.kind == "literal":
         from hcnm_lab.planning import shortest_path_length
 
-        key = (repr(dataclasses.asdict(s.env)), s.subtasks.walls_are_obstacles,
-               engine.inflate)
-        if key not in _SHORTEST:
-            if len(_SHORTEST) >= 256:
-                _SHORTEST.clear()
-            _SHORTEST[key] = shortest_path_length(scene, engine.inflate)
-        shortest = _SHORTEST[key]
+        shortest = remembered(
+            _SHORTEST, (content_key(s.env), s.subtasks.walls_are_obstacles, engine.inflate),
+            lambda: shortest_path_length(scene, engine.inflate))
     return World(engine, sensor, space, learner, max(stand, 1), shortest)
 

@@ -28,6 +28,8 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from hcnm_lab.memo import remembered
+
 #: (config name, group overrides) -> the composed config without value overrides.
 _BASES: dict[tuple[Any, ...], DictConfig] = {}
 #: (config name, hydra overrides) -> a repository that answers which keys are groups.
@@ -58,9 +60,8 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                  ) -> tuple[tuple[Any, ...], DictConfig]:
         """The job's base key and its config, from the base composed for its groups."""
         key, own, values, app = self._split(master_config, sweep_overrides)
-        if key not in _BASES:
-            _BASES[key] = super().load_sweep_config(master_config, own)
-        cfg = copy.deepcopy(_BASES[key])
+        cfg = copy.deepcopy(remembered(
+            _BASES, key, lambda: ConfigLoaderImpl.load_sweep_config(self, master_config, own)))
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         job = cfg.hydra.job
         with open_dict(cfg.hydra):
@@ -90,10 +91,10 @@ class ReusingConfigLoader(ConfigLoaderImpl):
     def _repo(self, name: Any, hydra_lines: list[str]) -> Any:
         """The repository Hydra would compose with (search path as the primary config
         and the hydra overrides set it), made once per process."""
-        key = (name, tuple(hydra_lines))
-        if key not in _REPOS:
-            _REPOS[key] = self._parse_overrides_and_create_caching_repo(name, hydra_lines)[1]
-        return _REPOS[key]
+        def make() -> Any:
+            return self._parse_overrides_and_create_caching_repo(name, hydra_lines)[1]
+
+        return remembered(_REPOS, (name, tuple(hydra_lines)), make)
 
     def check_against_hydra(self, master_config: DictConfig,
                             jobs: list[list[str]]) -> bool:

@@ -21,6 +21,7 @@ from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
 from hcnm_lab.errors import ConfigError, require_positive
 from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
+from hcnm_lab.memo import content_key, remembered
 from hcnm_lab.registry import LEARNERS, ROBOTS, SUBTASK_RULES, TRACKERS, Registry
 from hcnm_lab.schema import (
     EnvCfg,
@@ -69,10 +70,7 @@ TOP_KEYS = frozenset(f.name for f in dataclasses.fields(Settings))
 
 #: Blocks already built in this process, by schema, key and content (:func:`typed`).
 _TYPED: dict[tuple[type, str, str], Any] = {}
-#: At most this many are kept (a sweep's jobs share a handful of blocks).
-_TYPED_MAX = 256
-#: The warnings of a scene already validated in this process, by scene and body: a
-#: scene that raised is not kept, so it raises again.
+#: The warnings of a scene already validated in this process, by scene and body.
 _SCENE_WARNINGS: dict[tuple, list] = {}
 
 
@@ -96,14 +94,9 @@ def typed(schema: type, data: Any, key: str) -> Any:
                                         sort_keys=True, default=repr))
     except Exception:  # noqa: BLE001 (not a key: build it, and let the build say what is wrong)
         seen = None
-    if seen in _TYPED:
-        return copy.deepcopy(_TYPED[seen])
-    block = _typed(schema, data, key)
-    if seen is not None:
-        if len(_TYPED) >= _TYPED_MAX:
-            _TYPED.clear()
-        _TYPED[seen] = copy.deepcopy(block)
-    return block
+    if seen is None:
+        return _typed(schema, data, key)
+    return copy.deepcopy(remembered(_TYPED, seen, lambda: _typed(schema, data, key)))
 
 
 def _typed(schema: type, data: Any, key: str) -> Any:
@@ -234,13 +227,11 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     if env.round_time_limit_s is not None:  # the scene's own limit beats sim's
         sim.round_time_limit_s = float(env.round_time_limit_s)
     if env.kind == "literal":
-        seen = (repr(dataclasses.asdict(env)), robot.radius, robot.d_s, sub.d_m, sim.dt)
-        if seen not in _SCENE_WARNINGS:  # the geometry's checks, once per scene and body
-            if len(_SCENE_WARNINGS) >= _TYPED_MAX:
-                _SCENE_WARNINGS.clear()
-            _SCENE_WARNINGS[seen] = validate_scene_config(env, robot.radius, robot.d_s,
-                                                          sub.d_m, sim.dt)
-        for warning in _SCENE_WARNINGS[seen]:
+        # the geometry's checks, once per scene and body; the warnings said every time
+        warnings = remembered(
+            _SCENE_WARNINGS, (content_key(env), robot.radius, robot.d_s, sub.d_m, sim.dt),
+            lambda: validate_scene_config(env, robot.radius, robot.d_s, sub.d_m, sim.dt))
+        for warning in warnings:
             print(f"warning: {warning}", file=sys.stderr)
     return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),
                     bool(cfg.get("resume", False)), sim, orient, env, sub, behaviours, robot,

@@ -288,6 +288,23 @@ class SubtasksCfg(Block):
     mover_side_deg: float | None = None
     walls_are_obstacles: bool = True
 
+    @property
+    def near_static(self) -> float:
+        """The static N threshold in use: ``d_near_static``, else ``d_m``."""
+        return float(self.d_m if self.d_near_static is None else self.d_near_static)
+
+    @property
+    def near_dynamic(self) -> float:
+        """The moving N threshold in use: ``d_near_dynamic``, else ``d_m``."""
+        return float(self.d_m if self.d_near_dynamic is None else self.d_near_dynamic)
+
+    @property
+    def very_near_static(self) -> float:
+        """The VN threshold in use: ``d_very_near_static``, else half of
+        :attr:`near_static`."""
+        return float(self.near_static / 2 if self.d_very_near_static is None
+                     else self.d_very_near_static)
+
     def check(self) -> None:
         """The thresholds inside the sensor's range, the sectors in order. Whether the
         thresholds clear the robot's ``d_s`` is :mod:`hcnm_lab.validate`'s."""
@@ -297,9 +314,8 @@ class SubtasksCfg(Block):
             require(f"subtasks.{k}", v is None or v < self.sensor_range,
                     f"must be below subtasks.sensor_range ({self.sensor_range}); got {v}")
         if self.d_very_near_static is not None:
-            near = self.d_m if self.d_near_static is None else self.d_near_static
-            require("subtasks.d_very_near_static", self.d_very_near_static < near,
-                    f"must be below the static N threshold ({near}); "
+            require("subtasks.d_very_near_static", self.d_very_near_static < self.near_static,
+                    f"must be below the static N threshold ({self.near_static}); "
                     f"got {self.d_very_near_static}")
         require("subtasks.side_deg", self.front_half_deg < self.side_deg < 180,
                 "must lie between front_half_deg and 180")

@@ -65,10 +65,8 @@ def validate_blocks(sim: SimCfg, env: EnvCfg, sub: SubtasksCfg, robot: RobotCfg)
         require(f"subtasks.{k}", v is None or v > robot.d_s,
                 f"must be greater than robot.d_s ({robot.d_s}); got {v}")
     if sub.static_levels == 3:  # VN, given or derived, must still read before a collision
-        near = sub.d_m if sub.d_near_static is None else sub.d_near_static
-        vn = near / 2 if sub.d_very_near_static is None else sub.d_very_near_static
-        require("subtasks.d_very_near_static", vn > robot.d_s,
-                f"must be greater than robot.d_s ({robot.d_s}); got {vn}")
+        require("subtasks.d_very_near_static", sub.very_near_static > robot.d_s,
+                f"must be greater than robot.d_s ({robot.d_s}); got {sub.very_near_static}")
     validate_common(sim.dt, robot.radius, robot.speed, robot.turn_rate_deg_s, robot.d_s,
                     sub.d_m)
     robot.check_clock(sim.dt)

@@ -14,7 +14,8 @@ SHORT = ["max_rounds=1", "eval_rounds=1", "sim.round_time_limit_s=20"]
 def test_learning_prints_one_json_object_per_scene_and_learner(capsys):
     # overrides may stand anywhere: one after --scenes' names, the rest after --
     main(["learning", "--json", "--seeds", "2", "--scenes", "static", "utrap", SHORT[0],
-          "--learners", "hcnm", "hrlm", "--jobs", "1", "--", *SHORT[1:]])
+          "--learners", "hcnm", "hrlm", "--jobs", "1", "--", *SHORT[1:],
+          "~learner/tuned@learner"])
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [(r["scene"], r["learner"]) for r in rows] == [
         ("static", "hcnm"), ("static", "hrlm"), ("utrap", "hcnm"), ("utrap", "hrlm")]
@@ -36,6 +37,23 @@ def test_late_collisions_count_rounds_four_and_later(cfg_for):
     per_round = [play_round(w).records["round/collisions"] for _ in range(5)]
     assert got["late_collisions"] == sum(per_round[3:])
     assert got["lock_rounds"] == sum(c > 100 for c in per_round[3:])
+
+
+def test_every_override_reaches_the_runs_wherever_it_stands(monkeypatch, capsys):
+    import hcnm_lab.bench as bench
+
+    got = {}
+
+    def learning(seeds, scenes, learners, extra, jobs, seed_offset):
+        got.update(scenes=scenes, learners=learners, extra=extra)
+        return []
+
+    monkeypatch.setattr(bench, "learning", learning)
+    main(["learning", "--scenes", "static", "max_rounds=2", "~learner/tuned@learner",
+          "--learners", "hcnm", "+sim.x=1", "--jobs", "1", "--", "sim.dt=0.1"])
+    assert got == {"scenes": ["static"], "learners": ["hcnm"],
+                   "extra": ["max_rounds=2", "~learner/tuned@learner", "+sim.x=1",
+                             "sim.dt=0.1"]}
 
 
 @pytest.mark.parametrize(("argv", "says"), [

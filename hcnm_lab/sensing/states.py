@@ -81,9 +81,7 @@ class StateSpace:
     def __init__(self, cfg: SubtasksCfg):
         self.cfg = cfg
         self.d_m = float(cfg.d_m)
-        self.d_near_static = float(cfg.d_m if cfg.d_near_static is None else cfg.d_near_static)
-        self.d_near_dynamic = float(cfg.d_m if cfg.d_near_dynamic is None
-                                    else cfg.d_near_dynamic)
+        self.d_near_static, self.d_near_dynamic = cfg.near_static, cfg.near_dynamic
         self.target_near = float(cfg.target_near)
         self.theta_zero = math.radians(cfg.theta_zero_deg)
         self.theta_ds = math.radians(cfg.theta_ds_deg)
@@ -91,8 +89,7 @@ class StateSpace:
         self.course_clearance = float(cfg.course_clearance)
         self.n_theta = 3 if cfg.theta == "signed" else 2
         self.static_levels = int(cfg.static_levels)
-        self.d_very_near_static = float(self.d_near_static / 2 if cfg.d_very_near_static is None
-                                        else cfg.d_very_near_static)
+        self.d_very_near_static = cfg.very_near_static
         #: Feature -> number of values, where not binary (:func:`encode`).
         self.sizes = {"theta": self.n_theta}
         if self.static_levels == 3:
