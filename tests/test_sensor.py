@@ -183,6 +183,8 @@ def _mover_reference(bodies, x, y, heading, r, rng, side=90):
 @settings(max_examples=80, deadline=None)
 @given(x=st.floats(0.5, 9.5), y=st.floats(0.5, 9.5), h=st.floats(-math.pi, math.pi),
        hb=st.floats(-math.pi, math.pi), side=st.sampled_from([90.0, 180.0]))
+# a sector's edge grazing the disk mover: the engine's 64-gon of the disk read 2.5 mm far
+@example(x=4.828125, y=8.0546875, h=0.0, hb=0.0, side=90.0)
 def test_polygon_mover_sectors_match_shapely(x, y, h, hb, side):
     sc = scene(dynamic_obstacles=[
         {"path": [[4, 4], [4, 5]], "body": L_BODY},
@@ -190,6 +192,9 @@ def test_polygon_mover_sectors_match_shapely(x, y, h, hb, side):
         {"path": [[5, 7], [5, 8]], "radius": 0.4}])
     pos, heads = np.array([[4.0, 4.5], [6.5, 5.0], [5.0, 7.5]]), np.array([hb, hb, hb])
     bodies = [m.body_at(*p, hd) for m, p, hd in zip(sc.dynamic, pos, heads, strict=True)]
+    # the disk as a fine polygon: a chord of the engine's 64-gon, met by a sector's edge
+    # at a grazing angle, lies millimetres behind the circle the sensor reads exactly
+    bodies[2] = shapely.Point(5.0, 7.5).buffer(0.4, quad_segs=512)
     got = Sensor(sc, 0.25, sensor_range=3.0, mover_side_deg=side).read(x, y, h, pos, heads)
     if shapely.union_all(bodies).contains(shapely.Point(x, y)):
         assert got.dynamic == (-0.25, -0.25, -0.25)  # inside a body: touching everywhere
