@@ -378,6 +378,7 @@ class TrackingCfg:
     figures: bool = True
     progress: bool | None = None
     background: bool = True
+    flush_interval_s: Annotated[float, Ge(0)] = 1.0
 
 
 @dataclass

@@ -370,6 +370,35 @@ def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path, store_at):
     assert {f"trajectories/round_{i:03d}.parquet" for i in (1, 2, 3)} <= trajs
 
 
+def test_rounds_the_helper_holds_back_are_stored_when_the_run_is_killed(tmp_path, store_at):
+    """With a flush interval longer than the run, the helper holds every round it was
+    sent (nothing is in the store yet); a SIGKILL of the run still stores them all."""
+    uri = store_at(tmp_path / "mlflow.db")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         f"tracking.uri={uri}", "tracking.flush_interval_s=3600", "tracking.progress=false",
+         "hydra.run.dir=out"],
+        cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    try:
+        # the helper has round 3: its trajectory is staged, not uploaded
+        wait_for("out/mlflow_artifacts/*/trajectories/round_003.parquet", tmp_path, proc)
+        c, r = only_run(uri, "hcnm-mixed")
+        assert c.get_metric_history(r.info.run_id, "round/success") == []
+        assert not list(tmp_path.glob(STORED.format(1)))
+        proc.kill()
+        proc.wait(timeout=30)
+        proc.stderr.read()  # EOF: the helper, which holds the pipe too, is done
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    c, r = only_run(uri, "hcnm-mixed")
+    assert r.info.status == "KILLED"
+    steps = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
+    assert len(steps) >= 3 and steps == list(range(1, len(steps) + 1))
+    trajs = {a.path for a in c.list_artifacts(r.info.run_id, "trajectories")}
+    assert {f"trajectories/round_{i:03d}.parquet" for i in range(1, len(steps) + 1)} <= trajs
+
+
 def test_resume_skips_an_identical_finished_run(tmp_path, capsys, store_at):
     uri = store_at(tmp_path / "mlflow.db")
     base = ["max_rounds=1", "sim.round_time_limit_s=20", f"tracking.uri={uri}",

@@ -9,3 +9,7 @@ progress: null       # null -> on for single runs, off in sweeps
 # true: a helper process does the logging while the run simulates (one per Python
 # process, reused by its runs); false: the run's own thread waits for every store call.
 background: true
+# With background: the helper stores a run's rounds (metrics, then trajectories) at most
+# this many seconds after they end, together: one store call for several rounds (0: each
+# round at once). A run that fails or is interrupted stores what it had first.
+flush_interval_s: 1.0

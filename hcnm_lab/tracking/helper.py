@@ -22,9 +22,10 @@ from hcnm_lab.errors import StoreError, UserError
 
 def serve(down: Connection, up: Connection) -> None:
     """Serve runs: one :class:`MlflowWriter` per ``open``, its calls in order, until the
-    pipe closes. Metrics are logged whenever nothing else is queued. A failure is told
-    to the run as one line (its traceback goes to the run's ``error.txt``), never
-    printed here."""
+    pipe closes. Finished rounds are stored together once the run's
+    ``flush_interval_s`` has passed since the last store (at once when it is 0), or
+    sooner when the run ends. A failure is told to the run as one line (its traceback
+    goes to the run's ``error.txt``), never printed here."""
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
 
     def tell(msg: tuple) -> None:
@@ -34,6 +35,14 @@ def serve(down: Connection, up: Connection) -> None:
 
     writer: MlflowWriter | None = None
     while True:
+        if writer is not None and writer.run_id is not None and writer.pending:
+            due = writer.flush_due_in()
+            if due == 0.0 or not down.poll(due):  # due, or nothing came before it was
+                try:
+                    writer.flush()
+                except Exception as e:
+                    tell(_failure(e, "flush", writer))
+                continue
         try:
             op, *args = down.recv()
         except (EOFError, OSError):  # the run's process is gone
@@ -63,8 +72,6 @@ def serve(down: Connection, up: Connection) -> None:
                 getattr(writer, op)(*args)
                 if op == "start":
                     tell(("run_id", writer.run_id))
-            if writer is not None and writer.run_id is not None and not down.poll():
-                writer.flush()
         except Exception as e:
             tell(_failure(e, op, writer))
             if op == "open":

@@ -1,11 +1,13 @@
 """The MLflow writer (``tracking=mlflow``): one MLflow run per Hydra job.
 
-Params are the resolved config flattened to dotted keys; every round's records go in one
-``log_batch`` with ``step`` = round number, as the round ends, so an interrupted run keeps
-every finished round. Artifacts are written to a staging folder as the run goes; each
-round's trajectory is uploaded as soon as it is written, the rest (figures, learner
-state, resolved config, Hydra's ``.hydra/`` folder, a traceback on failure) when the run
-ends, whatever its status; if the upload fails the folder is kept and named.
+Params are the resolved config flattened to dotted keys; a round's records are logged
+with ``step`` = round number, and its trajectory uploaded after them, as the round ends
+(inline) or within ``tracking.flush_interval_s`` of it (the helper process: the rounds
+that ended meanwhile go in one ``log_batch``), so an interrupted run keeps every finished
+round. Artifacts are written to a staging folder as the run goes; the rest (figures,
+learner state, resolved config, Hydra's ``.hydra/`` folder, a traceback on failure) is
+uploaded when the run ends, whatever its status; if the upload fails the folder is kept
+and named.
 
 :class:`MlflowWriter` makes the store calls itself, in the thread that calls it. By
 default (``tracking.background=true``) it runs in a helper process instead
@@ -55,10 +57,11 @@ from hcnm_lab.tracking.writer import fan_out
 class MlflowWriter:
     """Logs one run: params, per-round metrics, summary, artifacts, final status.
 
-    Call :meth:`open` first (it finds the experiment). Each round's metrics are logged
-    when the round is handed over, or, with ``defer=True`` and no trajectory to upload,
-    at the next :meth:`flush` (the helper process flushes whenever it has nothing else
-    queued, so rounds that arrive together share one call).
+    Call :meth:`open` first (it finds the experiment). Each round's metrics are logged,
+    then its trajectory uploaded, when the round is handed over, or, with
+    ``defer=True``, at the next :meth:`flush`: the helper process flushes once
+    :meth:`flush_due_in` says the run's ``flush_interval_s`` has passed since the last
+    one, so the rounds that ended meanwhile share one call.
 
     The first store call that fails raises :class:`~hcnm_lab.errors.StoreError` (one
     line: the store, what was not stored, the cause) and leaves the writer *failed*:
@@ -77,6 +80,9 @@ class MlflowWriter:
         self.problems: list[str] = []
         self._staging: Path | None = None
         self._batch: list[Any] = []
+        #: Trajectory files written but not uploaded yet: (step, path), in order.
+        self._uploads: list[tuple[int, Path]] = []
+        self._flushed_at = time.monotonic()
         self._last_step = 0
         self._figures: Any = None
         #: What the store failed to take (one line), once a store call has failed.
@@ -201,17 +207,12 @@ class MlflowWriter:
         self.rounds += 1
         self._last_step = step
         traj = getattr(result, "trajectory", None)
-        upload = traj is not None and len(traj) > 0 and self.spec.artifacts
-        if not self.defer or upload:  # a trajectory is never stored before its metrics
-            self.flush()
-        if upload:
+        if traj is not None and len(traj) > 0 and self.spec.artifacts:
             tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
             name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
             path = self.staging / "trajectories" / name
             write_trajectory(path, tr, list(getattr(result, "decisions", [])), self.spec.dt)
-            with self._storing(f"the trajectory of round {step}"):
-                self.client.log_artifact(self.run_id, str(path), "trajectories")
-            path.unlink()  # stored: what stays in staging is what is left to upload
+            self._uploads.append((step, path))
             if self._figures is not None:
                 try:
                     self._figures.add(step, evaluation, tr, probs,
@@ -219,12 +220,36 @@ class MlflowWriter:
                 except Exception as e:
                     self.problems.append(f"figures: {type(e).__name__}: {e}")
                     self._figures = None
+        if not self.defer:
+            self.flush()
+
+    @property
+    def pending(self) -> bool:
+        """Rounds handed over and not stored yet, by a writer that may still store
+        them (a failed one stores only the metrics, once, at :meth:`close`)."""
+        return not self.failed and bool(self._batch or self._uploads)
+
+    def flush_due_in(self) -> float:
+        """Seconds until :meth:`flush` is due (0: now)."""
+        return max(0.0, self._flushed_at + self.spec.flush_interval_s - time.monotonic())
 
     def flush(self, force: bool = False) -> None:
         """Log the metrics handed over since the last call, in one call (MLflow takes
-        at most 1000 metrics per call). A failed writer logs them only when ``force``d
-        (at :meth:`close`, once: an artifact failure must not cost the rounds' metrics)
-        and never after the metrics themselves failed."""
+        at most 1000 metrics per call), then upload the trajectories written since (a
+        trajectory is never stored before its metrics). A failed writer logs the
+        metrics only when ``force``d (at :meth:`close`, once: an artifact failure must
+        not cost the rounds' metrics) and never after the metrics themselves failed;
+        it uploads nothing more."""
+        self._flushed_at = time.monotonic()
+        self._log_metrics(force)
+        while self._uploads and not self.failed:
+            step, path = self._uploads[0]
+            with self._storing(f"the trajectory of round {step}"):
+                self.client.log_artifact(self.run_id, str(path), "trajectories")
+            path.unlink()  # stored: what stays in staging is what is left to upload
+            self._uploads.pop(0)
+
+    def _log_metrics(self, force: bool) -> None:
         if not self._batch or self._metrics_lost or (self.failed and not force):
             return
         batch, self._batch = self._batch, []

@@ -30,6 +30,8 @@ class RunSpec:
         output_dir: The Hydra job's output folder (holds ``.hydra/`` and the staging
             folder); None stages in a temporary folder.
         artifacts, figures: Log artifacts at all; draw the two figures.
+        flush_interval_s: How long a deferring writer (the helper's) may hold finished
+            rounds before storing them together.
         steps: (step, evaluation) of every round the run will play (the figures are
             laid out for them before the first round).
         cwd: The run's working directory (relative paths, such as MLflow's default
@@ -46,6 +48,7 @@ class RunSpec:
     output_dir: str | None = None
     artifacts: bool = True
     figures: bool = True
+    flush_interval_s: float = 1.0
     steps: list[tuple[int, bool]] = field(default_factory=list)
     cwd: str = field(default_factory=os.getcwd)
 
@@ -74,5 +77,5 @@ def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec
         experiment_id=job.get("experiment_id") or None,
         run_name=name, tags=store.clip_tags(tags), config=container, dt=settings.sim.dt,
         output_dir=job.get("output_dir"), artifacts=bool(t.artifacts),
-        figures=bool(t.figures),
+        figures=bool(t.figures), flush_interval_s=float(t.flush_interval_s),
         steps=[(i, False) for i in range(1, m + 1)] + [(m + i, True) for i in range(1, e + 1)])
