@@ -73,6 +73,9 @@ def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") 
             if out.arrived or out.timed_out:
                 return
 
+    env = eng.reset()  # builds the scene's free-region grid, outside the timed region
+    env.run(until=env.process(agent()))
+    rng = np.random.default_rng(seed)  # the timed rounds are those without the warm-up
     done = 0
     t0 = time.perf_counter()
     while done < ticks:
