@@ -35,14 +35,8 @@ def serve(down: Connection, up: Connection) -> None:
 
     writer: MlflowWriter | None = None
     while True:
-        if writer is not None and writer.run_id is not None and writer.pending:
-            due = writer.flush_due_in()
-            if due == 0.0 or not down.poll(due):  # due, or nothing came before it was
-                try:
-                    writer.flush()
-                except Exception as e:
-                    tell(_failure(e, "flush", writer))
-                continue
+        if _flushed_when_due(writer, down, tell):
+            continue
         try:
             op, *args = down.recv()
         except (EOFError, OSError):  # the run's process is gone
@@ -76,6 +70,21 @@ def serve(down: Connection, up: Connection) -> None:
             tell(_failure(e, op, writer))
             if op == "open":
                 writer = None  # the run could not be opened
+
+
+def _flushed_when_due(writer: Any, down: Connection, tell: Any) -> bool:
+    """Store what ``writer`` holds once its flush is due, unless a message comes first;
+    True if it did (a failure is told to the run)."""
+    if writer is None or writer.run_id is None or not writer.pending:
+        return False
+    due = writer.flush_due_in()
+    if due > 0.0 and down.poll(due):
+        return False  # a message came before the flush was due: serve it first
+    try:
+        writer.flush()
+    except Exception as e:
+        tell(_failure(e, "flush", writer))
+    return True
 
 
 def _failure(e: Exception, op: str, writer: Any) -> tuple:
