@@ -25,6 +25,13 @@ points are played again on other tuning seeds (``tune.validation.seeds``, every 
 pruning), and the written config is the one best there: the study's best objective is an
 optimistic estimate (the best of many noisy trials), the validation's is not.
 
+``search=<name>`` searches ``conf/search/<name>.yaml`` instead of the learner's own space,
+with the same budget (journal ``<tune.dir>/<learner>-<name>.jsonl``): ``search=sensing``
+tunes the shared sensing thresholds for each learner alike. A range at the top of a space
+is for a key of ``learner``; one nested under group names is for that whole config key
+(``subtasks: {d_near_static: {low: ..., high: ...}}`` is ``subtasks.d_near_static``). A
+study over whole keys writes no config (its choice is reported: ``--show``, MLflow).
+
 Other ``key=value`` overrides apply to every run of every trial (and are part of the
 setup). Progress is one line per trial on stderr. ``--show`` prints the study's trials as a
 Markdown table, best first, without running any.
@@ -46,6 +53,7 @@ from omegaconf import DictConfig, OmegaConf
 from hcnm_lab.errors import ConfigError, UserError, one_line_errors
 
 ROOT = Path(__file__).resolve().parent.parent
+_MISSING = object()
 
 
 def objective(rows: list[dict[str, Any]]) -> float:
@@ -82,12 +90,47 @@ def suggest(trial: Any, space: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def check_space(space: Any, enqueue: Any, learner: str) -> dict[str, Any]:
-    """The declared space as a plain dict; one-line errors for a malformed one."""
-    where = f"conf/search/{learner}.yaml"
+def flat_space(space: Any, prefix: str = "") -> Any:
+    """A declared space with its nested groups as dotted keys: a mapping that holds
+    none of a range's keys (low, high, log, int) is a group."""
+    if not isinstance(space, dict):
+        return space
+    out: dict[str, Any] = {}
+    for k, v in space.items():
+        if isinstance(v, dict) and v and not set(v) & {"low", "high", "log", "int"}:
+            out.update(flat_space(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def flat_point(point: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A starting point with its nested groups as dotted keys."""
+    out: dict[str, Any] = {}
+    for k, v in point.items():
+        if isinstance(v, dict):
+            out.update(flat_point(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def override(key: str, value: Any) -> str:
+    """The run override that sets search-space ``key``: a key with a dot is a whole
+    config key, a plain one a key of ``learner``."""
+    return f"{key}={value}" if "." in key else f"learner.{key}={value}"
+
+
+def check_space(space: Any, enqueue: Any, name: str, cfg: Any = None) -> dict[str, Any]:
+    """The declared space (``conf/search/<name>.yaml``) as a plain dict; one-line errors
+    for a malformed one, or for a key that ``cfg`` (the composed config) does not have."""
+    where = f"conf/search/{name}.yaml"
     if not isinstance(space, dict) or not space:
         raise ConfigError("search.space", f"{where} must map learner keys to ranges")
     for key, spec in space.items():
+        full = key if "." in key else f"learner.{key}"
+        if cfg is not None and OmegaConf.select(cfg, full, default=_MISSING) is _MISSING:
+            raise ConfigError(f"search.space.{key}", f"{full} is not a config key ({where})")
         if not isinstance(spec, dict) or not {"low", "high"} <= set(spec):
             raise ConfigError(f"search.space.{key}", "needs low and high (and log, int)")
         extra = set(spec) - {"low", "high", "log", "int"}
@@ -115,8 +158,11 @@ class Study:
     """
 
     def __init__(self, learner: str, tune: dict[str, Any], space: dict[str, Any],
-                 enqueue: list[dict[str, Any]], overrides: list[str], uri: str | None):
+                 enqueue: list[dict[str, Any]], overrides: list[str], uri: str | None,
+                 search: str | None = None):
         self.learner, self.tune, self.space = learner, tune, space
+        #: The search space's name (conf/search/<name>.yaml): the learner's own by default.
+        self.search = search or learner
         self.enqueue, self.overrides, self.uri = enqueue, overrides, uri
         first, count = int(tune["seeds"]["first"]), int(tune["seeds"]["count"])
         self.seeds = list(range(first, first + count))
@@ -124,7 +170,9 @@ class Study:
         self.setup = {"learner": learner, "space": space, "scenes": self.scenes,
                       "seeds": [first, count], "overrides": overrides,
                       "sampler": tune["sampler"], "pruner": tune["pruner"]}
-        self.path = _path(tune["dir"]) / f"{learner}.jsonl"
+        own = self.search == learner
+        self.name = learner if own else f"{learner}-{self.search}"
+        self.path = _path(tune["dir"]) / f"{self.name}.jsonl"
         self.mlflow = None
 
     # -- Optuna ---------------------------------------------------------------------------
@@ -152,16 +200,15 @@ class Study:
             pruner = optuna.pruners.NopPruner()
         else:
             raise ConfigError("tune.pruner.name", f"must be median or none; got {pp['name']!r}")
-        study = optuna.create_study(study_name=self.learner, storage=storage, sampler=sampler,
+        study = optuna.create_study(study_name=self.name, storage=storage, sampler=sampler,
                                     pruner=pruner, direction="maximize", load_if_exists=True)
         stored = study.user_attrs.get("setup")
         if stored is None:
             study.set_user_attr("setup", json.loads(json.dumps(self.setup)))
             for point in self.enqueue:
                 study.enqueue_trial(point)
-        elif stored != json.loads(json.dumps(self.setup)):
-            raise UserError(f"tune: {self.path} holds a study with another setup "
-                            f"({_diff(stored, self.setup)}); use another tune.dir or remove it")
+        else:
+            self._check_setup(stored)
         # Trials a killed session left running are failed and tried again, same values.
         for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
             study.tell(t.number, state=optuna.trial.TrialState.FAIL)
@@ -169,6 +216,23 @@ class Study:
             print(f"tune: trial {t.number} was cut short; trying its values again",
                   file=sys.stderr)
         return study
+
+    def load(self) -> Any:
+        """The study from its journal, read only (``--show`` writes nothing to it)."""
+        import optuna
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        study = optuna.load_study(study_name=self.name,
+                                  storage=JournalStorage(JournalFileBackend(str(self.path))))
+        self._check_setup(study.user_attrs.get("setup"))
+        return study
+
+    def _check_setup(self, stored: Any) -> None:
+        if stored is not None and stored != json.loads(json.dumps(self.setup)):
+            raise UserError(f"tune: {self.path} holds a study with another setup "
+                            f"({_diff(stored, self.setup)}); use another tune.dir or remove it")
 
     def budget(self, study: Any) -> list[Any]:
         """The trials that count against the budget, in order, at most ``tune.trials``:
@@ -207,7 +271,7 @@ class Study:
         run_id = study.user_attrs.get("mlflow_parent")
         if run_id is None or c.get_run(run_id).info.lifecycle_stage == "deleted":
             tags = clip_tags({**base_tags(), "learner": self.learner, "kind": "tune-study",
-                              "mlflow.runName": f"tune-{self.learner}",
+                              "search": self.search, "mlflow.runName": f"tune-{self.name}",
                               "journal": str(self.path)})
             run = c.create_run(exp, tags=tags)
             run_id = run.info.run_id
@@ -227,7 +291,8 @@ class Study:
         c, exp, parent = self.mlflow
         run = c.create_run(exp, tags={"mlflow.parentRunId": parent, "learner": self.learner,
                                       "kind": "tune-trial", "state": state,
-                                      "mlflow.runName": f"{self.learner}-trial-{number}"})
+                                      "search": self.search,
+                                      "mlflow.runName": f"{self.name}-trial-{number}"})
         now = int(time.time() * 1000)
         metrics = {"objective": value, "wall_s": wall_s}
         for sc, st in per_scene.items():
@@ -261,7 +326,7 @@ class Study:
 
         t0 = time.perf_counter()
         params = suggest(trial, self.space)
-        ovs = [*self.overrides, *(f"learner.{k}={v}" for k, v in params.items())]
+        ovs = [*self.overrides, *(override(k, v) for k, v in params.items())]
         rows: list[dict[str, Any]] = []
         per_scene: dict[str, dict[str, float]] = {}
         state = "COMPLETE"
@@ -288,7 +353,7 @@ class Study:
         wall = time.perf_counter() - t0
         self.log_trial(trial.number, params, state, value, per_scene, wall)
         shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
-        print(f"tune: {self.learner} trial {trial.number} {state.lower()} "
+        print(f"tune: {self.name} trial {trial.number} {state.lower()} "
               f"objective={value:.4f} ({shares}) in {wall:.0f} s; {self.describe_best(study)}",
               file=sys.stderr, flush=True)
 
@@ -316,7 +381,7 @@ class Study:
             if key in out and out[key].get("seeds") == [first, count]:
                 continue
             t0 = time.perf_counter()
-            ovs = [*self.overrides, *(f"learner.{k}={v}" for k, v in t.params.items())]
+            ovs = [*self.overrides, *(override(k, v) for k, v in t.params.items())]
             futs = [pool.submit(one_run, sc, self.learner, sd, ovs, True)
                     for sc in self.scenes for sd in seeds]
             rows = [f.result() for f in futs]
@@ -325,7 +390,7 @@ class Study:
             out[key] = {"objective": objective(rows), "scenes": per, "seeds": [first, count]}
             study.set_user_attr("validation", out)
             shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per.items())
-            print(f"tune: {self.learner} validation of trial {t.number} (study objective "
+            print(f"tune: {self.name} validation of trial {t.number} (study objective "
                   f"{t.value:.4f}): {out[key]['objective']:.4f} ({shares}) in "
                   f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
         return out
@@ -386,6 +451,8 @@ class Study:
 
     def write_best(self, study: Any) -> Path | None:
         """Write the chosen trial's values as ``<tune.write>/<learner>.yaml``."""
+        if any("." in k for k in self.space):  # not the learner's: reported, not written
+            return None
         try:
             best, how, scenes = self.chosen(study)
         except ValueError:
@@ -444,15 +511,18 @@ def _path(p: str) -> Path:
     return path if path.is_absolute() else ROOT / path
 
 
-def parse(argv: list[str]) -> tuple[str, list[str], list[str]]:
-    """(learner, the tuner's overrides, run overrides) from the command line: ``tune.*``,
-    ``search.*`` and ``tracking.*`` (where the trial records go) are the tuner's; the rest
-    apply to every run and are part of the study's setup."""
-    learner = None
+def parse(argv: list[str]) -> tuple[str, str | None, list[str], list[str]]:
+    """(learner, search space name or None, the tuner's overrides, run overrides) from the
+    command line: ``search=<name>``, ``tune.*``, ``search.*`` and ``tracking.*`` (where the
+    trial records go) are the tuner's; the rest apply to every run and are part of the
+    study's setup."""
+    learner = search = None
     mine, runs = [], []
     for a in argv:
         if a.startswith("learner="):
             learner = a.split("=", 1)[1]
+        elif a.startswith("search="):
+            search = a.split("=", 1)[1]
         elif a.startswith(("tune.", "search.", "tracking.")):  # the tuner's own settings
             mine.append(a)
         elif a.startswith(("seed=", "tracking=", "env=")):
@@ -462,7 +532,7 @@ def parse(argv: list[str]) -> tuple[str, list[str], list[str]]:
             runs.append(a)
     if not learner:
         raise UserError("tune: say which learner to tune: python -m hcnm_lab.tune learner=hcnm")
-    return learner, mine, runs
+    return learner, search, mine, runs
 
 
 @one_line_errors
@@ -488,23 +558,28 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
     from hcnm_lab.seedsets import check_tuning_seeds
     from hcnm_lab.tracking.store import resolve_uri
 
-    learner, mine, runs = parse(argv)
+    learner, search, mine, runs = parse(argv)
+    name = search or learner
     try:
         cfg: DictConfig = compose([f"learner={learner}", "+tune=default",
-                                   f"+search={learner}", *mine, *runs])
+                                   f"+search={name}", *mine, *runs])
     except MissingConfigException as e:
-        raise UserError(f"tune: no search space for learner={learner} ({str(e).splitlines()[0]}); "
-                        f"declare one in conf/search/{learner}.yaml") from None
+        what = f"search={search}" if search else f"learner={learner}"
+        raise UserError(f"tune: no search space for {what} ({str(e).splitlines()[0]}); "
+                        f"declare one in conf/search/{name}.yaml") from None
     except HydraException as e:
         raise UserError(f"tune: {str(e).strip().splitlines()[0]}") from None
     tune = OmegaConf.to_container(cfg.tune, resolve=True)
-    search = OmegaConf.to_container(cfg.search, resolve=True)
-    space = check_space(search.get("space"), search.get("enqueue"), learner)
+    searched = OmegaConf.to_container(cfg.search, resolve=True)
+    enqueue = [flat_point(p) if isinstance(p, dict) else p
+               for p in searched.get("enqueue") or []]
+    space = check_space(flat_space(searched.get("space")), enqueue, name, cfg)
     for k in ("trials", "jobs"):
         if not isinstance(tune[k], int) or tune[k] < 1:
             raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
-    study_ = Study(learner, tune, space, search.get("enqueue") or [], runs,
-                   None if cfg.tracking.name == "none" else resolve_uri(cfg.tracking.uri))
+    study_ = Study(learner, tune, space, enqueue, runs,
+                   None if cfg.tracking.name == "none" else resolve_uri(cfg.tracking.uri),
+                   search)
     check_tuning_seeds(study_.seeds)
     try:
         check_configs(study_.scenes, [learner], runs)
@@ -513,14 +588,14 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
     if show:
         if not study_.path.is_file():
             raise UserError(f"tune: no study at {study_.path}; run it first")
-        study = study_.open()
+        study = study_.load()
         print(trials_markdown(study, space, {t.number for t in study_.budget(study)},
                               study.user_attrs.get("validation", {})))
         return 0
     study = study_.open()
     study_.open_mlflow(study)
     used = study_.budget_used(study)
-    print(f"tune: {learner}: {used} of {tune['trials']} trials done; {len(study_.scenes)} "
+    print(f"tune: {study_.name}: {used} of {tune['trials']} trials done; {len(study_.scenes)} "
           f"scenes x {len(study_.seeds)} seeds ({study_.seeds[0]}-{study_.seeds[-1]}) per "
           f"trial; journal {study_.path}", file=sys.stderr, flush=True)
     status = "FAILED"
@@ -541,7 +616,7 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
             path = study_.write_best(study)
             if path:
                 print(f"tune: best values so far in {path}", file=sys.stderr)
-    print(f"tune: {learner}: done; {study_.describe_best(study)}", file=sys.stderr)
+    print(f"tune: {study_.name}: done; {study_.describe_best(study)}", file=sys.stderr)
     return 0
 
 

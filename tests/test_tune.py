@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from hcnm_lab.tune import main, objective
+from hcnm_lab.tune import flat_point, flat_space, main, objective, override
 
 TINY = ["tune.trials=2", "tune.seeds.count=2", "tune.scenes=[static]", "tune.jobs=1",
         "tune.sampler.startup_trials=1", "tune.pruner.name=none",
@@ -105,6 +105,52 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys, 
     # the same journal with another setup is refused, in one line
     assert main([*args, "tune.seeds.count=3"]) == 2
     assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
+
+
+def test_a_space_nests_whole_config_keys_under_their_groups():
+    space = flat_space({"kb_t0": {"low": 1.0, "high": 2.0},
+                        "subtasks": {"d_near_static": {"low": 0.3, "high": 1.2}}})
+    assert space == {"kb_t0": {"low": 1.0, "high": 2.0},
+                     "subtasks.d_near_static": {"low": 0.3, "high": 1.2}}
+    assert flat_point({"kb_t0": 3.0, "subtasks": {"d_near_static": 0.9}}) == \
+        {"kb_t0": 3.0, "subtasks.d_near_static": 0.9}
+    assert override("kb_t0", 3.0) == "learner.kb_t0=3.0"
+    assert override("subtasks.d_near_static", 0.9) == "subtasks.d_near_static=0.9"
+
+
+def test_a_space_key_the_config_lacks_is_one_line(capsys):
+    assert main(["learner=hcnm", "search=sensing", "+search.space.subtasks.nosuch.low=0.1",
+                 "+search.space.subtasks.nosuch.high=0.2", "search.enqueue=[]", *TINY]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: search.space.subtasks.nosuch: subtasks.nosuch is not a "
+                          "config key"), err
+    assert "\n" not in err
+
+
+@pytest.mark.slow
+def test_the_sensing_space_sets_its_keys_in_every_run_and_writes_no_config(tmp_path, capsys):
+    """search=sensing: its own journal; its values reach each run's config (a range the
+    config refuses fails the trial, naming the key); nothing is written to conf."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    base = ["learner=hrlm", "search=sensing", f"tune.write={tmp_path / 'tuned'}",
+            "tracking.name=none", *TINY]
+    assert main([*base, f"tune.dir={tmp_path / 'ok'}"]) == 0
+    study = optuna.load_study(study_name="hrlm-sensing", storage=JournalStorage(
+        JournalFileBackend(str(tmp_path / "ok" / "hrlm-sensing.jsonl"))))
+    assert [t.params for t in study.trials] == [
+        {"subtasks.d_near_static": 0.9, "subtasks.d_near_dynamic": 0.9},
+        {"subtasks.d_near_static": 0.5, "subtasks.d_near_dynamic": 1.5}]
+    assert not (tmp_path / "tuned").exists()
+    assert main([*base, f"tune.dir={tmp_path / 'bad'}", "search.enqueue=[]",
+                 "search.space.subtasks.d_near_static.low=-0.9",
+                 "search.space.subtasks.d_near_static.high=-0.1"]) == 0
+    study = optuna.load_study(study_name="hrlm-sensing", storage=JournalStorage(
+        JournalFileBackend(str(tmp_path / "bad" / "hrlm-sensing.jsonl"))))
+    assert [t.state.name for t in study.trials] == ["FAIL", "FAIL"]
+    assert all("subtasks.d_near_static" in t.user_attrs["error"] for t in study.trials)
 
 
 def test_a_config_error_from_a_worker_process_reaches_the_parent_whole():
