@@ -442,6 +442,18 @@ class Study:
         return (best, f"the best of the study (objective {best.value:.4f})",
                 best.user_attrs.get("scenes", {}))
 
+    def describe_chosen(self, study: Any) -> str:
+        """The chosen trial (:meth:`chosen`) as one line, for a study that writes no
+        config: its values as overrides, and how it was chosen."""
+        try:
+            best, how, _ = self.chosen(study)
+        except ValueError:
+            return f"tune: {self.name}: no complete trial yet"
+        values = " ".join(override(k, f"{v:.4g}" if isinstance(v, float) else v)
+                          for k, v in best.params.items())
+        return (f"tune: {self.name}: chosen trial {best.number}, {how}: {values} (not "
+                "written: the space sets keys outside learner)")
+
     def describe_best(self, study: Any) -> str:
         try:
             b = self.best(study)
@@ -612,10 +624,11 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
         raise
     finally:
         study_.close_mlflow(study, status)
-        if tune.get("write"):
-            path = study_.write_best(study)
-            if path:
-                print(f"tune: best values so far in {path}", file=sys.stderr)
+        path = study_.write_best(study) if tune.get("write") else None
+        if path:
+            print(f"tune: best values so far in {path}", file=sys.stderr)
+        elif any("." in k for k in space):
+            print(study_.describe_chosen(study), file=sys.stderr)
     print(f"tune: {study_.name}: done; {study_.describe_best(study)}", file=sys.stderr)
     return 0
 

@@ -144,6 +144,8 @@ def test_the_sensing_space_sets_its_keys_in_every_run_and_writes_no_config(tmp_p
         {"subtasks.d_near_static": 0.9, "subtasks.d_near_dynamic": 0.9},
         {"subtasks.d_near_static": 0.5, "subtasks.d_near_dynamic": 1.5}]
     assert not (tmp_path / "tuned").exists()
+    said = capsys.readouterr().err
+    assert "tune: hrlm-sensing: chosen trial " in said and "(not written" in said
     assert main([*base, f"tune.dir={tmp_path / 'bad'}", "search.enqueue=[]",
                  "search.space.subtasks.d_near_static.low=-0.9",
                  "search.space.subtasks.d_near_static.high=-0.1"]) == 0
