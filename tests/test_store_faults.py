@@ -304,6 +304,46 @@ def test_a_helper_that_dies_mid_run_fails_the_run_and_leaves_nothing_running(
     assert len(done) >= 2 and done == list(range(1, len(done) + 1))
 
 
+def test_rounds_held_back_that_the_store_refuses_at_the_end_fail_a_finished_run(
+        tmp_path, template, request):
+    """The helper's writer holds every round (flush interval longer than the run); the
+    artifact store stops taking files before the run ends: closing it FINISHED raises one
+    line, the rounds' metrics are stored, the run ends FAILED, the trajectory stays on disk."""
+    from types import SimpleNamespace
+
+    from hcnm_lab.errors import StoreError
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+    from hcnm_lab.tracking.spec import RunSpec
+
+    shutil.copy(template, tmp_path / "mlflow.db")
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    spec = RunSpec(uri=uri, experiment="held", experiment_id=None, run_name="held", tags={},
+                   config={"seed": 0}, dt=0.1, output_dir=str(tmp_path / "out"),
+                   figures=False, flush_interval_s=3600.0, steps=[(1, False), (2, False)],
+                   cwd=str(tmp_path))
+    w = MlflowWriter(spec, defer=True)  # as the helper process makes it
+    w.open()
+    w.start()
+    traj = np.array([[0, 1.0, 1.0, 0.0, 0, 0], [1, 1.1, 1.0, 0.0, 0, 0]], dtype=float)
+    for step in (1, 2):
+        w.log_round(step, {"round/success": 1.0},
+                    SimpleNamespace(trajectory=traj, decisions=[(0, "target", "a3", 0.1)]))
+    assert w.pending and w.flush_due_in() > 3000
+    c = MlflowClient(uri)
+    assert c.get_metric_history(w.run_id, "round/success") == []  # nothing stored yet
+    art = Path(c.get_run(w.run_id).info.artifact_uri.removeprefix("file://"))
+    make_read_only(art, request)
+    with pytest.raises(StoreError) as e:
+        w.close("FINISHED")
+    assert "the trajectory of round 1 not stored" in str(e.value) and "\n" not in str(e.value)
+    assert "ended FAILED" in str(e.value)
+    r = c.get_run(w.run_id)
+    assert r.info.status == "FAILED"
+    assert [m.step for m in c.get_metric_history(w.run_id, "round/success")] == [1, 2]
+    kept = tmp_path / "out" / "mlflow_artifacts" / w.run_id / "trajectories"
+    assert sorted(p.name for p in kept.iterdir()) == ["round_001.parquet", "round_002.parquet"]
+
+
 def test_a_sweep_job_whose_store_fails_makes_the_sweep_fail(tmp_path, template):
     shutil.copy(template, tmp_path / "mlflow.db")
     bad = tmp_path / "bad.db"
