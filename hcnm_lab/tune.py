@@ -54,6 +54,8 @@ from hcnm_lab.errors import ConfigError, UserError, one_line_errors
 
 ROOT = Path(__file__).resolve().parent.parent
 _MISSING = object()
+#: The keys of one range in a search space (the rest of a space's mappings are groups).
+RANGE_KEYS = frozenset({"low", "high", "log", "int"})
 
 
 def objective(rows: list[dict[str, Any]]) -> float:
@@ -90,35 +92,45 @@ def suggest(trial: Any, space: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def flat_space(space: Any, prefix: str = "") -> Any:
+def _flat(d: dict[str, Any], is_group: Any, prefix: str = "") -> dict[str, Any]:
+    """``d`` with the mappings ``is_group`` says are groups flattened into dotted keys."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if is_group(v):
+            out.update(_flat(v, is_group, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def flat_space(space: Any) -> Any:
     """A declared space with its nested groups as dotted keys: a mapping that holds
-    none of a range's keys (low, high, log, int) is a group."""
+    none of :data:`RANGE_KEYS` is a group."""
     if not isinstance(space, dict):
         return space
-    out: dict[str, Any] = {}
-    for k, v in space.items():
-        if isinstance(v, dict) and v and not set(v) & {"low", "high", "log", "int"}:
-            out.update(flat_space(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
+    return _flat(space, lambda v: isinstance(v, dict) and bool(v) and not set(v) & RANGE_KEYS)
 
 
-def flat_point(point: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+def flat_point(point: dict[str, Any]) -> dict[str, Any]:
     """A starting point with its nested groups as dotted keys."""
-    out: dict[str, Any] = {}
-    for k, v in point.items():
-        if isinstance(v, dict):
-            out.update(flat_point(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
+    return _flat(point, lambda v: isinstance(v, dict))
+
+
+def config_key(key: str) -> str:
+    """The config key a search-space key sets: a key with a dot is a whole config key,
+    a plain one a key of ``learner``."""
+    return key if "." in key else f"learner.{key}"
+
+
+def learner_keys_only(space: dict[str, Any]) -> bool:
+    """Every key of ``space`` is the learner's (its best values can be written to the
+    learner's tuned config)."""
+    return all(config_key(k).startswith("learner.") for k in space)
 
 
 def override(key: str, value: Any) -> str:
-    """The run override that sets search-space ``key``: a key with a dot is a whole
-    config key, a plain one a key of ``learner``."""
-    return f"{key}={value}" if "." in key else f"learner.{key}={value}"
+    """The run override that sets search-space ``key``."""
+    return f"{config_key(key)}={value}"
 
 
 def check_space(space: Any, enqueue: Any, name: str, cfg: Any = None) -> dict[str, Any]:
@@ -128,12 +140,12 @@ def check_space(space: Any, enqueue: Any, name: str, cfg: Any = None) -> dict[st
     if not isinstance(space, dict) or not space:
         raise ConfigError("search.space", f"{where} must map learner keys to ranges")
     for key, spec in space.items():
-        full = key if "." in key else f"learner.{key}"
+        full = config_key(key)
         if cfg is not None and OmegaConf.select(cfg, full, default=_MISSING) is _MISSING:
             raise ConfigError(f"search.space.{key}", f"{full} is not a config key ({where})")
         if not isinstance(spec, dict) or not {"low", "high"} <= set(spec):
             raise ConfigError(f"search.space.{key}", "needs low and high (and log, int)")
-        extra = set(spec) - {"low", "high", "log", "int"}
+        extra = set(spec) - RANGE_KEYS
         if extra:
             raise ConfigError(f"search.space.{key}.{sorted(extra)[0]}",
                               "unknown; known: low, high, log, int")
@@ -170,21 +182,26 @@ class Study:
         self.setup = {"learner": learner, "space": space, "scenes": self.scenes,
                       "seeds": [first, count], "overrides": overrides,
                       "sampler": tune["sampler"], "pruner": tune["pruner"]}
-        own = self.search == learner
-        self.name = learner if own else f"{learner}-{self.search}"
+        self.name = learner if self.search == learner else f"{learner}-{self.search}"
         self.path = _path(tune["dir"]) / f"{self.name}.jsonl"
         self.mlflow = None
 
     # -- Optuna ---------------------------------------------------------------------------
-    def open(self) -> Any:
-        """The Optuna study from its journal (created, or resumed if its setup matches)."""
+    def _storage(self) -> Any:
+        """The study's Optuna journal storage (Optuna quiet but for warnings)."""
         import optuna
         from optuna.storages import JournalStorage
         from optuna.storages.journal import JournalFileBackend
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
+        return JournalStorage(JournalFileBackend(str(self.path)))
+
+    def open(self) -> Any:
+        """The Optuna study from its journal (created, or resumed if its setup matches)."""
+        import optuna
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        storage = JournalStorage(JournalFileBackend(str(self.path)))
+        storage = self._storage()
         sp, pp = self.tune["sampler"], self.tune["pruner"]
         if sp["name"] == "tpe":
             sampler = optuna.samplers.TPESampler(seed=int(sp["seed"]), multivariate=True,
@@ -220,12 +237,8 @@ class Study:
     def load(self) -> Any:
         """The study from its journal, read only (``--show`` writes nothing to it)."""
         import optuna
-        from optuna.storages import JournalStorage
-        from optuna.storages.journal import JournalFileBackend
 
-        optuna.logging.set_verbosity(optuna.logging.WARNING)
-        study = optuna.load_study(study_name=self.name,
-                                  storage=JournalStorage(JournalFileBackend(str(self.path))))
+        study = optuna.load_study(study_name=self.name, storage=self._storage())
         self._check_setup(study.user_attrs.get("setup"))
         return study
 
@@ -463,7 +476,7 @@ class Study:
 
     def write_best(self, study: Any) -> Path | None:
         """Write the chosen trial's values as ``<tune.write>/<learner>.yaml``."""
-        if any("." in k for k in self.space):  # not the learner's: reported, not written
+        if not learner_keys_only(self.space):  # not the learner's: reported, not written
             return None
         try:
             best, how, scenes = self.chosen(study)
@@ -482,7 +495,8 @@ class Study:
         ]
         if self.overrides:
             lines.append(f"# Overrides for every run: {' '.join(self.overrides)}")
-        lines += [f"{k}: {v!r}" if isinstance(v, float) else f"{k}: {v}"
+        keys = {k: config_key(k).removeprefix("learner.") for k in best.params}
+        lines += [f"{keys[k]}: {v!r}" if isinstance(v, float) else f"{keys[k]}: {v}"
                   for k, v in best.params.items()]
         path.write_text("\n".join(lines) + "\n")
         return path
@@ -627,7 +641,7 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
         path = study_.write_best(study) if tune.get("write") else None
         if path:
             print(f"tune: best values so far in {path}", file=sys.stderr)
-        elif any("." in k for k in space):
+        elif not learner_keys_only(space):
             print(study_.describe_chosen(study), file=sys.stderr)
     print(f"tune: {study_.name}: done; {study_.describe_best(study)}", file=sys.stderr)
     return 0
