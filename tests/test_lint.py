@@ -20,7 +20,14 @@ def test_readme_test_command_is_what_ci_runs():
     install = next(line for line in ci if line.startswith("python -m pip install --quiet -e"))
     pytest = next(line for line in ci if line.startswith("python -m pytest"))
     command = " && ".join([venv, ". .venv/bin/activate", install.replace("--quiet ", ""), pytest])
-    assert f"```bash\n{command}\n```" in (ROOT / "README.md").read_text()
+    readme = (ROOT / "README.md").read_text()
+    assert f"```bash\n{command}\n```" in readme
+    # a system package CI installs besides (the UI test's browser) the README names too
+    for line in ci:
+        if "apt-get install" in line:
+            words = line.split("apt-get install", 1)[1].split()
+            for package in [w for w in words if w[0].isalpha()]:  # not -y, >/dev/null
+                assert f"`apt-get install {package}`" in readme, package
 
 
 def test_readme_links_resolve():
