@@ -30,7 +30,10 @@ with the same budget (journal ``<tune.dir>/<learner>-<name>.jsonl``): ``search=s
 tunes the shared sensing thresholds for each learner alike. A range at the top of a space
 is for a key of ``learner``; one nested under group names is for that whole config key
 (``subtasks: {d_near_static: {low: ..., high: ...}}`` is ``subtasks.d_near_static``). A
-study over whole keys writes no config (its choice is reported: ``--show``, MLflow).
+study over the keys of one group writes its chosen values to ``<search.write>/<learner>.yaml``
+when its search config declares ``write`` (conf/search/sensing.yaml: conf/subtasks/tuned,
+which the subtasks configs merge for the learner chosen); without it, its choice is
+reported (``--show``, MLflow) and nothing is written.
 
 Other ``key=value`` overrides apply to every run of every trial (and are part of the
 setup). Progress is one line per trial on stderr. ``--show`` prints the study's trials as a
@@ -128,6 +131,19 @@ def learner_keys_only(space: dict[str, Any]) -> bool:
     return all(config_key(k).startswith("learner.") for k in space)
 
 
+def written_group(space: dict[str, Any], write: Any) -> str | None:
+    """The config group a whole-key study writes (``search.write``: the keys of one group,
+    written to ``<write>/<learner>.yaml``, which the group's configs merge), or None for a
+    study that writes nothing; one-line error for keys of several groups."""
+    if learner_keys_only(space) or not write:
+        return None
+    groups = sorted({config_key(k).split(".")[0] for k in space})
+    if len(groups) != 1:
+        raise ConfigError("search.write", "writes the keys of one config group; the "
+                          f"space sets keys of {', '.join(groups)}")
+    return groups[0]
+
+
 def override(key: str, value: Any) -> str:
     """The run override that sets search-space ``key``."""
     return f"{config_key(key)}={value}"
@@ -171,8 +187,11 @@ class Study:
 
     def __init__(self, learner: str, tune: dict[str, Any], space: dict[str, Any],
                  enqueue: list[dict[str, Any]], overrides: list[str], uri: str | None,
-                 search: str | None = None):
+                 search: str | None = None, write: str | None = None):
         self.learner, self.tune, self.space = learner, tune, space
+        #: Where a whole-key study writes its chosen values (``search.write``), and the
+        #: config group they belong to (None: the study writes no config).
+        self.write, self.group = write, written_group(space, write)
         #: The search space's name (conf/search/<name>.yaml): the learner's own by default.
         self.search = search or learner
         self.enqueue, self.overrides, self.uri = enqueue, overrides, uri
@@ -282,7 +301,12 @@ class Study:
 
         c, exp = open_experiment(self.uri, "tune")
         run_id = study.user_attrs.get("mlflow_parent")
-        if run_id is None or c.get_run(run_id).info.lifecycle_stage == "deleted":
+        if run_id is not None and not self._parent_alive(c, run_id):
+            print(f"tune: {self.name}: the study's MLflow parent run {run_id} is not in "
+                  f"{self.uri} (or deleted); a new parent run records the trials from here",
+                  file=sys.stderr)
+            run_id = None
+        if run_id is None:
             tags = clip_tags({**base_tags(), "learner": self.learner, "kind": "tune-study",
                               "search": self.search, "mlflow.runName": f"tune-{self.name}",
                               "journal": str(self.path)})
@@ -293,6 +317,19 @@ class Study:
         else:
             c.update_run(run_id, "RUNNING")
         self.mlflow = (c, exp, run_id)
+
+    @staticmethod
+    def _parent_alive(c: Any, run_id: str) -> bool:
+        """The parent run is in this store and not deleted (a journal resumed beside
+        another store, a new session's, holds the id of a run that store lacks)."""
+        from mlflow.exceptions import MlflowException
+
+        try:
+            return c.get_run(run_id).info.lifecycle_stage != "deleted"
+        except MlflowException as e:
+            if e.error_code != "RESOURCE_DOES_NOT_EXIST":
+                raise
+            return False
 
     def log_trial(self, number: int, params: dict[str, Any], state: str, value: float,
                   per_scene: dict[str, dict[str, float]], wall_s: float) -> None:
@@ -465,7 +502,8 @@ class Study:
         values = " ".join(override(k, f"{v:.4g}" if isinstance(v, float) else v)
                           for k, v in best.params.items())
         return (f"tune: {self.name}: chosen trial {best.number}, {how}: {values} (not "
-                "written: the space sets keys outside learner)")
+                "written: the space sets keys outside learner and its search config "
+                "declares no write)")
 
     def describe_best(self, study: Any) -> str:
         try:
@@ -475,30 +513,37 @@ class Study:
             return "no complete trial yet"
 
     def write_best(self, study: Any) -> Path | None:
-        """Write the chosen trial's values as ``<tune.write>/<learner>.yaml``."""
-        if not learner_keys_only(self.space):  # not the learner's: reported, not written
+        """Write the chosen trial's values as ``<tune.write>/<learner>.yaml`` (keys of
+        ``learner``), or for a whole-key study as ``<search.write>/<learner>.yaml`` (the
+        keys of its one group, :func:`written_group`); None when nothing is written."""
+        if learner_keys_only(self.space):
+            where, prefix = self.tune["write"], "learner."
+        elif self.group:
+            where, prefix = self.write, f"{self.group}."
+        else:  # not the learner's and no place declared: reported, not written
             return None
         try:
             best, how, scenes = self.chosen(study)
         except ValueError:
             return None
-        path = _path(self.tune["write"]) / f"{self.learner}.yaml"
+        path = _path(where) / f"{self.learner}.yaml"
         path.parent.mkdir(parents=True, exist_ok=True)
+        search = "" if self.search == self.learner else f" search={self.search}"
         lines = [
-            f"# Written by python -m hcnm_lab.tune learner={self.learner}: trial "
+            f"# Written by python -m hcnm_lab.tune learner={self.learner}{search}: trial "
             f"{best.number} of {self.budget_used(study)}, {how}; study objective "
             f"{best.value:.4f} on seeds {self.seeds[0]}-{self.seeds[-1]}.",
             "# Converged share there: " + ", ".join(f"{sc} {st['converged_share']:.2f}"
                                                       for sc, st in scenes.items()) + ".",
-            f"# Journal: {self.tune['dir']}/{self.learner}.jsonl; setup and every trial in "
+            f"# Journal: {self.tune['dir']}/{self.name}.jsonl; setup and every trial in "
             "docs/tuning.md and MLflow (experiment tune). Do not edit: run the tuner.",
         ]
         if self.overrides:
             lines.append(f"# Overrides for every run: {' '.join(self.overrides)}")
-        keys = {k: config_key(k).removeprefix("learner.") for k in best.params}
-        lines += [f"{keys[k]}: {v!r}" if isinstance(v, float) else f"{keys[k]}: {v}"
-                  for k, v in best.params.items()]
-        path.write_text("\n".join(lines) + "\n")
+        values = OmegaConf.create()
+        for k, v in best.params.items():
+            OmegaConf.update(values, config_key(k).removeprefix(prefix), v)
+        path.write_text("\n".join(lines) + "\n" + OmegaConf.to_yaml(values))
         return path
 
 
@@ -605,7 +650,7 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
             raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
     study_ = Study(learner, tune, space, enqueue, runs,
                    None if cfg.tracking.name == "none" else resolve_uri(cfg.tracking.uri),
-                   search)
+                   search, searched.get("write"))
     check_tuning_seeds(study_.seeds)
     try:
         check_configs(study_.scenes, [learner], runs)

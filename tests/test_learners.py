@@ -160,10 +160,10 @@ def test_collisions_in_a_row_lift_the_temperature_floor(cfg_for, learner):
 
 
 def test_mover_threshold_sets_the_state_and_the_error(cfg_for):
-    # A mover 1.2 m ahead (static sectors clear): near under the tuned d_near_dynamic
-    # (1.5 m), far under the paper's d_m (0.9 m, d_near_dynamic=null).
+    # A mover 1.2 m ahead (static sectors clear): near under a d_near_dynamic of 1.5 m
+    # (the hand-set value), far under the paper's d_m (0.9 m, d_near_dynamic=null).
     r = Readings(FAR3, (2.0, 1.2, 2.0), 5.0, 0.0, 0.0)
-    w = world(cfg_for, "env=mixed")
+    w = world(cfg_for, "env=mixed", "subtasks.d_near_dynamic=1.5")
     assert w.space.d_near_dynamic == 1.5
     assert perception(w, r).subtask == DYNAMIC
     e_goal = 5.0 / w.learner.orient.d_0

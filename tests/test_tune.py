@@ -4,8 +4,9 @@ MLflow records and written config, and resuming."""
 import math
 
 import pytest
+from omegaconf import OmegaConf
 
-from hcnm_lab.tune import flat_point, flat_space, main, objective, override
+from hcnm_lab.tune import ROOT, flat_point, flat_space, main, objective, override
 
 TINY = ["tune.trials=2", "tune.seeds.count=2", "tune.scenes=[static]", "tune.jobs=1",
         "tune.sampler.startup_trials=1", "tune.pruner.name=none",
@@ -102,6 +103,14 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys, 
     written = (tmp_path / "tuned" / "hcnm.yaml").read_text()
     assert "trial 0 of 3, the reference (trial 0)" in written
     assert "steps_per_temperature: 1\n" in written
+    # resumed beside another store (a new session's), where the parent run is not:
+    # a new parent run, said in one line, and the study goes on
+    other = store_at(tmp_path / "other.db")
+    assert main([*args, "tune.trials=3", f"tracking.uri={other}"]) == 0
+    assert "is not in" in capsys.readouterr().err
+    runs = MlflowClient(tracking_uri=other).search_runs(
+        [MlflowClient(tracking_uri=other).get_experiment_by_name("tune").experiment_id])
+    assert [r.data.tags.get("kind") for r in runs] == ["tune-study"]
     # the same journal with another setup is refused, in one line
     assert main([*args, "tune.seeds.count=3"]) == 2
     assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
@@ -128,16 +137,17 @@ def test_a_space_key_the_config_lacks_is_one_line(capsys):
 
 
 @pytest.mark.slow
-def test_the_sensing_space_sets_its_keys_in_every_run_and_writes_no_config(tmp_path, capsys):
+def test_the_sensing_space_sets_its_keys_in_every_run_and_writes_its_group(tmp_path, capsys):
     """search=sensing: its own journal; its values reach each run's config (a range the
-    config refuses fails the trial, naming the key); nothing is written to conf."""
+    config refuses fails the trial, naming the key); the chosen values are written as a
+    subtasks config (search.write), or with no place to write them only reported."""
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
     base = ["learner=hrlm", "search=sensing", f"tune.write={tmp_path / 'tuned'}",
             "tracking.name=none", *TINY]
-    assert main([*base, f"tune.dir={tmp_path / 'ok'}"]) == 0
+    assert main([*base, f"tune.dir={tmp_path / 'ok'}", "search.write=null"]) == 0
     study = optuna.load_study(study_name="hrlm-sensing", storage=JournalStorage(
         JournalFileBackend(str(tmp_path / "ok" / "hrlm-sensing.jsonl"))))
     assert [t.params for t in study.trials] == [
@@ -146,6 +156,16 @@ def test_the_sensing_space_sets_its_keys_in_every_run_and_writes_no_config(tmp_p
     assert not (tmp_path / "tuned").exists()
     said = capsys.readouterr().err
     assert "tune: hrlm-sensing: chosen trial " in said and "(not written" in said
+    # with a place to write (conf/search/sensing.yaml declares conf/subtasks/tuned), the
+    # chosen trial's values go there as keys of subtasks, for that learner's runs
+    best = study.best_trial.params
+    assert main([*base, f"tune.dir={tmp_path / 'ok'}",
+                 f"search.write={tmp_path / 'subtasks'}"]) == 0
+    written = OmegaConf.load(tmp_path / "subtasks" / "hrlm.yaml")
+    assert dict(written) == {"d_near_static": best["subtasks.d_near_static"],
+                             "d_near_dynamic": best["subtasks.d_near_dynamic"]}
+    assert "search=sensing: trial " in (tmp_path / "subtasks" / "hrlm.yaml").read_text()
+    assert not (tmp_path / "tuned").exists()
     assert main([*base, f"tune.dir={tmp_path / 'bad'}", "search.enqueue=[]",
                  "search.space.subtasks.d_near_static.low=-0.9",
                  "search.space.subtasks.d_near_static.high=-0.1"]) == 0
@@ -153,6 +173,28 @@ def test_the_sensing_space_sets_its_keys_in_every_run_and_writes_no_config(tmp_p
         JournalFileBackend(str(tmp_path / "bad" / "hrlm-sensing.jsonl"))))
     assert [t.state.name for t in study.trials] == ["FAIL", "FAIL"]
     assert all("subtasks.d_near_static" in t.user_attrs["error"] for t in study.trials)
+
+
+def test_each_learner_runs_the_sensing_thresholds_its_study_wrote():
+    """conf/subtasks/tuned/<learner>.yaml (the sensing study's choice) is merged into
+    the signed and paper_binary rules for that learner only; a learner without one, a
+    plugin's rules and a command-line value are left alone."""
+    from hcnm_lab.app import compose
+
+    tuned = ROOT / "conf" / "subtasks" / "tuned"
+    for learner in ("hcnm", "hrlm", "cnm"):
+        mine = OmegaConf.load(tuned / f"{learner}.yaml")
+        for rules in ("signed", "paper_binary"):
+            got = compose([f"learner={learner}", f"subtasks={rules}"]).subtasks
+            assert (got.d_near_static, got.d_near_dynamic) == \
+                (mine.d_near_static, mine.d_near_dynamic), (learner, rules)
+    hand = OmegaConf.load(ROOT / "conf" / "subtasks" / "signed.yaml")
+    got = compose(["learner=potential_field"]).subtasks
+    assert (got.d_near_static, got.d_near_dynamic) == (hand.d_near_static, hand.d_near_dynamic)
+    assert compose(["learner=hcnm", "subtasks=pond"]).subtasks.get("d_near_static") is None
+    paper = compose(["learner=hcnm", "subtasks.d_near_static=null"]).subtasks
+    assert paper.d_near_static is None
+    assert paper.d_near_dynamic == OmegaConf.load(tuned / "hcnm.yaml").d_near_dynamic
 
 
 def test_a_config_error_from_a_worker_process_reaches_the_parent_whole():

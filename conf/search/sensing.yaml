@@ -5,6 +5,9 @@
 # Ranges nested under a group are for that whole config key (at the top: learner keys).
 # Each learner keeps its own tuned values otherwise; the budget, seeds, scenes and
 # objective are those of conf/tune/default.yaml, as for the learners' own studies.
+# The chosen values go to <write>/<learner>.yaml, which conf/subtasks/signed.yaml (and
+# paper_binary.yaml) merge for that learner (null: reported, not written).
+write: conf/subtasks/tuned
 space:
   subtasks:
     d_near_static: {low: 0.3, high: 1.2}
