@@ -30,6 +30,24 @@ def test_readme_test_command_is_what_ci_runs():
                 assert f"`apt-get install {package}`" in readme, package
 
 
+def test_readme_shows_what_the_main_job_prints(tmp_path):
+    """The lines README.md quotes from the main job are the lines it prints (its console
+    table and summary; tracking=console, so that nothing is written to a store)."""
+    import re
+
+    readme = (ROOT / "README.md").read_text()
+    quoted = re.search(r"```text\n(round  kind.*?)```", readme, re.S).group(1).splitlines()
+    out = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=mixed", "learner=hcnm",
+                          "tracking=console"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    printed = out.stderr.splitlines()
+    lines = [line for line in quoted if line.strip() != "..."]
+    assert len(lines) >= 5 and lines[-1].startswith("summary:")
+    for line in lines:
+        assert line in printed, line
+
+
 def test_readme_links_resolve():
     """Every relative link of README.md and docs/*.md names a file that exists."""
     import re
