@@ -78,3 +78,27 @@ def test_the_held_out_preset_sweeps_every_held_out_scene():
     params = OmegaConf.load(preset).hydra.sweeper.params
     assert tuple(params.env.split(",")) == HELDOUT_SCENES
     assert params.learner == "hcnm,cnm,hrlm"
+
+
+def test_a_learners_own_sensing_thresholds_are_shared_within_that_learner_only():
+    """Each learner runs its own sensing thresholds (conf/subtasks/tuned): learners that
+    differ there are not a provenance problem, but two scenes of one learner are; a
+    setting every learner shares still warns when learners differ in it."""
+    from hcnm_lab.report.runs import consistent
+
+    from tests.report_runs import table_of_runs
+
+    runs = table_of_runs(seeds=2)
+    own = {"hcnm": "0.61", "cnm": "0.5", "hrlm": "0.69"}
+    runs["config"] = [{**c, "subtasks.d_near_static": own[le], "subtasks.d_m": "0.9"}
+                      for c, le in zip(runs["config"], runs["learner"], strict=True)]
+    assert not [m for m in consistent(runs).attrs["problems"] if "subtasks." in m]
+    odd = (runs["learner"] == "hrlm") & (runs["scene"] == "utrap")
+    runs.loc[odd, "config"] = [{**c, "subtasks.d_near_static": "0.9"}
+                               for c in runs.loc[odd, "config"]]
+    runs.loc[runs["learner"] == "cnm", "config"] = [
+        {**c, "subtasks.d_m": "1.0"} for c in runs.loc[runs["learner"] == "cnm", "config"]]
+    problems = consistent(runs).attrs["problems"]
+    static = [m for m in problems if "subtasks.d_near_static" in m]
+    assert len(static) == 1 and "(learner hrlm)" in static[0] and "utrap/hrlm" in static[0]
+    assert any("shared setting subtasks.d_m:" in m for m in problems)

@@ -152,6 +152,10 @@ IGNORED_PREFIXES = ("tracking.", "experiment.", "hydra.")
 #: Settings every learner of a comparison should share (scene-independent).
 SHARED_PREFIXES = ("sim.", "subtasks.", "orientation.", "robot.", "behaviours.")
 SHARED_PARAMS = ("max_rounds", "eval_rounds")
+#: Shared settings that are each learner's own, so need only be shared by the groups of
+#: one learner: the sensing thresholds, chosen by each learner's tuner study with one
+#: budget (conf/subtasks/tuned/<learner>.yaml; docs/tuning.md).
+PER_LEARNER_PARAMS = ("subtasks.d_near_static", "subtasks.d_near_dynamic")
 #: One configuration per group. The robot is part of the group so that an experiment
 #: that runs one scene with two robots (``+experiment=fish``) keeps both.
 GROUP = ["scene", "learner", "phase", "robot"]
@@ -223,11 +227,13 @@ def consistent(runs: pd.DataFrame) -> pd.DataFrame:
         cfg = g.iloc[0]["config"]
         for k, v in cfg.items():
             if k in SHARED_PARAMS or k.startswith(SHARED_PREFIXES):
-                # robot.* need only be shared by the groups of one robot
-                sk = (k, key[-1]) if k.startswith("robot.") else (k, "")
+                # robot.* need only be shared by the groups of one robot, a learner's
+                # own settings by the groups of one learner
+                sk = ((k, f"robot {key[-1]}") if k.startswith("robot.") else
+                      (k, f"learner {key[1]}") if k in PER_LEARNER_PARAMS else (k, ""))
                 shared.setdefault(sk, {}).setdefault(v, []).append(
                     "/".join(x for x in key if x))
-    split = {k + (f" (robot {r})" if r else ""): v for (k, r), v in shared.items()
+    split = {k + (f" ({within})" if within else ""): v for (k, within), v in shared.items()
              if len(v) > 1}
     for k, by_value in sorted(split.items())[:8]:
         parts = "; ".join(f"{v} in {', '.join(sorted(gs)[:4])}"
