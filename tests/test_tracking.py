@@ -71,6 +71,22 @@ def test_flatten_and_param_values():
     assert store.metric_key("paths/static/a1>x") == "paths/static/a1_x"
 
 
+@pytest.mark.parametrize("scene", ["static", "dynamic", "mixed", "utrap", "heldout_timed_door"])
+def test_a_config_read_back_from_its_params_is_the_config(scene):
+    """A run without its config artifact is rebuilt from its params (the report's
+    fallback): every value as logged comes back, a scene description that reads like
+    YAML ("Fig. 4: five static obstacles") as its string."""
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.report.runs import unflatten
+
+    cfg = OmegaConf.to_container(compose([f"env={scene}"]), resolve=True)
+    params = {k: store.param_value(v) for k, v in store.flatten(cfg).items()}
+    back = unflatten(params)
+    assert back["env"] == cfg["env"]
+    assert back["subtasks"] == cfg["subtasks"] and back["learner"] == cfg["learner"]
+
+
 def test_config_hash_ignores_where_a_run_is_logged():
     a = {"seed": 1, "resume": False, "tracking": {"uri": "x"}}
     b = {"seed": 1, "resume": True, "tracking": {"uri": "y"}}

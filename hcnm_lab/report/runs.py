@@ -295,12 +295,16 @@ def _client(uri: str | None):
 
 
 def _parse(v: str) -> Any:
+    """A param's value as YAML reads it (``null``, ``true``, numbers, JSON lists). A
+    param is one leaf of the flattened config, so it is never a non-empty mapping: a
+    string YAML would read as one (``"Fig. 4: five static obstacles"``) stays a string."""
     import yaml
 
     try:
-        return yaml.safe_load(v)
+        out = yaml.safe_load(v)
     except yaml.YAMLError:
         return v
+    return v if isinstance(out, dict) and out else out
 
 
 def unflatten(params: dict[str, str]) -> dict[str, Any]:
