@@ -84,9 +84,9 @@ def test_a_learners_own_sensing_thresholds_are_shared_within_that_learner_only()
     """Each learner runs its own sensing thresholds (conf/subtasks/tuned): learners that
     differ there are not a provenance problem, but two scenes of one learner are; a
     setting every learner shares still warns when learners differ in it."""
-    from hcnm_lab.report.runs import consistent
+    from report_runs import table_of_runs
 
-    from tests.report_runs import table_of_runs
+    from hcnm_lab.report.runs import consistent
 
     runs = table_of_runs(seeds=2)
     own = {"hcnm": "0.61", "cnm": "0.5", "hrlm": "0.69"}
