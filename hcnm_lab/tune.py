@@ -13,7 +13,8 @@ every reported number avoids.
   pruned after a scene when it falls below the median of earlier trials there.
 - The study's state is an Optuna journal, ``<tune.dir>/<learner>.jsonl``: run the same
   command again and it resumes where it stopped (a trial cut short is tried again). A
-  journal made with another setup (space, seeds, scenes, overrides) is refused.
+  journal made with another setup (space, seeds, scenes, overrides, or the runs' config
+  outside the searched keys: a default changed since, :func:`base_digest`) is refused.
 - Every trial is an MLflow run, nested under one parent run per study, in the experiment
   ``tune`` of the usual store (``tracking.uri``; ``tracking=none`` logs nothing).
 - The best values are written to ``<tune.write>/<learner>.yaml`` (default
@@ -144,6 +145,32 @@ def written_group(space: dict[str, Any], write: Any) -> str | None:
     return groups[0]
 
 
+#: Top-level keys that are not a trial's run config (the tuner's own blocks, where runs
+#: are logged, and what each run sets: its seed and scene).
+_NOT_BASE = ("tune", "search", "tracking", "hydra", "seed", "env", "resume", "experiment")
+
+
+def base_digest(cfg: Any, space: dict[str, Any]) -> str:
+    """A digest of what every run of every trial shares: the composed config without the
+    tuner's blocks, the seed, the scene and the searched keys. A study's trials compare
+    only while it stays the same; a default changed since the study began (a learner's
+    sensing thresholds, a sim setting) changes it, and the study's values written back to
+    its own tuned config do not."""
+    import hashlib
+
+    body = OmegaConf.to_container(cfg, resolve=True)
+    body = {k: v for k, v in body.items() if k not in _NOT_BASE}
+    for key in space:
+        *parents, leaf = config_key(key).split(".")
+        node = body
+        for part in parents:
+            node = node.get(part, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(leaf, None)
+    text = json.dumps(body, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def override(key: str, value: Any) -> str:
     """The run override that sets search-space ``key``."""
     return f"{config_key(key)}={value}"
@@ -187,7 +214,8 @@ class Study:
 
     def __init__(self, learner: str, tune: dict[str, Any], space: dict[str, Any],
                  enqueue: list[dict[str, Any]], overrides: list[str], uri: str | None,
-                 search: str | None = None, write: str | None = None):
+                 search: str | None = None, write: str | None = None,
+                 base: str | None = None):
         self.learner, self.tune, self.space = learner, tune, space
         #: Where a whole-key study writes its chosen values (``search.write``), and the
         #: config group they belong to (None: the study writes no config).
@@ -201,6 +229,8 @@ class Study:
         self.setup = {"learner": learner, "space": space, "scenes": self.scenes,
                       "seeds": [first, count], "overrides": overrides,
                       "sampler": tune["sampler"], "pruner": tune["pruner"]}
+        if base is not None:  # :func:`base_digest` of the runs' config
+            self.setup["base"] = base
         self.name = learner if self.search == learner else f"{learner}-{self.search}"
         self.path = _path(tune["dir"]) / f"{self.name}.jsonl"
         self.mlflow = None
@@ -262,9 +292,21 @@ class Study:
         return study
 
     def _check_setup(self, stored: Any) -> None:
-        if stored is not None and stored != json.loads(json.dumps(self.setup)):
+        if stored is None:
+            return
+        mine = json.loads(json.dumps(self.setup))
+        if "base" not in stored and "base" in mine:  # a journal from before the digest
+            print(f"tune: {self.name}: {self.path} does not record its runs' base config "
+                  "(made before the tuner kept it): a default changed since cannot be "
+                  "detected", file=sys.stderr)
+            mine.pop("base")
+        if stored != mine:
+            why = _diff(stored, mine)
+            if "base" in why:
+                why += (" (the runs' config outside the searched keys: a default changed "
+                        "since the study began)")
             raise UserError(f"tune: {self.path} holds a study with another setup "
-                            f"({_diff(stored, self.setup)}); use another tune.dir or remove it")
+                            f"({why}); use another tune.dir or remove it")
 
     def budget(self, study: Any) -> list[Any]:
         """The trials that count against the budget, in order, at most ``tune.trials``:
@@ -650,7 +692,7 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
             raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
     study_ = Study(learner, tune, space, enqueue, runs,
                    None if cfg.tracking.name == "none" else resolve_uri(cfg.tracking.uri),
-                   search, searched.get("write"))
+                   search, searched.get("write"), base_digest(cfg, space))
     check_tuning_seeds(study_.seeds)
     try:
         check_configs(study_.scenes, [learner], runs)

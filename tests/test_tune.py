@@ -116,6 +116,33 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys, 
     assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
 
 
+def test_a_study_whose_runs_changed_under_it_is_refused(tmp_path, capsys):
+    """The journal keeps a digest of the runs' config outside the searched keys: a
+    default changed since the study began (a learner's sensing thresholds) refuses the
+    resume in one line; a journal from before the digest resumes and says it cannot
+    tell."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    args = ["learner=hcnm", f"tune.dir={tmp_path}", "tune.write=null",
+            "tracking.name=none", *TINY]
+    assert main(args) == 0
+    assert main(args) == 0  # the same setup resumes
+    study = optuna.load_study(study_name="hcnm", storage=JournalStorage(
+        JournalFileBackend(str(tmp_path / "hcnm.jsonl"))))
+    setup = study.user_attrs["setup"]
+    assert len(setup["base"]) == 16
+    study.set_user_attr("setup", {**setup, "base": "0" * 16})
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "differs in base" in err and "a default changed" in err and "\n" not in err
+    study.set_user_attr("setup", {k: v for k, v in setup.items() if k != "base"})
+    assert main(args) == 0
+    assert "does not record its runs' base config" in capsys.readouterr().err
+
+
 def test_a_space_nests_whole_config_keys_under_their_groups():
     space = flat_space({"kb_t0": {"low": 1.0, "high": 2.0},
                         "subtasks": {"d_near_static": {"low": 0.3, "high": 1.2}}})
