@@ -87,6 +87,32 @@ def test_a_config_read_back_from_its_params_is_the_config(scene):
     assert back["subtasks"] == cfg["subtasks"] and back["learner"] == cfg["learner"]
 
 
+def test_a_signal_during_a_message_to_the_helper_is_raised_after_it():
+    """Ctrl-C while a message goes down the helper's pipe must not tear it: the helper
+    would read a broken message and die with the rounds it held. With another thread
+    alive (numpy's and numba's libraries start some), the kernel hands a blocked signal
+    to that thread and Python runs the handler in the main thread anyway, so the
+    message is guarded by the handler, not the signal mask."""
+    import threading
+
+    from hcnm_lab.tracking.background import _uninterrupted
+
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signal handlers run only in the main thread")
+    other = threading.Thread(target=lambda: (time.sleep(0.05),
+                                             os.kill(os.getpid(), signal.SIGINT)))
+    whole = []
+    with pytest.raises(KeyboardInterrupt), _uninterrupted():
+        other.start()
+        until = time.monotonic() + 0.5
+        while time.monotonic() < until:  # the message, half sent: no handler here
+            pass
+        whole.append(True)
+    other.join()
+    assert whole == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 def test_config_hash_ignores_where_a_run_is_logged():
     a = {"seed": 1, "resume": False, "tracking": {"uri": "x"}}
     b = {"seed": 1, "resume": True, "tracking": {"uri": "y"}}

@@ -295,11 +295,31 @@ class BackgroundWriter:
 @contextlib.contextmanager
 def _uninterrupted() -> Iterator[None]:
     """Hold SIGINT and SIGTERM back for the length of one message: an exception raised
-    half-way through a write or a read would leave the pipe out of step. A signal that
-    arrives meanwhile is delivered right after."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    half-way through a write or a read would leave the pipe out of step (the helper then
+    reads a torn message and dies, with the rounds it held). A signal that arrives
+    meanwhile is raised again right after, to the handler that was there.
+
+    The handlers themselves are swapped for ones that note the signal. Blocking it in
+    this thread's signal mask is not enough: once the process has another thread
+    (numpy's and numba's libraries start some), the kernel may hand the signal to that
+    thread, and Python still runs the handler in the main thread, mid-message. Outside
+    the main thread no handler runs, so nothing can interrupt the message."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted: list[int] = []
+
+    def note(signum: int, _frame: Any) -> None:
+        noted.append(signum)
+
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: h for s, h in old.items() if h is not None}  # None: set outside Python
+    for s in old:
+        signal.signal(s, note)
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for s, h in old.items():
+            signal.signal(s, h)
+        for s in noted:
+            signal.raise_signal(s)
