@@ -181,21 +181,24 @@ class BackgroundWriter:
                     return
                 while not self._helper.up.poll(0.05):  # Ctrl-C stays possible meanwhile
                     pass
-                with _uninterrupted():
-                    kind, *rest = self._helper.up.recv()
+                with _uninterrupted():  # a signal waits until the message is taken in
+                    self._take(*self._helper.up.recv())
             except (OSError, EOFError):
                 self._lost()
                 return
-            if kind == "run_id":
-                self.run_id = rest[0]
-            elif kind == "reply":
-                self._reply.append(rest[0])
-            elif kind == "closed":
-                self._closed = True
-            elif kind == "user_error":
-                self._errors.append(UserError(rest[0]))
-            elif kind == "store_error":
-                self._errors.append(StoreError(*rest))
+
+    def _take(self, kind: str, *rest: Any) -> None:
+        """One message from the helper."""
+        if kind == "run_id":
+            self.run_id = rest[0]
+        elif kind == "reply":
+            self._reply.append(rest[0])
+        elif kind == "closed":
+            self._closed = True
+        elif kind == "user_error":
+            self._errors.append(UserError(rest[0]))
+        elif kind == "store_error":
+            self._errors.append(StoreError(*rest))
 
     def _end_here(self, status: str) -> None:
         """The helper died: end the run from this process (importing MLflow only now),
