@@ -90,7 +90,7 @@ def test_a_config_read_back_from_its_params_is_the_config(scene):
 def test_a_signal_during_a_message_to_the_helper_is_raised_after_it():
     """Ctrl-C while a message goes down the helper's pipe must not tear it: the helper
     would read a broken message and die with the rounds it held. With another thread
-    alive (numpy's and numba's libraries start some), the kernel hands a blocked signal
+    alive (a run's process has three, its libraries'), the kernel hands a blocked signal
     to that thread and Python runs the handler in the main thread anyway, so the
     message is guarded by the handler, not the signal mask."""
     import threading

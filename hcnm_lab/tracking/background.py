@@ -304,9 +304,10 @@ def _uninterrupted() -> Iterator[None]:
 
     The handlers themselves are swapped for ones that note the signal. Blocking it in
     this thread's signal mask is not enough: once the process has another thread
-    (numpy's and numba's libraries start some), the kernel may hand the signal to that
-    thread, and Python still runs the handler in the main thread, mid-message. Outside
-    the main thread no handler runs, so nothing can interrupt the message."""
+    (a run's process has three, started by the libraries it loads), the kernel may hand
+    the signal to that thread, and Python still runs the handler in the main thread,
+    mid-message. Outside the main thread no handler runs, so nothing can interrupt the
+    message."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
