@@ -132,17 +132,20 @@ def learner_keys_only(space: dict[str, Any]) -> bool:
     return all(config_key(k).startswith("learner.") for k in space)
 
 
-def written_group(space: dict[str, Any], write: Any) -> str | None:
-    """The config group a whole-key study writes (``search.write``: the keys of one group,
-    written to ``<write>/<learner>.yaml``, which the group's configs merge), or None for a
-    study that writes nothing; one-line error for keys of several groups."""
-    if learner_keys_only(space) or not write:
+def written_to(space: dict[str, Any], tune_write: Any, search_write: Any) -> tuple[Any, str] | None:
+    """Where a study writes its chosen values and the config group they are keys of:
+    ``tune.write`` for a space of learner keys (merged by conf/learner/<learner>.yaml),
+    ``search.write`` for the keys of one other group (merged by that group's configs), or
+    None for a study that writes nothing; one-line error for keys of several groups."""
+    if learner_keys_only(space):
+        return tune_write, "learner"
+    if not search_write:
         return None
     groups = sorted({config_key(k).split(".")[0] for k in space})
     if len(groups) != 1:
         raise ConfigError("search.write", "writes the keys of one config group; the "
                           f"space sets keys of {', '.join(groups)}")
-    return groups[0]
+    return search_write, groups[0]
 
 
 #: Top-level keys that are not a trial's run config (the tuner's own blocks, where runs
@@ -217,9 +220,8 @@ class Study:
                  search: str | None = None, write: str | None = None,
                  base: str | None = None):
         self.learner, self.tune, self.space = learner, tune, space
-        #: Where a whole-key study writes its chosen values (``search.write``), and the
-        #: config group they belong to (None: the study writes no config).
-        self.write, self.group = write, written_group(space, write)
+        #: (folder, config group) the chosen values are written to (None: nowhere).
+        self.written = written_to(space, tune["write"], write)
         #: The search space's name (conf/search/<name>.yaml): the learner's own by default.
         self.search = search or learner
         self.enqueue, self.overrides, self.uri = enqueue, overrides, uri
@@ -555,15 +557,12 @@ class Study:
             return "no complete trial yet"
 
     def write_best(self, study: Any) -> Path | None:
-        """Write the chosen trial's values as ``<tune.write>/<learner>.yaml`` (keys of
-        ``learner``), or for a whole-key study as ``<search.write>/<learner>.yaml`` (the
-        keys of its one group, :func:`written_group`); None when nothing is written."""
-        if learner_keys_only(self.space):
-            where, prefix = self.tune["write"], "learner."
-        elif self.group:
-            where, prefix = self.write, f"{self.group}."
-        else:  # not the learner's and no place declared: reported, not written
+        """Write the chosen trial's values as ``<folder>/<learner>.yaml``, keys of their
+        group (:func:`written_to`); None when nothing is written."""
+        if self.written is None:  # no place declared: reported, not written
             return None
+        where, group = self.written
+        prefix = f"{group}."
         try:
             best, how, scenes = self.chosen(study)
         except ValueError:

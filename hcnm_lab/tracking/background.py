@@ -316,8 +316,8 @@ def _uninterrupted() -> Iterator[None]:
     def note(signum: int, _frame: Any) -> None:
         noted.append(signum)
 
-    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    old = {s: h for s, h in old.items() if h is not None}  # None: set outside Python
+    old = {s: h for s in (signal.SIGINT, signal.SIGTERM)
+           if (h := signal.getsignal(s)) is not None}  # None: set outside Python
     for s in old:
         signal.signal(s, note)
     try:
