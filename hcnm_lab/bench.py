@@ -87,10 +87,14 @@ def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") 
             "ticks_per_s": round(done / secs, 1)}
 
 
-def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
-                  seed: int = 0, engine: str = "events") -> dict[str, Any]:
+def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5, seeds: int = 4,
+                  repeats: int = 3, engine: str = "events") -> dict[str, Any]:
     """Ticks and decisions per second of whole learning rounds (engine, sensing and the
-    learner's act and learn), trajectory recording on, tracking off."""
+    learner's act and learn), trajectory recording on, tracking off: rounds 2 to
+    ``rounds + 1`` of seeds 0 to ``seeds - 1`` (round 1 of each is played first, untimed:
+    it compiles the scene's free-region grid), the fastest of ``repeats`` passes over the
+    same rounds. A learner that converges plays short rounds, so one seed's rounds last
+    a few tens of milliseconds: too short to time alone on a shared machine."""
     from hcnm_lab.assemble import assemble
     from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.runner import play_round
@@ -98,18 +102,25 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5,
 
     warm_up()
     warm_up_engine()
-    _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
-                     f"sim.engine={engine}"])
-    play_round(w)  # compiles the engine's free-region grid, outside the timed region
-    ticks = decisions = 0
-    t0 = time.perf_counter()
-    for _ in range(rounds):
-        res = play_round(w)
-        ticks += w.engine.tick
-        decisions += int(res.records["round/decisions"])
-    secs = time.perf_counter() - t0
+    best: tuple[float, int, int] | None = None
+    for _ in range(repeats):
+        secs = 0.0
+        ticks = decisions = 0
+        for seed in range(seeds):
+            _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
+                             f"sim.engine={engine}"])
+            play_round(w)
+            t0 = time.perf_counter()
+            for _ in range(rounds):
+                res = play_round(w)
+                ticks += w.engine.tick
+                decisions += int(res.records["round/decisions"])
+            secs += time.perf_counter() - t0
+        if best is None or secs < best[0]:
+            best = (secs, ticks, decisions)
+    secs, ticks, decisions = best
     return {"scenario": f"{scene}+{learner}", "engine": engine, "ticks": ticks,
-            "seconds": round(secs, 4),
+            "decisions": decisions, "seconds": round(secs, 4),
             "ticks_per_s": round(ticks / secs, 1),
             "decisions_per_s": round(decisions / secs, 1)}
 

@@ -15,6 +15,10 @@ composition). The cache lives in the process: each launcher worker keeps its own
 composes every job it checks before launch through it (a bad value fails there, as it
 would in Hydra) and the first of each config-group choice by Hydra as well: where the two
 differ it falls back to Hydra's for the whole sweep, with a warning.
+
+A launcher worker that receives the loader also keeps the Hydra plugins it found for its
+first job (:func:`keep_plugins`): Hydra's launchers restore the parent's singletons before
+every job and then look for every plugin again, about 19 ms a job here.
 """
 
 from __future__ import annotations
@@ -44,6 +48,11 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         #: False once a check found a difference: every job is then composed by Hydra
         #: (an attribute of the instance, so launcher workers receive it with it).
         self.enabled = True
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # unpickled: this process is a launcher's worker, about to run the sweep's jobs
+        self.__dict__.update(state)
+        keep_plugins()
 
     @classmethod
     def wrapping(cls, loader: ConfigLoaderImpl) -> ReusingConfigLoader:
@@ -129,3 +138,28 @@ def _comparable(cfg: DictConfig) -> str:
     with open_dict(c.hydra):
         c.hydra.runtime.cwd = ""
     return OmegaConf.to_yaml(c)
+
+
+def keep_plugins() -> None:
+    """Make Hydra keep this process's plugins from job to job.
+
+    Before every job a launcher's worker calls ``Singleton.set_state`` with the parent's
+    singletons, which leave the plugins out (they do not pickle), and that finds every
+    plugin again (``Plugins.instance()``: ~19 ms). The plugins installed do not change
+    while a worker runs, so the ones it found first are put back into each job's state
+    instead. Idempotent; the wrapped method is Hydra's, unchanged in every other way."""
+    from hydra.core.plugins import Plugins
+    from hydra.core.singleton import Singleton
+
+    hydras = Singleton.set_state
+    if getattr(hydras, "keeps_plugins", False):
+        return
+
+    def set_state(state: Any) -> None:
+        mine = Singleton._instances.get(Plugins)
+        if mine is not None and Plugins not in state["instances"]:
+            state = {**state, "instances": {**state["instances"], Plugins: mine}}
+        hydras(state)
+
+    set_state.keeps_plugins = True  # type: ignore[attr-defined]
+    Singleton.set_state = staticmethod(set_state)  # type: ignore[method-assign]

@@ -363,9 +363,10 @@ class RunFigures:
         d = self._d
         _set_round(d.rounds[i], *xyh)
         d.layers[0].final(d.rounds[i])
-        if _set_heads(d.heads, self._states):  # drawn now, not all at the last round
-            d.layers[1].retext()
         if not evaluation and step == self._learning[-1]:  # the last learning round
+            # the panel titles show the last states: drawn once, now that they are known
+            if _set_heads(d.heads, self._states):
+                d.layers[1].retext()
             _set_lines(d.lines, self._probs, self._xs)
             d.layers[1].final(list(d.lines.values()))
 

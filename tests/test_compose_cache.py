@@ -98,3 +98,31 @@ def test_the_check_composes_every_job_so_a_bad_value_fails_before_launch(loaders
     good, bad = ["learner=hcnm", "seed=0"], ["learner=hcnm", "learner.no_such_key=1"]
     with pytest.raises(ConfigCompositionException, match="no_such_key"):
         mine.check_against_hydra(master, [good, bad])  # the same groups as a good job
+
+
+
+def test_a_worker_that_receives_the_loader_keeps_its_plugins_from_job_to_job(loaders):
+    # Hydra's launchers call Singleton.set_state before every job, which finds every
+    # plugin again; a worker that received the loader keeps the plugins it found.
+    import pickle
+
+    from hydra.core.plugins import Plugins
+    from hydra.core.singleton import Singleton
+    from hydra.plugins.launcher import Launcher
+
+    hydras = Singleton.__dict__["set_state"]
+    sent = pickle.dumps(loaders[2])  # by the parent, as a launcher sends it
+    try:
+        Singleton.set_state(Singleton.get_state())
+        first = Plugins.instance()
+        Singleton.set_state(Singleton.get_state())
+        assert Plugins.instance() is not first  # Hydra's own: found again
+        pickle.loads(sent)  # as a launcher's worker receives it
+        first = Plugins.instance()
+        for _ in range(2):
+            Singleton.set_state(Singleton.get_state())
+            assert Plugins.instance() is first
+        names = {c.__name__ for c in Plugins.instance().discover(Launcher)}
+        assert {"JoblibLauncher", "BasicLauncher"} <= names  # still every plugin
+    finally:
+        Singleton.set_state = hydras

@@ -221,3 +221,34 @@ def test_where_a_body_starts():
     assert pad == 0.0 and body.bounds == pytest.approx((1.9, 0.7, 2.1, 1.3))
     disk = mover([[0, 0], [2, 0]], phase=0.25)
     assert disk.start_place()[0].equals(shapely.Point(1, 0)) and disk.start_place()[1] == 0.2
+
+
+def _walk(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A robot-like path in a 10 m x 10 m scene: 0.02 m steps, turning, with a jump back
+    now and then (a collision's recovery, whose ticks the clearance leaves out)."""
+    rng = np.random.default_rng(seed)
+    x, y, h = np.empty(n), np.empty(n), rng.uniform(0, 2 * math.pi)
+    x[0], y[0] = rng.uniform(1, 9, 2)
+    for i in range(1, n):
+        h += rng.normal(0, 0.2)
+        step = rng.uniform(0, 0.02) if rng.random() > 0.01 else rng.uniform(0.2, 1.0)
+        x[i] = min(max(x[i - 1] + step * math.cos(h), 0.3), 9.7)
+        y[i] = min(max(y[i - 1] + step * math.sin(h), 0.3), 9.7)
+    return x, y
+
+
+@pytest.mark.parametrize("env", ["static", "mixed", "utrap"])
+def test_the_least_distance_is_the_full_minimum_bit_for_bit(env):
+    # least_distance measures a few points exactly and bounds the rest; whatever it
+    # skips, its answer is the minimum over every point, the same float.
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.engine.sim import least_distance
+
+    _, w = assemble([f"env={env}"])
+    geom = w.engine.scene.obstacle_union
+    for seed in range(20):
+        x, y = _walk(seed, int(np.random.default_rng(seed).integers(1, 3000)))
+        full = float((shapely.distance(geom, shapely.points(x, y)) - 0.25).min())
+        assert least_distance(geom, x, y, 0.25, math.inf) == full
+        assert least_distance(geom, x, y, 0.25, full + 0.05) == full
+        assert least_distance(geom, x, y, 0.25, full) == math.inf  # nothing below

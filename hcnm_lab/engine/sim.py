@@ -333,24 +333,52 @@ class Engine:
             return math.nan
         import shapely
 
-        pts = shapely.points(tr[:, 1], tr[:, 2])
+        x, y = tr[:, 1], tr[:, 2]
         r = self.robot.body_radius
         sc = self.scene
-        best = np.full(len(tr), np.inf)
-        if sc.obstacles:
-            best = np.minimum(best, shapely.distance(sc.obstacle_union, pts) - r)
+        best = math.inf
         if sc.walls_are_obstacles:
-            walls = np.minimum.reduce([tr[:, 1], tr[:, 2], sc.width - tr[:, 1],
-                                       sc.height - tr[:, 2]])
-            best = np.minimum(best, walls - r)
+            walls = np.minimum.reduce([x, y, sc.width - x, sc.height - y])
+            best = min(best, float((walls - r).min()))
         if self.has_dynamic:
             ticks = tr[:, 0].astype(int)
+            pts = None
             for j, d in enumerate(sc.dynamic):
                 mx, my = self.dyn_x[ticks, j], self.dyn_y[ticks, j]
                 if d.body is None:
-                    dd = np.hypot(mx - tr[:, 1], my - tr[:, 2]) - d.radius
+                    dd = np.hypot(mx - x, my - y) - d.radius
                 else:
+                    pts = shapely.points(x, y) if pts is None else pts
                     dd = shapely.distance(
                         shapely.polygons(d.outline_at(mx, my, self.dyn_head[ticks, j])), pts)
-                best = np.minimum(best, dd - r)
-        return float(best.min())
+                best = min(best, float((dd - r).min()))
+        if sc.obstacles:
+            best = min(best, least_distance(sc.obstacle_union, x, y, r, best))
+        return best
+
+
+#: Every this many trajectory points, :func:`least_distance` measures exactly.
+SAMPLE_EVERY = 16
+
+
+def least_distance(geom, x: np.ndarray, y: np.ndarray, r: float, below: float) -> float:
+    """``min(shapely.distance(geom, points(x, y)) - r)``, the same float, measuring
+    only the points that can matter: every :data:`SAMPLE_EVERY`-th point exactly, then
+    the points whose bound (distance is 1-Lipschitz: a sample's distance minus how far
+    the point is from it) falls below the least value known, ``below`` included. The
+    point of least distance is always measured, so the minimum is the full one; inf
+    when no point comes below ``below``."""
+    import shapely
+
+    n = len(x)
+    head = np.arange(0, n, SAMPLE_EVERY)
+    exact = shapely.distance(geom, shapely.points(x[head], y[head])) - r
+    best = min(below, float(exact.min()))
+    owner = np.arange(n) // SAMPLE_EVERY  # each point's sample: the head of its block
+    bound = exact[owner] - np.hypot(x - x[head][owner], y - y[head][owner])
+    near = np.flatnonzero(bound <= best + 1e-9)
+    near = near[near % SAMPLE_EVERY != 0]  # the samples are measured already
+    if len(near):
+        best = min(best, float((shapely.distance(geom, shapely.points(x[near], y[near]))
+                                - r).min()))
+    return best if best < below else math.inf
