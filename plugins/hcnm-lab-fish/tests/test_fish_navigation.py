@@ -43,13 +43,16 @@ def test_a_job_reports_one_error_per_round_from_its_own_trajectory():
     assert out["evaluation"] == [False, False, True]
     assert len(out["nav_error_m"]) == 3
     assert all(0.0 < e < 1.0 for e in out["nav_error_m"])  # it swims, in a 3 m x 2 m pond
+    # the track says whether a round reached the goal, as the round's records do
+    assert out["reached"] == [bool(x) for x in out["success"]]
     # through the gap between left_rock and goal_screen, widened to 0.37 m (issue 14)
     assert out["ideal_length_m"] == pytest.approx(2.61, abs=0.05)
 
 
-def fake(seed_errors):
+def fake(seed_errors, reached=True):
     return [{"nav_error_m": list(e) + [0.0], "evaluation": [False] * len(e) + [True],
-             "converged_round": c} for e, c in seed_errors]
+             "reached": [True] * len(e) + [reached], "converged_round": c}
+            for e, c in seed_errors]
 
 
 def test_figure_plots_the_median_per_round(tmp_path):
@@ -65,6 +68,22 @@ def test_figure_plots_the_median_per_round(tmp_path):
     assert s["disk"]["converged_share"] == pytest.approx(2 / 3)
     assert s["fish"]["nav_error_round1_m"] == pytest.approx(0.6)
     assert s["disk"]["nav_error_eval_m"] == 0.0
+    assert s["disk"]["eval_reached_runs"] == 3
+    stuck = summarize({"fish": fake([([0.6, 0.5], math.nan)] * 2, reached=False)})["fish"]
+    assert stuck["eval_reached_runs"] == 0 and math.isnan(stuck["nav_error_eval_reached_m"])
+
+
+def test_a_track_reaches_the_goal_when_it_ends_within_the_tolerance():
+    from hcnm_lab.assemble import assemble
+
+    from hcnm_lab_fish.navigation import reached_goal
+
+    _, world = assemble(["+experiment=fish", "robot=disk", "hydra.mode=RUN"])
+    gx, gy = world.engine.scene.goal
+    tol = world.engine.scene.goal_tolerance
+    assert reached_goal(rows([[2.6, 0.4], [gx + 0.99 * tol, gy]]), world)
+    assert not reached_goal(rows([[gx, gy], [gx + 1.01 * tol, gy]]), world)  # passed by
+    assert not reached_goal(np.zeros((0, 6)), world)
 
 
 def test_cli_writes_the_figure_and_the_numbers(tmp_path, capsys):

@@ -34,6 +34,7 @@ def test_the_fish_sweep_report_ends_in_fig18(tmp_path, store_at):
     assert "## Fig. 18: navigation error (fish pond)" in md
     assert f"]({FIGURE})" in md
     # both robots kept (one scene and learner, two robots) with 2 seeds each
+    assert "| evaluation, reached the goal |" in md  # the comparison on runs that navigate
     assert "| particle (robot=disk) | 2 |" in md
     assert "| robotic fish (robot=fish) | 2 |" in md
     assert "report section" not in md  # no section failed

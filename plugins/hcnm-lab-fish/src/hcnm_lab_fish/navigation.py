@@ -72,6 +72,16 @@ def navigation_error(trajectory: np.ndarray, ideal: np.ndarray) -> float:
     return float(0.5 * (strayed + unswum))
 
 
+def reached_goal(trajectory: np.ndarray, world) -> bool:
+    """Whether a round's track ends at the goal: its last recorded position within the
+    scene's ``goal_tolerance`` of the target (the engine ends a round on the tick of
+    arrival, and records that tick)."""
+    tr = np.asarray(trajectory, dtype=float)
+    scene = world.engine.scene
+    gx, gy = scene.goal
+    return bool(len(tr)) and math.hypot(tr[-1, 1] - gx, tr[-1, 2] - gy) <= scene.goal_tolerance
+
+
 def ideal_path(world) -> np.ndarray:
     """The ideal path of a :class:`hcnm_lab.runner.World`: the shortest collision-free
     polyline for its robot's ``body_radius + d_s``.
@@ -91,8 +101,10 @@ def run_job(overrides: Sequence[str]) -> dict:
     """One job: its rounds' navigation errors and records.
 
     Returns:
-        ``nav_error_m`` (one per learning round, then the evaluation rounds), ``success``,
-        ``collisions`` per round, ``converged_round`` and the ideal path's length.
+        ``nav_error_m`` (one per learning round, then the evaluation rounds), ``success``
+        and ``reached`` (the round reached the goal: the same, one from the records and
+        one from the track), ``collisions`` per round, ``converged_round`` and the ideal
+        path's length.
     """
     from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round
@@ -100,13 +112,14 @@ def run_job(overrides: Sequence[str]) -> dict:
     s, world = assemble(overrides)
     ideal = ideal_path(world)
     out: dict = {"overrides": list(overrides), "nav_error_m": [], "success": [],
-                 "collisions": [], "evaluation": []}
+                 "reached": [], "collisions": [], "evaluation": []}
     converged = math.nan
     for i in range(s.max_rounds + s.eval_rounds):
         greedy = i >= s.max_rounds
         res = play_round(world, greedy=greedy)
         out["nav_error_m"].append(navigation_error(res.trajectory, ideal))
         out["success"].append(res.records["round/success"])
+        out["reached"].append(reached_goal(res.trajectory, world))
         out["collisions"].append(res.records["round/collisions"])
         out["evaluation"].append(greedy)
         if not greedy and math.isnan(converged) and res.records["round/converged"]:
@@ -121,8 +134,8 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
     ``config.yaml`` and ``trajectories/*.parquet`` artifacts (nothing is simulated).
 
     Returns:
-        ``run_id``, ``nav_error_m`` and ``evaluation`` (per logged round, learning rounds
-        first) and ``ideal_length_m``; ``converged_round`` is the caller's to add (it is
+        ``run_id``, ``nav_error_m``, ``reached`` and ``evaluation`` (per logged round,
+        learning rounds first) and ``ideal_length_m``; ``converged_round`` is the caller's to add (it is
         a column of :func:`hcnm_lab.report.runs.load_runs`).
 
     Raises:
@@ -138,13 +151,15 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
     cfg["tracking"] = {"name": "none"}
     if isinstance(cfg.get("learner"), dict):
         cfg["learner"] = {**cfg["learner"], "init_from": None}  # the scene is all we need
-    ideal = ideal_path(assemble(cfg=cfg, record=False, path_ratio=False)[1])
-    out: dict = {"run_id": run_id, "nav_error_m": [], "evaluation": []}
+    world = assemble(cfg=cfg, record=False, path_ratio=False)[1]
+    ideal = ideal_path(world)
+    out: dict = {"run_id": run_id, "nav_error_m": [], "reached": [], "evaluation": []}
     for tr in trajectories(run_id, uri):
         t = tr.table
         rows = np.column_stack([t["time_s"].to_numpy(float), t["x"].to_numpy(float),
                                 t["y"].to_numpy(float)])
         out["nav_error_m"].append(navigation_error(rows, ideal))
+        out["reached"].append(reached_goal(rows, world))
         out["evaluation"].append(bool(tr.evaluation))
     out["ideal_length_m"] = float(np.hypot(*np.diff(ideal, axis=0).T).sum())
     return out
@@ -238,20 +253,35 @@ def figure(results: dict[str, list[dict]], path: str | Path, stat: str = "median
     return fig
 
 
+def evaluation_errors(jobs: Sequence[dict], reached_only: bool = False) -> list[float]:
+    """Per run with an evaluation round (that reached the goal, if ``reached_only``):
+    the mean navigation error of those rounds."""
+    out = []
+    for j in jobs:
+        errs = [e for e, ev, ok in zip(j["nav_error_m"], j["evaluation"], j["reached"],
+                                       strict=True) if ev and (ok or not reached_only)]
+        if errs:
+            out.append(float(np.mean(errs)))
+    return out
+
+
 def summarize(results: dict[str, list[dict]]) -> dict[str, dict[str, float]]:
-    """Per robot: mean navigation error of the first and last learning rounds and of the
-    evaluation rounds, share of converged runs."""
+    """Per robot: mean navigation error of the first and last learning rounds, of the
+    evaluation rounds and of the evaluation rounds that reached the goal (the runs that
+    navigate), the number of those runs, and the share of converged runs."""
     out = {}
     for robot, jobs in results.items():
         learn = learning_errors(jobs)
         last = np.array([row[~np.isnan(row)][-1] for row in learn])
-        evals = [e for j in jobs for e, ev in zip(j["nav_error_m"], j["evaluation"],
-                                                  strict=True) if ev]
+        evals = evaluation_errors(jobs)
+        arrived = evaluation_errors(jobs, reached_only=True)
         out[robot] = {
             "runs": len(jobs),
             "nav_error_round1_m": float(learn[:, 0].mean()),
             "nav_error_last_round_m": float(last.mean()),
             "nav_error_eval_m": float(np.mean(evals)) if evals else math.nan,
+            "eval_reached_runs": len(arrived),
+            "nav_error_eval_reached_m": float(np.mean(arrived)) if arrived else math.nan,
             "converged_share": float(np.mean([not math.isnan(j["converged_round"])
                                               for j in jobs])),
         }

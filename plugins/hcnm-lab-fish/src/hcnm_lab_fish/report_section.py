@@ -15,7 +15,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hcnm_lab_fish.navigation import LABELS, ROBOTS, figure, per_round, run_result
+from hcnm_lab_fish.navigation import (
+    LABELS,
+    ROBOTS,
+    evaluation_errors,
+    figure,
+    per_round,
+    run_result,
+)
 
 #: The scene of Figs. 15-16 (``env=fishpond``).
 SCENE = "fishpond"
@@ -83,20 +90,25 @@ def markdown(results: dict[str, list[dict]]) -> str:
              "position to the ideal path (the shortest collision-free path for "
              "`body_radius + d_s`) and of the distance from the ideal path to the "
              "robot's track (`hcnm_lab_fish.navigation`). HCNM in the 3 m x 2 m pond; "
-             "intervals are 95% percentile bootstrap over seeds.", "",
-             "| robot | seeds | round 1 | last round | evaluation | converged |",
-             "|---|---|---|---|---|---|"]
+             "intervals are 95% percentile bootstrap over seeds. A round that does not "
+             "reach the goal strays for as long as it lasts, so the comparison of the two "
+             "robots is made on the runs that navigate: the evaluation rounds that "
+             "reached the goal.", "",
+             "| robot | seeds | round 1 | last round | evaluation | evaluation, reached the "
+             "goal | converged |",
+             "|---|---|---|---|---|---|---|"]
     for robot, jobs in results.items():
         pr = per_round(jobs)
         first = _interval(pr, 0)
         last = _interval(pr, len(pr["round"]) - 1)
-        evals = [float(np.mean([e for e, ev in zip(j["nav_error_m"], j["evaluation"],
-                                                    strict=True) if ev]))
-                 for j in jobs if any(j["evaluation"])]
+        evals = evaluation_errors(jobs)
+        arrived = evaluation_errors(jobs, reached_only=True)
         conv = sum(not math.isnan(j["converged_round"]) for j in jobs)
         lines.append(f"| {LABELS.get(robot, robot)} | {len(jobs)} | {ci(first)} | "
                      f"{ci(last)} (round {int(pr['round'][-1])}) | "
-                     f"{ci(bootstrap(evals, 'mean'))} | {conv} of {len(jobs)} |")
+                     f"{ci(bootstrap(evals, 'mean'))} | "
+                     f"{ci(bootstrap(arrived, 'mean'))} ({len(arrived)} of {len(evals)}) | "
+                     f"{conv} of {len(jobs)} |")
     return "\n".join(lines)
 
 
