@@ -87,7 +87,18 @@ def test_a_config_read_back_from_its_params_is_the_config(scene):
     assert back["subtasks"] == cfg["subtasks"] and back["learner"] == cfg["learner"]
 
 
-def test_a_signal_during_a_message_to_the_helper_is_raised_after_it():
+@pytest.fixture
+def ctrl_c_raises():
+    """SIGINT raises KeyboardInterrupt here, and a run started from here can be stopped
+    with it: as in a terminal. A suite started in the background by a shell without job
+    control (``cmd &`` in a script) inherits SIGINT ignored, and so would every run it
+    starts (exec keeps an ignored signal ignored, and Python then installs no handler)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_a_signal_during_a_message_to_the_helper_is_raised_after_it(ctrl_c_raises):
     """Ctrl-C while a message goes down the helper's pipe must not tear it: the helper
     would read a broken message and die with the rounds it held. With another thread
     alive (a run's process has three, its libraries'), the kernel hands a blocked signal
@@ -493,7 +504,8 @@ def test_unusable_sqlite_path_is_one_line_user_error(tmp_path):
     assert uri in str(e.value) and "\n" not in str(e.value)
 
 
-def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at):
+def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at,
+                                                              ctrl_c_raises):
     """Ctrl-C (SIGINT) and SIGTERM, each to its own run (run side by side), sent once two
     rounds are stored: each run ends KILLED, long before its 1000 rounds, with every round
     it finished stored (the helper drains what it was sent: on a loaded machine that can
