@@ -135,8 +135,8 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
 
     Returns:
         ``run_id``, ``nav_error_m``, ``reached`` and ``evaluation`` (per logged round,
-        learning rounds first) and ``ideal_length_m``; ``converged_round`` is the caller's to add (it is
-        a column of :func:`hcnm_lab.report.runs.load_runs`).
+        learning rounds first) and ``ideal_length_m``; ``converged_round`` is the
+        caller's to add (it is a column of :func:`hcnm_lab.report.runs.load_runs`).
 
     Raises:
         ReportError: The run logged no trajectories.
