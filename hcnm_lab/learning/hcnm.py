@@ -107,7 +107,8 @@ class HCNM(Learner):
         return temperature(p.kb_t0, p.cooling, self.t_step, p.t_min)
 
     def choose(self, node: int, cond: int) -> int:
-        u1, u2 = self.rng.random(2)
+        rng = self.rng
+        u1, u2 = rng.random(), rng.random()  # = rng.random(2), as Python floats: cheaper
         return metropolis_choice(self.V[node][cond], self.P[node][cond], self.kt(), u1, u2)
 
     def policy(self, node: int, cond: int) -> np.ndarray:
@@ -143,7 +144,7 @@ class HCNM(Learner):
         tried[k] = 1.0
         for (pnode, pcond, pk), (cnode, ccond, _) in zip(dec.steps[-2::-1], dec.steps[:0:-1],
                                                         strict=True):
-            self.V[pnode][pcond][pk] = self.V[cnode][ccond].max()
+            self.V[pnode][pcond][pk] = max(self.V[cnode][ccond].tolist())  # = .max()
             self.tried[pnode][pcond][pk] = 1.0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:

@@ -74,7 +74,8 @@ class HRLM(Learner):
 
     def choose(self, node: int, cond: int) -> int:
         q = self.Q[node][cond].tolist()
-        u, pick = self.rng.random(2)
+        rng = self.rng
+        u, pick = rng.random(), rng.random()  # = rng.random(2), as Python floats: cheaper
         if u < self.epsilon():
             return min(int(pick * len(q)), len(q) - 1)
         top = max(q)

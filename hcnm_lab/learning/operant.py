@@ -35,7 +35,7 @@ def boltzmann_update(p: np.ndarray, k: int, delta: float, kt: float, p_min: floa
     then project into [p_min, p_max]."""
     logp = np.log(p)  # NumPy's log and exp (not libm's: they differ in the last bit)
     logp[k] += delta / kt
-    logp -= logp.max()
+    logp -= max(logp.tolist())  # = logp.max() (finite entries), without a reduction's cost
     return _project(np.exp(logp), float(p_min), float(p_max), True)
 
 
