@@ -370,12 +370,11 @@ def least_distance(geom, x: np.ndarray, y: np.ndarray, r: float, below: float) -
     when no point comes below ``below``."""
     import shapely
 
-    n = len(x)
-    head = np.arange(0, n, SAMPLE_EVERY)
-    exact = shapely.distance(geom, shapely.points(x[head], y[head])) - r
+    hx, hy = x[::SAMPLE_EVERY], y[::SAMPLE_EVERY]  # the samples: the head of each block
+    exact = shapely.distance(geom, shapely.points(hx, hy)) - r
     best = min(below, float(exact.min()))
-    owner = np.arange(n) // SAMPLE_EVERY  # each point's sample: the head of its block
-    bound = exact[owner] - np.hypot(x - x[head][owner], y - y[head][owner])
+    owner = np.arange(len(x)) // SAMPLE_EVERY  # each point's sample
+    bound = exact[owner] - np.hypot(x - hx[owner], y - hy[owner])
     near = np.flatnonzero(bound <= best + 1e-9)
     near = near[near % SAMPLE_EVERY != 0]  # the samples are measured already
     if len(near):
