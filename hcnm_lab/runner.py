@@ -60,9 +60,10 @@ class World:
         (Defs. 4-5, Eqs. 20-24): what the learner sees before each decision."""
         eng = self.engine
         s = eng.state
-        pos, head, speed = eng.movers()
-        return self.space.perceive(self.sensor.read(s.x, s.y, s.heading, pos, head,
-                                                    eng.dyn_moving, speed))
+        t = min(eng.tick, eng.limit_ticks)  # as Engine.movers
+        return self.space.perceive(self.sensor.read_at(
+            s.x, s.y, s.heading, eng.dyn_x[t], eng.dyn_y[t], eng.dyn_head[t],
+            eng.dyn_moving, eng.dyn_speed[t]))
 
 
 def play_round(w: World, greedy: bool = False) -> RoundResult:

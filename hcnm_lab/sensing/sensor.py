@@ -103,6 +103,9 @@ class Sensor:
         self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
         self._out = np.empty(6)
+        self._reach = self.range + self.r
+        self._n_dyn = len(scene.dynamic)
+        self._nothing = (self.range,) * 3  # the moving sectors of a scene without movers
         self._all_moving = np.ones(len(scene.dynamic), dtype=np.bool_)
 
     def read(self, x: float, y: float, heading: float, dyn_xy: np.ndarray,
@@ -111,17 +114,26 @@ class Sensor:
         """Readings at pose (x, y, heading) with movers at ``dyn_xy`` (m, 2), heading
         ``dyn_heading`` (m,) at speeds ``dyn_speed`` (m,; default: each mover's
         ``speed``), for :attr:`Readings.cpa`."""
-        reach = self.range + self.r
+        return self.read_at(x, y, heading, dyn_xy[:, 0], dyn_xy[:, 1], dyn_heading,
+                            dyn_moving, dyn_speed)
+
+    def read_at(self, x: float, y: float, heading: float, dyn_x: np.ndarray,
+                dyn_y: np.ndarray, dyn_heading: np.ndarray,
+                dyn_moving: np.ndarray | None = None,
+                dyn_speed: np.ndarray | None = None) -> Readings:
+        """:meth:`read` with the movers' positions as two arrays, x and y (m,): the
+        engine keeps them so (:attr:`hcnm_lab.engine.sim.Engine.dyn_x`), and each
+        decision reads them without slicing."""
+        reach = self._reach
         segs = self.field.candidate_segments(x, y, reach)
-        n_dyn = len(self._dyn_r)
         moving = self._all_moving if dyn_moving is None else dyn_moving
         out = self._out
         k, clear = read_sectors(segs, x, y, heading, self.bounds, self.mover_bounds,
                                 self._own_mover_bounds, reach, self.range, self.r,
-                                dyn_xy[:, 0], dyn_xy[:, 1], dyn_heading, self._bodies,
+                                dyn_x, dyn_y, dyn_heading, self._bodies,
                                 self._verts, self._lo, self._hi, moving, out)
-        static = (out[0], out[1], out[2])
-        dyn = (out[3], out[4], out[5]) if n_dyn else (self.range,) * 3
+        s_l, s_f, s_r, d_l, d_f, d_r = out.tolist()
+        dyn = (d_l, d_f, d_r) if self._n_dyn else self._nothing
         dx, dy = self._gx - x, self._gy - y
         theta = wrap_angle(math.atan2(dy, dx) - heading)
         theta_d = cpa = None
@@ -130,7 +142,7 @@ class Sensor:
             theta_d = wrap_angle(hk - heading)
             if self._horizon is not None:
                 v = self._dyn_v[k] if dyn_speed is None else float(dyn_speed[k])
-                mx, my = float(dyn_xy[k, 0]), float(dyn_xy[k, 1])
+                mx, my = float(dyn_x[k]), float(dyn_y[k])
                 wx = v * math.cos(hk) - self._v * math.cos(heading)
                 wy = v * math.sin(hk) - self._v * math.sin(heading)
                 body = self.scene.dynamic[k]
@@ -138,7 +150,7 @@ class Sensor:
                     cpa = self._cpa(mx - x, my - y, wx, wy, float(self._dyn_r[k]))
                 else:
                     cpa = self._cpa_body(body.body_at(mx, my, hk), x, y, wx, wy)
-        return Readings(static, dyn, math.hypot(dx, dy), theta, theta_d, cpa)
+        return Readings((s_l, s_f, s_r), dyn, math.hypot(dx, dy), theta, theta_d, cpa)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
         """Least clearance over [0, horizon] of a mover at relative position (px, py)

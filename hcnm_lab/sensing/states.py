@@ -34,6 +34,8 @@ STATE_FEATURES = {
     "target": ("tar", "theta"),  # S3, Eq. 24
     "all": ("s_l", "s_f", "s_r", "d_l", "d_f", "d_r", "theta_d", "tar", "theta"),
 }
+#: Every feature, in the order of :meth:`StateSpace.features`' dict.
+FEATURES = STATE_FEATURES["all"]
 
 
 @SUBTASK_RULES.register("priority")
@@ -95,7 +97,8 @@ class StateSpace:
         if self.static_levels == 3:
             self.sizes.update(dict.fromkeys(STATIC_SECTORS, 3))
         self.rule = SUBTASK_RULES.get(cfg.rules).obj
-        self._known: dict[tuple[int, ...], tuple[int, dict[str, int]]] = {}
+        #: Feature values -> (sub-task, every space's state, the features).
+        self._known: dict[tuple[int, ...], tuple[int, dict[str, int], dict[str, int]]] = {}
 
     def size(self, space: str) -> int:
         """Number of states of ``space`` (a sub-task name or ``all``)."""
@@ -109,28 +112,26 @@ class StateSpace:
         are N within ``d_near_static``, moving ones within ``d_near_dynamic`` (both
         default d_m); with ``static_levels: 3`` a static sector within
         ``d_very_near_static`` reads 2 (VN)."""
+        return dict(zip(FEATURES, self._values(r), strict=True))
+
+    def _values(self, r: Readings) -> tuple[int, ...]:
+        """:meth:`features`' values, in :data:`FEATURES` order."""
         dm, ds = self.d_near_dynamic, self.d_near_static
         th = r.theta
         if self.n_theta == 3:  # 0 zero, 1 left (counter-clockwise), 2 right
             theta = 0 if abs(th) <= self.theta_zero else (1 if th > 0 else 2)
         else:  # the paper's {zero, not zero}
             theta = 0 if abs(th) <= self.theta_zero else 1
-        danger = int(self.danger(r))
-        st = r.static
+        st, dy = r.static, r.dynamic
         if self.static_levels == 3:  # 0 F, 1 N, 2 VN
             vn = self.d_very_near_static
-            s_l = int(st[0] <= ds) + int(st[0] <= vn)
-            s_f = int(st[1] <= ds) + int(st[1] <= vn)
-            s_r = int(st[2] <= ds) + int(st[2] <= vn)
+            s_l = (st[0] <= ds) + (st[0] <= vn)
+            s_f = (st[1] <= ds) + (st[1] <= vn)
+            s_r = (st[2] <= ds) + (st[2] <= vn)
         else:
             s_l, s_f, s_r = int(st[0] <= ds), int(st[1] <= ds), int(st[2] <= ds)
-        return {
-            "s_l": s_l, "s_f": s_f, "s_r": s_r,
-            "d_l": int(r.dynamic[0] <= dm), "d_f": int(r.dynamic[1] <= dm),
-            "d_r": int(r.dynamic[2] <= dm),
-            "theta_d": danger, "tar": int(r.d_target <= self.target_near),
-            "theta": theta,
-        }
+        return (s_l, s_f, s_r, int(dy[0] <= dm), int(dy[1] <= dm), int(dy[2] <= dm),
+                int(self.danger(r)), int(r.d_target <= self.target_near), theta)
 
     def danger(self, r: Readings) -> bool:
         """The theta_d feature: with ``danger: heading`` (Eq. 23) the directions of
@@ -147,13 +148,13 @@ class StateSpace:
 
     def perceive(self, r: Readings) -> Perception:
         """Features, every space's state and the rule set's sub-task for readings ``r``."""
-        f = self.features(r)
-        key = tuple(f.values())
+        key = self._values(r)
         known = self._known.get(key)
         if known is None:  # states and sub-task depend on the features alone
+            f = dict(zip(FEATURES, key, strict=True))
             states = {sp: self.state(f, sp) for sp in STATE_FEATURES}
-            known = self._known[key] = (self.rule(f), states)
-        return Perception(r, f, known[0], dict(known[1]))
+            known = self._known[key] = (self.rule(f), states, f)
+        return Perception(r, dict(known[2]), known[0], dict(known[1]))
 
     def describe(self, space: str, state: int) -> str:
         """Human-readable state, e.g. ``s_l=N s_f=F ... theta=left`` (``VN``: very
