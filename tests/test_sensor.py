@@ -263,3 +263,30 @@ def test_cpa_uses_the_movers_speed_now_not_its_nominal_speed():
     # (moving north at its nominal 0.2 m/s, it would come to sqrt(5) - 0.5)
     still = Sensor(parked, 0.25, sensor_range=4.0).read(2.0, 6.0, 0.0, pos, head, None, speed)
     assert still.cpa == pytest.approx(math.sqrt(8) - 0.5)
+
+
+def test_a_large_scenes_cell_candidates_read_as_every_edge_and_the_exact_query_do(
+        monkeypatch):
+    """With an STRtree (the scaled scene), the edges asked once per cell give the same
+    readings as every edge and as the exact query round the point: the sector kernel
+    skips the far edges itself."""
+    from hcnm_lab.assemble import assemble
+
+    _, w = assemble(["env=scaled"], record=False, path_ratio=False)
+    s, f, sc = w.sensor, w.sensor.field, w.engine.scene
+    assert f.tree is not None
+    rng = np.random.default_rng(3)
+    n = 300
+    poses = np.column_stack([rng.uniform(0, sc.width, n), rng.uniform(0, sc.height, n),
+                             rng.uniform(-math.pi, math.pi, n)])
+    pos, heads = w.engine.dyn_pos[0], w.engine.dyn_head[0]
+    cached = [s.read(x, y, h, pos, heads) for x, y, h in poses]
+    assert len(f._candidates) > 1
+
+    def exact(x, y, reach):
+        return f.segments[f.tree.query(shapely.box(x - reach, y - reach, x + reach,
+                                                   y + reach))]
+
+    for candidates in (exact, lambda x, y, reach: f.segments):
+        monkeypatch.setattr(f, "candidate_segments", candidates)
+        assert [s.read(x, y, h, pos, heads) for x, y, h in poses] == cached

@@ -21,6 +21,10 @@ from hcnm_lab.engine.kernels import Grid
 
 #: Segments above which sensing asks an STRtree for candidates instead of using all.
 TREE_THRESHOLD = 256
+#: Side (m) of the square cells whose sensing candidates an STRtree field keeps.
+CANDIDATE_CELL = 0.5
+#: Cells whose candidates are kept at most (then the cache starts again): memory bound.
+CANDIDATE_CELLS = 4096
 #: Circles become polygons with 4 * QUAD_SEGS vertices.
 QUAD_SEGS = 16
 
@@ -276,6 +280,8 @@ class StaticField:
     segments: np.ndarray
     tree: shapely.STRtree | None
     _grid: Any = field(default=None, repr=False)
+    _candidates: dict[tuple[int, int, float], np.ndarray] = field(default_factory=dict,
+                                                                  repr=False)
 
     def collides(self, x: float, y: float) -> bool:
         """True when a disk centred at (x, y) is closer than allowed to anything static."""
@@ -288,11 +294,26 @@ class StaticField:
         return self._grid
 
     def candidate_segments(self, x: float, y: float, reach: float) -> np.ndarray:
-        """Edges that may lie within ``reach`` of (x, y)."""
+        """Edges that may lie within ``reach`` of (x, y): with an STRtree, those whose
+        bounding box meets the square ``reach`` round the point's cell of side
+        :data:`CANDIDATE_CELL` (asked once per cell). That is a superset of the edges
+        near the point, and the sector kernel skips an edge whose box is farther than
+        ``reach`` itself, so the readings are the same as from the exact candidates or
+        from every edge."""
         if self.tree is None:
             return self.segments
-        idx = self.tree.query(shapely.box(x - reach, y - reach, x + reach, y + reach))
-        return self.segments[idx]
+        c = CANDIDATE_CELL
+        i, j = math.floor(x / c), math.floor(y / c)
+        key = (i, j, reach)
+        segs = self._candidates.get(key)
+        if segs is None:
+            if len(self._candidates) >= CANDIDATE_CELLS:
+                self._candidates.clear()
+            r = reach + 1e-6  # the cell's corner from floor(x / c) * c: a rounding's margin
+            idx = self.tree.query(shapely.box(i * c - r, j * c - r, (i + 1) * c + r,
+                                              (j + 1) * c + r))
+            segs = self._candidates[key] = self.segments[idx]
+        return segs
 
 
 @dataclass
