@@ -63,19 +63,27 @@ def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") 
     leaves = [b for tree in s.behaviours.subtasks.values() for root in tree
               for _, b in root.leaves()]
     cmds = [b.command(w.stand_still_ticks) for b in leaves]
-    rng = np.random.default_rng(seed)
     eng = w.engine
+
+    def choices():
+        """The behaviours ``rng.integers(len(cmds))`` picks one call at a time, drawn
+        4,096 at a time: the same numbers (NumPy draws them alike), without the
+        microsecond a single draw costs, a tenth of a decision here."""
+        rng = np.random.default_rng(seed)
+        while True:
+            yield from rng.integers(len(cmds), size=4096).tolist()
 
     def agent():
         while True:
             w.perceive()
-            out = yield eng.execute(cmds[int(rng.integers(len(cmds)))])
+            out = yield eng.execute(cmds[next(choice)])
             if out.arrived or out.timed_out:
                 return
 
+    choice = choices()
     env = eng.reset()  # builds the scene's free-region grid, outside the timed region
     env.run(until=env.process(agent()))
-    rng = np.random.default_rng(seed)  # the timed rounds are those without the warm-up
+    choice = choices()  # the timed rounds are those without the warm-up
     done = 0
     t0 = time.perf_counter()
     while done < ticks:
