@@ -112,6 +112,7 @@ class Engine:
         self._st = np.zeros(13)
         self._grid = self.field.grid().arrays() if engine == "events" else None
         self._kernel_class: type | None = None  # the robot class _kernel_ok was found for
+        self._goal_and_movers: tuple | None = None
         self._kernel_ok = False
         #: Ticks the compiled kernel handed to the Python path (a point within
         #: ``kernels.NEAR`` of a free-region edge's line), over the engine's life.
@@ -157,7 +158,7 @@ class Engine:
 
     def execute(self, cmd: Command) -> simpy.Event:
         """Start ``cmd``; the returned event succeeds with its :class:`Outcome`."""
-        if self._event is not None:
+        if self._event is not None and not self._event.processed:
             raise RuntimeError("a behaviour is already running")
         s = self.state
         self.robot.begin(s, cmd)
@@ -170,12 +171,8 @@ class Engine:
         now = self.tick
         compiled = self._compiled() and now < self.limit_ticks
         out, end = self._play_compiled(now) if compiled else self._play(now)
-        self._event = ev = self.env.timeout(end - now, out)
-        ev.callbacks.append(self._ended)
+        self._event = ev = self.env.timeout(end - now, out)  # running until processed
         return ev
-
-    def _ended(self, _ev: simpy.Event) -> None:
-        self._event = None
 
     # -- a tick ----------------------------------------------------------------------
     def _row(self, t: int, flag: bool) -> None:
@@ -282,17 +279,19 @@ class Engine:
             self._grid = self.field.grid().arrays()
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
-        robot, scene = self.robot, self.scene
+        robot = self.robot
+        if self._goal_and_movers is None:  # run_disk's arguments that stay for a scene
+            sc = self.scene
+            self._goal_and_movers = (*sc.goal, sc.goal_tolerance ** 2, *self.dyn_movers,
+                                     self.recovery == "wait_clear")
         while True:
             w = self._waiting
             st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
                      self.path_length, self._cmd_ticks, _CODES[w.obstacle] if w else 0,
                      self.collisions, self.collisions_dynamic, *self._cmd_start)
             code, t, self.rows, timed_out = kernels.run_disk(
-                st, t, self.limit_ticks, robot.turn_step, robot.adv_step, *scene.goal,
-                scene.goal_tolerance ** 2, *self.dyn_movers,
-                self.recovery == "wait_clear", self.traj, self.rows, self.decision,
-                *self._grid)
+                st, t, self.limit_ticks, robot.turn_step, robot.adv_step,
+                *self._goal_and_movers, self.traj, self.rows, self.decision, *self._grid)
             (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
              ticks, wait, collisions, collisions_dynamic, _, _) = st.tolist()
             s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)
