@@ -158,7 +158,7 @@ class Engine:
 
     def execute(self, cmd: Command) -> simpy.Event:
         """Start ``cmd``; the returned event succeeds with its :class:`Outcome`."""
-        if self._event is not None and not self._event.processed:
+        if self._event is not None:
             raise RuntimeError("a behaviour is already running")
         s = self.state
         self.robot.begin(s, cmd)
@@ -171,8 +171,13 @@ class Engine:
         now = self.tick
         compiled = self._compiled() and now < self.limit_ticks
         out, end = self._play_compiled(now) if compiled else self._play(now)
-        self._event = ev = self.env.timeout(end - now, out)  # running until processed
+        self._event = ev = self.env.timeout(end - now, out)
+        # its first callback: a run(until=ev) that stops on it leaves it unprocessed
+        ev.callbacks.append(self._ended)
         return ev
+
+    def _ended(self, _ev: simpy.Event) -> None:
+        self._event = None
 
     # -- a tick ----------------------------------------------------------------------
     def _row(self, t: int, flag: bool) -> None:
