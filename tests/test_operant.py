@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from hcnm_lab.learning.operant import (
     boltzmann_update,
+    entropies,
     entropy,
     greedy_index,
     linear_update,
@@ -183,3 +184,21 @@ def test_compiled_updates_equal_numpy_bit_for_bit():
         u1, u2 = rng.random(2)
         assert metropolis_choice(v, p, kt, u1, u2) == _numpy_metropolis(v, p, kt, u1, u2)
     assert slow > 1000  # the clipping loop ran, not only the in-bounds case
+
+
+def test_entropies_are_each_entropy_bit_for_bit():
+    """Many distributions of mixed lengths (some with zero entries, some of more than 8
+    entries, where NumPy's sum goes pairwise), in an order that mixes the lengths."""
+    rng = np.random.default_rng(11)
+    ps = []
+    for _ in range(400):
+        n = int(rng.choice([2, 3, 4, 6, 7, 8, 9, 16, 20, 33]))
+        p = rng.dirichlet(np.ones(n))
+        if rng.random() < 0.2:
+            p[int(rng.integers(n))] = 0.0  # entropy skips it; the row's group goes one by one
+            p /= p.sum()
+        ps.append(p)
+    got = entropies(ps)
+    assert got == [entropy(p) for p in ps]
+    assert all(isinstance(v, float) for v in got)
+    assert entropies([]) == []

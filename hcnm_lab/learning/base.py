@@ -21,7 +21,7 @@ from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import UserError
 from hcnm_lab.learning.behaviours import Behaviour
 from hcnm_lab.learning.hierarchy import Hierarchy
-from hcnm_lab.learning.operant import entropy, greedy_tried
+from hcnm_lab.learning.operant import entropies, greedy_tried
 from hcnm_lab.learning.orientation import Orientation
 from hcnm_lab.sensing.states import Perception, StateSpace
 
@@ -228,8 +228,9 @@ class Learner:
         pols = [self.policy(n, c) for n, c in self._touched]
         return {
             f"learner/{self.schedule}": self.schedule_value(),
-            "learner/mean_max_p": float(np.mean([p.max() for p in pols])) if pols else np.nan,
-            "learner/mean_entropy": float(np.mean([entropy(p) for p in pols])) if pols else np.nan,
+            "learner/mean_max_p": (float(np.mean([max(p.tolist()) for p in pols])) if pols
+                                   else np.nan),  # max of Python floats: = p.max()
+            "learner/mean_entropy": float(np.mean(entropies(pols))) if pols else np.nan,
             "learner/states_visited": float(len(self._visits)),
         }
 

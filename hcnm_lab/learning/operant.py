@@ -9,6 +9,7 @@ to the plain NumPy versions).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
@@ -181,6 +182,25 @@ def entropy(p: np.ndarray) -> float:
     """Shannon entropy in nats."""
     q = p[p > 0]
     return float(-(q * np.log(q)).sum())
+
+
+def entropies(ps: Sequence[np.ndarray]) -> list[float]:
+    """``[entropy(p) for p in ps]``, the same floats, with one NumPy call for the
+    distributions of one length that have no zero entry: a row's log, product and sum are
+    each the row's alone (a test holds them equal)."""
+    out = [0.0] * len(ps)
+    by_length: dict[int, list[int]] = {}
+    for i, p in enumerate(ps):
+        by_length.setdefault(len(p), []).append(i)
+    for idx in by_length.values():
+        rows = np.stack([ps[i] for i in idx])
+        if (rows > 0).all():
+            vals = (-(rows * np.log(rows)).sum(axis=1)).tolist()
+        else:
+            vals = [entropy(ps[i]) for i in idx]
+        for i, v in zip(idx, vals, strict=True):
+            out[i] = v
+    return out
 
 
 def temperature(kt0: float, lam: float, step: int, t_min: float) -> float:
