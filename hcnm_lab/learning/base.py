@@ -127,13 +127,16 @@ class Learner:
         state = obs.states[br.space]
         node = self.h.nodes[br.root]
         steps = []
+        names = []
+        learned = self.greedy and self.eval_policy == "learned"
         while True:
             cond = state if node.conditioned else 0
-            if self.greedy and self.eval_policy == "learned":
+            if learned:
                 k = greedy_tried(self.learned(node.id, cond), self.tried[node.id][cond])
             else:
                 k = self.choose(node.id, cond)
             steps.append((node.id, cond, k))
+            names.append(node.names[k])
             self._touched.add((node.id, cond))
             nxt = node.child_nodes[k]
             if nxt is None:
@@ -145,7 +148,7 @@ class Learner:
         if not self.greedy:
             self.decisions += 1
         e0 = self.orient.error(br.error_kind, obs.readings)
-        path = "/".join(self.h.nodes[n].names[k] for n, _, k in steps)
+        path = "/".join(names)
         return Decision(b, state, steps, leaf, e0, self.orient.phi(e0), path)
 
     def reinforcement(self, dec: Decision, outcome: Outcome, obs_after: Perception,

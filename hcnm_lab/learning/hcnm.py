@@ -139,13 +139,13 @@ class HCNM(Learner):
                                                    p.p_min, p.p_max)
         # Value memory: the leaf smooths delta (Eqs. 10-11), parents take the max (Eq. 12).
         node, cond, k = dec.steps[-1]
-        v, tried = self.V[node][cond], self.tried[node][cond]
-        v[k] = delta if not tried[k] else v[k] + p.beta * (delta - v[k])
-        tried[k] = 1.0
+        v, tried = self.V[node], self.tried[node]
+        v[cond, k] = delta if not tried[cond, k] else v[cond, k] + p.beta * (delta - v[cond, k])
+        tried[cond, k] = 1.0
         for (pnode, pcond, pk), (cnode, ccond, _) in zip(dec.steps[-2::-1], dec.steps[:0:-1],
                                                         strict=True):
-            self.V[pnode][pcond][pk] = max(self.V[cnode][ccond].tolist())  # = .max()
-            self.tried[pnode][pcond][pk] = 1.0
+            self.V[pnode][pcond, pk] = max(self.V[cnode][ccond].tolist())  # = .max()
+            self.tried[pnode][pcond, pk] = 1.0
 
     def arrays(self) -> dict[str, list[np.ndarray]]:
         return {"P": self.P, "V": self.V, "tried": self.tried}

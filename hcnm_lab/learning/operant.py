@@ -35,9 +35,21 @@ def boltzmann_update(p: np.ndarray, k: int, delta: float, kt: float, p_min: floa
     """Eqs. 7-8 as a Boltzmann operant update: log P[k] += delta / (K_B T), softmax,
     then project into [p_min, p_max]."""
     logp = np.log(p)  # NumPy's log and exp (not libm's: they differ in the last bit)
-    logp[k] += delta / kt
-    logp -= max(logp.tolist())  # = logp.max() (finite entries), without a reduction's cost
-    return _project(np.exp(logp), float(p_min), float(p_max), True)
+    _lift(logp, k, delta / kt)
+    return _project(np.exp(logp, out=logp), float(p_min), float(p_max), True)
+
+
+@njit(cache=True, nogil=True)
+def _lift(logp, k, d):  # pragma: no cover - compiled
+    """``logp[k] += d``, then ``logp -= max(logp)``, in place: the floats of the NumPy
+    expressions (the max as Python's ``max`` takes it, the first of equal maxima)."""
+    logp[k] += d
+    m = logp[0]
+    for i in range(1, logp.shape[0]):
+        if logp[i] > m:
+            m = logp[i]
+    for i in range(logp.shape[0]):
+        logp[i] -= m
 
 
 @njit(cache=True, nogil=True)
