@@ -285,6 +285,31 @@ def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
     assert (kept / "error.txt").is_file() and (kept / "learner_state.json").is_file()
 
 
+@pytest.mark.parametrize("background", ["true", "false"])
+def test_a_database_turning_read_only_mid_run_is_one_line_with_every_stored_round(
+        tmp_path, template, request, background):
+    """The SQLite file stops taking writes after round 2: the run exits 2 with its error
+    line last, naming the store, and before it at most one warning that the final status
+    could not be stored either (MLflow's own log of the failed statement, about a hundred
+    lines with its traceback, is not printed); rounds 1..k stay stored."""
+    (code, lines, elapsed), uri = fault_mid_run(
+        tmp_path, template, lambda _round_2: make_read_only(tmp_path / "mlflow.db", request),
+        f"tracking.background={background}")
+    assert code == 2, lines
+    assert 1 <= len(lines) <= 2, "\n".join(lines)
+    assert lines[-1].startswith(f"error: tracking store {uri}: the metrics of step"), lines
+    assert "not stored" in lines[-1]
+    assert all(w.startswith(f"warning: tracking store {uri}: ") and "may be left RUNNING" in w
+               for w in lines[:-1]), lines
+    assert elapsed < 60
+    assert helpers_in(tmp_path) == []
+    after = tmp_path / "after.db"  # a writable copy: MLflow's client writes when it opens
+    shutil.copy(tmp_path / "mlflow.db", after)
+    [r] = all_runs(f"sqlite:///{after}")
+    done = steps(f"sqlite:///{after}", r.info.run_id)
+    assert len(done) >= 2 and done == list(range(1, len(done) + 1))
+
+
 def test_a_helper_that_dies_mid_run_fails_the_run_and_leaves_nothing_running(
         tmp_path, template):
     def kill_the_helper(_round_2: Path) -> None:

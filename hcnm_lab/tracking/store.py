@@ -173,10 +173,22 @@ def _sqlite_cause(e: Exception) -> str:
     return f"{advice} ({msg})" if advice else msg
 
 
+#: MLflow's loggers whose records a store failure repeats: the SQL store logs each failed
+#: statement with its traceback (about a hundred lines) before raising. The error reaches
+#: the user as one line (:class:`~hcnm_lab.errors.StoreError`) and the traceback goes to
+#: the run's ``error.txt``, so these print only what is CRITICAL.
+QUIET_LOGGERS = ("mlflow.store.db.utils",)
+
+
 def client(uri: str) -> Any:
-    """An :class:`mlflow.tracking.MlflowClient` for ``uri``."""
+    """An :class:`mlflow.tracking.MlflowClient` for ``uri`` (with :data:`QUIET_LOGGERS`
+    quiet in this process)."""
+    import logging
+
     from mlflow.tracking import MlflowClient
 
+    for name in QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     return MlflowClient(tracking_uri=uri)
 
 
