@@ -286,7 +286,7 @@ def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
 
 
 @pytest.mark.parametrize("background", ["true", "false"])
-def test_a_database_turning_read_only_mid_run_is_one_line_with_every_stored_round(
+def test_a_database_turning_read_only_mid_run_ends_in_its_error_line_with_every_round_kept(
         tmp_path, template, request, background):
     """The SQLite file stops taking writes after round 2: the run exits 2 with its error
     line last, naming the store, and before it at most one warning that the final status
