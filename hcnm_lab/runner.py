@@ -60,10 +60,9 @@ class World:
         (Defs. 4-5, Eqs. 20-24): what the learner sees before each decision."""
         eng = self.engine
         s = eng.state
-        t = min(eng.tick, eng.limit_ticks)  # as Engine.movers
-        return self.space.perceive(self.sensor.read_at(
-            s.x, s.y, s.heading, eng.dyn_x[t], eng.dyn_y[t], eng.dyn_head[t],
-            eng.dyn_moving, eng.dyn_speed[t]))
+        x, y, head, speed = eng.movers_xy()
+        return self.space.perceive(self.sensor.read_at(s.x, s.y, s.heading, x, y, head,
+                                                       eng.dyn_moving, speed))
 
 
 def play_round(w: World, greedy: bool = False) -> RoundResult:

@@ -112,7 +112,9 @@ class Engine:
         self._st = np.zeros(13)
         self._grid = self.field.grid().arrays() if engine == "events" else None
         self._kernel_class: type | None = None  # the robot class _kernel_ok was found for
-        self._goal_and_movers: tuple | None = None
+        #: run_disk's arguments that stay the same for the scene
+        self._goal_and_movers = (*scene.goal, scene.goal_tolerance ** 2, *self.dyn_movers,
+                                 recovery == "wait_clear")
         self._kernel_ok = False
         #: Ticks the compiled kernel handed to the Python path (a point within
         #: ``kernels.NEAR`` of a free-region edge's line), over the engine's life.
@@ -153,8 +155,14 @@ class Engine:
 
     def movers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions (m, 2), headings (m,) and speeds (m,) of the dynamic obstacles now."""
-        t = min(self.tick, self.limit_ticks)
+        t = min(self.tick, self.limit_ticks)  # past the limit: the tracks' last row
         return self.dyn_pos[t], self.dyn_head[t], self.dyn_speed[t]
+
+    def movers_xy(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`movers` with the positions as their x and y rows (m,), as
+        :meth:`hcnm_lab.sensing.sensor.Sensor.read_at` takes them (no slicing)."""
+        t = min(self.tick, self.limit_ticks)
+        return self.dyn_x[t], self.dyn_y[t], self.dyn_head[t], self.dyn_speed[t]
 
     def execute(self, cmd: Command) -> simpy.Event:
         """Start ``cmd``; the returned event succeeds with its :class:`Outcome`."""
@@ -285,10 +293,6 @@ class Engine:
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
         robot = self.robot
-        if self._goal_and_movers is None:  # run_disk's arguments that stay for a scene
-            sc = self.scene
-            self._goal_and_movers = (*sc.goal, sc.goal_tolerance ** 2, *self.dyn_movers,
-                                     self.recovery == "wait_clear")
         while True:
             w = self._waiting
             st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,

@@ -104,8 +104,6 @@ class Sensor:
         self._gx, self._gy = scene.goal
         self._out = np.empty(6)
         self._reach = self.range + self.r
-        self._n_dyn = len(scene.dynamic)
-        self._nothing = (self.range,) * 3  # the moving sectors of a scene without movers
         self._all_moving = np.ones(len(scene.dynamic), dtype=np.bool_)
 
     def read(self, x: float, y: float, heading: float, dyn_xy: np.ndarray,
@@ -122,7 +120,7 @@ class Sensor:
                 dyn_moving: np.ndarray | None = None,
                 dyn_speed: np.ndarray | None = None) -> Readings:
         """:meth:`read` with the movers' positions as two arrays, x and y (m,): the
-        engine keeps them so (:attr:`hcnm_lab.engine.sim.Engine.dyn_x`), and each
+        engine keeps them so (:meth:`hcnm_lab.engine.sim.Engine.movers_xy`), and each
         decision reads them without slicing."""
         reach = self._reach
         segs = self.field.candidate_segments(x, y, reach)
@@ -132,8 +130,7 @@ class Sensor:
                                 self._own_mover_bounds, reach, self.range, self.r,
                                 dyn_x, dyn_y, dyn_heading, self._bodies,
                                 self._verts, self._lo, self._hi, moving, out)
-        s_l, s_f, s_r, d_l, d_f, d_r = out.tolist()
-        dyn = (d_l, d_f, d_r) if self._n_dyn else self._nothing
+        s_l, s_f, s_r, d_l, d_f, d_r = out.tolist()  # with no movers the kernel writes the range
         dx, dy = self._gx - x, self._gy - y
         theta = wrap_angle(math.atan2(dy, dx) - heading)
         theta_d = cpa = None
@@ -150,7 +147,8 @@ class Sensor:
                     cpa = self._cpa(mx - x, my - y, wx, wy, float(self._dyn_r[k]))
                 else:
                     cpa = self._cpa_body(body.body_at(mx, my, hk), x, y, wx, wy)
-        return Readings((s_l, s_f, s_r), dyn, math.hypot(dx, dy), theta, theta_d, cpa)
+        return Readings((s_l, s_f, s_r), (d_l, d_f, d_r), math.hypot(dx, dy), theta,
+                        theta_d, cpa)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
         """Least clearance over [0, horizon] of a mover at relative position (px, py)
