@@ -84,6 +84,36 @@ def test_progress_counts_the_jobs_of_its_sweep_as_they_end(tmp_path):
     assert progress_lines(out.getvalue()) == [(1, 3, 0), (2, 3, 1), (3, 3, 1)]
 
 
+def test_the_sweeps_end_reads_a_job_without_its_status_file_from_mlflow(tmp_path):
+    """A job whose status file is not in the sweep folder (a cluster node without the
+    shared folder) is counted from its MLflow run: status and run id; the other jobs
+    from their files, which MLflow is then not asked about."""
+    from hcnm_lab.tracking import store
+    from hcnm_lab.tracking.sweep import STATUS_FILE, SweepCallback
+
+    cb = SweepCallback()  # as its on_multirun_start leaves it
+    cb.sweep_id = "s1"
+    cb.client, exp = store.open_experiment(f"sqlite:///{tmp_path / 'mlflow.db'}", "x", tags={})
+    cb.parent_run_id = cb.client.create_run(exp).info.run_id
+    runs = {}
+    for num, status in ((0, "FINISHED"), (1, "RUNNING"), (2, "FINISHED")):
+        run = cb.client.create_run(exp, tags={"mlflow.parentRunId": cb.parent_run_id,
+                                              "job_num": str(num), "overrides": f"seed={num}"})
+        if status != "RUNNING":
+            cb.client.set_terminated(run.info.run_id, status)
+        runs[num] = run.info.run_id
+    for num in (0, 2):  # job 1's node never wrote its file
+        (tmp_path / str(num)).mkdir()
+        (tmp_path / str(num) / STATUS_FILE).write_text(json.dumps(
+            {"sweep_id": "s1", "job_num": str(num), "status": "FINISHED",
+             "run_id": runs[num], "overrides": f"seed={num}"}))
+    jobs = cb._collect(tmp_path, 3)
+    assert sorted(jobs) == ["0", "1", "2"]
+    assert jobs["1"]["status"] == "FAILED" and jobs["1"]["run_id"] == runs[1]  # left RUNNING
+    assert jobs["1"]["overrides"] == "seed=1"
+    assert {jobs[n]["run_id"] for n in ("0", "2")} == {runs[0], runs[2]}
+    assert jobs["0"]["status"] == jobs["2"]["status"] == "FINISHED"
+
 def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     db = tmp_path / "store" / "mlflow.db"
     db.parent.mkdir()

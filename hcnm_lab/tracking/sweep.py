@@ -312,8 +312,8 @@ class SweepCallback(Callback):
             signal.signal(signal.SIGTERM, self._old_term)
             self._old_term = None
         sweep_dir = Path(str(config.hydra.sweep.dir))
-        jobs = self._collect(sweep_dir)
         n_expected = count_jobs(config)
+        jobs = self._collect(sweep_dir, n_expected)
         total = max(n_expected or 0, len(jobs))
         by = {s: [j for j in jobs.values() if j["status"] == s]
               for s in ("FINISHED", "SKIPPED", "FAILED", "KILLED")}
@@ -336,9 +336,12 @@ class SweepCallback(Callback):
             self._end_parent(total, by, missing, listing if bad else None)
         return len(failed) + missing
 
-    def _collect(self, sweep_dir: Path) -> dict[str, dict[str, str]]:
+    def _collect(self, sweep_dir: Path,
+                 expected: int | None = None) -> dict[str, dict[str, str]]:
         """Job number -> outcome, from the status files, and from MLflow for jobs whose
-        file is not here (a cluster node without the shared folder)."""
+        file is not here (a cluster node without the shared folder). MLflow is not asked
+        when every one of the ``expected`` jobs has its file: its search reads every
+        child run whole (2 s for the paper sweep's 240)."""
         jobs: dict[str, dict[str, str]] = {}
         for f in sweep_dir.rglob(STATUS_FILE):
             try:
@@ -347,6 +350,8 @@ class SweepCallback(Callback):
                 continue
             if info.get("sweep_id") == self.sweep_id:
                 jobs[str(info.get("job_num"))] = info
+        if expected is not None and all(str(n) in jobs for n in range(expected)):
+            return jobs
         if self.client is not None and self.parent_run_id is not None:
             try:
                 children = self.client.search_runs(
