@@ -26,6 +26,7 @@ from hcnm_lab.learning.operant import (
     linear_update,
     metropolis_choice,
     temperature,
+    uniforms,
 )
 from hcnm_lab.registry import LEARNERS
 from hcnm_lab.schema import LearnerCfg
@@ -90,6 +91,8 @@ class HCNM(Learner):
         self.P = [np.full((n.n_cond, len(n.names)), 1.0 / len(n.names)) for n in self.h.nodes]
         self.V = self.node_tables(params.v_init)
         self.t_step = 0
+        self._u = uniforms(self.rng)  # Metropolis' two draws per choice, in rng's order
+        self._walk_kt = 0.0
 
     def kt(self) -> float:
         """K_B T now: lambda^n T_0, floored at t_min; during a run of c collisions in a row
@@ -107,9 +110,10 @@ class HCNM(Learner):
         return temperature(p.kb_t0, p.cooling, self.t_step, p.t_min)
 
     def choose(self, node: int, cond: int) -> int:
-        rng = self.rng
-        u1, u2 = rng.random(), rng.random()  # = rng.random(2), as Python floats: cheaper
-        return metropolis_choice(self.V[node][cond], self.P[node][cond], self.kt(), u1, u2)
+        """Eq. 8 at the temperature of this walk down the hierarchy (:meth:`act`)."""
+        u = self._u
+        return metropolis_choice(self.V[node][cond], self.P[node][cond], self._walk_kt,
+                                 next(u), next(u))
 
     def policy(self, node: int, cond: int) -> np.ndarray:
         return self.P[node][cond]
@@ -120,6 +124,7 @@ class HCNM(Learner):
         return self.P[node][cond]
 
     def act(self, obs: Perception) -> Decision:
+        self._walk_kt = self.kt()  # one temperature for every level of the walk
         dec = super().act(obs)
         if not self.greedy and self.decisions % self.params.steps_per_temperature == 0:
             self.t_step += 1  # SA Step 5: cool after n decisions at this temperature

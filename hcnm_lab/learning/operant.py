@@ -9,7 +9,7 @@ to the plain NumPy versions).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from numba import njit
@@ -148,6 +148,14 @@ def linear_update(p: np.ndarray, k: int, delta: float, eta: float, delta_scale: 
     return project(q, p_min, p_max)
 
 
+def uniforms(rng: np.random.Generator, n: int = 1024) -> Iterator[float]:
+    """``rng.random()`` as Python floats, one at a time, drawn ``n`` at a time: the same
+    numbers (NumPy fills an array with the doubles single calls would return), at about
+    0.05 us each instead of 0.3."""
+    while True:
+        yield from rng.random(n).tolist()
+
+
 def greedy_index(v, p) -> int:
     """argmax V; ties go to the larger P, then to the lower index (lists or arrays)."""
     best = 0
@@ -171,23 +179,36 @@ def greedy_tried(values: np.ndarray, tried: np.ndarray) -> int:
 def metropolis_choice(v: np.ndarray, p: np.ndarray, kt: float, u_propose: float,
                       u_accept: float) -> int:
     """Eq. 8 (SA Steps 2-3): propose a_r ~ P; accept it when u < exp((V[r] - V[g])/K_B T),
-    else take a_g = argmax V. ``kt`` = 0 is greedy."""
-    vl, pl = v.tolist(), p.tolist()  # Python floats: the same values, cheaper to index
-    g = greedy_index(vl, pl)
+    else take a_g = argmax V (:func:`greedy_index`). ``kt`` = 0 is greedy. Compiled
+    (:func:`_metropolis`): a test holds it to the NumPy expressions."""
+    return _metropolis(v, p, float(kt), float(u_propose), float(u_accept))
+
+
+@njit(cache=True, nogil=True)
+def _metropolis(v, p, kt, u_propose, u_accept):  # pragma: no cover - compiled
+    """:func:`metropolis_choice`: greedy_index's loop; r = searchsorted(cumsum(P), u,
+    side="right") with the cumulative sums added in order, as np.cumsum does; and libm's
+    exp, which Python's math.exp calls too, so the same choices."""
+    n = v.shape[0]
+    g = 0
+    for i in range(1, n):
+        if v[i] > v[g] or (v[i] == v[g] and p[i] > p[g]):
+            g = i
     if kt <= 0.0:
         return g
-    # r = searchsorted(cumsum(P), u, side="right"): the cumulative sums added in order,
-    # as np.cumsum does, so the same floats
-    r, acc = 0, 0.0
-    for q in pl:
-        acc += q
+    r = 0
+    acc = 0.0
+    for i in range(n):
+        acc += p[i]
         if acc > u_propose:
             break
         r += 1
-    r = min(r, len(pl) - 1)
+    if r > n - 1:
+        r = n - 1
     if r == g:
         return g
-    return r if u_accept < math.exp(min(0.0, (vl[r] - vl[g]) / kt)) else g
+    x = (v[r] - v[g]) / kt
+    return r if u_accept < math.exp(x if x < 0.0 else 0.0) else g  # min(0.0, x)
 
 
 def entropy(p: np.ndarray) -> float:
