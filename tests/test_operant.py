@@ -157,9 +157,9 @@ def _numpy_metropolis(v, p, kt, u1, u2):
 
 @pytest.mark.filterwarnings("ignore:overflow encountered")  # both sides alike
 def test_compiled_updates_equal_numpy_bit_for_bit():
-    """project, boltzmann_update and metropolis_choice give the NumPy versions' floats
-    exactly, for 2 to 40 options (NumPy adds 8 or more entries pairwise), at and off the
-    bounds."""
+    """project, boltzmann_update (into a new array and in place) and metropolis_choice
+    give the NumPy versions' floats exactly, for 2 to 40 options (NumPy adds 8 or more
+    entries pairwise), at and off the bounds."""
     rng = np.random.default_rng(7)
     slow = 0
     for _ in range(20000):
@@ -179,6 +179,9 @@ def test_compiled_updates_equal_numpy_bit_for_bit():
         want = _numpy_project(q / q.sum(), p_min, p_max)
         slow += bool(np.any(q / q.sum() > p_max) or np.any(q / q.sum() < p_min))
         assert boltzmann_update(p, k, d, kt, p_min, p_max).tobytes() == want.tobytes()
+        row = p.copy()  # in place, as HCNM updates its P rows
+        assert boltzmann_update(row, k, d, kt, p_min, p_max, out=row) is row
+        assert row.tobytes() == want.tobytes()
         v = rng.normal(size=n)
         v[rng.integers(n)] = v[rng.integers(n)]  # ties
         u1, u2 = rng.random(2)

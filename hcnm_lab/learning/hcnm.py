@@ -138,7 +138,7 @@ class HCNM(Learner):
         for node, cond, k in dec.steps:
             row = self.P[node][cond]
             if p.update == "boltzmann":
-                self.P[node][cond] = boltzmann_update(row, k, delta, kt, p.p_min, p.p_max)
+                boltzmann_update(row, k, delta, kt, p.p_min, p.p_max, out=row)
             else:
                 self.P[node][cond] = linear_update(row, k, delta, p.eta, p.delta_scale,
                                                    p.p_min, p.p_max)

@@ -27,16 +27,23 @@ def project(p: np.ndarray, p_min: float, p_max: float) -> np.ndarray:
     n = len(p)
     if not (n * p_min <= 1.0 + 1e-12 and n * p_max >= 1.0 - 1e-12):
         raise ValueError(f"no distribution of {n} entries fits in [{p_min}, {p_max}]")
-    return _project(np.asarray(p, dtype=float), float(p_min), float(p_max), False)
+    q = np.empty(n)
+    _project(np.asarray(p, dtype=float), float(p_min), float(p_max), False, q)
+    return q
 
 
 def boltzmann_update(p: np.ndarray, k: int, delta: float, kt: float, p_min: float,
-                     p_max: float) -> np.ndarray:
+                     p_max: float, out: np.ndarray | None = None) -> np.ndarray:
     """Eqs. 7-8 as a Boltzmann operant update: log P[k] += delta / (K_B T), softmax,
-    then project into [p_min, p_max]."""
+    then project into [p_min, p_max]. Written into ``out`` when given (``p`` itself,
+    for an update in place), else into a new array; returned."""
     logp = np.log(p)  # NumPy's log and exp (not libm's: they differ in the last bit)
     _lift(logp, k, delta / kt)
-    return _project(np.exp(logp, out=logp), float(p_min), float(p_max), True)
+    np.exp(logp, out=logp)
+    if out is None:
+        out = logp
+    _project(logp, float(p_min), float(p_max), True, out)
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -89,18 +96,31 @@ def _masked_sum(q, mask, want, buf):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _project(p, p_min, p_max, normalise):  # pragma: no cover - compiled
-    """:func:`project` of ``p`` (of ``p / p.sum()`` first when ``normalise``)."""
+def _project(p, p_min, p_max, normalise, q):  # pragma: no cover - compiled
+    """:func:`project` of ``p`` (of ``p / p.sum()`` first when ``normalise``), written
+    into ``q`` (which may be ``p``)."""
     n = p.shape[0]
-    q = np.empty(n)
     if normalise:
         t = _np_sum(p, n)
         for i in range(n):
             q[i] = p[i] / t
     else:
-        q[:] = p
+        for i in range(n):
+            q[i] = p[i]
     for i in range(n):  # np.clip
         q[i] = min(max(q[i], p_min), p_max)
+    if abs(_np_sum(q, n) - 1.0) > 1e-12:  # most updates stay inside the bounds
+        _fit(q, p_min, p_max)
+    t = _np_sum(q, n)
+    for i in range(n):
+        q[i] = q[i] / t
+
+
+@njit(cache=True, nogil=True)
+def _fit(q, p_min, p_max):  # pragma: no cover - compiled
+    """:func:`project`'s loop, in place: fix clipped entries at their bound and rescale
+    the free ones until the sum is 1."""
+    n = q.shape[0]
     fixed = np.zeros(n, dtype=np.bool_)
     free = np.empty(n, dtype=np.bool_)
     buf = np.empty(n)
@@ -125,10 +145,6 @@ def _project(p, p_min, p_max, normalise):  # pragma: no cover - compiled
             elif q[i] < p_min:
                 q[i] = p_min
                 fixed[i] = True
-    t = _np_sum(q, n)
-    for i in range(n):
-        q[i] = q[i] / t
-    return q
 
 
 def linear_update(p: np.ndarray, k: int, delta: float, eta: float, delta_scale: float,
