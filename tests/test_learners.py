@@ -289,6 +289,38 @@ def test_whole_learning_run_is_deterministic(cfg_for):
     assert t_other.shape != runs[0][0][0].shape or not np.array_equal(t_other, runs[0][0][0])
 
 
+@pytest.mark.parametrize("learner", ["hcnm", "cnm", "hrlm"])
+def test_a_learner_copied_or_pickled_mid_run_goes_on_as_the_original(cfg_for, learner):
+    """A learner deep-copied or pickled after a round (a notebook keeping a snapshot)
+    plays the next round decision for decision as the original does: its generator
+    and the numbers drawn ahead of time (``Uniforms``) come with it."""
+    import copy
+    import pickle
+
+    ov = (f"learner={learner}", "env=mixed", "seed=3", *SHORT)
+    w = world(cfg_for, *ov)
+    play_round(w)
+    twins = [copy.deepcopy(w.learner), pickle.loads(pickle.dumps(w.learner))]
+    want = play_round(w)
+    for twin in twins:
+        other = world(cfg_for, *ov)
+        play_round(other)  # the engine's and robot's state after round 1, as in w
+        other.learner = twin
+        got = play_round(other)
+        assert got.decisions == want.decisions
+        np.testing.assert_array_equal(got.trajectory, want.trajectory)
+
+
+def test_uniforms_are_the_generators_numbers_in_order():
+    """``Uniforms.pair`` gives what single ``rng.random()`` calls give, across refills
+    of its buffer (an odd size: a pair straddles two draws)."""
+    from hcnm_lab.learning.operant import Uniforms
+
+    u, rng = Uniforms(np.random.default_rng(5), n=7), np.random.default_rng(5)
+    got = [x for _ in range(500) for x in u.pair()]
+    assert got == [rng.random() for _ in range(1000)]
+
+
 def test_danger_course_option_drives_state_and_error_alike(cfg_for):
     """``subtasks.danger: course``: theta_d reads danger when the closest approach is
     below ``course_clearance``, whatever the headings; the error's danger term follows."""

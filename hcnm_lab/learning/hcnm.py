@@ -22,11 +22,11 @@ from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import require
 from hcnm_lab.learning.base import Decision, Learner
 from hcnm_lab.learning.operant import (
+    Uniforms,
     boltzmann_update,
     linear_update,
     metropolis_choice,
     temperature,
-    uniforms,
 )
 from hcnm_lab.registry import LEARNERS
 from hcnm_lab.schema import LearnerCfg
@@ -91,7 +91,7 @@ class HCNM(Learner):
         self.P = [np.full((n.n_cond, len(n.names)), 1.0 / len(n.names)) for n in self.h.nodes]
         self.V = self.node_tables(params.v_init)
         self.t_step = 0
-        self._u = uniforms(self.rng)  # Metropolis' two draws per choice, in rng's order
+        self._u = Uniforms(self.rng)  # Metropolis' two draws per choice, in rng's order
         self._walk_kt = 0.0
 
     def kt(self) -> float:
@@ -111,9 +111,8 @@ class HCNM(Learner):
 
     def choose(self, node: int, cond: int) -> int:
         """Eq. 8 at the temperature of this walk down the hierarchy (:meth:`act`)."""
-        u = self._u
         return metropolis_choice(self.V[node][cond], self.P[node][cond], self._walk_kt,
-                                 next(u), next(u))
+                                 *self._u.pair())
 
     def policy(self, node: int, cond: int) -> np.ndarray:
         return self.P[node][cond]

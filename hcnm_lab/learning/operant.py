@@ -9,7 +9,7 @@ to the plain NumPy versions).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
@@ -164,12 +164,33 @@ def linear_update(p: np.ndarray, k: int, delta: float, eta: float, delta_scale: 
     return project(q, p_min, p_max)
 
 
-def uniforms(rng: np.random.Generator, n: int = 1024) -> Iterator[float]:
-    """``rng.random()`` as Python floats, one at a time, drawn ``n`` at a time: the same
-    numbers (NumPy fills an array with the doubles single calls would return), at about
-    0.05 us each instead of 0.3."""
-    while True:
-        yield from rng.random(n).tolist()
+class Uniforms:
+    """``rng.random()`` as Python floats, two at a time, drawn ``n`` at a time: the same
+    numbers in the same order (NumPy fills an array with the doubles that single calls
+    return), at about 0.15 us a pair instead of 0.65. It pickles and copies with its
+    generator and the numbers drawn but not yet taken, so a copied learner goes on as the
+    original would.
+
+    Args:
+        rng: The generator; nothing else should draw from it.
+        n: How many numbers to draw at a time.
+    """
+
+    __slots__ = ("rng", "n", "_buf", "_i")
+
+    def __init__(self, rng: np.random.Generator, n: int = 1024):
+        self.rng, self.n = rng, int(n)
+        self._buf: list[float] = []
+        self._i = 0
+
+    def pair(self) -> tuple[float, float]:
+        """The next two numbers."""
+        i, buf = self._i, self._buf
+        if i + 2 > len(buf):
+            buf = self._buf = buf[i:] + self.rng.random(self.n).tolist()
+            i = 0
+        self._i = i + 2
+        return buf[i], buf[i + 1]
 
 
 def greedy_index(v, p) -> int:
