@@ -86,8 +86,8 @@ def test_progress_counts_the_jobs_of_its_sweep_as_they_end(tmp_path):
 
 def test_the_sweeps_end_reads_a_job_without_its_status_file_from_mlflow(tmp_path):
     """A job whose status file is not in the sweep folder (a cluster node without the
-    shared folder) is counted from its MLflow run: status and run id; the other jobs
-    from their files, which MLflow is then not asked about."""
+    shared folder) is counted from its MLflow run (status, run id, overrides); the other
+    jobs from their files."""
     from hcnm_lab.tracking import store
     from hcnm_lab.tracking.sweep import STATUS_FILE, SweepCallback
 
