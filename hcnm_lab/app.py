@@ -15,6 +15,7 @@ import contextlib
 import difflib
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -281,6 +282,23 @@ def _omegaconf_line(e: OmegaConfBaseException) -> str:
     return f"{key}: {msg}" if key else msg
 
 
+def _worker_death(e: BaseException) -> str | None:
+    """One line for a sweep that stopped because the joblib launcher lost a worker
+    process (killed by hand, by a scheduler, or by the kernel for memory), or None. The
+    sweep's parent run then ends the runs left RUNNING as KILLED and says how many jobs
+    finished (:meth:`hcnm_lab.tracking.sweep.SweepCallback._abandon`)."""
+    try:
+        from joblib.externals.loky.process_executor import TerminatedWorkerError
+    except ImportError:
+        return None
+    if not isinstance(e, TerminatedWorkerError):
+        return None
+    codes = re.search(r"exit codes of the workers are (\{[^}]*\})", str(e))
+    how = f" (exit codes {codes.group(1)})" if codes else ""
+    return (f"a worker process of the sweep died{how}, so the launcher stopped the sweep; "
+            "the jobs that finished are stored")
+
+
 def _hydra_line(e: BaseException) -> str | None:
     """One line for an error Hydra raised while reading the command line or the config
     files, or None for any other error (raised as it is)."""
@@ -421,6 +439,10 @@ def main() -> None:
         print("interrupted", file=sys.stderr)
         sys.exit(130)
     except Exception as e:
+        died = None if given == "1" else _worker_death(e)
+        if died is not None:  # not the input's fault: exit 1, as a sweep with failed jobs
+            print(f"error: {died}", file=sys.stderr)
+            sys.exit(1)
         line = None if given == "1" else _hydra_line(e)
         if line is None:
             raise

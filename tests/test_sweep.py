@@ -183,6 +183,75 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     assert len(c.search_runs([exp.experiment_id])) == 4 + 2  # two parents, no new child
 
 
+def _children(pid: int, marker: str) -> list[int]:
+    """Live child processes of ``pid`` whose command line holds ``marker`` (from /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == pid and marker.encode() in cmd:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_path,
+                                                                         store_at):
+    """SIGKILL to a joblib worker once jobs have finished (as the kernel's OOM killer
+    would): the sweep exits 1 with one error line and a last line saying how many jobs
+    finished and how to go on, no traceback; every job that finished is FINISHED with all
+    its rounds, no run is left RUNNING; ``resume=true`` then runs every other job, once."""
+    import os
+    import signal
+    import time
+
+    uri = store_at(tmp_path / "mlflow.db")
+    args = [sys.executable, "-m", "hcnm_lab", "-m", "hydra/launcher=joblib",
+            "hydra.launcher.n_jobs=2", "seed=range(30)", *SHORT, f"tracking.uri={uri}"]
+    proc = subprocess.Popen([*args, "hydra.sweep.dir=sweep"], cwd=tmp_path, text=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 240
+        while len(list((tmp_path / "sweep").glob("*/hcnm_status.json"))) < 3:
+            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+            time.sleep(0.05)
+        workers = _children(proc.pid, "LokyProcess")
+        assert workers
+        os.kill(workers[0], signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert ("error: a worker process of the sweep died (exit codes {SIGKILL(-9)}), so the "
+            "launcher stopped the sweep; the jobs that finished are stored") in lines, err
+    m = re.match(r"sweep \S+: interrupted after (\d+) of 30 jobs finished; parent run \w+ "
+                 r"and \d+ unfinished job runs ended as KILLED; the same command with "
+                 r"resume=true runs the jobs that did not finish$", lines[-1])
+    assert m, err
+    c, parent, children = runs_of(uri, "hcnm-mixed")
+    assert parent.info.status == "KILLED"
+    assert not [r for r in children.values() if r.info.status == "RUNNING"]
+    finished = {n: r for n, r in children.items() if r.info.status == "FINISHED"}
+    assert 3 <= len(finished) == int(m.group(1)) < 30  # as the store holds them
+    for r in finished.values():  # its learning rounds, then its evaluation round
+        assert [m.step for m in c.get_metric_history(r.info.run_id, "round/success")] == [1, 2]
+        assert [m.step for m in c.get_metric_history(r.info.run_id, "eval/success")] == [3]
+
+    p = subprocess.run([*args, "resume=true", "hydra.sweep.dir=again"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert f"all 30 jobs finished ({len(finished)} skipped by resume)" in p.stderr
+    exp = c.get_experiment_by_name("hcnm-mixed")
+    done = [r for r in c.search_runs([exp.experiment_id], max_results=1000)
+            if r.info.status == "FINISHED" and "job_num" in r.data.tags]
+    assert sorted(int(r.data.params["seed"]) for r in done) == list(range(30))  # once each
+
+
 def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path, store_at):
     uri = store_at(tmp_path / "mlflow.db")
     a_dir = tmp_path / "not-a-state-file"

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import io
 import json
 import math
 import os
@@ -392,25 +393,43 @@ class SweepCallback(Callback):
         self.parent_run_id = None
 
     def _abandon(self) -> None:
-        """At exit without :meth:`on_multirun_end` (Ctrl-C, a launcher error): the parent
-        run ends as KILLED rather than staying RUNNING."""
+        """At exit without :meth:`on_multirun_end` (Ctrl-C, a launcher error such as a
+        worker killed): the parent run ends as KILLED rather than staying RUNNING, and so
+        do the job runs left RUNNING; one line says how many jobs the store holds
+        FINISHED and how to run the others."""
         if self.client is None or self.parent_run_id is None:
             return
+        total = self._stop_progress()
         try:
             # jobs whose worker was killed with the sweep never ended their runs; their
             # finished rounds are stored, so they end as KILLED too
             exp = self.client.get_run(self.parent_run_id).info.experiment_id
-            running = self.client.search_runs(
-                [exp], filter_string=f"tags.mlflow.parentRunId = '{self.parent_run_id}' "
-                                     "and attributes.status = 'RUNNING'", max_results=50000)
+            children = self.client.search_runs(
+                [exp], filter_string=f"tags.mlflow.parentRunId = '{self.parent_run_id}'",
+                max_results=50000)
+            running = [r for r in children if r.info.status == "RUNNING"]
             for r in running:
                 self.client.set_terminated(r.info.run_id, "KILLED")
             self.client.set_terminated(self.parent_run_id, "KILLED")
-            print(f"sweep {self.sweep_id}: interrupted; parent run {self.parent_run_id} "
-                  f"and {len(running)} unfinished job runs ended as KILLED", file=sys.stderr)
+            done = sum(1 for r in children if r.info.status == "FINISHED")
+            print(f"sweep {self.sweep_id}: interrupted after {done} of {total or '?'} jobs "
+                  f"finished; parent run {self.parent_run_id} and {len(running)} unfinished "
+                  "job runs ended as KILLED; the same command with resume=true runs the "
+                  "jobs that did not finish", file=sys.stderr)
         except Exception:  # interpreter shutdown: nothing more can be done
             pass
         self.parent_run_id = None
+
+    def _stop_progress(self) -> int | None:
+        """Stop the progress lines (quietly: a line that says more follows); the number
+        of jobs the sweep has, if known."""
+        prog, self._progress = self._progress, None
+        if prog is None:
+            return None
+        with contextlib.suppress(Exception):
+            prog.stream = io.StringIO()
+            prog.stop()
+        return prog.total
 
 
 def _num(job: dict[str, str]) -> float:
