@@ -37,7 +37,9 @@ hydra:
   job:
     chdir: false
   # Before a multirun's jobs start: the sweep's parent MLflow run; after: the one-line
-  # count of failed jobs (hcnm_lab/tracking/sweep.py, docs/tracking.md).
+  # count of failed jobs; after each job: its result sent back without its two configs
+  # (a callback of your own after this one sees job_return.cfg as None;
+  # hcnm_lab/tracking/sweep.py, docs/tracking.md).
   callbacks:
     hcnm_sweep:
       _target_: hcnm_lab.tracking.sweep.SweepCallback

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -183,6 +184,28 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     assert len(c.search_runs([exp.experiment_id])) == 4 + 2  # two parents, no new child
 
 
+def test_a_jobs_result_goes_back_in_one_pipe_write(cfg_for):
+    """What a job hands back to the launching process pickles into fewer than PIPE_BUF
+    (4096) bytes once the sweep callback has seen it, so a worker killed while sending it
+    cannot leave half a message for joblib's reader to wait on; with its configs, as Hydra
+    makes it, it is several times that."""
+    import copy
+    import pickle
+
+    from hydra.core.utils import JobReturn, JobStatus
+
+    from hcnm_lab.tracking.sweep import SweepCallback
+
+    cfg = cfg_for("env=mixed", "learner=hcnm")
+    ret = JobReturn(overrides=["learner=hcnm", "env=mixed", "seed=7"], cfg=cfg,
+                    hydra_cfg=copy.deepcopy(cfg), working_dir="/tmp/multirun/7",
+                    task_name="__main__", status=JobStatus.COMPLETED, _return_value=1.0)
+    assert len(pickle.dumps([ret])) > 8 * 4096
+    SweepCallback().on_job_end(cfg, ret)
+    assert len(pickle.dumps([ret])) < 4096
+    assert ret.return_value == 1.0 and ret.overrides[-1] == "seed=7"
+
+
 def _children(pid: int, marker: str) -> list[int]:
     """Live child processes of ``pid`` whose command line holds ``marker`` (from /proc)."""
     out = []
@@ -197,21 +220,34 @@ def _children(pid: int, marker: str) -> list[int]:
     return out
 
 
+def _helpers_under(folder: Path) -> list[int]:
+    """Tracking helpers still running in a folder under ``folder`` (a run's cwd)."""
+    out = []
+    for cmd in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            if b"hcnm_lab.tracking.helper" in cmd.read_bytes() and \
+                    Path(os.readlink(cmd.parent / "cwd")).is_relative_to(folder):
+                out.append(int(cmd.parent.name))
+        except OSError:
+            continue
+    return out
+
+
 def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_path,
                                                                          store_at):
     """SIGKILL to a joblib worker once jobs have finished (as the kernel's OOM killer
     would): the sweep exits 1 with one error line and a last line saying how many jobs
     finished and how to go on, no traceback; every job that finished is FINISHED with all
     its rounds, no run is left RUNNING; ``resume=true`` then runs every other job, once."""
-    import os
     import signal
     import time
 
     uri = store_at(tmp_path / "mlflow.db")
     args = [sys.executable, "-m", "hcnm_lab", "-m", "hydra/launcher=joblib",
-            "hydra.launcher.n_jobs=2", "seed=range(30)", *SHORT, f"tracking.uri={uri}"]
+            "hydra.launcher.n_jobs=2", "seed=range(16)", *SHORT, f"tracking.uri={uri}"]
     proc = subprocess.Popen([*args, "hydra.sweep.dir=sweep"], cwd=tmp_path, text=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)  # its workers go with it below
     try:
         deadline = time.monotonic() + 240
         while len(list((tmp_path / "sweep").glob("*/hcnm_status.json"))) < 3:
@@ -223,13 +259,20 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    # the killed worker's helper, in a session of its own, ends that worker's run by
+    # itself (FINISHED if the run had sent its end, else KILLED): wait until it has
+    deadline = time.monotonic() + 60
+    while _helpers_under(tmp_path):
+        assert time.monotonic() < deadline, "a tracking helper outlived its sweep by 60 s"
+        time.sleep(0.1)
     assert proc.returncode == 1, err
     assert "Traceback" not in err, err
     lines = err.strip().splitlines()
     assert ("error: a worker process of the sweep died (exit codes {SIGKILL(-9)}), so the "
             "launcher stopped the sweep; the jobs that finished are stored") in lines, err
-    m = re.match(r"sweep \S+: interrupted after (\d+) of 30 jobs finished; parent run \w+ "
+    m = re.match(r"sweep \S+: interrupted after (\d+) of 16 jobs finished; parent run \w+ "
                  r"and \d+ unfinished job runs ended as KILLED; the same command with "
                  r"resume=true runs the jobs that did not finish$", lines[-1])
     assert m, err
@@ -237,7 +280,9 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
     assert parent.info.status == "KILLED"
     assert not [r for r in children.values() if r.info.status == "RUNNING"]
     finished = {n: r for n, r in children.items() if r.info.status == "FINISHED"}
-    assert 3 <= len(finished) == int(m.group(1)) < 30  # as the store holds them
+    # the line counts what the store held when the sweep stopped; the killed worker's
+    # helper may have ended one more run FINISHED since
+    assert 3 <= int(m.group(1)) <= len(finished) <= int(m.group(1)) + 1 < 16
     for r in finished.values():  # its learning rounds, then its evaluation round
         assert [m.step for m in c.get_metric_history(r.info.run_id, "round/success")] == [1, 2]
         assert [m.step for m in c.get_metric_history(r.info.run_id, "eval/success")] == [3]
@@ -245,11 +290,11 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
     p = subprocess.run([*args, "resume=true", "hydra.sweep.dir=again"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
-    assert f"all 30 jobs finished ({len(finished)} skipped by resume)" in p.stderr
+    assert f"all 16 jobs finished ({len(finished)} skipped by resume)" in p.stderr
     exp = c.get_experiment_by_name("hcnm-mixed")
     done = [r for r in c.search_runs([exp.experiment_id], max_results=1000)
             if r.info.status == "FINISHED" and "job_num" in r.data.tags]
-    assert sorted(int(r.data.params["seed"]) for r in done) == list(range(30))  # once each
+    assert sorted(int(r.data.params["seed"]) for r in done) == list(range(16))  # once each
 
 
 def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path, store_at):

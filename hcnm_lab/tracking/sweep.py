@@ -257,6 +257,16 @@ class SweepCallback(Callback):
             print(f"error: {e}", file=sys.stderr)
             raise SystemExit(2) from None
 
+    def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
+        """The job's result goes back to the launching process without its two configs,
+        which nothing there reads (the sweepers read the return value): a few hundred
+        bytes instead of about 40 KB, so joblib sends it in one write. A worker killed
+        while it sent a larger one left half a message in the result pipe, on which
+        joblib's reader then waited forever, and the sweep hung (2 of 132 kills of a
+        worker here; tests/test_sweep.py kills one)."""
+        job_return.cfg = None
+        job_return.hydra_cfg = None
+
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         """Count the jobs' outcomes, end the parent run, exit 1 if any job failed."""
         failed = self._finish(config)
