@@ -193,10 +193,12 @@ class Uniforms:
         return buf[i], buf[i + 1]
 
 
-def greedy_index(v, p) -> int:
-    """argmax V; ties go to the larger P, then to the lower index (lists or arrays)."""
+@njit(cache=True, nogil=True)
+def greedy_index(v, p):  # pragma: no cover - compiled
+    """argmax V; ties go to the larger P, then to the lower index (arrays; compiled, so
+    :func:`_metropolis` takes it as it is)."""
     best = 0
-    for i in range(1, len(v)):
+    for i in range(1, v.shape[0]):
         if v[i] > v[best] or (v[i] == v[best] and p[i] > p[best]):
             best = i
     return best
@@ -223,14 +225,11 @@ def metropolis_choice(v: np.ndarray, p: np.ndarray, kt: float, u_propose: float,
 
 @njit(cache=True, nogil=True)
 def _metropolis(v, p, kt, u_propose, u_accept):  # pragma: no cover - compiled
-    """:func:`metropolis_choice`: greedy_index's loop; r = searchsorted(cumsum(P), u,
-    side="right") with the cumulative sums added in order, as np.cumsum does; and libm's
-    exp, which Python's math.exp calls too, so the same choices."""
+    """:func:`metropolis_choice`: r = searchsorted(cumsum(P), u, side="right") with the
+    cumulative sums added in order, as np.cumsum does; and libm's exp, which Python's
+    math.exp calls too, so the same choices."""
     n = v.shape[0]
-    g = 0
-    for i in range(1, n):
-        if v[i] > v[g] or (v[i] == v[g] and p[i] > p[g]):
-            g = i
+    g = greedy_index(v, p)
     if kt <= 0.0:
         return g
     r = 0

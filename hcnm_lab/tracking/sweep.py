@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import io
 import json
 import math
 import os
@@ -181,14 +180,15 @@ class Progress:
         self._thread = threading.Thread(target=watch, name="hcnm-sweep-progress", daemon=True)
         self._thread.start()
 
-    def stop(self) -> None:
-        """Stop watching, after a last look."""
+    def stop(self, last_look: bool = True) -> None:
+        """Stop watching, after a last look unless ``last_look`` is false."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
             self._thread = None
-        with contextlib.suppress(Exception):
-            self.check()
+        if last_look:
+            with contextlib.suppress(Exception):
+                self.check()
 
 
 def _quote(value: str) -> str:
@@ -365,10 +365,7 @@ class SweepCallback(Callback):
             return jobs
         if self.client is not None and self.parent_run_id is not None:
             try:
-                children = self.client.search_runs(
-                    [self.client.get_run(self.parent_run_id).info.experiment_id],
-                    filter_string=f"tags.mlflow.parentRunId = '{self.parent_run_id}'",
-                    max_results=50000)
+                children = self._child_runs()
             except Exception:
                 children = []
             for r in children:
@@ -413,10 +410,7 @@ class SweepCallback(Callback):
         try:
             # jobs whose worker was killed with the sweep never ended their runs; their
             # finished rounds are stored, so they end as KILLED too
-            exp = self.client.get_run(self.parent_run_id).info.experiment_id
-            children = self.client.search_runs(
-                [exp], filter_string=f"tags.mlflow.parentRunId = '{self.parent_run_id}'",
-                max_results=50000)
+            children = self._child_runs()
             running = [r for r in children if r.info.status == "RUNNING"]
             for r in running:
                 self.client.set_terminated(r.info.run_id, "KILLED")
@@ -431,15 +425,20 @@ class SweepCallback(Callback):
         self.parent_run_id = None
 
     def _stop_progress(self) -> int | None:
-        """Stop the progress lines (quietly: a line that says more follows); the number
-        of jobs the sweep has, if known."""
+        """Stop the progress lines (with no last one: a line that says more follows); the
+        number of jobs the sweep has, if known."""
         prog, self._progress = self._progress, None
         if prog is None:
             return None
-        with contextlib.suppress(Exception):
-            prog.stream = io.StringIO()
-            prog.stop()
+        prog.stop(last_look=False)
         return prog.total
+
+    def _child_runs(self) -> list[Any]:
+        """Every job run of the sweep in the store, each read whole."""
+        exp = self.client.get_run(self.parent_run_id).info.experiment_id
+        return self.client.search_runs(
+            [exp], filter_string=f"tags.mlflow.parentRunId = '{self.parent_run_id}'",
+            max_results=50000)
 
 
 def _num(job: dict[str, str]) -> float:
