@@ -465,21 +465,29 @@ class _Layer:
         self.reset()
 
     png: Future | None = None
+    #: The texts changed since they were last drawn.
+    stale = False
 
     def reset(self) -> None:
         """Back to the drawing without the held-back artists; the texts as they are."""
-        self.background, self.drawn, self.png = self.empty, 0, None
+        self.canvas.restore_region(self.empty)
+        self.drawn, self.png = 0, None
         self.pending = set(self.all)
         self.retext()
 
     def retext(self) -> None:
-        """Draw the texts again, as they are now."""
-        self.canvas.restore_region(self.background)
+        """Draw the texts again, as they are then: before the next artist is drawn or
+        the figure is complete. Text is the dearest thing drawn here (about 2.7 ms a
+        title), and the probability panels' titles change again before any of their
+        lines can be drawn."""
+        self.stale = True
+        self._advance()
+
+    def _draw_texts(self) -> None:
         self.canvas.restore_region(self.strip)
         for t in self.texts:
             self.fig.draw_artist(t)
-        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
-        self._advance()
+        self.stale = False
 
     def final(self, artists: Sequence[Any]) -> None:
         """These artists will not change any more: draw what can be drawn."""
@@ -496,13 +504,14 @@ class _Layer:
         k = self.drawn
         while k < len(self.held) and id(self.held[k]) not in self.pending:
             k += 1
+        complete = k == len(self.held) and not self.pending
+        if self.stale and (k > self.drawn or complete):
+            self._draw_texts()
         if k > self.drawn:
-            self.canvas.restore_region(self.background)
-            for a in self.held[self.drawn:k]:
+            for a in self.held[self.drawn:k]:  # over what the canvas holds
                 self.fig.draw_artist(a)
             self.drawn = k
-            self.background = self.canvas.copy_from_bbox(self.fig.bbox)
-        if self.drawn == len(self.held) and not self.pending and self.png is None:
+        if complete and self.png is None:
             # complete: encode now, on a thread (zlib lets go of the GIL), while the run
             # may still be going
             pixels = Image.fromarray(np.array(self.canvas.buffer_rgba()))

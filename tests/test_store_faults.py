@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import sqlite3
@@ -272,7 +273,8 @@ def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
         f"tracking.background={background}")
     assert code == 2, lines
     assert len(lines) == 1, "\n".join(lines)
-    assert lines[0].startswith(f"error: tracking store {uri}: the trajectory of round "), lines
+    assert re.match(rf"error: tracking store {re.escape(uri)}: the trajector(y of round|ies of "
+                    r"rounds) ", lines[0]), lines
     assert "not stored" in lines[0]
     assert elapsed < 30
     assert helpers_in(tmp_path) == []
@@ -360,7 +362,7 @@ def test_rounds_held_back_that_the_store_refuses_at_the_end_fail_a_finished_run(
     make_read_only(art, request)
     with pytest.raises(StoreError) as e:
         w.close("FINISHED")
-    assert "the trajectory of round 1 not stored" in str(e.value) and "\n" not in str(e.value)
+    assert "the trajectories of rounds 1-2 not stored" in str(e.value) and "\n" not in str(e.value)
     assert "ended FAILED" in str(e.value)
     r = c.get_run(w.run_id)
     assert r.info.status == "FAILED"

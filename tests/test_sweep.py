@@ -115,6 +115,29 @@ def test_the_sweeps_end_reads_a_job_without_its_status_file_from_mlflow(tmp_path
     assert {jobs[n]["run_id"] for n in ("0", "2")} == {runs[0], runs[2]}
     assert jobs["0"]["status"] == jobs["2"]["status"] == "FINISHED"
 
+
+def test_the_callback_a_worker_receives_does_not_make_it_import_mlflow(tmp_path):
+    """The launching process's callback holds its MLflow client; the copy a launcher
+    worker unpickles does not, so the worker does not import MLflow for it (its helper
+    process does the storing)."""
+    import pickle
+
+    from hcnm_lab.tracking import store
+    from hcnm_lab.tracking.sweep import SweepCallback
+
+    cb = SweepCallback()
+    cb.client, exp = store.open_experiment(f"sqlite:///{tmp_path / 'mlflow.db'}", "x", tags={})
+    cb.parent_run_id = cb.client.create_run(exp).info.run_id
+    blob = tmp_path / "callback.pkl"
+    blob.write_bytes(pickle.dumps(cb))
+    code = ("import pickle, sys; cb = pickle.loads(open(sys.argv[1], 'rb').read()); "
+            "print(cb.parent_run_id, cb.client, 'mlflow' in sys.modules)")
+    p = subprocess.run([sys.executable, "-c", code, str(blob)], capture_output=True,
+                       text=True, check=True)
+    assert p.stdout.split() == [cb.parent_run_id, "None", "False"]
+    assert cb.client is not None  # the launching process keeps its own
+
+
 def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     db = tmp_path / "store" / "mlflow.db"
     db.parent.mkdir()

@@ -66,7 +66,13 @@ def only_run(uri: str, experiment: str):
 # -- the pieces --------------------------------------------------------------------------
 def test_flatten_and_param_values():
     flat = store.flatten({"a": {"b": [1, {"c": None}], "d": True}, "e": [], "f": {}})
-    assert flat == {"a.b.0": 1, "a.b.1.c": None, "a.d": True, "e": [], "f": {}}
+    assert flat == {"a.b": [1, {"c": None}], "a.d": True, "e": [], "f": {}}
+    assert store.param_value(flat["a.b"]) == '[1, {"c": null}]'
+    # a list whose JSON is longer than MLflow takes: one param per index
+    long = [{"points": [[0.5] * 2] * 100}] * 20
+    flat = store.flatten({"obstacles": long})
+    assert list(flat) == [f"obstacles.{i}.points" for i in range(20)]
+    assert all(len(store.param_value(v)) <= store.MAX_PARAM_CHARS for v in flat.values())
     assert [store.param_value(v) for v in (None, True, 0.5, [])] == ["null", "true", "0.5", "[]"]
     assert store.metric_key("paths/static/a1>x") == "paths/static/a1_x"
 

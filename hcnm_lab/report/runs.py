@@ -10,6 +10,8 @@ summary metrics ``run/*`` and ``eval_mean/*``; per-round ``round/*``, ``eval/*``
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
 import os
 import tempfile
@@ -295,11 +297,16 @@ def _client(uri: str | None):
 
 
 def _parse(v: str) -> Any:
-    """A param's value as YAML reads it (``null``, ``true``, numbers, JSON lists). A
-    param is one leaf of the flattened config, so it is never a non-empty mapping: a
-    string YAML would read as one (``"Fig. 4: five static obstacles"``) stays a string."""
+    """A param's value as YAML reads it (``null``, ``true``, numbers), a list as the
+    JSON it was logged as (YAML 1.1 would read ``1e-05`` in it as a string). A param
+    is one leaf of the flattened config or a list, so it is never a non-empty mapping:
+    a string YAML would read as one (``"Fig. 4: five static obstacles"``) stays a
+    string."""
     import yaml
 
+    if v.startswith("["):
+        with contextlib.suppress(ValueError):
+            return json.loads(v)
     try:
         out = yaml.safe_load(v)
     except yaml.YAMLError:

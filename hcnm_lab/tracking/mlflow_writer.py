@@ -242,12 +242,17 @@ class MlflowWriter:
         it uploads nothing more."""
         self._flushed_at = time.monotonic()
         self._log_metrics(force)
-        while self._uploads and not self.failed:
-            step, path = self._uploads[0]
-            with self._storing(f"the trajectory of round {step}"):
-                self.client.log_artifact(self.run_id, str(path), "trajectories")
-            path.unlink()  # stored: what stays in staging is what is left to upload
-            self._uploads.pop(0)
+        if self._uploads and not self.failed:
+            # the staging folder holds just these (a stored file is deleted): one call
+            steps = [step for step, _ in self._uploads]
+            what = (f"the trajectory of round {steps[0]}" if len(steps) == 1 else
+                    f"the trajectories of rounds {steps[0]}-{steps[-1]}")
+            with self._storing(what):
+                self.client.log_artifacts(self.run_id, str(self.staging / "trajectories"),
+                                          "trajectories")
+            for _, path in self._uploads:
+                path.unlink()  # stored: what stays in staging is what is left to upload
+            self._uploads.clear()
 
     def _log_metrics(self, force: bool) -> None:
         if not self._batch or self._metrics_lost or (self.failed and not force):

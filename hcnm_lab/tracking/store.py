@@ -271,16 +271,22 @@ def experiment_name(configured: str | None, preset: str | None, scene: str) -> s
 
 
 def flatten(d: Any, prefix: str = "") -> dict[str, Any]:
-    """Nested dicts and lists as dotted keys (``env.obstacles.0.shape``)."""
+    """The config as params: nested dicts as dotted keys (``learner.kb_t0``); a list as
+    one value (``env.obstacles``: the JSON of the list, as :func:`param_value` writes
+    it), unless that is longer than MLflow takes, when it is one key per index
+    (``env.obstacles.0.shape``). A scene's obstacles or a Table I sub-task are then one
+    param each, not one per vertex and behaviour (213 params a run became 83: one
+    ``log_batch`` instead of three, and every later store call that loads the run
+    loads fewer rows)."""
     out: dict[str, Any] = {}
     if isinstance(d, dict) and d:
         for k, v in d.items():
             out.update(flatten(v, f"{prefix}{k}."))
-    elif isinstance(d, list | tuple) and d:
+    elif isinstance(d, list | tuple) and d and len(param_value(list(d))) > MAX_PARAM_CHARS:
         for i, v in enumerate(d):
             out.update(flatten(v, f"{prefix}{i}."))
     elif prefix:
-        out[prefix[:-1]] = d
+        out[prefix[:-1]] = list(d) if isinstance(d, tuple) else d
     return out
 
 
@@ -291,7 +297,7 @@ def param_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, dict | list):
-        return json.dumps(v)
+        return json.dumps(v)  # whole: flatten() splits a list that would not fit
     return str(v)[:MAX_PARAM_CHARS]
 
 

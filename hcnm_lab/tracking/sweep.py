@@ -242,9 +242,12 @@ class SweepCallback(Callback):
 
     def __getstate__(self) -> dict[str, Any]:
         """Launchers ship the callback to their workers: without the progress watcher,
-        a thread of the launching process."""
+        a thread of the launching process, and without the MLflow client, which only
+        the launching process uses (unpickled, it made every worker import MLflow,
+        about 1.5 s of each worker's start)."""
         state = dict(self.__dict__)
         state["_progress"] = None
+        state["client"] = None
         return state
 
     # -- Hydra hooks -----------------------------------------------------------------
