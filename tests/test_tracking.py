@@ -306,6 +306,54 @@ def test_run_figures_draw_the_plain_figures_pixel_for_pixel(tmp_path):
     assert np.array_equal(_pixels(files[0]), _pixels(tmp_path / "plain_short.png"))
 
 
+def test_a_fresh_store_copied_from_the_kept_schema_is_the_store_mlflow_makes(
+        tmp_path, monkeypatch):
+    """The first fresh store is made by MLflow and kept (without its Default experiment);
+    the next starts as a copy: the same tables at the same revision, its own Default
+    experiment where its own artifacts go, and the same ids for what is created in it.
+    An unwritable cache only means MLflow makes every store."""
+    import sqlite3
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    kept = store.schema_cache()
+    assert kept.is_relative_to(tmp_path / "cache") and not kept.exists()
+
+    def made(name: str) -> tuple[list, list, str]:
+        db = tmp_path / name / "mlflow.db"
+        db.parent.mkdir()
+        monkeypatch.chdir(db.parent)  # MLflow's artifact root: ./mlruns where it runs
+        c = store.open_store(f"sqlite:///{db}")
+        exp = c.create_experiment("x")
+        c.create_run(exp)
+        con = sqlite3.connect(db)
+        try:
+            # each statement's clauses as a set: MLflow's own migrations order a table's
+            # constraints differently when they run a second time in one process
+            schema = [(t, n, sorted(line.strip().rstrip(",") for line in (sql or "").splitlines()))
+                      for t, n, sql in con.execute(
+                          "SELECT type, name, sql FROM sqlite_master ORDER BY name")]
+            rows = con.execute("SELECT experiment_id, name, artifact_location FROM experiments "
+                               "ORDER BY experiment_id").fetchall()
+            [(rev,)] = con.execute("SELECT version_num FROM alembic_version").fetchall()
+        finally:
+            con.close()
+        return schema, rows, rev
+
+    by_mlflow = made("first")
+    assert kept.is_file()
+    con = sqlite3.connect(kept)
+    assert con.execute("SELECT count(*) FROM experiments").fetchone() == (0,)
+    con.close()
+    copied = made("second")
+    assert copied[0] == by_mlflow[0] and copied[2] == by_mlflow[2]
+    for rows, name in ((by_mlflow[1], "first"), (copied[1], "second")):
+        assert [(i, n) for i, n, _ in rows] == [(0, "Default"), (1, "x")]
+        assert rows[0][2].endswith(f"/{name}/mlruns/0"), rows
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))  # no cache can be made
+    assert made("third")[0] == by_mlflow[0]
+
+
 # -- one run into a fresh SQLite store ----------------------------------------------------
 def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"

@@ -13,6 +13,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import subprocess
 import urllib.error
 import urllib.request
@@ -196,18 +197,67 @@ def open_store(uri: str) -> Any:
     """A client for ``uri`` whose store is open: for SQLite, created and migrated by
     MLflow under :func:`creation_lock`, so processes that start together never race.
 
+    MLflow makes a fresh SQLite store by running its schema migrations, about 1.7 s
+    before a sweep's first job can start. The first store this machine makes is kept
+    in the user's cache (:func:`schema_cache`) as MLflow left it, without its Default
+    experiment; a later fresh store starts as a copy of it, and MLflow, finding its
+    tables at the current revision, only adds the Default experiment (with this store's
+    artifact location).
+
     Raises:
         StoreError: MLflow cannot open the store (one line naming it and the cause).
     """
     try:
         with creation_lock(uri):
+            path = sqlite_path(uri)
+            fresh = path is not None and (not path.exists() or path.stat().st_size == 0)
+            kept = schema_cache() if fresh else None
+            if kept is not None and kept.is_file():
+                shutil.copyfile(kept, path)
+                kept = None
             c = client(uri)  # MLflow creates and migrates the store here
             c.search_experiments(max_results=1)  # (or on first use, in other versions)
+            if kept is not None:
+                _keep_schema(path, kept)
     except StoreError:
         raise
     except Exception as e:
         raise StoreError(uri, first_line(e)) from None
     return c
+
+
+def schema_cache() -> Path:
+    """Where a fresh SQLite store of this MLflow and SQLAlchemy is kept:
+    ``$XDG_CACHE_HOME/hcnm_lab/`` (``~/.cache/hcnm_lab/``), named by both versions, so
+    another version makes its own."""
+    import mlflow
+    import sqlalchemy
+
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "hcnm_lab"
+    return base / f"mlflow-{mlflow.__version__}-sqlalchemy-{sqlalchemy.__version__}-store.db"
+
+
+def _keep_schema(made: Path, kept: Path) -> None:
+    """Keep the store MLflow just made at ``made`` as ``kept``, without the Default
+    experiment. Nothing is kept if that fails (an unwritable cache): the next fresh
+    store is made by MLflow again."""
+    import sqlite3
+
+    tmp = kept.with_name(f"{kept.name}.{os.getpid()}.tmp")
+    try:
+        kept.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(made, tmp)
+        con = sqlite3.connect(tmp)
+        try:
+            con.execute("DELETE FROM experiment_tags WHERE experiment_id = 0")
+            con.execute("DELETE FROM experiments WHERE experiment_id = 0")
+            con.commit()
+        finally:
+            con.close()
+        os.replace(tmp, kept)  # whole or not at all, for a process that copies it now
+    except (OSError, sqlite3.Error):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
 
 
 def open_experiment(uri: str, name: str, probe: bool = True,
