@@ -93,6 +93,30 @@ def test_a_config_read_back_from_its_params_is_the_config(scene):
     assert back["subtasks"] == cfg["subtasks"] and back["learner"] == cfg["learner"]
 
 
+def test_a_run_logged_with_a_param_per_list_item_is_the_same_condition():
+    """Before 2026-12-17 each list item was a param of its own (``env.obstacles.0.shape``);
+    the report reads such a run and a run of the same config logged now as one
+    condition, and a changed value as another."""
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.report.runs import canonical
+
+    def per_item(d, prefix=""):
+        if isinstance(d, dict) and d:
+            return {k: v for key, sub in d.items() for k, v in per_item(sub, f"{prefix}{key}.").items()}
+        if isinstance(d, list) and d:
+            return {k: v for i, sub in enumerate(d) for k, v in per_item(sub, f"{prefix}{i}.").items()}
+        return {prefix[:-1]: d}
+
+    cfg = OmegaConf.to_container(compose(["env=utrap", "learner=hcnm"]), resolve=True)
+    now = {k: store.param_value(v) for k, v in store.flatten(cfg).items()}
+    before = {k: store.param_value(v) for k, v in per_item(cfg).items()}
+    assert len(before) > len(now) and "env.obstacles.0.shape" in before
+    assert canonical(before) == canonical(now) == now
+    before["behaviours.subtasks.static.0.turn_deg"] = "-21"
+    assert canonical(before) != canonical(now)
+
+
 @pytest.fixture
 def ctrl_c_raises():
     """SIGINT raises KeyboardInterrupt here, and a run started from here can be stopped

@@ -135,11 +135,11 @@ def load_runs(experiment: str, uri: str | None = None, sweep: str | None = None,
             pd.to_numeric(pd.Series(raw, dtype=object), errors="coerce").to_numpy(dtype=float)
     out["git_commit"] = _column(done, "tags.git_commit", "")
     out["git_dirty"] = _column(done, "tags.git_dirty", "")
-    pcols = [c for c in done.columns if c.startswith("params.")
-             and not _ignored(c[len("params."):])]
-    out["config"] = [{k: _setting(k, v) for k, v in
-                      zip((c[len("params."):] for c in pcols), row, strict=True)
-                      if isinstance(v, str)} for row in done[pcols].itertuples(index=False)]
+    pcols = [c for c in done.columns if c.startswith("params.")]
+    out["config"] = [{k: _setting(k, v) for k, v in canonical(
+                          {k: v for k, v in zip((c[len("params."):] for c in pcols), row,
+                                                strict=True) if isinstance(v, str)}).items()
+                      if not _ignored(k)} for row in done[pcols].itertuples(index=False)]
     out["condition"] = [_digest(c) for c in out["config"]]
     out.attrs.update(uri=uri, experiment=experiment, experiment_id=exp.experiment_id,
                      sweeps=sweeps if sweep is None else [sweep], n_found=n_found,
@@ -312,6 +312,13 @@ def _parse(v: str) -> Any:
     except yaml.YAMLError:
         return v
     return v if isinstance(out, dict) and out else out
+
+
+def canonical(params: dict[str, str]) -> dict[str, str]:
+    """A run's params as this version logs them (a list is one param): a run logged when
+    each list item was a param of its own (before 2026-12-17) has the same params as a
+    run of the same config logged now, so the two are one condition."""
+    return {k: store.param_value(v) for k, v in store.flatten(unflatten(params)).items()}
 
 
 def unflatten(params: dict[str, str]) -> dict[str, Any]:
