@@ -325,8 +325,8 @@ def flatten(d: Any, prefix: str = "") -> dict[str, Any]:
     one value (``env.obstacles``: the JSON of the list, as :func:`param_value` writes
     it), unless that is longer than MLflow takes, when it is one key per index
     (``env.obstacles.0.shape``). A scene's obstacles or a Table I sub-task are then one
-    param each, not one per vertex and behaviour (213 params a run became 83: one
-    ``log_batch`` instead of three, and every later store call that loads the run
+    param each, not one per vertex and behaviour (a paper run's 213 params became 80-86:
+    one ``log_batch`` instead of three, and every later store call that loads the run
     loads fewer rows)."""
     out: dict[str, Any] = {}
     if isinstance(d, dict) and d:
