@@ -87,28 +87,35 @@ def test_progress_counts_the_jobs_of_its_sweep_as_they_end(tmp_path):
 
 def test_the_sweeps_end_reads_a_job_without_its_status_file_from_mlflow(tmp_path):
     """A job whose status file is not in the sweep folder (a cluster node without the
-    shared folder) is counted from its MLflow run (status, run id, overrides); the other
-    jobs from their files."""
-    from hcnm_lab.tracking import store
+    shared folder) is counted from its MLflow run (status, run id, overrides), which the
+    parent run's helper finds; the other jobs from their files."""
+    from hcnm_lab.tracking.parent_run import ParentRun
     from hcnm_lab.tracking.sweep import STATUS_FILE, SweepCallback
 
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     cb = SweepCallback()  # as its on_multirun_start leaves it
     cb.sweep_id = "s1"
-    cb.client, exp = store.open_experiment(f"sqlite:///{tmp_path / 'mlflow.db'}", "x", tags={})
-    cb.parent_run_id = cb.client.create_run(exp).info.run_id
+    cb._parent = ParentRun(uri, "x", {"sweep_id": "s1"}, "sweep-s1")
+    cb._parent.ready()
+    cb.parent_run_id = cb._parent.run_id
+    c = MlflowClient(uri)
     runs = {}
     for num, status in ((0, "FINISHED"), (1, "RUNNING"), (2, "FINISHED")):
-        run = cb.client.create_run(exp, tags={"mlflow.parentRunId": cb.parent_run_id,
-                                              "job_num": str(num), "overrides": f"seed={num}"})
+        run = c.create_run(cb._parent.experiment_id,
+                           tags={"mlflow.parentRunId": cb.parent_run_id, "job_num": str(num),
+                                 "overrides": f"seed={num}"})
         if status != "RUNNING":
-            cb.client.set_terminated(run.info.run_id, status)
+            c.set_terminated(run.info.run_id, status)
         runs[num] = run.info.run_id
     for num in (0, 2):  # job 1's node never wrote its file
         (tmp_path / str(num)).mkdir()
         (tmp_path / str(num) / STATUS_FILE).write_text(json.dumps(
             {"sweep_id": "s1", "job_num": str(num), "status": "FINISHED",
              "run_id": runs[num], "overrides": f"seed={num}"}))
-    jobs = cb._collect(tmp_path, 3)
+    try:
+        jobs = cb._collect(tmp_path, 3)
+    finally:
+        cb._parent.close()
     assert sorted(jobs) == ["0", "1", "2"]
     assert jobs["1"]["status"] == "FAILED" and jobs["1"]["run_id"] == runs[1]  # left RUNNING
     assert jobs["1"]["overrides"] == "seed=1"
@@ -116,26 +123,40 @@ def test_the_sweeps_end_reads_a_job_without_its_status_file_from_mlflow(tmp_path
     assert jobs["0"]["status"] == jobs["2"]["status"] == "FINISHED"
 
 
-def test_the_callback_a_worker_receives_does_not_make_it_import_mlflow(tmp_path):
-    """The launching process's callback holds its MLflow client; the copy a launcher
-    worker unpickles does not, so the worker does not import MLflow for it (its helper
-    process does the storing)."""
+def test_the_parent_run_is_made_by_a_helper_and_the_callback_ships_without_it(tmp_path):
+    """The sweep's parent run is created by a helper process (the launching process does
+    not import MLflow for it); the copy of the callback a launcher worker unpickles has no
+    helper, and unpickling it imports no MLflow. A store that refuses the run says so in
+    one line."""
     import pickle
 
-    from hcnm_lab.tracking import store
+    from hcnm_lab.errors import StoreError
+    from hcnm_lab.tracking.parent_run import ParentRun
     from hcnm_lab.tracking.sweep import SweepCallback
 
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     cb = SweepCallback()
-    cb.client, exp = store.open_experiment(f"sqlite:///{tmp_path / 'mlflow.db'}", "x", tags={})
-    cb.parent_run_id = cb.client.create_run(exp).info.run_id
+    cb._parent = ParentRun(uri, "x", {"sweep_id": "s1"}, "sweep-s1")
+    cb._parent.ready()
+    cb.parent_run_id = cb._parent.run_id
     blob = tmp_path / "callback.pkl"
     blob.write_bytes(pickle.dumps(cb))
     code = ("import pickle, sys; cb = pickle.loads(open(sys.argv[1], 'rb').read()); "
-            "print(cb.parent_run_id, cb.client, 'mlflow' in sys.modules)")
+            "print(cb.parent_run_id, cb._parent, 'mlflow' in sys.modules)")
     p = subprocess.run([sys.executable, "-c", code, str(blob)], capture_output=True,
                        text=True, check=True)
     assert p.stdout.split() == [cb.parent_run_id, "None", "False"]
-    assert cb.client is not None  # the launching process keeps its own
+    cb._parent.end({"sweep/jobs": 3.0}, "FINISHED")
+    r = MlflowClient(uri).get_run(cb.parent_run_id)
+    assert r.info.status == "FINISHED" and r.data.metrics == {"sweep/jobs": 3.0}
+    assert r.info.run_name == "sweep-s1" and r.data.tags["sweep_id"] == "s1"
+    assert cb._parent.proc.poll() == 0  # the helper is gone
+    (tmp_path / "adir.db").mkdir()
+    refused = ParentRun(f"sqlite:///{tmp_path / 'adir.db'}", "x", {}, "sweep-s2")
+    with pytest.raises(StoreError) as e:
+        refused.ready()
+    refused.close()
+    assert "\n" not in str(e.value) and "adir.db" in str(e.value)
 
 
 def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):

@@ -1,10 +1,13 @@
 """Multirun glue: one parent MLflow run per sweep, job context, and the failure count.
 
 :class:`SweepCallback` is registered in ``conf/config.yaml`` (``hydra.callbacks``). When
-a multirun starts, in the launching process and before any job, it creates the sweep's
-parent run (so the SQLite store and the experiment are created once, and jobs never race
-to create them) and hands every job the sweep id, the parent run, the experiment and the
-store URI through ``hydra.job.env_set``, which every launcher (basic, joblib, Ray,
+a multirun starts, in the launching process and before any job, it has the sweep's
+parent run created (so the SQLite store and the experiment are created once, and jobs
+never race to create them) by a helper process
+(:class:`~hcnm_lab.tracking.parent_run.ParentRun`), while the covering sweeper checks the
+jobs' configs; right before the launch (:func:`before_launch`) it hands every job the
+sweep id, the parent run, the experiment and the store URI through
+``hydra.job.env_set``, which every launcher (basic, joblib, Ray,
 submitit) ships with the job's config and which Hydra restores after each job, so nothing
 leaks into the next job of a reused worker. Each job writes ``hcnm_status.json`` into its
 output folder. While the jobs run, a thread of the launching process watches those files
@@ -35,7 +38,6 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from hcnm_lab.errors import UserError
 from hcnm_lab.tracking import store
-from hcnm_lab.tracking.ui import experiment_tags
 
 ENV_SWEEP_ID = "HCNM_SWEEP_ID"
 ENV_PARENT_RUN = "HCNM_PARENT_RUN_ID"
@@ -233,12 +235,14 @@ class SweepCallback(Callback):
 
     def __init__(self) -> None:
         self.sweep_id = ""
-        self.client: Any = None
         self.parent_run_id: str | None = None
         self.uri = ""
         self._t0 = 0.0
         self._old_term: Any = None
         self._progress: Progress | None = None
+        self._parent: Any = None  # the ParentRun while the sweep runs
+        self._experiment = ""
+        self._n_jobs: int | None = None
 
     def __getstate__(self) -> dict[str, Any]:
         """Launchers ship the callback to their workers: without the progress watcher,
@@ -247,7 +251,7 @@ class SweepCallback(Callback):
         about 1.5 s of each worker's start)."""
         state = dict(self.__dict__)
         state["_progress"] = None
-        state["client"] = None
+        state["_parent"] = None  # the launching process's helper
         return state
 
     # -- Hydra hooks -----------------------------------------------------------------
@@ -280,18 +284,17 @@ class SweepCallback(Callback):
     def _start(self, config: DictConfig) -> None:
         self._t0 = time.perf_counter()
         self.sweep_id = new_sweep_id()
-        env = {ENV_SWEEP_ID: self.sweep_id}
-        n_jobs = count_jobs(config)
+        self._n_jobs = n_jobs = count_jobs(config)
         t = config.get("tracking") or {}
-        where = "tracking off"
         if t.get("name") == "mlflow":
+            from hcnm_lab.tracking.parent_run import ParentRun
+
             self.uri = store.resolve_uri(t.get("uri"))
+            store.check_reachable(self.uri)  # a bad store fails here, in one line
             scenes = _sweep_values(config, "env") or [str(config.env.name)]
             name = store.experiment_name(t.get("experiment"),
                                          OmegaConf.select(config, "experiment.name"),
                                          "+".join(scenes))
-            self.client, exp_id = store.open_experiment(self.uri, name,
-                                                        tags=experiment_tags())
             tags = store.base_tags()
             tags.update({
                 "sweep_id": self.sweep_id, "sweep_parent": "true",
@@ -300,19 +303,40 @@ class SweepCallback(Callback):
                 "sweep_dir": str(Path(str(config.hydra.sweep.dir)).resolve()),
                 "jobs": "" if n_jobs is None else str(n_jobs),
             })
-            run = self.client.create_run(exp_id, tags=store.clip_tags(tags),
-                                         run_name=f"sweep-{self.sweep_id}")
-            self.parent_run_id = run.info.run_id
-            env.update({ENV_PARENT_RUN: self.parent_run_id, ENV_EXPERIMENT: exp_id,
-                        ENV_URI: self.uri})
-            where = f"mlflow experiment {name!r} at {self.uri}, parent run {self.parent_run_id}"
+            # made by a helper process while this one checks the jobs' configs
+            self._parent = ParentRun(self.uri, name, store.clip_tags(tags),
+                                     f"sweep-{self.sweep_id}")
+            self._experiment = name
             atexit.register(self._abandon)
+        if threading.current_thread() is threading.main_thread():
+            self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+        if _covering(config):
+            _BEFORE_LAUNCH.append(lambda: self._launching(config))
+        else:
+            self._launching(config)
+
+    def _launching(self, config: DictConfig) -> None:
+        """Right before the jobs are launched: wait for the parent run, hand every job
+        the sweep's environment, say where the runs go, start the progress lines."""
+        env = {ENV_SWEEP_ID: self.sweep_id}
+        where = "tracking off"
+        if self._parent is not None:
+            try:
+                self._parent.ready()
+            except UserError:
+                self._parent.close()
+                self._parent = None
+                raise
+            self.parent_run_id = self._parent.run_id
+            env.update({ENV_PARENT_RUN: self.parent_run_id,
+                        ENV_EXPERIMENT: self._parent.experiment_id, ENV_URI: self.uri})
+            where = (f"mlflow experiment {self._experiment!r} at {self.uri}, parent run "
+                     f"{self.parent_run_id}")
         with read_write(config.hydra), open_dict(config.hydra):
             hydra_overrides = overrides_of(config.hydra.overrides.hydra)
             hydra_overrides += [f"++hydra.job.env_set.{k}={_quote(v)}" for k, v in env.items()]
             config.hydra.overrides.hydra = hydra_overrides
-        if threading.current_thread() is threading.main_thread():
-            self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+        n_jobs = self._n_jobs
         jobs = "?" if n_jobs is None else str(n_jobs)
         print(f"sweep {self.sweep_id}: {jobs} jobs -> {where}", file=sys.stderr, flush=True)
         self._progress = Progress(Path(str(config.hydra.sweep.dir)), self.sweep_id, n_jobs)
@@ -346,7 +370,7 @@ class SweepCallback(Callback):
             skipped = f" ({len(by['SKIPPED'])} skipped by resume)" if by["SKIPPED"] else ""
             line = f"sweep {self.sweep_id}: all {total} jobs finished{skipped}"
         print(line, file=sys.stderr, flush=True)
-        if self.client is not None and self.parent_run_id is not None:
+        if self.parent_run_id is not None:
             self._end_parent(total, by, missing, listing if bad else None)
         return len(failed) + missing
 
@@ -366,40 +390,32 @@ class SweepCallback(Callback):
                 jobs[str(info.get("job_num"))] = info
         if expected is not None and all(str(n) in jobs for n in range(expected)):
             return jobs
-        if self.client is not None and self.parent_run_id is not None:
+        if self._parent is not None:
             try:
-                children = self._child_runs()
-            except Exception:
+                children = self._parent.children()
+            except UserError:
                 children = []
             for r in children:
-                num = r.data.tags.get("job_num")
+                num = r["job_num"]
                 if num is not None and num not in jobs:
                     status = {"RUNNING": "FAILED", "SCHEDULED": "FAILED"}.get(
-                        r.info.status, r.info.status)
-                    jobs[num] = {"job_num": num, "status": status, "run_id": r.info.run_id,
-                                 "overrides": r.data.tags.get("overrides", ""),
-                                 "error": r.data.tags.get("error", "")}
+                        r["status"], r["status"])
+                    jobs[num] = {**r, "status": status}
         return jobs
 
     def _end_parent(self, total: int, by: dict[str, list], missing: int,
                     listing: Path | None) -> None:
-        from mlflow.entities import Metric
-
-        ts = int(time.time() * 1000)
         values = {"sweep/jobs": total, "sweep/finished": len(by["FINISHED"]),
                   "sweep/skipped": len(by["SKIPPED"]), "sweep/failed": len(by["FAILED"]),
                   "sweep/killed": len(by["KILLED"]), "sweep/missing": missing,
                   "sweep/wall_time_s": time.perf_counter() - self._t0}
         status = "FINISHED" if not (by["FAILED"] or by["KILLED"] or missing) else "FAILED"
+        parent, self._parent = self._parent, None
         try:
-            self.client.log_batch(self.parent_run_id,
-                                  metrics=[Metric(k, float(v), ts, 0) for k, v in values.items()])
-            if listing is not None:
-                self.client.log_artifact(self.parent_run_id, str(listing))
-            self.client.set_terminated(self.parent_run_id, status)
-        except Exception as e:
-            print(f"warning: could not end sweep parent run {self.parent_run_id}: "
-                  f"{type(e).__name__}: {e}", file=sys.stderr)
+            parent.end(values, status, listing)
+        except UserError as e:
+            print(f"warning: could not end sweep parent run {self.parent_run_id}: {e}",
+                  file=sys.stderr)
         self.parent_run_id = None
 
     def _abandon(self) -> None:
@@ -407,24 +423,32 @@ class SweepCallback(Callback):
         worker killed): the parent run ends as KILLED rather than staying RUNNING, and so
         do the job runs left RUNNING; one line says how many jobs the store holds
         FINISHED and how to run the others."""
-        if self.client is None or self.parent_run_id is None:
+        if self._parent is not None and self.parent_run_id is None:  # before the launch
+            parent, self._parent = self._parent, None
+            try:
+                parent.ready()
+                parent.end({}, "KILLED")
+            except UserError:  # the store refused the run: there is none to end
+                parent.close()
+                return
+            print(f"sweep {self.sweep_id}: stopped before any job ran; parent run "
+                  f"{parent.run_id} ended as KILLED", file=sys.stderr)
+            return
+        if self.parent_run_id is None:
             return
         total = self._stop_progress()
+        parent, self._parent = self._parent, None
         try:
-            # jobs whose worker was killed with the sweep never ended their runs; their
-            # finished rounds are stored, so they end as KILLED too
-            children = self._child_runs()
-            running = [r for r in children if r.info.status == "RUNNING"]
-            for r in running:
-                self.client.set_terminated(r.info.run_id, "KILLED")
-            self.client.set_terminated(self.parent_run_id, "KILLED")
-            done = sum(1 for r in children if r.info.status == "FINISHED")
+            done, killed = parent.abandon()
             print(f"sweep {self.sweep_id}: interrupted after {done} of {total or '?'} jobs "
-                  f"finished; parent run {self.parent_run_id} and {len(running)} unfinished "
+                  f"finished; parent run {self.parent_run_id} and {killed} unfinished "
                   "job runs ended as KILLED; the same command with resume=true runs the "
                   "jobs that did not finish", file=sys.stderr)
-        except Exception:  # interpreter shutdown: nothing more can be done
-            pass
+        except UserError as e:
+            print(f"warning: sweep {self.sweep_id}: parent run {self.parent_run_id} may be "
+                  f"left RUNNING ({e})", file=sys.stderr)
+        finally:
+            parent.close()
         self.parent_run_id = None
 
     def _stop_progress(self) -> int | None:
@@ -436,12 +460,30 @@ class SweepCallback(Callback):
         prog.stop(last_look=False)
         return prog.total
 
-    def _child_runs(self) -> list[Any]:
-        """Every job run of the sweep in the store, each read whole."""
-        exp = self.client.get_run(self.parent_run_id).info.experiment_id
-        return self.client.search_runs(
-            [exp], filter_string=f"tags.mlflow.parentRunId = '{self.parent_run_id}'",
-            max_results=50000)
+
+#: What runs right before the jobs are launched (:func:`before_launch`).
+_BEFORE_LAUNCH: list[Any] = []
+
+
+def _covering(config: DictConfig) -> bool:
+    """Whether the sweep's sweeper is the covering one, which calls
+    :func:`before_launch` (another sweeper's jobs get their environment at once)."""
+    return str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith(
+        "covering_sweeper.CoveringSweeper")
+
+
+def before_launch() -> None:
+    """Called by :class:`~hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper`
+    once it has checked a batch, before it launches it: the sweep's parent run, made
+    meanwhile, is waited for and its ids handed to the jobs. A user error exits (2) here,
+    in one line, before any job runs."""
+    while _BEFORE_LAUNCH:
+        step = _BEFORE_LAUNCH.pop(0)
+        try:
+            step()
+        except UserError as e:
+            print(f"error: {e}", file=sys.stderr)
+            raise SystemExit(2) from None
 
 
 def _num(job: dict[str, str]) -> float:

@@ -30,6 +30,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.types import HydraContext
 
 from hcnm_lab.compose_cache import ReusingConfigLoader
+from hcnm_lab.tracking.sweep import before_launch
 
 
 def covering(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
@@ -65,6 +66,8 @@ class CoveringSweeper(BasicSweeper):
             loader.check_against_hydra(self.config, [list(j) for j in checked])
         else:
             super().validate_batch_is_legal(checked)
+        # the sweep's parent run, made meanwhile by a helper process, before the launch
+        before_launch()
 
 
 @dataclass

@@ -1,0 +1,208 @@
+"""A sweep's parent MLflow run, made and ended by a helper process.
+
+Before a sweep's jobs are launched, its launching process checks the covering sweeper's
+compositions (about 2.8 s for the paper sweep) and, for ``tracking=mlflow``, creates the
+parent run; importing MLflow and opening its store take 2.0-2.3 s more. Both ran one
+after the other on one core. :class:`ParentRun` starts ``python -m
+hcnm_lab.tracking.parent_run``, which imports MLflow, opens the store (creating it and
+the experiment) and creates the run while the launching process goes on, and ends the
+run with the sweep's counts when the sweep is over, so the launching process imports
+MLflow only for what is rare: a job without its status file, an interrupted sweep.
+
+The two talk in JSON lines: ``start`` (store, experiment, tags, name) is answered with
+the ids or an error; ``end`` (metrics, an artifact, status) with ``ok`` or an error. The
+helper lives in its own session (Ctrl-C reaches only the sweep) and ends when its input
+closes, touching nothing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from hcnm_lab.errors import StoreError, UserError
+
+#: Seconds the launching process waits at the end for the helper to exit.
+EXIT_WAIT_S = 10.0
+
+
+class ParentRun:
+    """The launching process's side: the helper is started at once, asked to create the
+    run, and answers when :meth:`ready` waits for it.
+
+    Args:
+        uri: The store.
+        experiment: The experiment's name (created, with the project's tags, if missing).
+        tags: The parent run's tags.
+        run_name: Its name.
+    """
+
+    def __init__(self, uri: str, experiment: str, tags: dict[str, str], run_name: str):
+        self.uri = uri
+        self.run_id: str | None = None
+        self.experiment_id: str | None = None
+        env = dict(os.environ)
+        root = str(Path(__file__).resolve().parents[2])  # where hcnm_lab is importable
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "hcnm_lab.tracking.parent_run"], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env,
+            start_new_session=True)
+        self._ask({"op": "start", "uri": uri, "experiment": experiment, "tags": tags,
+                   "run_name": run_name})
+
+    def _ask(self, msg: dict[str, Any]) -> None:
+        try:
+            self.proc.stdin.write(json.dumps(msg) + "\n")
+            self.proc.stdin.flush()
+        except OSError:
+            pass  # the helper is gone: the answer's absence says so
+
+    def _answer(self) -> dict[str, Any]:
+        line = self.proc.stdout.readline()
+        if not line:
+            code = self.proc.wait()
+            raise StoreError(self.uri, "the sweep's tracking helper ended unexpectedly "
+                             f"(exit status {code})")
+        answer = json.loads(line)
+        if "user_error" in answer:
+            raise UserError(answer["user_error"])
+        if "store_error" in answer:
+            raise StoreError(self.uri, answer["store_error"])
+        return answer
+
+    def ready(self) -> None:
+        """Wait until the store holds the run.
+
+        Raises:
+            StoreError: The store cannot be opened or refused the run (one line).
+            UserError: The experiment is deleted.
+        """
+        answer = self._answer()
+        self.run_id, self.experiment_id = answer["run_id"], answer["experiment_id"]
+
+    def children(self) -> list[dict[str, str]]:
+        """The sweep's job runs in the store: job number, status, run id, overrides and
+        error of each (a job whose status file is not where this process can read it).
+
+        Raises:
+            StoreError: The store could not be searched (one line).
+        """
+        self._ask({"op": "children"})
+        return self._answer()["children"]
+
+    def abandon(self) -> tuple[int, int]:
+        """End the run, and every job run left RUNNING, as KILLED (the sweep was
+        interrupted); the number of job runs FINISHED and of those ended here.
+
+        Raises:
+            StoreError: The store did not take it (one line).
+        """
+        self._ask({"op": "abandon"})
+        answer = self._answer()
+        return answer["finished"], answer["killed"]
+
+    def end(self, metrics: dict[str, float], status: str, artifact: Path | None = None) -> None:
+        """Log ``metrics`` (step 0) and ``artifact``, end the run with ``status``, and
+        let the helper exit.
+
+        Raises:
+            StoreError: The store did not take them (one line).
+        """
+        self._ask({"op": "end", "metrics": metrics, "status": status,
+                   "artifact": None if artifact is None else str(artifact)})
+        try:
+            self._answer()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Let the helper exit (it touches nothing more) and wait for it."""
+        if self.proc.stdin is not None and not self.proc.stdin.closed:
+            with contextlib.suppress(OSError):
+                self.proc.stdin.close()
+        try:
+            self.proc.wait(timeout=EXIT_WAIT_S)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def _serve(requests: Any, answer: Any) -> None:
+    """The helper: each request, in order, until its input closes."""
+    import time
+
+    from hcnm_lab.tracking import store
+    from hcnm_lab.tracking.ui import experiment_tags
+
+    c: Any = None
+    run_id = exp = ""
+
+    def children() -> list[Any]:
+        return c.search_runs([exp], filter_string=f"tags.mlflow.parentRunId = '{run_id}'",
+                             max_results=50000)
+
+    for line in requests:
+        msg = json.loads(line)
+        try:
+            if msg["op"] == "start":
+                c, exp = store.open_experiment(msg["uri"], msg["experiment"], probe=False,
+                                               tags=experiment_tags())
+                run_id = c.create_run(exp, tags=msg["tags"], run_name=msg["run_name"]).info.run_id
+                out: dict[str, Any] = {"run_id": run_id, "experiment_id": exp}
+            elif msg["op"] == "children":
+                out = {"children": [
+                    {"job_num": r.data.tags.get("job_num"), "status": r.info.status,
+                     "run_id": r.info.run_id, "overrides": r.data.tags.get("overrides", ""),
+                     "error": r.data.tags.get("error", "")} for r in children()]}
+            elif msg["op"] == "abandon":
+                runs = children()
+                # jobs whose worker was killed with the sweep never ended their runs; their
+                # finished rounds are stored, so they end as KILLED too
+                running = [r for r in runs if r.info.status == "RUNNING"]
+                for r in running:
+                    c.set_terminated(r.info.run_id, "KILLED")
+                c.set_terminated(run_id, "KILLED")
+                out = {"finished": sum(r.info.status == "FINISHED" for r in runs),
+                       "killed": len(running)}
+            else:  # "end"
+                from mlflow.entities import Metric
+
+                ts = int(time.time() * 1000)
+                c.log_batch(run_id, metrics=[Metric(k, float(v), ts, 0)
+                                             for k, v in msg["metrics"].items()])
+                if msg["artifact"]:
+                    c.log_artifact(run_id, msg["artifact"])
+                c.set_terminated(run_id, msg["status"])
+                out = {"ok": True}
+        except StoreError as e:
+            out = {"store_error": e.cause}
+        except UserError as e:
+            out = {"user_error": str(e)}
+        except Exception as e:
+            out = {"store_error": store.first_line(e)}
+        answer.write(json.dumps(out) + "\n")
+        answer.flush()
+
+
+def _main() -> None:
+    import signal
+
+    # Ctrl-C and a scheduler's SIGTERM are the sweep's to handle
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    answer = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)  # anything else printed goes where stderr goes (nowhere), not in the answers
+    _serve(sys.stdin, answer)
+    answer.close()
+    # every request is answered: skip the interpreter's teardown of MLflow and SQLAlchemy
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    _main()
