@@ -12,7 +12,7 @@
 #       hydra.launcher.n_jobs=2
 #   python -m hcnm_lab.report --experiment paper --experiment transfer --out report/
 # Measured on this 2-core machine (2026-12-16, nothing else running, figures on):
-# 60.3-70.1 s for these 240 runs with MLflow, 30.3-35.5 s with tracking=none (docs/speed.md).
+# 57.8-64.4 s for these 240 runs with MLflow, 30.3-35.5 s with tracking=none (docs/speed.md).
 #
 # Every run logs to the MLflow experiment "paper" (sqlite:///mlflow.db in the directory
 # you ran from unless tracking.uri is set). Any key can still be overridden on the

@@ -246,9 +246,9 @@ class SweepCallback(Callback):
 
     def __getstate__(self) -> dict[str, Any]:
         """Launchers ship the callback to their workers: without the progress watcher,
-        a thread of the launching process, and without the MLflow client, which only
-        the launching process uses (unpickled, it made every worker import MLflow,
-        about 1.5 s of each worker's start)."""
+        a thread of the launching process, and without the parent run's helper, which
+        only the launching process talks to. (An MLflow client held here once made every
+        worker import MLflow to unpickle it, about 1.5 s of each worker's start.)"""
         state = dict(self.__dict__)
         state["_progress"] = None
         state["_parent"] = None  # the launching process's helper
@@ -311,7 +311,7 @@ class SweepCallback(Callback):
         if threading.current_thread() is threading.main_thread():
             self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         if _covering(config):
-            _BEFORE_LAUNCH.append(lambda: self._launching(config))
+            _BEFORE_LAUNCH[:] = [lambda: self._launching(config)]  # none of an earlier sweep
         else:
             self._launching(config)
 
@@ -438,13 +438,15 @@ class SweepCallback(Callback):
             return
         total = self._stop_progress()
         parent, self._parent = self._parent, None
+        if parent is None:
+            return
         try:
             done, killed = parent.abandon()
             print(f"sweep {self.sweep_id}: interrupted after {done} of {total or '?'} jobs "
                   f"finished; parent run {self.parent_run_id} and {killed} unfinished "
                   "job runs ended as KILLED; the same command with resume=true runs the "
                   "jobs that did not finish", file=sys.stderr)
-        except UserError as e:
+        except (UserError, OSError, ValueError) as e:
             print(f"warning: sweep {self.sweep_id}: parent run {self.parent_run_id} may be "
                   f"left RUNNING ({e})", file=sys.stderr)
         finally:
