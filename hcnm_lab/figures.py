@@ -477,9 +477,9 @@ class _Layer:
 
     def retext(self) -> None:
         """Draw the texts again, as they are then: before the next artist is drawn or
-        the figure is complete. Text is the dearest thing drawn here (about 2.7 ms a
-        title), and the probability panels' titles change again before any of their
-        lines can be drawn."""
+        the figure is complete. Text is the dearest thing drawn here (a title took 2.7
+        ms under cProfile), and the probability panels' titles change again before any
+        of their lines can be drawn."""
         self.stale = True
         self._advance()
 
