@@ -57,6 +57,15 @@ _F_SETPIPE_SZ = 1031
 EXIT_WAIT_S = 10.0
 
 
+def helper_env() -> dict[str, str]:
+    """The environment of a helper process (``python -m hcnm_lab.tracking...``): this
+    one's, with the folder this package is imported from first on ``PYTHONPATH``."""
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    return env
+
+
 class _Helper:
     """One helper process and its two pipes; idle helpers are kept for the next run of
     the same Python process."""
@@ -73,15 +82,12 @@ class _Helper:
                 import fcntl
 
                 fcntl.fcntl(fd, _F_SETPIPE_SZ, PIPE_BYTES)
-        env = dict(os.environ)
-        root = str(Path(__file__).resolve().parents[2])  # where hcnm_lab is importable
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
         try:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "hcnm_lab.tracking.helper", str(down_r),
                  str(up_w)],
                 pass_fds=(down_r, up_w), stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL, env=env,
+                stdout=subprocess.DEVNULL, env=helper_env(),
                 start_new_session=True)
         finally:
             os.close(down_r)

@@ -46,12 +46,11 @@ class ParentRun:
         self.uri = uri
         self.run_id: str | None = None
         self.experiment_id: str | None = None
-        env = dict(os.environ)
-        root = str(Path(__file__).resolve().parents[2])  # where hcnm_lab is importable
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+        from hcnm_lab.tracking.background import helper_env
+
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "hcnm_lab.tracking.parent_run"], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env,
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=helper_env(),
             start_new_session=True)
         self._ask({"op": "start", "uri": uri, "experiment": experiment, "tags": tags,
                    "run_name": run_name})

@@ -209,17 +209,23 @@ def _sweep_values(config: DictConfig, key: str) -> list[str] | None:
     return None
 
 
+def _sweeper(config: DictConfig) -> Any:
+    """The sweep's sweeper class, or None if it cannot be imported here."""
+    from hydra.utils import get_class
+
+    try:
+        return get_class(OmegaConf.select(config, "hydra.sweeper._target_") or "")
+    except (ImportError, ValueError):
+        return None
+
+
 def count_jobs(config: DictConfig) -> int | None:
     """How many jobs the basic sweeper, or one built on it (``hydra/sweeper=covering``),
     will launch (None for other sweepers)."""
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.utils import get_class
 
-    try:
-        sweeper = get_class(OmegaConf.select(config, "hydra.sweeper._target_") or "")
-    except (ImportError, ValueError):
-        return None
+    sweeper = _sweeper(config)
     if not (isinstance(sweeper, type) and issubclass(sweeper, BasicSweeper)):
         return None
     params = OmegaConf.select(config, "hydra.sweeper.params") or {}
@@ -310,7 +316,7 @@ class SweepCallback(Callback):
             atexit.register(self._abandon)
         if threading.current_thread() is threading.main_thread():
             self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
-        if _covering(config):
+        if getattr(_sweeper(config), "calls_before_launch", False):
             _BEFORE_LAUNCH[:] = [lambda: self._launching(config)]  # none of an earlier sweep
         else:
             self._launching(config)
@@ -467,16 +473,10 @@ class SweepCallback(Callback):
 _BEFORE_LAUNCH: list[Any] = []
 
 
-def _covering(config: DictConfig) -> bool:
-    """Whether the sweep's sweeper is the covering one, which calls
-    :func:`before_launch` (another sweeper's jobs get their environment at once)."""
-    return str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith(
-        "covering_sweeper.CoveringSweeper")
-
-
 def before_launch() -> None:
-    """Called by :class:`~hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper`
-    once it has checked a batch, before it launches it: the sweep's parent run, made
+    """Called by a sweeper whose class says ``calls_before_launch = True`` (the covering
+    one) once it has checked a batch, before it launches it (with another sweeper the
+    callback does this before the sweep starts): the sweep's parent run, made
     meanwhile, is waited for and its ids handed to the jobs. A user error exits (2) here,
     in one line, before any job runs."""
     while _BEFORE_LAUNCH:

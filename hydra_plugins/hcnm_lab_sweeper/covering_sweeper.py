@@ -48,6 +48,9 @@ class CoveringSweeper(BasicSweeper):
     """:class:`BasicSweeper` that checks :func:`covering` of each batch before launch,
     with jobs composed once per config-group choice (``reuse_compose``)."""
 
+    #: It calls :func:`hcnm_lab.tracking.sweep.before_launch` before each launch.
+    calls_before_launch = True
+
     def __init__(self, max_batch_size: Any = None, params: Any = None,
                  reuse_compose: bool = True) -> None:
         super().__init__(max_batch_size=max_batch_size, params=params)
