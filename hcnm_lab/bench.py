@@ -134,7 +134,7 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5, seeds: in
 
 
 #: The stages of a decision that :func:`profile` times: (label, part, method).
-STAGES = (("sensing", "sensor", "read_at"), ("discretize", "space", "perceive"),
+STAGES = (("sensing", "sensor", "read_row"), ("discretize", "space", "perceive"),
           ("learner act", "learner", "act"), ("engine", "engine", "execute"),
           ("learner learn", "learner", "learn"))
 

@@ -60,9 +60,9 @@ class World:
         (Defs. 4-5, Eqs. 20-24): what the learner sees before each decision."""
         eng = self.engine
         s = eng.state
-        x, y, head, speed = eng.movers_xy()
-        return self.space.perceive(self.sensor.read_at(s.x, s.y, s.heading, x, y, head,
-                                                       eng.dyn_moving, speed))
+        return self.space.perceive(self.sensor.read_row(
+            s.x, s.y, s.heading, eng.row(), eng.dyn_x, eng.dyn_y, eng.dyn_head,
+            eng.dyn_moving, eng.dyn_speed))
 
 
 def play_round(w: World, greedy: bool = False) -> RoundResult:

@@ -97,6 +97,44 @@ def test_theta_is_target_bearing_relative_to_heading():
     assert wrap_angle(-math.pi) == pytest.approx(math.pi)
 
 
+def test_the_kernels_wrap_angle_is_pythons_bit_for_bit():
+    """The sensor kernel wraps theta and theta_d itself: the same floats as
+    :func:`wrap_angle`, including the ends of (-pi, pi] and far multiples."""
+    from hcnm_lab.sensing.kernels import wrap_angle as compiled
+
+    rng = np.random.default_rng(7)
+    angles = np.concatenate([rng.uniform(-4 * math.pi, 4 * math.pi, 20_000),
+                             rng.uniform(-1e4, 1e4, 2_000),
+                             [0.0, -0.0, math.pi, -math.pi, 2 * math.pi, 3 * math.pi,
+                              -3 * math.pi, math.nextafter(math.pi, 4),
+                              math.nextafter(-math.pi, -4), 1e-300]])
+    got = [compiled(a) for a in angles.tolist()]
+    want = [wrap_angle(a) for a in angles.tolist()]
+    assert got == want
+
+
+def test_reading_the_engines_tracks_at_a_row_is_reading_the_movers_there():
+    """What a decision reads (the movers' tracks at the engine's row, theta and theta_d
+    from the kernel) is :meth:`Sensor.read` of the movers' positions at that tick, cpa
+    included, at ticks where a mover is in range and where none is."""
+    sc = scene(dynamic_obstacles=[{"path": [[5, 1], [5, 9]], "radius": 0.25},
+                                  {"path": [[1, 5], [9, 5]], "radius": 0.3, "speeds": [0.3]}])
+    eng = Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0)
+    s = Sensor(sc, 0.25, sensor_range=3.0, robot_speed=0.2, course_horizon_s=5.0)
+    eng.reset()
+    seen = set()
+    for until in (1, 50, 120, 200, 333, 599, 600):
+        eng.env.run(until=until)
+        pos, head, speed = eng.movers()
+        for x, y, h in ((4.0, 4.0, 0.3), (2.0, 6.5, -2.0), (8.5, 1.0, 3.0)):
+            want = s.read(x, y, h, pos, head, None, speed)
+            got = s.read_row(x, y, h, eng.row(), eng.dyn_x, eng.dyn_y, eng.dyn_head,
+                             None, eng.dyn_speed)
+            assert got == want
+            seen.add(got.theta_d is None)
+    assert seen == {True, False}  # both cases were read
+
+
 def _reference(sc, x, y, heading, r, rng):
     """Sector clearance by shapely: intersect each wedge with the obstacles."""
     out = []

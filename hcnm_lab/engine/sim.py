@@ -95,6 +95,7 @@ class Engine:
                                                                            self.dt)
         self.dyn_x = np.ascontiguousarray(self.dyn_pos[:, :, 0])
         self.dyn_y = np.ascontiguousarray(self.dyn_pos[:, :, 1])
+        self.dyn_head = np.ascontiguousarray(self.dyn_head)  # as the sensor kernel takes it
         # a disk: (radius + inflate)^2; a polygon: (its extent + inflate)^2, the bound
         # kernels.touching tests before the polygon itself
         self.dyn_reach2 = np.array([(d.extent + self.inflate) ** 2 for d in scene.dynamic])
@@ -158,11 +159,12 @@ class Engine:
         t = min(self.tick, self.limit_ticks)  # past the limit: the tracks' last row
         return self.dyn_pos[t], self.dyn_head[t], self.dyn_speed[t]
 
-    def movers_xy(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`movers` with the positions as their x and y rows (m,), as
-        :meth:`hcnm_lab.sensing.sensor.Sensor.read_at` takes them (no slicing)."""
-        t = min(self.tick, self.limit_ticks)
-        return self.dyn_x[t], self.dyn_y[t], self.dyn_head[t], self.dyn_speed[t]
+    def row(self) -> int:
+        """The row of the movers' tracks (``dyn_x``, ``dyn_y``, ``dyn_head``,
+        ``dyn_speed``: (ticks, m)) for now: past the limit, their last row. What
+        :meth:`hcnm_lab.sensing.sensor.Sensor.read_row` takes."""
+        t = int(self.env.now)
+        return t if t < self.limit_ticks else self.limit_ticks
 
     def execute(self, cmd: Command) -> simpy.Event:
         """Start ``cmd``; the returned event succeeds with its :class:`Outcome`."""

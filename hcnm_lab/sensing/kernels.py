@@ -191,23 +191,38 @@ def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, bodies, verts,
 
 
 @njit(cache=True, nogil=True)
-def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, reach,
-                 sensor_range, r, dyn_x, dyn_y, dyn_h, bodies, verts, lo_ang, hi_ang, moving,
+def wrap_angle(a):  # pragma: no cover - compiled
+    """``a`` wrapped to (-pi, pi], as :func:`hcnm_lab.sensing.sensor.wrap_angle`: the
+    remainder ``fmod`` is exact, so every implementation gives the same float."""
+    a = np.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+@njit(cache=True, nogil=True)
+def read_sectors(segs, x, y, heading, t, bounds, mover_bounds, own_mover_bounds, consts,
+                 dyn_x, dyn_y, dyn_h, bodies, verts, lo_ang, hi_ang, moving,
                  out):  # pragma: no cover - compiled
     """One reading of :meth:`hcnm_lab.sensing.sensor.Sensor.read`, in one call.
 
-    The movers are their positions and headings now (dyn_x, dyn_y, dyn_h) and their
-    bodies: per mover (m, 4) its disk radius (-1 for a polygon body) and the rows of its
-    polygon in ``verts`` with whether it turns (as
-    :meth:`hcnm_lab.engine.world.Scene.mover_bodies`).
+    The movers are their tracks (dyn_x, dyn_y, dyn_h: (ticks, m), as the engine keeps
+    them), read at row ``t``, and their bodies: per mover (m, 4) its disk radius (-1 for
+    a polygon body) and the rows of its polygon in ``verts`` with whether it turns (as
+    :meth:`hcnm_lab.engine.world.Scene.mover_bodies`). ``consts`` is the sensor's reach,
+    range, body radius and the goal's x and y.
 
     Writes ``out`` with the static clearances (left, front, right) then the moving ones,
-    each capped at ``sensor_range``, and returns the index of the nearest moving mover
-    and its clearance (-1 and inf when there is none). For disks, the same floats as the
-    NumPy expressions it replaced: the sector bounds' cos and sin, then
+    each capped at the range, the target's bearing theta and theta_d (NaN when no moving
+    mover is in range), and returns the index of the nearest moving mover and its
+    clearance (-1 and inf when there is none). For disks, the same floats as the NumPy
+    expressions it replaced: the sector bounds' cos and sin, then
     :func:`sector_segments` and :func:`sector_disks`, then ``hypot(mover - robot) -
     radius - r``; polygon bodies are read from their edges (:func:`_sector_bodies`).
     """
+    reach, sensor_range, r = consts[0], consts[1], consts[2]
+    out[6] = wrap_angle(math.atan2(consts[4] - y, consts[3] - x) - heading)
+    out[7] = math.nan
     cx = np.empty((3, 2))
     sx = np.empty((3, 2))
     _bound_directions(bounds, heading, cx, sx)
@@ -215,20 +230,24 @@ def read_sectors(segs, x, y, heading, bounds, mover_bounds, own_mover_bounds, re
     sector_segments(segs, x, y, cx, sx, reach, st)
     for j in range(3):
         out[j] = min(st[j] - r, sensor_range)
-    n = dyn_x.shape[0]
+    n = dyn_x.shape[1]
     if n == 0:
         for j in range(3):
             out[3 + j] = min(INF - r, sensor_range)
         return -1, INF
+    mx, my, mh = dyn_x[t], dyn_y[t], dyn_h[t]
     if own_mover_bounds:
         _bound_directions(mover_bounds, heading, cx, sx)
     dy = np.empty(3)
-    sector_disks(dyn_x, dyn_y, bodies[:, 0], x, y, heading, lo_ang, hi_ang, cx, sx, dy)
+    sector_disks(mx, my, bodies[:, 0], x, y, heading, lo_ang, hi_ang, cx, sx, dy)
     if verts.shape[0] > 0:
-        _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, reach, cx, sx, dy)
+        _sector_bodies(x, y, mx, my, mh, bodies, verts, reach, cx, sx, dy)
     for j in range(3):
         out[3 + j] = min(dy[j] - r, sensor_range)
-    return _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, bodies, verts, moving)
+    k, clear = _nearest_mover(x, y, r, mx, my, mh, bodies, verts, moving)
+    if k >= 0 and clear <= sensor_range:
+        out[7] = wrap_angle(mh[k] - heading)
+    return k, clear
 
 
 def warm_up() -> None:
@@ -243,6 +262,7 @@ def warm_up() -> None:
     square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
     for bodies, verts in ((np.array([[0.1, 0.0, 0.0, 1.0]]), np.zeros((0, 2))),
                           (np.array([[-1.0, 0.0, 4.0, 1.0]]), square)):
-        xy = np.zeros((1, 2))  # the movers' x and y: columns of their positions
-        read_sectors(segs, 0.0, 0.0, 0.0, c, c, False, 1.0, 1.0, 0.1, xy[:, 0], xy[:, 1], v,
-                     bodies, verts, out, out, np.ones(1, dtype=np.bool_), np.zeros(6))
+        track = np.zeros((2, 1))  # the movers' x, y and heading: (ticks, m)
+        read_sectors(segs, 0.0, 0.0, 0.0, 1, c, c, False, np.array([1.0, 1.0, 0.1, 1.0, 1.0]),
+                     track, track, track, bodies, verts, out, out,
+                     np.ones(1, dtype=np.bool_), np.zeros(8))

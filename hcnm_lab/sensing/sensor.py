@@ -102,8 +102,10 @@ class Sensor:
         self._v = float(robot_speed)
         self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
-        self._out = np.empty(6)
+        self._out = np.empty(8)
         self._reach = self.range + self.r
+        #: read_sectors' constants: reach, range, body radius, the goal's x and y
+        self._consts = np.array([self._reach, self.range, self.r, self._gx, self._gy])
         self._all_moving = np.ones(len(scene.dynamic), dtype=np.bool_)
 
     def read(self, x: float, y: float, heading: float, dyn_xy: np.ndarray,
@@ -112,43 +114,44 @@ class Sensor:
         """Readings at pose (x, y, heading) with movers at ``dyn_xy`` (m, 2), heading
         ``dyn_heading`` (m,) at speeds ``dyn_speed`` (m,; default: each mover's
         ``speed``), for :attr:`Readings.cpa`."""
-        return self.read_at(x, y, heading, dyn_xy[:, 0], dyn_xy[:, 1], dyn_heading,
-                            dyn_moving, dyn_speed)
+        def row(a):
+            return np.ascontiguousarray(a, dtype=float)[None]
+        return self.read_row(x, y, heading, 0, row(dyn_xy[:, 0]), row(dyn_xy[:, 1]),
+                             row(dyn_heading), dyn_moving,
+                             None if dyn_speed is None else row(dyn_speed))
 
-    def read_at(self, x: float, y: float, heading: float, dyn_x: np.ndarray,
-                dyn_y: np.ndarray, dyn_heading: np.ndarray,
-                dyn_moving: np.ndarray | None = None,
-                dyn_speed: np.ndarray | None = None) -> Readings:
-        """:meth:`read` with the movers' positions as two arrays, x and y (m,): the
-        engine keeps them so (:meth:`hcnm_lab.engine.sim.Engine.movers_xy`), and each
-        decision reads them without slicing."""
-        reach = self._reach
-        segs = self.field.candidate_segments(x, y, reach)
-        moving = self._all_moving if dyn_moving is None else dyn_moving
+    def read_row(self, x: float, y: float, heading: float, t: int, dyn_x: np.ndarray,
+                 dyn_y: np.ndarray, dyn_heading: np.ndarray,
+                 dyn_moving: np.ndarray | None = None,
+                 dyn_speed: np.ndarray | None = None) -> Readings:
+        """:meth:`read` with the movers read from their tracks at row ``t``: x, y,
+        heading and speed as (ticks, m) arrays, as the engine keeps them
+        (:meth:`hcnm_lab.engine.sim.Engine.row`), so a decision neither slices nor copies
+        them. The compiled kernel also gives theta and theta_d."""
+        segs = self.field.candidate_segments(x, y, self._reach)
         out = self._out
-        k, clear = read_sectors(segs, x, y, heading, self.bounds, self.mover_bounds,
-                                self._own_mover_bounds, reach, self.range, self.r,
-                                dyn_x, dyn_y, dyn_heading, self._bodies,
-                                self._verts, self._lo, self._hi, moving, out)
-        s_l, s_f, s_r, d_l, d_f, d_r = out.tolist()  # with no movers the kernel writes the range
-        dx, dy = self._gx - x, self._gy - y
-        theta = wrap_angle(math.atan2(dy, dx) - heading)
-        theta_d = cpa = None
-        if k >= 0 and clear <= self.range:
-            hk = float(dyn_heading[k])
-            theta_d = wrap_angle(hk - heading)
-            if self._horizon is not None:
-                v = self._dyn_v[k] if dyn_speed is None else float(dyn_speed[k])
-                mx, my = float(dyn_x[k]), float(dyn_y[k])
-                wx = v * math.cos(hk) - self._v * math.cos(heading)
-                wy = v * math.sin(hk) - self._v * math.sin(heading)
-                body = self.scene.dynamic[k]
-                if body.body is None:
-                    cpa = self._cpa(mx - x, my - y, wx, wy, float(self._dyn_r[k]))
-                else:
-                    cpa = self._cpa_body(body.body_at(mx, my, hk), x, y, wx, wy)
-        return Readings((s_l, s_f, s_r), (d_l, d_f, d_r), math.hypot(dx, dy), theta,
-                        theta_d, cpa)
+        k, clear = read_sectors(segs, x, y, heading, t, self.bounds, self.mover_bounds,
+                                self._own_mover_bounds, self._consts, dyn_x, dyn_y,
+                                dyn_heading, self._bodies, self._verts, self._lo, self._hi,
+                                self._all_moving if dyn_moving is None else dyn_moving, out)
+        # with no movers the kernel writes the range; theta_d is NaN with none in range
+        s_l, s_f, s_r, d_l, d_f, d_r, theta, theta_d = out.tolist()
+        cpa = None
+        if theta_d != theta_d:
+            theta_d = None
+        elif self._horizon is not None:
+            hk = float(dyn_heading[t, k])
+            v = self._dyn_v[k] if dyn_speed is None else float(dyn_speed[t, k])
+            mx, my = float(dyn_x[t, k]), float(dyn_y[t, k])
+            wx = v * math.cos(hk) - self._v * math.cos(heading)
+            wy = v * math.sin(hk) - self._v * math.sin(heading)
+            body = self.scene.dynamic[k]
+            if body.body is None:
+                cpa = self._cpa(mx - x, my - y, wx, wy, float(self._dyn_r[k]))
+            else:
+                cpa = self._cpa_body(body.body_at(mx, my, hk), x, y, wx, wy)
+        return Readings((s_l, s_f, s_r), (d_l, d_f, d_r),
+                        math.hypot(self._gx - x, self._gy - y), theta, theta_d, cpa)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
         """Least clearance over [0, horizon] of a mover at relative position (px, py)

@@ -122,15 +122,16 @@ class StateSpace:
             theta = 0 if abs(th) <= self.theta_zero else (1 if th > 0 else 2)
         else:  # the paper's {zero, not zero}
             theta = 0 if abs(th) <= self.theta_zero else 1
-        st, dy = r.static, r.dynamic
+        s_l, s_f, s_r = r.static
         if self.static_levels == 3:  # 0 F, 1 N, 2 VN
             vn = self.d_very_near_static
-            s_l = (st[0] <= ds) + (st[0] <= vn)
-            s_f = (st[1] <= ds) + (st[1] <= vn)
-            s_r = (st[2] <= ds) + (st[2] <= vn)
+            s_l = (s_l <= ds) + (s_l <= vn)
+            s_f = (s_f <= ds) + (s_f <= vn)
+            s_r = (s_r <= ds) + (s_r <= vn)
         else:
-            s_l, s_f, s_r = int(st[0] <= ds), int(st[1] <= ds), int(st[2] <= ds)
-        return (s_l, s_f, s_r, int(dy[0] <= dm), int(dy[1] <= dm), int(dy[2] <= dm),
+            s_l, s_f, s_r = int(s_l <= ds), int(s_f <= ds), int(s_r <= ds)
+        d_l, d_f, d_r = r.dynamic
+        return (s_l, s_f, s_r, int(d_l <= dm), int(d_f <= dm), int(d_r <= dm),
                 int(self.danger(r)), int(r.d_target <= self.target_near), theta)
 
     def danger(self, r: Readings) -> bool:
