@@ -24,7 +24,9 @@ every job and then look for every plugin again, about 19 ms a job here.
 from __future__ import annotations
 
 import copy
+import pickle
 import warnings
+from dataclasses import dataclass
 from typing import Any
 
 from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
@@ -34,8 +36,37 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from hcnm_lab.memo import remembered
 
+#: A base is pickled at most this many times before it is only deep-copied.
+PICKLE_TRIES = 3
+
+
+@dataclass
+class _Base:
+    """A composed config without value overrides, and its pickle: a job's copy is
+    unpickled from it, in about a third of a deep copy's time (435 nodes: 2.8 ms for a
+    pickle round trip against 8.4 ms, the same YAML)."""
+
+    cfg: DictConfig
+    blob: bytes | None = None
+    tries: int = 0
+
+    def copy(self) -> DictConfig:
+        """A copy of the config, to apply a job's value overrides to."""
+        if self.blob is None and self.tries < PICKLE_TRIES:
+            self.tries += 1
+            try:
+                self.blob = pickle.dumps(self.cfg, pickle.HIGHEST_PROTOCOL)
+            except Exception:  # noqa: BLE001 - any refusal: the deep copy below
+                # In a launcher's worker, the first config it composes holds a class of
+                # Hydra's launcher config that is no longer the one its module holds
+                # (Hydra has imported its plugins again), and pickle refuses it; the
+                # bases of its later jobs pickle.
+                pass
+        return copy.deepcopy(self.cfg) if self.blob is None else pickle.loads(self.blob)
+
+
 #: (config name, group overrides) -> the composed config without value overrides.
-_BASES: dict[tuple[Any, ...], DictConfig] = {}
+_BASES: dict[tuple[Any, ...], _Base] = {}
 #: (config name, hydra overrides) -> a repository that answers which keys are groups.
 _REPOS: dict[tuple[Any, ...], Any] = {}
 
@@ -69,8 +100,8 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                  ) -> tuple[tuple[Any, ...], DictConfig]:
         """The job's base key and its config, from the base composed for its groups."""
         key, own, values, app = self._split(master_config, sweep_overrides)
-        cfg = copy.deepcopy(remembered(
-            _BASES, key, lambda: ConfigLoaderImpl.load_sweep_config(self, master_config, own)))
+        cfg = remembered(_BASES, key, lambda: _Base(
+            ConfigLoaderImpl.load_sweep_config(self, master_config, own))).copy()
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         job = cfg.hydra.job
         with open_dict(cfg.hydra):

@@ -4,6 +4,7 @@ Hydra's own configs, key for key; a difference turns the reuse off."""
 from __future__ import annotations
 
 import itertools
+import pickle
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,8 @@ from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from hydra.types import RunMode
+from omegaconf import DictConfig, ListConfig
+from omegaconf.errors import ConfigAttributeError
 
 from hcnm_lab import compose_cache
 from hcnm_lab.compose_cache import ReusingConfigLoader, _comparable
@@ -50,6 +53,23 @@ def test_a_reused_composition_is_hydras(loaders, job):
     # ... and the next job of the same groups starts from a copy, not from this one
     again = mine.load_sweep_config(master, list(job))
     assert _comparable(again) == _comparable(theirs)
+    # copies made from the base's pickle, with Hydra's flags node for node (struct
+    # mode: a new key is refused)
+    assert all(b.blob is not None for b in compose_cache._BASES.values())
+    assert _flags(ours) == _flags(again) == _flags(theirs)
+    for cfg in (ours, again, theirs):
+        with pytest.raises(ConfigAttributeError):
+            cfg.no_such_key = 1
+
+
+def _flags(node, path="") -> list[tuple[str, dict]]:
+    """Every node's path and its own OmegaConf flags (struct, readonly, ...)."""
+    out = [(path, dict(node._metadata.flags))]
+    if isinstance(node, DictConfig | ListConfig):
+        keys = range(len(node)) if isinstance(node, ListConfig) else node.keys()
+        for k in keys:
+            out += _flags(node._get_node(k), f"{path}.{k}")
+    return out
 
 
 def test_jobs_of_one_group_choice_compose_once(loaders):
@@ -59,6 +79,27 @@ def test_jobs_of_one_group_choice_compose_once(loaders):
         cfg = mine.load_sweep_config(master, ["learner=hrlm", "env=dynamic", f"seed={s}"])
         assert cfg.seed == s
     assert len(compose_cache._BASES) == 1
+
+
+def test_a_base_that_does_not_pickle_is_deep_copied(loaders, monkeypatch):
+    """A base that pickle refuses (as in a launcher worker's first job) is copied by
+    ``copy.deepcopy``: the same config; pickling is tried again a few times, then no
+    more."""
+    master, hydra_loader, _ = loaders
+    cfg = hydra_loader.load_sweep_config(master, ["learner=cnm", "env=utrap"])
+    base = compose_cache._Base(cfg)
+    calls = []
+
+    def refuse(obj, protocol=None):
+        calls.append(obj)
+        raise pickle.PicklingError("Can't pickle <class 'X'>: it's not the same object as X")
+
+    monkeypatch.setattr(compose_cache.pickle, "dumps", refuse)
+    copies = [base.copy() for _ in range(compose_cache.PICKLE_TRIES + 2)]
+    assert len(calls) == compose_cache.PICKLE_TRIES and base.blob is None
+    assert all(_comparable(c) == _comparable(cfg) and c is not cfg for c in copies)
+    copies[0].seed = 99  # each job's own
+    assert cfg.seed != 99 and copies[1].seed != 99
 
 
 @pytest.mark.parametrize(("job", "error"), [
@@ -82,7 +123,8 @@ def test_a_difference_from_hydra_turns_the_reuse_off(loaders):
     [key] = [k for k in compose_cache._BASES if "env=static" in k[1] and "learner=hcnm" in k[1]]
     base = compose_cache._BASES[key]
     try:
-        compose_cache._BASES[key] = hydra_loader.load_sweep_config(master, ["env=utrap"])
+        compose_cache._BASES[key] = compose_cache._Base(
+            hydra_loader.load_sweep_config(master, ["env=utrap"]))
         with pytest.warns(UserWarning, match="composed by Hydra in this sweep"):
             assert not mine.check_against_hydra(master, [job])
         assert not mine.enabled
