@@ -23,6 +23,7 @@ every job and then look for every plugin again, about 19 ms a job here.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import pickle
 import warnings
@@ -54,14 +55,12 @@ class _Base:
         """A copy of the config, to apply a job's value overrides to."""
         if self.blob is None and self.tries < PICKLE_TRIES:
             self.tries += 1
-            try:
+            # In a launcher's worker, the first config it composes holds a class of
+            # Hydra's launcher config that is no longer the one its module holds (Hydra
+            # has imported its plugins again), and pickle refuses it: that base is
+            # deep-copied; the bases the worker composes after it pickle.
+            with contextlib.suppress(Exception):
                 self.blob = pickle.dumps(self.cfg, pickle.HIGHEST_PROTOCOL)
-            except Exception:  # noqa: BLE001 - any refusal: the deep copy below
-                # In a launcher's worker, the first config it composes holds a class of
-                # Hydra's launcher config that is no longer the one its module holds
-                # (Hydra has imported its plugins again), and pickle refuses it; the
-                # bases of its later jobs pickle.
-                pass
         return copy.deepcopy(self.cfg) if self.blob is None else pickle.loads(self.blob)
 
 
