@@ -9,7 +9,9 @@ choice (the job's overrides that name a config group, and every ``hydra.*`` over
 and gives each job a copy with its value overrides applied the way Hydra applies them:
 the same config, key for key, with the same ``hydra.overrides`` and
 ``hydra.job.override_dirname`` (``tests/test_compose_cache.py`` holds it to Hydra's own
-composition). The cache lives in the process: each launcher worker keeps its own.
+composition). A job's copy is unpickled from its base's pickle. The cache lives in the
+process: each launcher worker keeps its own, starting from the bases the launching
+process composed, whose pickles travel with the loader.
 
 :class:`hydra_plugins.hcnm_lab_sweeper.covering_sweeper.CoveringSweeper` installs it, and
 composes every job it checks before launch through it (a bad value fails there, as it
@@ -33,6 +35,7 @@ from typing import Any
 from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from hcnm_lab.memo import remembered
@@ -79,9 +82,20 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         #: (an attribute of the instance, so launcher workers receive it with it).
         self.enabled = True
 
+    def __getstate__(self) -> dict[str, Any]:
+        # sent to a launcher's worker: with the pickles of the bases composed here (the
+        # covering sweeper's check composes some before launch), so that it need not
+        # compose them again (about 140 ms each)
+        return {**self.__dict__, "_shipped": {key: base.blob for key, base in _BASES.items()
+                                              if base.blob is not None}}
+
     def __setstate__(self, state: dict[str, Any]) -> None:
         # unpickled: this process is a launcher's worker, about to run the sweep's jobs
+        shipped = state.pop("_shipped", {})
         self.__dict__.update(state)
+        for key, blob in shipped.items():
+            if key not in _BASES:
+                _BASES[key] = _Base(pickle.loads(blob), blob)
         keep_plugins()
 
     @classmethod
@@ -98,12 +112,14 @@ class ReusingConfigLoader(ConfigLoaderImpl):
     def _compose(self, master_config: DictConfig, sweep_overrides: list[str]
                  ) -> tuple[tuple[Any, ...], DictConfig]:
         """The job's base key and its config, from the base composed for its groups."""
-        key, own, values, app = self._split(master_config, sweep_overrides)
-        cfg = remembered(_BASES, key, lambda: _Base(
-            ConfigLoaderImpl.load_sweep_config(self, master_config, own))).copy()
+        name = master_config.hydra.job.config_name
+        key, base_lines, values, app, hydra = self._split(master_config, sweep_overrides)
+        cfg = remembered(_BASES, key, lambda: _Base(self.load_configuration(
+            config_name=name, overrides=base_lines, run_mode=RunMode.RUN))).copy()
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         job = cfg.hydra.job
         with open_dict(cfg.hydra):
+            cfg.hydra.overrides.hydra = hydra
             cfg.hydra.overrides.task = [o.input_line for o in app]
             job.override_dirname = get_overrides_dirname(
                 overrides=app, kv_sep=job.config.override_dirname.kv_sep,
@@ -113,19 +129,31 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         return key, cfg
 
     def _split(self, master_config: DictConfig, sweep_overrides: list[str]
-               ) -> tuple[tuple[Any, ...], list[str], list[Override], list[Override]]:
-        """The job's base key (config name, every group choice and hydra override), its
-        own group and hydra override lines, its value overrides and its app overrides."""
-        name = master_config.hydra.job.config_name
+               ) -> tuple[tuple[Any, ...], list[str], list[Override], list[Override],
+                          list[str]]:
+        """The job's base key (config name, every group choice and hydra override but
+        the environment's), the lines its base is composed with, its value overrides
+        (the environment's first), its app overrides and every hydra override line.
+
+        A hydra override of ``hydra.job.env_set`` sets a value that composing does not
+        read: it is applied to each job's copy as a value (as Hydra applies it, after
+        the master's other hydra overrides), not composed into its base. The sweep
+        callback adds such lines after the covering sweeper's check has composed the
+        bases a launcher's workers then receive."""
         hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
-        parsed = OverridesParser.create().parse_overrides(hydra_lines + list(sweep_overrides))
-        repo = self._repo(name, hydra_lines)
+        parser = OverridesParser.create()
+        master = parser.parse_overrides(hydra_lines)
+        env = [o for o in master if _sets_env(o)]
+        base_hydra = [o.input_line for o in master if not _sets_env(o)]
+        parsed = parser.parse_overrides(list(sweep_overrides))
+        repo = self._repo(master_config.hydra.job.config_name, base_hydra)
         grouped = [o.is_hydra_override() or _is_group(repo, o) for o in parsed]
-        groups = [o for o, g in zip(parsed, grouped, strict=True) if g]
-        values = [o for o, g in zip(parsed, grouped, strict=True) if not g]
-        own = [o.input_line for o in groups[len(hydra_lines):]]  # after the master's
+        own = [o.input_line for o, g in zip(parsed, grouped, strict=True) if g]
+        values = env + [o for o, g in zip(parsed, grouped, strict=True) if not g]
         app = [o for o in parsed if not o.is_hydra_override()]
-        return (name, tuple(o.input_line for o in groups)), own, values, app
+        hydra = hydra_lines + [o.input_line for o in parsed if o.is_hydra_override()]
+        key = (master_config.hydra.job.config_name, (*base_hydra, *own))
+        return key, base_hydra + own, values, app, hydra
 
     def _repo(self, name: Any, hydra_lines: list[str]) -> Any:
         """The repository Hydra would compose with (search path as the primary config
@@ -154,6 +182,12 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                 self.enabled = False
                 return False
         return True
+
+
+def _sets_env(o: Override) -> bool:
+    """Whether ``o`` only sets a job's environment variable (``hydra.job.env_set``)."""
+    return (o.key_or_group.startswith("hydra.job.env_set.") and not o.is_delete()
+            and not o.is_sweep_override())
 
 
 def _is_group(repo: Any, o: Override) -> bool:

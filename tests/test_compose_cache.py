@@ -3,6 +3,7 @@ Hydra's own configs, key for key; a difference turns the reuse off."""
 
 from __future__ import annotations
 
+import copy
 import itertools
 import pickle
 from pathlib import Path
@@ -12,7 +13,7 @@ from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from hydra.types import RunMode
-from omegaconf import DictConfig, ListConfig
+from omegaconf import DictConfig, ListConfig, open_dict, read_write
 from omegaconf.errors import ConfigAttributeError
 
 from hcnm_lab import compose_cache
@@ -141,6 +142,70 @@ def test_the_check_composes_every_job_so_a_bad_value_fails_before_launch(loaders
     with pytest.raises(ConfigCompositionException, match="no_such_key"):
         mine.check_against_hydra(master, [good, bad])  # the same groups as a good job
 
+
+
+def _with_the_sweeps_environment(master):
+    """``master`` with the hydra overrides the sweep callback adds after the check (the
+    jobs' environment: ``hydra.job.env_set``), made by the callback's own quoting."""
+    from hcnm_lab.tracking.sweep import ENV_PARENT_RUN, ENV_SWEEP_ID, ENV_URI, _quote
+
+    later = copy.deepcopy(master)
+    env = {ENV_SWEEP_ID: "20261217-040414-e2ec50", ENV_URI: "sqlite:////tmp/x/m.db",
+           ENV_PARENT_RUN: "0123456789abcdef0123456789abcdef"}
+    with read_write(later.hydra), open_dict(later.hydra):
+        later.hydra.overrides.hydra = [*later.hydra.overrides.hydra,
+                                       *(f"++hydra.job.env_set.{k}={_quote(v)}"
+                                         for k, v in env.items())]
+    return later, env
+
+
+def test_the_environment_set_after_the_check_is_a_value_of_each_job(loaders):
+    """The sweep's environment, added to the master's hydra overrides after the bases
+    were composed, is applied to each job's copy as Hydra applies it: no new base, and
+    Hydra's config (its env_set and its list of hydra overrides among it)."""
+    master, hydra_loader, mine = loaders
+    job = ["learner=cnm", "env=dynamic", "seed=2"]
+    mine.load_sweep_config(master, job)  # as the check composes it, before the lines
+    bases = len(compose_cache._BASES)
+    later, env = _with_the_sweeps_environment(master)
+    ours = mine.load_sweep_config(later, ["learner=cnm", "env=dynamic", "seed=3"])
+    theirs = hydra_loader.load_sweep_config(later, ["learner=cnm", "env=dynamic", "seed=3"])
+    assert len(compose_cache._BASES) == bases
+    assert _comparable(ours) == _comparable(theirs) and _flags(ours) == _flags(theirs)
+    assert dict(ours.hydra.job.env_set) == env
+    assert list(ours.hydra.overrides.hydra) == list(theirs.hydra.overrides.hydra)
+
+
+def test_a_worker_receives_the_bases_composed_before_launch(loaders, monkeypatch):
+    """The loader a launcher sends carries the pickles of the bases composed in the
+    launching process: a worker that receives it (with the sweep's environment added
+    to the master's overrides since) composes none of them again, and its jobs'
+    configs are Hydra's."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.core.singleton import Singleton
+
+    master, hydra_loader, mine = loaders
+    job = ["learner=hrlm", "env=mixed", "seed=6"]
+    mine.load_sweep_config(master, ["learner=hrlm", "env=mixed", "seed=5"])  # the check's
+    later, _ = _with_the_sweeps_environment(master)
+    theirs = hydra_loader.load_sweep_config(later, job)
+    sent = pickle.dumps(mine)  # by the parent, as a launcher sends it
+    kept, hydras = dict(compose_cache._BASES), Singleton.__dict__["set_state"]
+    compose_cache._BASES.clear()  # a worker's process: nothing composed yet
+    try:
+        worker = pickle.loads(sent)
+        assert set(compose_cache._BASES) == set(kept)
+
+        def compose(*args, **kwargs):
+            raise AssertionError("a base was composed again in the worker")
+
+        monkeypatch.setattr(ConfigLoaderImpl, "load_configuration", compose)
+        cfg = worker.load_sweep_config(later, job)
+        assert _comparable(cfg) == _comparable(theirs) and cfg.seed == 6
+    finally:
+        compose_cache._BASES.clear()
+        compose_cache._BASES.update(kept)
+        Singleton.set_state = hydras
 
 
 def test_a_worker_that_receives_the_loader_keeps_its_plugins_from_job_to_job(loaders):
