@@ -136,8 +136,8 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         (the environment's first), its app overrides and every hydra override line.
 
         A hydra override of ``hydra.job.env_set`` sets a value that composing does not
-        read: it is applied to each job's copy as a value (as Hydra applies it, after
-        the master's other hydra overrides), not composed into its base. The sweep
+        read: it is applied to each job's copy as a value, in Hydra's order (the
+        master's, then the job's with its other values), not composed into its base. The sweep
         callback adds such lines after the covering sweeper's check has composed the
         bases a launcher's workers then receive."""
         hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
@@ -147,7 +147,8 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         base_hydra = [o.input_line for o in master if not _sets_env(o)]
         parsed = parser.parse_overrides(list(sweep_overrides))
         repo = self._repo(master_config.hydra.job.config_name, base_hydra)
-        grouped = [o.is_hydra_override() or _is_group(repo, o) for o in parsed]
+        grouped = [(o.is_hydra_override() and not _sets_env(o)) or _is_group(repo, o)
+                   for o in parsed]
         own = [o.input_line for o, g in zip(parsed, grouped, strict=True) if g]
         values = env + [o for o, g in zip(parsed, grouped, strict=True) if not g]
         app = [o for o in parsed if not o.is_hydra_override()]

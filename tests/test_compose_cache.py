@@ -33,6 +33,7 @@ JOBS = [
     ["subtasks=paper_binary", "+extra_key=5", "learner=cnm"],  # a new key, force-added
     ["robot=fish", "env=fishpond", "seed=0"],                 # a plugin's groups
     ["learner=hcnm", "hydra.job.name=other", "seed=9"],       # a hydra override per job
+    ["++hydra.job.env_set.HCNM_X=a b", "env=utrap", "seed=2"],  # a job's own environment
 ]
 
 
@@ -50,7 +51,8 @@ def test_a_reused_composition_is_hydras(loaders, job):
     ours = mine.load_sweep_config(master, list(job))
     theirs = hydra_loader.load_sweep_config(master, list(job))
     assert _comparable(ours) == _comparable(theirs)
-    assert list(ours.hydra.overrides.task) == [o for o in job if not o.startswith("hydra.")]
+    assert list(ours.hydra.overrides.task) == [o for o in job
+                                              if not o.lstrip("+~").startswith("hydra.")]
     # ... and the next job of the same groups starts from a copy, not from this one
     again = mine.load_sweep_config(master, list(job))
     assert _comparable(again) == _comparable(theirs)
