@@ -112,10 +112,9 @@ class ReusingConfigLoader(ConfigLoaderImpl):
     def _compose(self, master_config: DictConfig, sweep_overrides: list[str]
                  ) -> tuple[tuple[Any, ...], DictConfig]:
         """The job's base key and its config, from the base composed for its groups."""
-        name = master_config.hydra.job.config_name
         key, base_lines, values, app, hydra = self._split(master_config, sweep_overrides)
         cfg = remembered(_BASES, key, lambda: _Base(self.load_configuration(
-            config_name=name, overrides=base_lines, run_mode=RunMode.RUN))).copy()
+            config_name=key[0], overrides=base_lines, run_mode=RunMode.RUN))).copy()
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         job = cfg.hydra.job
         with open_dict(cfg.hydra):
@@ -140,20 +139,21 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         master's, then the job's with its other values), not composed into its base. The sweep
         callback adds such lines after the covering sweeper's check has composed the
         bases a launcher's workers then receive."""
+        name = master_config.hydra.job.config_name
         hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
         parser = OverridesParser.create()
         master = parser.parse_overrides(hydra_lines)
         env = [o for o in master if _sets_env(o)]
         base_hydra = [o.input_line for o in master if not _sets_env(o)]
         parsed = parser.parse_overrides(list(sweep_overrides))
-        repo = self._repo(master_config.hydra.job.config_name, base_hydra)
+        repo = self._repo(name, base_hydra)
         grouped = [(o.is_hydra_override() and not _sets_env(o)) or _is_group(repo, o)
                    for o in parsed]
         own = [o.input_line for o, g in zip(parsed, grouped, strict=True) if g]
         values = env + [o for o, g in zip(parsed, grouped, strict=True) if not g]
         app = [o for o in parsed if not o.is_hydra_override()]
         hydra = hydra_lines + [o.input_line for o in parsed if o.is_hydra_override()]
-        key = (master_config.hydra.job.config_name, (*base_hydra, *own))
+        key = (name, (*base_hydra, *own))
         return key, base_hydra + own, values, app, hydra
 
     def _repo(self, name: Any, hydra_lines: list[str]) -> Any:

@@ -156,7 +156,7 @@ class Engine:
 
     def movers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions (m, 2), headings (m,) and speeds (m,) of the dynamic obstacles now."""
-        t = min(self.tick, self.limit_ticks)  # past the limit: the tracks' last row
+        t = self.row()
         return self.dyn_pos[t], self.dyn_head[t], self.dyn_speed[t]
 
     def row(self) -> int:

@@ -210,15 +210,17 @@ def open_store(uri: str) -> Any:
     try:
         with creation_lock(uri):
             path = sqlite_path(uri)
-            fresh = path is not None and (not path.exists() or path.stat().st_size == 0)
-            kept = schema_cache() if fresh else None
-            if kept is not None and kept.is_file():
-                shutil.copyfile(kept, path)
-                kept = None
+            keep = None  # where to keep the store MLflow is about to make, if it makes one
+            if path is not None and (not path.exists() or path.stat().st_size == 0):
+                kept = schema_cache()
+                if kept.is_file():
+                    shutil.copyfile(kept, path)
+                else:
+                    keep = kept
             c = client(uri)  # MLflow creates and migrates the store here
             c.search_experiments(max_results=1)  # (or on first use, in other versions)
-            if kept is not None:
-                _keep_schema(path, kept)
+            if keep is not None:
+                _keep_schema(path, keep)
     except StoreError:
         raise
     except Exception as e:
