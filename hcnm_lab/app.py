@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import difflib
+import errno
 import math
 import os
 import re
@@ -218,7 +219,7 @@ def _signals_held() -> Iterator[None]:
 
 
 def _task(cfg: DictConfig) -> float:
-    from hcnm_lab.tracking.sweep import job_context, record_job
+    from hcnm_lab.tracking.sweep import job_context
 
     job = job_context()
     in_sweep = bool(job.get("sweep_id"))
@@ -232,23 +233,37 @@ def _task(cfg: DictConfig) -> float:
         if not in_sweep:
             print(f"error: {e}", file=sys.stderr)
             sys.exit(2)
-        record_job(job, "FAILED", str(e), traceback.format_exc(), run_id=run_id_of(e))
-        print(f"error: {label}: {e}", file=sys.stderr)
+        print(f"error: {label}: {e}", file=sys.stderr)  # said before anything can fail
+        _record(job, label, "FAILED", str(e), traceback.format_exc(), run_id=run_id_of(e))
         return math.nan
     except KeyboardInterrupt as e:
-        record_job(job, "KILLED", "interrupted", run_id=run_id_of(e))
+        _record(job, label, "KILLED", "interrupted", run_id=run_id_of(e))
         raise
     except Exception as e:
         if not in_sweep:
             raise
-        record_job(job, "FAILED", f"{type(e).__name__}: {e}", traceback.format_exc(),
-                   run_id=run_id_of(e))
         where = Path(job["output_dir"]) / "error.txt" if job.get("output_dir") else "the run"
         print(f"error: {label} failed: {type(e).__name__}: {e} (traceback: {where})",
               file=sys.stderr)
+        _record(job, label, "FAILED", f"{type(e).__name__}: {e}", traceback.format_exc(),
+                run_id=run_id_of(e))
         return math.nan
-    record_job(job, "SKIPPED" if result.resumed_from else "FINISHED", run_id=result.run_id)
+    _record(job, label, "SKIPPED" if result.resumed_from else "FINISHED", run_id=result.run_id)
     return float(result.summary["run/success"])
+
+
+def _record(job: dict[str, Any], label: str, status: str, *args: Any, **kwargs: Any) -> None:
+    """:func:`hcnm_lab.tracking.sweep.record_job`; a status file that cannot be written (a
+    full disk) is one warning line, not the job's exception: the sweep then counts the
+    job as not reported, asks the store for its run, and exits 1 unless it finished."""
+    from hcnm_lab.tracking.store import os_line
+    from hcnm_lab.tracking.sweep import record_job
+
+    try:
+        record_job(job, status, *args, **kwargs)
+    except OSError as e:
+        print(f"warning: {label}: {os_line(e, f'its {status} status file not written')}",
+              file=sys.stderr)
 
 
 def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
@@ -280,6 +295,22 @@ def _omegaconf_line(e: OmegaConfBaseException) -> str:
     key = getattr(e, "full_key", None)
     msg = (str(getattr(e, "msg", None) or e).strip().splitlines() or [type(e).__name__])[0]
     return f"{key}: {msg}" if key else msg
+
+
+def _os_error(e: BaseException) -> str | None:
+    """One line for a file that could not be written (Hydra's ``.hydra/`` files in the
+    output folder, say) because the disk is full or the place cannot take files, or
+    None."""
+    if not isinstance(e, OSError) or e.errno not in _PLACE_ERRNOS:
+        return None
+    from hcnm_lab.tracking.store import os_line
+
+    return os_line(e, "a file could not be written")
+
+
+#: OS errors that say the place cannot take files, not that the input is wrong.
+_PLACE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES,
+                 errno.EPERM, errno.EEXIST, errno.ENOTDIR, errno.EISDIR)
 
 
 def _worker_death(e: BaseException) -> str | None:
@@ -439,7 +470,7 @@ def main() -> None:
         print("interrupted", file=sys.stderr)
         sys.exit(130)
     except Exception as e:
-        died = None if given == "1" else _worker_death(e)
+        died = None if given == "1" else _worker_death(e) or _os_error(e)
         if died is not None:  # not the input's fault: exit 1, as a sweep with failed jobs
             print(f"error: {died}", file=sys.stderr)
             sys.exit(1)

@@ -4,6 +4,7 @@ other, and every bad input is one line.
 
 Every case runs ``python -m hcnm_lab`` as a user would, against real parts: SQLite files
 made corrupt, read-only or unreachable, an artifact folder made unwritable mid-run, a
+disk that fills up (a file-size limit, and a small tmpfs where one can be mounted), a
 helper process killed, two processes started together, real Hydra calls. Cases that do
 not depend on each other are started together (the suite stays fast on two cores). What
 the store holds afterwards is checked with SQLite's integrity check and the MLflow
@@ -15,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import resource
 import shutil
 import signal
 import sqlite3
@@ -35,12 +37,20 @@ LONG = ["max_rounds=1000", "sim.round_time_limit_s=30"]  # interrupted long befo
 
 
 # -- helpers ------------------------------------------------------------------------------
-def start(*args: str, cwd: Path, env: dict | None = None) -> subprocess.Popen:
-    """``python -m hcnm_lab <args>`` in ``cwd``, started (not waited for)."""
+def start(*args: str, cwd: Path, env: dict | None = None,
+          file_limit: int | None = None) -> subprocess.Popen:
+    """``python -m hcnm_lab <args>`` in ``cwd``, started (not waited for). With
+    ``file_limit`` (bytes), the process and its helpers may not write a file beyond that
+    size (``RLIMIT_FSIZE``): what a full disk does to a file that must grow."""
     cwd.mkdir(parents=True, exist_ok=True)
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (file_limit, file_limit))
+
     return subprocess.Popen([sys.executable, "-m", "hcnm_lab", *args], cwd=cwd,
                             env={**os.environ, "HYDRA_FULL_ERROR": "0", **(env or {})},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=limit if file_limit is not None else None)
 
 
 def finish(procs: dict[str, subprocess.Popen], timeout: float = 120) -> dict[str, tuple]:
@@ -389,6 +399,187 @@ def test_a_sweep_job_whose_store_fails_makes_the_sweep_fail(tmp_path, template):
     parent = next(r for r in runs if r.data.tags.get("sweep_parent") == "true")
     jobs = {r.data.tags["job_num"]: r.info.status for r in runs if r is not parent}
     assert parent.info.status == "FAILED" and jobs == {"0": "FINISHED", "1": "FAILED"}
+
+
+# -- a full disk --------------------------------------------------------------------------------
+@pytest.mark.parametrize("made_by", ["copy", "mlflow"])
+def test_a_fresh_store_the_disk_cannot_take_is_one_line_and_leaves_no_broken_store(
+        tmp_path, monkeypatch, made_by):
+    """A fresh store is copied from the one kept in the cache (``copy``), or made by
+    MLflow's migrations when none is kept (``mlflow``); a disk that cannot take it stops
+    either half-way. The run exits 2 in one line before its first tick, and leaves no
+    part of a store behind: the same command with room again makes the store anew and
+    finishes (before, the part left refused every later run as corrupt)."""
+    from hcnm_lab.tracking import store
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(cache))  # this test's cache, read by children
+    if made_by == "copy":
+        store.open_store(f"sqlite:///{tmp_path / 'first.db'}")  # made by MLflow, and kept
+        assert store.schema_cache().is_file()
+    kept = store.schema_cache().read_bytes() if made_by == "copy" else None
+    db = tmp_path / "run" / "mlflow.db"
+    uri = f"sqlite:///{db}"
+    args = (*SHORT, f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out")
+    (code, lines, _), = finish({"full": start(*args, cwd=db.parent,
+                                              file_limit=256 << 10)}).values()
+    assert code == 2, lines
+    assert len(lines) == 1, "\n".join(lines)
+    assert lines[0].startswith(f"error: tracking store {uri}: "), lines[0]
+    if made_by == "copy":
+        assert f"the fresh store not made (File too large: '{db}')" in lines[0], lines[0]
+        assert store.schema_cache().read_bytes() == kept  # the kept store is untouched
+    assert not db.exists() or db.stat().st_size == 0  # nothing, or the probe's empty file
+    assert not list(db.parent.glob("mlflow.db.*.tmp"))
+    (code, lines, _), = finish({"room": start(*args, cwd=db.parent)}).values()
+    assert code == 0, lines
+    assert integrity(db) == "ok"
+    [r] = all_runs(uri)
+    assert r.info.status == "FINISHED" and steps(uri, r.info.run_id) == [1, 2]
+
+
+@pytest.mark.parametrize("background", ["true", "false"])
+def test_a_store_whose_disk_fills_up_mid_run_ends_it_failed_with_every_stored_round(
+        tmp_path, template, background):
+    """The store's file may grow 64 KiB past the migrated store and no more: a long run
+    stores its params and its first rounds, then SQLite cannot grow the file. The run
+    exits 2, its error line last, naming the metrics not stored; rounds 1..k stay."""
+    db = tmp_path / "mlflow.db"
+    shutil.copy(template, db)
+    uri = f"sqlite:///{db}"
+    p = start(*LONG, f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out",
+              f"tracking.background={background}", cwd=tmp_path,
+              file_limit=db.stat().st_size + (64 << 10))
+    (code, lines, elapsed), = finish({"run": p}, timeout=120).values()
+    assert code == 2, lines
+    assert 1 <= len(lines) <= 2, "\n".join(lines)
+    assert lines[-1].startswith(f"error: tracking store {uri}: the metrics of step"), lines
+    assert "not stored" in lines[-1]
+    assert elapsed < 90
+    assert helpers_in(tmp_path) == []
+    assert integrity(db) == "ok"
+    [r] = all_runs(uri)
+    done = steps(uri, r.info.run_id)
+    assert len(done) >= 1 and done == list(range(1, len(done) + 1))
+    assert r.info.status in ("FAILED", "RUNNING")  # ending it needs no room: FAILED
+    assert r.info.status == "FAILED" or "may be left RUNNING" in "\n".join(lines)
+
+
+def test_artifacts_the_staging_folder_cannot_take_are_store_failures_that_name_them(
+        tmp_path, template):
+    """A trajectory and the learner's state that cannot be written to the run's staging
+    folder (a directory stands where each file goes: the write fails as on a full disk)
+    fail the run in one line naming what was not stored, not as a bug of the tracking
+    helper; the round's metrics are still stored, and the run ends FAILED."""
+    from types import SimpleNamespace
+
+    from hcnm_lab.errors import StoreError
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+    from hcnm_lab.tracking.spec import RunSpec
+
+    shutil.copy(template, tmp_path / "mlflow.db")
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    spec = RunSpec(uri=uri, experiment="staging", experiment_id=None, run_name="staging",
+                   tags={}, config={"seed": 0}, dt=0.1, output_dir=str(tmp_path / "out"),
+                   figures=False, flush_interval_s=0.0, steps=[(1, False)], cwd=str(tmp_path))
+    w = MlflowWriter(spec, defer=True)  # as the helper process makes it
+    w.open()
+    w.start()
+    (w.staging / "trajectories" / "round_001.parquet").mkdir(parents=True)
+    (w.staging / "learner_state.json").mkdir()
+    traj = np.array([[0, 1.0, 1.0, 0.0, 0, 0], [1, 1.1, 1.0, 0.0, 0, 0]], dtype=float)
+    with pytest.raises(StoreError) as e:
+        w.log_round(1, {"round/success": 1.0},
+                    SimpleNamespace(trajectory=traj, decisions=[(0, "target", "a3", 0.1)]))
+    assert str(e.value).startswith(f"tracking store {uri}: the trajectory of round 1 not "
+                                   "stored ("), str(e.value)
+    assert "round_001.parquet" in str(e.value) and "Is a directory" in str(e.value)
+    with pytest.raises(StoreError) as e:
+        w.log_learner_state({"learner": "hcnm"})
+    assert "learner_state.json not stored (Is a directory: " in str(e.value)
+    with pytest.raises(StoreError) as e:
+        w.close("FINISHED")
+    msg = str(e.value)
+    assert "\n" not in msg and "the trajectory of round 1 not stored" in msg
+    assert "ended FAILED" in msg
+    c = MlflowClient(uri)
+    assert c.get_run(w.run_id).info.status == "FAILED"
+    assert [m.step for m in c.get_metric_history(w.run_id, "round/success")] == [1]
+
+
+def test_a_sweep_job_whose_status_file_cannot_be_written_still_says_its_error(
+        tmp_path, template):
+    """Job 1's store is refused and its status file cannot be written (a directory stands
+    where it goes, as a full disk would refuse it): the job's error line is printed all
+    the same, then one warning; the sweep counts the job from the store, ends its parent
+    run FAILED and exits 1 (before, the write's exception reached Hydra, the job's error
+    was never printed, and the sweep ended as if interrupted)."""
+    shutil.copy(template, tmp_path / "mlflow.db")
+    bad = tmp_path / "bad.db"
+    bad.write_bytes(b"not a database" * 100)
+    (tmp_path / "sweep" / "1" / "hcnm_status.json").mkdir(parents=True)
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    p = start("-m", f"tracking.uri={uri},sqlite:///{bad}", "max_rounds=1",
+              "sim.round_time_limit_s=20", "hydra.sweep.dir=sweep", cwd=tmp_path)
+    (code, lines, _), = finish({"sweep": p}, timeout=180).values()
+    assert code == 1, lines
+    text = "\n".join(lines)
+    assert "Traceback" not in text and "interrupted" not in text, text
+    assert any(ln.startswith("error: job 1 (") and f"tracking store sqlite:///{bad}: the file "
+               "is not an SQLite database" in ln for ln in lines), text
+    assert any(ln.startswith("warning: job 1 (") and "its FAILED status file not written "
+               "(Is a directory: " in ln for ln in lines), text
+    assert "1 of 2 jobs failed" in lines[-1], lines
+    runs = all_runs(uri)
+    parent = next(r for r in runs if r.data.tags.get("sweep_parent") == "true")
+    jobs = {r.data.tags["job_num"]: r.info.status for r in runs if r is not parent}
+    assert parent.info.status == "FAILED" and jobs == {"0": "FINISHED", "1": "FAILED"}
+
+
+def test_a_file_hydra_cannot_write_is_one_line_and_exit_1(tmp_path):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / ".hydra").write_text("a file where Hydra puts its folder")
+    p = start("tracking=none", "max_rounds=1", "hydra.run.dir=out", cwd=tmp_path)
+    (code, lines, _), = finish({"run": p}).values()
+    assert code == 1, lines
+    assert lines == [f"error: a file could not be written (File exists: "
+                     f"'{tmp_path / 'out' / '.hydra'}')"]
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 1.3 MB tmpfs (room for a fresh store and little more), unmounted at the end;
+    skipped where this process may not mount one (it needs root)."""
+    d = tmp_path / "disk"
+    d.mkdir()
+    if os.geteuid() != 0 or subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=1300k", "tmpfs", str(d)],
+            capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root): no small disk to fill")
+    yield d
+    subprocess.run(["umount", "-l", str(d)], capture_output=True)
+
+
+@pytest.mark.parametrize("background", ["true", "false"])
+def test_a_run_on_a_disk_that_fills_up_fails_in_one_line_saying_what_was_not_stored(
+        small_disk, background):
+    """A real full disk: the store and the run's folder on a tmpfs that fills up during
+    the run. It exits non-zero with one error line (no traceback) naming what was not
+    stored, and what the store holds is sound."""
+    uri = f"sqlite:///{small_disk / 'mlflow.db'}"
+    p = start("env=static", "max_rounds=6", f"tracking.uri={uri}", "tracking.progress=false",
+              f"tracking.background={background}", "hydra.run.dir=out", cwd=small_disk)
+    (code, lines, _), = finish({"run": p}, timeout=120).values()
+    assert code in (1, 2), lines
+    text = "\n".join(lines)
+    assert "Traceback" not in text, text
+    errors = [ln for ln in lines if ln.startswith("error: ")]
+    assert len(errors) == 1 and lines[-1] == errors[0], text
+    assert "not stored" in errors[0] or "could not be written" in errors[0], errors[0]
+    assert "No space left on device" in errors[0] or "disk is full" in errors[0], errors[0]
+    assert helpers_in(small_disk) == []
+    if (small_disk / "mlflow.db").exists():
+        assert integrity(small_disk / "mlflow.db") == "ok"
 
 
 # -- every bad input is one line -------------------------------------------------------------

@@ -715,6 +715,23 @@ def test_a_request_out_of_retries_is_said_in_a_few_words():
     assert store.first_line(ValueError("one\ntwo")) == "ValueError: one"
 
 
+def test_a_write_sqlalchemy_made_on_autoflush_says_why_it_failed():
+    """SQLAlchemy puts a note on when it wrote (an autoflush) before the reason; the
+    line is the reason. MLflow wraps the error's text as it is."""
+    import sqlite3
+
+    import sqlalchemy.exc
+    from mlflow.exceptions import MlflowException
+
+    e = sqlalchemy.exc.OperationalError("INSERT INTO metrics VALUES (?)", [(1,)],
+                                        sqlite3.OperationalError("database or disk is full"))
+    e.add_detail("raised as a result of Query-invoked autoflush; consider using a "
+                 "session.no_autoflush block if this flush is occurring prematurely")
+    assert str(e).startswith("(raised as a result of Query-invoked autoflush")  # as MLflow sees it
+    assert store.first_line(MlflowException(str(e))) == (
+        "MlflowException: (sqlite3.OperationalError) database or disk is full")
+
+
 @pytest.mark.server
 def test_job_against_a_real_tracking_server(tmp_path, mlflow_server):
     p = app("env=static", "learner=hrlm", *SHORT, f"tracking.uri={mlflow_server}",

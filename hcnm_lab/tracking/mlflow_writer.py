@@ -93,15 +93,22 @@ class MlflowWriter:
 
     @contextlib.contextmanager
     def _storing(self, what: str) -> Iterator[None]:
-        """Turn a failed store call into :class:`StoreError` and mark the writer failed."""
+        """Turn a failed store call, or a failed write of an artifact to the staging
+        folder (a full disk), into :class:`StoreError` saying ``what`` was not stored,
+        and mark the writer failed (with its first failure)."""
         try:
             yield
         except StoreError as e:
             self.failed = self.failed or e.cause
             raise
+        except OSError as e:
+            cause = store.os_line(e, f"{what} not stored")
+            self.failed = self.failed or cause
+            raise StoreError(self.uri, cause) from e
         except Exception as e:
-            self.failed = self.failed or f"{what} not stored ({store.first_line(e)})"
-            raise StoreError(self.uri, self.failed) from e
+            cause = f"{what} not stored ({store.first_line(e)})"
+            self.failed = self.failed or cause
+            raise StoreError(self.uri, cause) from e
 
     # -- before the run ------------------------------------------------------------
     def open(self) -> None:
@@ -210,8 +217,10 @@ class MlflowWriter:
         if traj is not None and len(traj) > 0 and self.spec.artifacts:
             tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
             name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
-            path = self.staging / "trajectories" / name
-            write_trajectory(path, tr, list(getattr(result, "decisions", [])), self.spec.dt)
+            with self._storing(f"the trajectory of round {step}"):
+                path = self.staging / "trajectories" / name
+                write_trajectory(path, tr, list(getattr(result, "decisions", [])),
+                                 self.spec.dt)
             self._uploads.append((step, path))
             if self._figures is not None:
                 try:
@@ -287,14 +296,16 @@ class MlflowWriter:
     def log_learner_state(self, state: dict[str, Any]) -> None:
         """The learner's ``state_dict()`` as ``learner_state.json`` (``init_from`` can
         load it)."""
-        if self.spec.artifacts and self.run_id is not None:
-            (self.staging / "learner_state.json").write_text(json.dumps(state))
+        if self.spec.artifacts and self.run_id is not None:  # kept if not stored
+            with self._storing("learner_state.json"):
+                (self.staging / "learner_state.json").write_text(json.dumps(state))
 
     def log_error(self, text: str) -> None:
         """A failure's traceback, logged as ``error.txt`` whatever ``artifacts`` says."""
         if self.run_id is not None:
             extra = f"\nIn the tracking helper process:\n{self.trace}" if self.trace else ""
-            (self.staging / "error.txt").write_text(text + extra)
+            with self._storing("error.txt"):
+                (self.staging / "error.txt").write_text(text + extra)
 
     # -- after the run ---------------------------------------------------------------
     def close(self, status: str = "FINISHED") -> None:
@@ -314,8 +325,11 @@ class MlflowWriter:
         if self.run_id is None:
             return
         failed_before = self.failed
-        with contextlib.suppress(StoreError):
+        also = ""  # what the last flush could not store, besides the first failure
+        try:
             self.flush(force=True)
+        except StoreError as e:
+            also = "" if e.cause == self.failed else f"; {e.cause}"
         if self._figures is not None:
             try:
                 self._figures.save(self.staging / "figures")
@@ -351,7 +365,7 @@ class MlflowWriter:
         if not self.failed:
             return
         kept = f"; artifacts kept in {self._staging}" if staged else ""
-        err = StoreError(self.uri, f"{self.failed}; {ended}{kept}")
+        err = StoreError(self.uri, f"{self.failed}{also}; {ended}{kept}")
         if status == "FINISHED":
             raise err
         if not failed_before or not status_stored:

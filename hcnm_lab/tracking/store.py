@@ -8,6 +8,7 @@ only inside functions, so ``tracking=none`` never pays for it.
 from __future__ import annotations
 
 import contextlib
+import errno
 import functools
 import hashlib
 import json
@@ -204,21 +205,37 @@ def open_store(uri: str) -> Any:
     tables at the current revision, only adds the Default experiment (with this store's
     artifact location).
 
+    A fresh store is whole or absent: if it cannot be made (a full disk stops the copy
+    or MLflow's migrations half-way), the file is removed, so that the next run, with
+    room again, makes it anew instead of finding a corrupt one.
+
     Raises:
         StoreError: MLflow cannot open the store (one line naming it and the cause).
     """
+    fresh = None  # the SQLite file this call makes, until MLflow has opened it
     try:
         with creation_lock(uri):
             path = sqlite_path(uri)
             keep = None  # where to keep the store MLflow is about to make, if it makes one
             if path is not None and (not path.exists() or path.stat().st_size == 0):
+                fresh = path
                 kept = schema_cache()
                 if kept.is_file():
-                    shutil.copyfile(kept, path)
+                    try:
+                        _copy_whole(kept, path)
+                    except OSError as e:  # shutil names its source: say which file it was
+                        e.filename = str(path)
+                        raise StoreError(uri, os_line(e, "the fresh store not made")) from None
                 else:
                     keep = kept
-            c = client(uri)  # MLflow creates and migrates the store here
-            c.search_experiments(max_results=1)  # (or on first use, in other versions)
+            try:
+                c = client(uri)  # MLflow creates and migrates the store here
+                c.search_experiments(max_results=1)  # (or on first use, in other versions)
+            except BaseException:
+                if fresh is not None:
+                    with contextlib.suppress(OSError):
+                        fresh.unlink()
+                raise
             if keep is not None:
                 _keep_schema(path, keep)
     except StoreError:
@@ -226,6 +243,30 @@ def open_store(uri: str) -> Any:
     except Exception as e:
         raise StoreError(uri, first_line(e)) from None
     return c
+
+
+def _copy_whole(src: Path, dst: Path) -> None:
+    """Copy ``src`` to ``dst`` through a temporary file beside it: ``dst`` is the whole
+    copy or is left as it was, never a part (a full disk stops a copy half-way)."""
+    tmp = dst.with_name(f"{dst.name}.{os.getpid()}.tmp")
+    try:
+        shutil.copyfile(src, tmp)
+        os.replace(tmp, dst)
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+
+
+def os_line(e: OSError, what: str) -> str:
+    """``what (No space left on device: 'path')``: an operating-system error on one line,
+    with the file it was about and what a full disk or a file-size limit calls for."""
+    if e.strerror:
+        why = e.strerror + (f": {str(e.filename)!r}" if e.filename else "")
+    else:  # raised by a library with its own message (pyarrow's names the file)
+        why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    hint = ("; free some space or write elsewhere"
+            if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else "")
+    return f"{what} ({why}){hint}"
 
 
 def schema_cache() -> Path:
@@ -294,7 +335,10 @@ def first_line(e: BaseException) -> str:
         retries = os.environ.get("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "7")
         return (f"{type(e).__name__}: the tracking server did not answer "
                 f"({why.group(1).strip() if why else 'no answer'}, after {retries} retries)")
-    return f"{type(e).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+    lines = text.splitlines()
+    if len(lines) > 1 and lines[0].startswith("(raised as a result of Query-invoked autoflush"):
+        lines = lines[1:]  # SQLAlchemy's note on when it wrote; the next line says why
+    return f"{type(e).__name__}: {lines[0] if lines else ''}".rstrip(": ")
 
 
 def experiment_id(c: Any, name: str, tags: dict[str, str] | None = None) -> str:
