@@ -6,6 +6,7 @@ names are absent and the error lists the known ones). :func:`site_without` build
 site-packages view without the plugin's distributions and :func:`run_without` runs
 Python with that view as its only site directory. :func:`wait_for` waits until a
 running process has written a file (a stored round), not for its console output.
+:func:`small_disk` mounts a small tmpfs for a test to fill (a full disk).
 
 A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`, :func:`store_at`,
 :func:`site_without_plugin` and :func:`run_without_plugin` from here and defines one of
@@ -66,6 +67,26 @@ def wait_for(pattern: str, d: Path, proc: subprocess.Popen, timeout: float = 90)
                                  f"appeared under {d}")
         time.sleep(0.05)
     raise AssertionError(f"{pattern} did not appear under {d} within {timeout} s")
+
+
+def small_disk(d: Path, size: str, request: pytest.FixtureRequest) -> Path:
+    """Mount a tmpfs of ``size`` (``1300k``) at ``d``, unmounted when the test ends: a
+    real disk to fill. Skips the test where this process may not mount one (it needs
+    root). ``resize(d, size)`` gives it more room."""
+    import os
+
+    d.mkdir(parents=True, exist_ok=True)
+    if os.geteuid() != 0 or subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(d)],
+            capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root): no small disk to fill")
+    request.addfinalizer(lambda: subprocess.run(["umount", "-l", str(d)], capture_output=True))
+    return d
+
+
+def resize(d: Path, size: str) -> None:
+    """Give the tmpfs :func:`small_disk` mounted at ``d`` the room ``size``."""
+    subprocess.run(["mount", "-o", f"remount,size={size}", str(d)], check=True)
 
 
 @pytest.fixture(scope="session")

@@ -12,8 +12,9 @@ every reported number avoids.
   converged round, which the objective does not look past) on ``jobs`` processes, and is
   pruned after a scene when it falls below the median of earlier trials there.
 - The study's state is an Optuna journal, ``<tune.dir>/<learner>.jsonl``: run the same
-  command again and it resumes where it stopped (a trial cut short is tried again). A
-  journal made with another setup (space, seeds, scenes, overrides, or the runs' config
+  command again and it resumes where it stopped (a trial cut short is tried again; a
+  record cut short as it was written, by a full disk or a kill, is set aside:
+  :func:`mend_torn_tail`). A journal made with another setup (space, seeds, scenes, overrides, or the runs' config
   outside the searched keys: a default changed since, :func:`base_digest`) is refused.
 - Every trial is an MLflow run, nested under one parent run per study, in the experiment
   ``tune`` of the usual store (``tracking.uri``; ``tracking=none`` logs nothing).
@@ -45,6 +46,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -252,6 +254,12 @@ class Study:
         import optuna
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        torn = mend_torn_tail(self.path)
+        if torn:
+            print(f"tune: the journal's last record was cut short (a full disk or a kill "
+                  f"while it was written); its {torn} bytes are kept in "
+                  f"{_torn_path(self.path)} and the study resumes from the records before it",
+                  file=sys.stderr)
         storage = self._storage()
         sp, pp = self.tune["sampler"], self.tune["pruner"]
         if sp["name"] == "tpe":
@@ -588,6 +596,55 @@ class Study:
         return path
 
 
+def _torn_path(journal: Path) -> Path:
+    return journal.with_name(journal.name + ".torn")
+
+
+def mend_torn_tail(journal: Path) -> int:
+    """Cut an incomplete last record (bytes after the last newline) off an Optuna
+    journal, appending them to ``<journal>.torn``; the number of bytes cut (0 if the
+    journal ends whole or does not exist).
+
+    Optuna's journal skips such a record when it reads, but its next append lands right
+    after it: the two make one line it cannot decode, the trial that follows fails inside
+    Optuna, and no later session can read the journal. A full disk or a kill while a
+    record is written leaves one.
+
+    Raises:
+        UserError: The torn bytes cannot be kept (the disk is still full); the journal
+            is left as it was.
+    """
+    if not journal.is_file():
+        return 0
+    with open(journal, "rb+") as f:
+        size = f.seek(0, os.SEEK_END)
+        end = size
+        while end > 0:  # back to the last newline, a block at a time
+            start = max(0, end - 65536)
+            f.seek(start)
+            block = f.read(end - start)
+            i = block.rfind(b"\n")
+            if i >= 0:
+                end = start + i + 1
+                break
+            end = start
+        if end == size:
+            return 0
+        f.seek(end)
+        torn = f.read()
+        try:
+            with open(_torn_path(journal), "ab") as side:
+                side.write(torn)
+                side.flush()
+                os.fsync(side.fileno())
+        except OSError as e:
+            raise UserError(f"{journal}: its last record was cut short and cannot be set "
+                            f"aside in {_torn_path(journal)} ({e.strerror or e}); free "
+                            "some space and run again") from None
+        f.truncate(end)
+    return len(torn)
+
+
 def trials_markdown(study: Any, space: dict[str, Any], budget: set[int],
                     validation: dict[str, Any], top: int | None = None) -> str:
     """The study's finished trials as a Markdown table, best first (pruned and failed
@@ -660,6 +717,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tune: interrupted; run the same command to resume", file=sys.stderr)
         return 130
+    except OSError as e:  # a full disk, say, while the journal or a trial's run is written
+        from hcnm_lab.tracking.store import os_line
+
+        print(f"error: tune: {os_line(e, 'a file could not be written')}; the journal "
+              "keeps every trial finished before it: run the same command to resume",
+              file=sys.stderr)
+        return 1
 
 
 def _main(argv: list[str], show: bool = False, check: bool = False) -> int:

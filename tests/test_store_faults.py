@@ -30,7 +30,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hcnm_lab.errors import UserError
-from hcnm_lab.testing import wait_for
+from hcnm_lab.testing import small_disk, wait_for
 
 SHORT = ["max_rounds=2", "sim.round_time_limit_s=30"]
 LONG = ["max_rounds=1000", "sim.round_time_limit_s=30"]  # interrupted long before the end
@@ -513,11 +513,14 @@ def test_a_sweep_job_whose_status_file_cannot_be_written_still_says_its_error(
     where it goes, as a full disk would refuse it): the job's error line is printed all
     the same, then one warning; the sweep counts the job from the store, ends its parent
     run FAILED and exits 1 (before, the write's exception reached Hydra, the job's error
-    was never printed, and the sweep ended as if interrupted)."""
+    was never printed, and the sweep ended as if interrupted). The sweep's
+    ``failed_jobs.txt`` cannot be written either: its last line says so, and the parent
+    run is ended all the same."""
     shutil.copy(template, tmp_path / "mlflow.db")
     bad = tmp_path / "bad.db"
     bad.write_bytes(b"not a database" * 100)
     (tmp_path / "sweep" / "1" / "hcnm_status.json").mkdir(parents=True)
+    (tmp_path / "sweep" / "failed_jobs.txt").mkdir()  # nor can the sweep's list of them
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     p = start("-m", f"tracking.uri={uri},sqlite:///{bad}", "max_rounds=1",
               "sim.round_time_limit_s=20", "hydra.sweep.dir=sweep", cwd=tmp_path)
@@ -529,7 +532,7 @@ def test_a_sweep_job_whose_status_file_cannot_be_written_still_says_its_error(
                "is not an SQLite database" in ln for ln in lines), text
     assert any(ln.startswith("warning: job 1 (") and "its FAILED status file not written "
                "(Is a directory: " in ln for ln in lines), text
-    assert "1 of 2 jobs failed" in lines[-1], lines
+    assert "1 of 2 jobs failed; failed_jobs.txt not written (Is a directory: " in lines[-1], lines
     runs = all_runs(uri)
     parent = next(r for r in runs if r.data.tags.get("sweep_parent") == "true")
     jobs = {r.data.tags["job_num"]: r.info.status for r in runs if r is not parent}
@@ -547,28 +550,20 @@ def test_a_file_hydra_cannot_write_is_one_line_and_exit_1(tmp_path):
 
 
 @pytest.fixture
-def small_disk(tmp_path):
-    """A 1.3 MB tmpfs (room for a fresh store and little more), unmounted at the end;
-    skipped where this process may not mount one (it needs root)."""
-    d = tmp_path / "disk"
-    d.mkdir()
-    if os.geteuid() != 0 or subprocess.run(
-            ["mount", "-t", "tmpfs", "-o", "size=1300k", "tmpfs", str(d)],
-            capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here (needs root): no small disk to fill")
-    yield d
-    subprocess.run(["umount", "-l", str(d)], capture_output=True)
+def disk(tmp_path, request):
+    """A 1.3 MB tmpfs: room for a fresh store and little more."""
+    return small_disk(tmp_path / "disk", "1300k", request)
 
 
 @pytest.mark.parametrize("background", ["true", "false"])
 def test_a_run_on_a_disk_that_fills_up_fails_in_one_line_saying_what_was_not_stored(
-        small_disk, background):
+        disk, background):
     """A real full disk: the store and the run's folder on a tmpfs that fills up during
     the run. It exits non-zero with one error line (no traceback) naming what was not
     stored, and what the store holds is sound."""
-    uri = f"sqlite:///{small_disk / 'mlflow.db'}"
+    uri = f"sqlite:///{disk / 'mlflow.db'}"
     p = start("env=static", "max_rounds=6", f"tracking.uri={uri}", "tracking.progress=false",
-              f"tracking.background={background}", "hydra.run.dir=out", cwd=small_disk)
+              f"tracking.background={background}", "hydra.run.dir=out", cwd=disk)
     (code, lines, _), = finish({"run": p}, timeout=120).values()
     assert code in (1, 2), lines
     text = "\n".join(lines)
@@ -577,9 +572,9 @@ def test_a_run_on_a_disk_that_fills_up_fails_in_one_line_saying_what_was_not_sto
     assert len(errors) == 1 and lines[-1] == errors[0], text
     assert "not stored" in errors[0] or "could not be written" in errors[0], errors[0]
     assert "No space left on device" in errors[0] or "disk is full" in errors[0], errors[0]
-    assert helpers_in(small_disk) == []
-    if (small_disk / "mlflow.db").exists():
-        assert integrity(small_disk / "mlflow.db") == "ok"
+    assert helpers_in(disk) == []
+    if (disk / "mlflow.db").exists():
+        assert integrity(disk / "mlflow.db") == "ok"
 
 
 # -- every bad input is one line -------------------------------------------------------------

@@ -116,6 +116,73 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys, 
     assert "holds a study with another setup (differs in seeds)" in capsys.readouterr().err
 
 
+def test_a_record_cut_short_in_the_journal_is_set_aside_and_the_study_goes_on(
+        tmp_path, capsys):
+    """A full disk or a kill while Optuna appends a record leaves the journal ending in
+    part of a line. Optuna alone resumes past it, but its next append joins the two: that
+    trial fails inside Optuna and the journal can no longer be read. The tuner sets the
+    part aside (``<journal>.torn``) and the study resumes from the records before it."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    args = ["learner=hcnm", f"tune.dir={tmp_path}", "tune.write=null",
+            "tracking.name=none", *TINY]
+    assert main(args) == 0
+    journal = tmp_path / "hcnm.jsonl"
+    whole = journal.read_bytes()
+    last = whole.rstrip(b"\n").rfind(b"\n") + 1  # where the last record begins
+    part = whole[last:last + (len(whole) - last) // 2]
+    journal.write_bytes(whole[:last] + part)  # the last record cut off half-way
+    capsys.readouterr()
+    assert main([*args, "tune.trials=3"]) == 0
+    err = capsys.readouterr().err
+    assert f"its {len(part)} bytes are kept in {journal}.torn" in err, err
+    assert (tmp_path / "hcnm.jsonl.torn").read_bytes() == part
+    study = optuna.load_study(study_name="hcnm", storage=JournalStorage(
+        JournalFileBackend(str(journal))))  # readable whole: every line decodes
+    assert [t.state.name for t in study.trials].count("COMPLETE") == 3
+    assert journal.read_bytes().endswith(b"\n")
+    assert main([*args, "tune.trials=3"]) == 0  # a whole journal: nothing more set aside
+    assert "cut short" not in capsys.readouterr().err
+    assert (tmp_path / "hcnm.jsonl.torn").read_bytes() == part
+
+
+def test_a_study_on_a_disk_that_fills_up_stops_in_one_line_and_resumes_with_room(
+        tmp_path, request):
+    """A real full disk (an 8 KiB tmpfs for the journal) stops the study in one line,
+    exit 1, part-way through a record; with room again the same command sets that
+    part aside, tries the trial cut short again, and completes the budget. (Without the
+    set-aside the resumed study failed in Optuna: the previous test.)"""
+    import subprocess
+    import sys
+
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    from hcnm_lab.testing import resize, small_disk
+
+    d = small_disk(tmp_path / "disk", "8k", request)
+    cmd = [sys.executable, "-m", "hcnm_lab.tune", "learner=hcnm", f"tune.dir={d}",
+           "tune.write=null", "tracking.name=none", *TINY, "tune.trials=6"]
+    full = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+    assert full.returncode == 1, full.stderr
+    last = full.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: tune: a file could not be written (No space left on "
+                           "device)") and "run the same command to resume" in last, full.stderr
+    assert "Traceback" not in full.stderr
+    # almost always a record cut short (unless the disk filled at a record's end)
+    torn = not (d / "hcnm.jsonl").read_bytes().endswith(b"\n")
+    resize(d, "1m")
+    again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert (f"kept in {d / 'hcnm.jsonl.torn'}" in again.stderr) == torn, again.stderr
+    study = optuna.load_study(study_name="hcnm", storage=JournalStorage(
+        JournalFileBackend(str(d / "hcnm.jsonl"))))
+    assert [t.state.name for t in study.trials].count("COMPLETE") == 6
+
+
 def test_a_study_whose_runs_changed_under_it_is_refused(tmp_path, capsys):
     """The journal keeps a digest of the runs' config outside the searched keys: a
     default changed since the study began (a learner's sensing thresholds) refuses the

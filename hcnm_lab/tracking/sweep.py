@@ -368,10 +368,15 @@ class SweepCallback(Callback):
         if bad:
             rows = [f"{j['job_num']}\t{j['status']}\t{j.get('run_id', '')}\t{j['overrides']}"
                     f"\t{j.get('error', '')}" for j in sorted(failed, key=_num)]
-            listing.write_text("job\tstatus\trun_id\toverrides\terror\n" + "\n".join(rows) + "\n")
             extra = f", {missing} did not report" if missing else ""
-            line = (f"sweep {self.sweep_id}: {len(failed)} of {total} jobs failed{extra}; "
-                    f"see {listing}")
+            try:
+                listing.write_text("job\tstatus\trun_id\toverrides\terror\n"
+                                   + "\n".join(rows) + "\n")
+                where = f"see {listing}"
+            except OSError as e:  # a full disk: the parent run is still ended below
+                where = store.os_line(e, f"{listing.name} not written")
+                listing = None
+            line = f"sweep {self.sweep_id}: {len(failed)} of {total} jobs failed{extra}; {where}"
         else:
             skipped = f" ({len(by['SKIPPED'])} skipped by resume)" if by["SKIPPED"] else ""
             line = f"sweep {self.sweep_id}: all {total} jobs finished{skipped}"
