@@ -136,6 +136,40 @@ def test_sweep_filter_and_one_line_errors(sweep):
     assert not out.exists()
 
 
+def test_a_report_the_disk_cannot_take_leaves_the_earlier_one_whole(sweep, tmp_path,
+                                                                      request):
+    """A real full disk: a report without figures is written on a tmpfs, which is then
+    left with room for less than the report with its figures. That one exits 1 in one
+    line and leaves the folder as it was, file for file. (Before, it rewrote the CSVs,
+    left a figure written in part and the earlier report.md beside them, and ended in a
+    traceback.)"""
+    import shutil
+
+    from hcnm_lab.testing import resize, small_disk
+
+    d = small_disk(tmp_path / "disk", "8m", request)
+    out = d / "report"
+    cmd = ["-m", "hcnm_lab.report", "--experiment", "t", "--tracking-uri", sweep["uri"],
+           "--out", str(out)]
+    first = _run([*cmd, "--no-figures"], cwd=tmp_path, timeout=120)
+    assert first.returncode == 0, first.stderr
+    before = {f.relative_to(out): f.read_bytes() for f in out.rglob("*") if f.is_file()}
+    assert Path("report.md") in before and not list(out.glob("*.png"))
+    figures = sum(f.stat().st_size for f in sweep["out"].glob("*.png"))
+    assert figures > 256 << 10  # the figures need more than the room left below
+    resize(d, f"{shutil.disk_usage(d).used // 1024 + 128}k")
+    second = _run(cmd, cwd=tmp_path, timeout=120)
+    assert second.returncode == 1, second.stderr
+    lines = second.stderr.strip().splitlines()
+    assert len(lines) == 1, second.stderr
+    assert lines[0].startswith("error: report: the report not written (No space left on "
+                               "device"), lines[0]
+    assert lines[0].endswith(f"{out} is left as it was"), lines[0]
+    after = {f.relative_to(out): f.read_bytes() for f in out.rglob("*") if f.is_file()}
+    assert after == before
+    assert not list(out.glob(".report-partial-*"))
+
+
 def test_empty_sweep_is_one_line(sweep, capsys):
     from hcnm_lab.report.__main__ import main
 
@@ -304,8 +338,12 @@ def test_registered_sections_are_appended_and_a_failing_one_is_a_warning(sweep, 
         REPORT_SECTIONS.unregister("zz_test_extra")
         REPORT_SECTIONS.unregister("zz_test_broken")
     md = (tmp_path / "report.md").read_text()
-    assert seen == {"n": len(a.runs), "uri": a.runs.attrs["uri"], "out": tmp_path}
+    out = seen.pop("out")  # the folder the report is written into, inside the report's
+    assert seen == {"n": len(a.runs), "uri": a.runs.attrs["uri"]}
+    assert out.parent == tmp_path and not out.exists()  # its files moved in, it removed
     assert md.rstrip().endswith("![Extra section](extra.png)")
+    assert a.sections[0].figures == [tmp_path / "extra.png"]
+    assert (tmp_path / "extra.png").read_bytes() == PNG
     assert "## Extra section\n\nsome text" in md
     assert "report section 'zz_test_broken' (hcnm_lab) failed: RuntimeError: boom" in md
     assert [s.title for s in a.sections] == ["Extra section"]

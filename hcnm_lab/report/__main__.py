@@ -1,7 +1,8 @@
 """``python -m hcnm_lab.report --experiment <name> [--sweep <id>] [--tracking-uri <uri>]
 --out <dir>``: the comparison report of the runs in MLflow (see
 :mod:`hcnm_lab.report.report`). A missing store, experiment or sweep is one line on
-stderr and exit status 2.
+stderr and exit status 2; a report that cannot be written (a full disk) is one line and
+exit status 1, and leaves the ``--out`` folder as it was.
 """
 
 from __future__ import annotations
@@ -32,7 +33,15 @@ def main(argv: list[str] | None = None) -> int:
     from hcnm_lab.report.report import write_report
 
     t0 = time.perf_counter()
-    res = write_report(a.experiment, a.out, a.tracking_uri, a.sweep, figures=not a.no_figures)
+    try:
+        res = write_report(a.experiment, a.out, a.tracking_uri, a.sweep,
+                           figures=not a.no_figures)
+    except OSError as e:  # a full disk, say: the report folder is left as it was
+        from hcnm_lab.tracking.store import os_line
+
+        print(f"error: report: {os_line(e, 'the report not written')}; {a.out} is left as "
+              "it was", file=sys.stderr)
+        return 1
     for prob in res.problems:
         print(f"warning: {prob}", file=sys.stderr)
     print(f"report of {len(res.runs)} runs ({len(res.summary)} scene/learner groups, "

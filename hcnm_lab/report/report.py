@@ -20,6 +20,10 @@ the runs and writes the report; the names the notebook uses are importable from 
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import shutil
+import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -100,26 +104,58 @@ def write_report(experiments: Sequence[str] | str, out: str | Path, uri: str | N
     every registered report section (:mod:`hcnm_lab.report.sections`, plugins loaded
     first) appends its own.
 
+    The report lands whole or not at all: it is written into a folder of its own inside
+    ``out`` and its files are moved into ``out`` only once every one is written,
+    ``report.md`` last. A failure on the way (a full disk while drawing) leaves ``out``
+    as it was, so an earlier report is never mixed with part of a new one.
+
     Raises:
         ReportError: No such store, experiment or sweep, or no finished runs.
+        OSError: A file could not be written (``out`` is left as it was).
     """
     runs = load(experiments, uri, sweep)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     a = analyse(runs)
-    a.summary.to_csv(out / "summary.csv", index=False)
-    claims_frame(a.claims).to_csv(out / "claims.csv", index=False)
-    a.comparisons.to_csv(out / "comparisons.csv", index=False)
-    runs.to_csv(out / "runs.csv", index=False)
-    if figures:
-        write_figures(a, out, runs.attrs.get("uri"), log)
-    ctx = SectionContext(runs.attrs.get("uri"), list(runs.attrs.get("experiments", [])),
-                         figures)
-    extra, failed = run_sections(runs, out, ctx)
-    a.problems += failed
-    a.sections = extra
-    text = report_markdown(a)
-    if extra:
-        text = text.rstrip("\n") + "\n\n" + sections_markdown(extra, out)
-    (out / "report.md").write_text(text)
+    part = Path(tempfile.mkdtemp(prefix=".report-partial-", dir=out))
+    try:
+        a.summary.to_csv(part / "summary.csv", index=False)
+        claims_frame(a.claims).to_csv(part / "claims.csv", index=False)
+        a.comparisons.to_csv(part / "comparisons.csv", index=False)
+        runs.to_csv(part / "runs.csv", index=False)
+        if figures:
+            write_figures(a, part, runs.attrs.get("uri"), log)
+        ctx = SectionContext(runs.attrs.get("uri"), list(runs.attrs.get("experiments", [])),
+                             figures)
+        extra, failed = run_sections(runs, part, ctx)
+        a.problems += failed
+        text = report_markdown(a)
+        if extra:
+            text = text.rstrip("\n") + "\n\n" + sections_markdown(extra, part)
+        (part / "report.md").write_text(text)
+        _move_in(part, out)
+    finally:
+        shutil.rmtree(part, ignore_errors=True)
+    a.figures = {name: _moved(p, part, out) for name, p in a.figures.items()}
+    a.sections = [dataclasses.replace(sec, figures=[_moved(Path(p), part, out)
+                                                   for p in sec.figures]) for sec in extra]
     return a
+
+
+def _move_in(part: Path, out: Path) -> None:
+    """Move every file written in ``part`` to the same place in ``out`` (a rename on one
+    disk: it needs no room), ``report.md`` last."""
+    files = sorted(f for f in part.rglob("*") if f.is_file())
+    files.sort(key=lambda f: f == part / "report.md")
+    for f in files:
+        dest = out / f.relative_to(part)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(f, dest)
+
+
+def _moved(p: Path, part: Path, out: Path) -> Path:
+    """Where ``p``, written in ``part``, now is (``p`` itself if it was not in it)."""
+    try:
+        return out / Path(p).relative_to(part)
+    except ValueError:
+        return Path(p)

@@ -17,8 +17,11 @@ A plugin registers a callable in :data:`hcnm_lab.registry.REPORT_SECTIONS`::
 :func:`hcnm_lab.report.report.write_report` calls every registered section, in name
 order, after its own content and appends what they return to ``report.md``. ``runs`` is
 the frame of the selected runs (:func:`hcnm_lab.report.runs.load_runs`; a run's params
-are in its ``config`` column). A section that finds none of its runs returns ``[]``; one
-that fails is reported as a provenance warning, so one plugin cannot sink the report.
+are in its ``config`` column). ``out_dir`` is where the report is being written (a
+folder inside the report's, whose files are moved into it once the whole report is
+written): a section saves its files there and names them in its :class:`Section`. A
+section that finds none of its runs returns ``[]``; one that fails is reported as a
+provenance warning, so one plugin cannot sink the report.
 """
 
 from __future__ import annotations
