@@ -251,6 +251,27 @@ def test_save_load_round_trip(cfg_for, tmp_path, learner):
         assert fresh.learner.schedule_value() == w.learner.params.kb_t0
 
 
+def test_a_state_the_disk_cannot_take_leaves_the_earlier_one_whole(cfg_for, tmp_path,
+                                                                   request):
+    """A real full disk: HRLM's state (23 KB) is saved on a tmpfs with too little room
+    left for HCNM's (65 KB) even in its place. Saving HCNM's there fails in one line and
+    HRLM's loads as it was, nothing else left (before, the file was cut to the part of
+    HCNM's that fitted)."""
+    from hcnm_lab.testing import small_disk
+
+    d = small_disk(tmp_path / "disk", "48k", request)
+    path = world(cfg_for, "learner=hrlm", "env=static").learner.save(d / "state.json")
+    saved = path.read_bytes()
+    w = world(cfg_for, "learner=hcnm", "env=static")
+    assert len(json.dumps(w.learner.state_dict())) > 48 << 10  # more than the whole disk
+    with pytest.raises(UserError) as e:
+        w.learner.save(path)
+    assert str(e.value) == (f"cannot save the learner state to {str(path)!r} "
+                            "(No space left on device)")
+    assert path.read_bytes() == saved and sorted(p.name for p in d.iterdir()) == ["state.json"]
+    world(cfg_for, "learner=hrlm", "env=static").learner.load(path)
+
+
 def test_load_rejects_another_learners_state(cfg_for, tmp_path):
     w = world(cfg_for, "learner=hcnm")
     path = w.learner.save(tmp_path / "s.json")

@@ -9,7 +9,9 @@ went. Subclasses say how to choose (:meth:`Learner.choose`), how to learn
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -320,15 +322,20 @@ class Learner:
         self.warm_start(scalars)
 
     def save(self, path: str | Path) -> Path:
-        """Write :meth:`state_dict` as JSON.
+        """Write :meth:`state_dict` as JSON, whole or not at all: through a temporary
+        file beside ``path``, so a full disk leaves an earlier state there as it was.
 
         Raises:
             UserError: The file cannot be written (one line naming it).
         """
         path = Path(path)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         try:
-            path.write_text(json.dumps(self.state_dict()))
+            tmp.write_text(json.dumps(self.state_dict()))
+            os.replace(tmp, path)
         except OSError as e:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
             raise UserError(f"cannot save the learner state to {str(path)!r} "
                             f"({e.strerror or e})") from None
         return path
