@@ -14,8 +14,9 @@ every reported number avoids.
 - The study's state is an Optuna journal, ``<tune.dir>/<learner>.jsonl``: run the same
   command again and it resumes where it stopped (a trial cut short is tried again; a
   record cut short as it was written, by a full disk or a kill, is set aside:
-  :func:`mend_torn_tail`). A journal made with another setup (space, seeds, scenes, overrides, or the runs' config
-  outside the searched keys: a default changed since, :func:`base_digest`) is refused.
+  :func:`mend_torn_tail`). A journal made with another setup (space, seeds, scenes,
+  overrides, or the runs' config outside the searched keys: a default changed since,
+  :func:`base_digest`) is refused.
 - Every trial is an MLflow run, nested under one parent run per study, in the experiment
   ``tune`` of the usual store (``tracking.uri``; ``tracking=none`` logs nothing).
 - The best values are written to ``<tune.write>/<learner>.yaml`` (default

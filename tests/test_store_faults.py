@@ -466,11 +466,13 @@ def test_a_store_whose_disk_fills_up_mid_run_ends_it_failed_with_every_stored_ro
 
 
 def test_artifacts_the_staging_folder_cannot_take_are_store_failures_that_name_them(
-        tmp_path, template):
+        tmp_path, template, capsys):
     """A trajectory and the learner's state that cannot be written to the run's staging
     folder (a directory stands where each file goes: the write fails as on a full disk)
     fail the run in one line naming what was not stored, not as a bug of the tracking
-    helper; the round's metrics are still stored, and the run ends FAILED."""
+    helper; the round's metrics are still stored, and the run ends FAILED. An
+    ``error.txt`` that cannot be written is a warning: it is written while the run's own
+    error is on its way."""
     from types import SimpleNamespace
 
     from hcnm_lab.errors import StoreError
@@ -487,6 +489,7 @@ def test_artifacts_the_staging_folder_cannot_take_are_store_failures_that_name_t
     w.start()
     (w.staging / "trajectories" / "round_001.parquet").mkdir(parents=True)
     (w.staging / "learner_state.json").mkdir()
+    (w.staging / "error.txt").mkdir()
     traj = np.array([[0, 1.0, 1.0, 0.0, 0, 0], [1, 1.1, 1.0, 0.0, 0, 0]], dtype=float)
     with pytest.raises(StoreError) as e:
         w.log_round(1, {"round/success": 1.0},
@@ -497,8 +500,10 @@ def test_artifacts_the_staging_folder_cannot_take_are_store_failures_that_name_t
     with pytest.raises(StoreError) as e:
         w.log_learner_state({"learner": "hcnm"})
     assert "learner_state.json not stored (Is a directory: " in str(e.value)
+    w.log_error("Traceback ...")  # the run's own error is on its way: never one in its place
     with pytest.raises(StoreError) as e:
         w.close("FINISHED")
+    assert "error.txt not written (Is a directory: " in capsys.readouterr().err
     msg = str(e.value)
     assert "\n" not in msg and "the trajectory of round 1 not stored" in msg
     assert "ended FAILED" in msg

@@ -301,11 +301,15 @@ class MlflowWriter:
                 (self.staging / "learner_state.json").write_text(json.dumps(state))
 
     def log_error(self, text: str) -> None:
-        """A failure's traceback, logged as ``error.txt`` whatever ``artifacts`` says."""
+        """A failure's traceback, logged as ``error.txt`` whatever ``artifacts`` says. It
+        is written while the run's own error is on its way, so a file that cannot be
+        written (a full disk) is a warning at :meth:`close`, never an error in its place."""
         if self.run_id is not None:
             extra = f"\nIn the tracking helper process:\n{self.trace}" if self.trace else ""
-            with self._storing("error.txt"):
+            try:
                 (self.staging / "error.txt").write_text(text + extra)
+            except OSError as e:
+                self.problems.append(store.os_line(e, "error.txt not written"))
 
     # -- after the run ---------------------------------------------------------------
     def close(self, status: str = "FINISHED") -> None:
