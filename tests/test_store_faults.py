@@ -562,10 +562,12 @@ def disk(tmp_path, request):
 
 @pytest.mark.parametrize("background", ["true", "false"])
 def test_a_run_on_a_disk_that_fills_up_fails_in_one_line_saying_what_was_not_stored(
-        disk, background):
-    """A real full disk: the store and the run's folder on a tmpfs that fills up during
-    the run. It exits non-zero with one error line (no traceback) naming what was not
-    stored, and what the store holds is sound."""
+        disk, template, background):
+    """A real full disk: the store (migrated already, so the run starts as it would in a
+    store in use) and the run's folder on a tmpfs that fills up during the run. It exits
+    non-zero with one error line (no traceback) naming what was not stored, and what the
+    store holds is sound."""
+    shutil.copy(template, disk / "mlflow.db")
     uri = f"sqlite:///{disk / 'mlflow.db'}"
     p = start("env=static", "max_rounds=6", f"tracking.uri={uri}", "tracking.progress=false",
               f"tracking.background={background}", "hydra.run.dir=out", cwd=disk)
