@@ -256,7 +256,7 @@ def _record(job: dict[str, Any], label: str, status: str, *args: Any, **kwargs: 
     """:func:`hcnm_lab.tracking.sweep.record_job`; a status file that cannot be written (a
     full disk) is one warning line, not the job's exception: the sweep then counts the
     job as not reported, asks the store for its run, and exits 1 unless it finished."""
-    from hcnm_lab.tracking.store import os_line
+    from hcnm_lab.errors import os_line
     from hcnm_lab.tracking.sweep import record_job
 
     try:
@@ -303,7 +303,7 @@ def _os_error(e: BaseException) -> str | None:
     None."""
     if not isinstance(e, OSError) or e.errno not in _PLACE_ERRNOS:
         return None
-    from hcnm_lab.tracking.store import os_line
+    from hcnm_lab.errors import os_line
 
     return os_line(e, "a file could not be written")
 

@@ -1,5 +1,6 @@
 """Errors a user can cause and fix: each prints as one line, without a traceback."""
 
+import errno
 import functools
 import math
 import sys
@@ -75,3 +76,15 @@ def require_positive(key: str, value: object) -> None:
     """Raise :class:`ConfigError` unless ``value`` is a finite number above zero."""
     if not (isinstance(value, int | float) and value > 0 and math.isfinite(value)):
         raise ConfigError(key, f"must be a positive number; got {value!r}")
+
+
+def os_line(e: OSError, what: str) -> str:
+    """``what (No space left on device: 'path')``: an operating-system error on one line,
+    with the file it was about and what a full disk or a file-size limit calls for."""
+    if e.strerror:
+        why = e.strerror + (f": {str(e.filename)!r}" if e.filename else "")
+    else:  # raised by a library with its own message (pyarrow's names the file)
+        why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    hint = ("; free some space or write elsewhere"
+            if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else "")
+    return f"{what} ({why}){hint}"

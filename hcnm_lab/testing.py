@@ -16,6 +16,7 @@ its own, ``plugin_dists``: the distributions to hide.
 from __future__ import annotations
 
 import importlib.metadata
+import os
 import shutil
 import subprocess
 import sys
@@ -73,8 +74,6 @@ def small_disk(d: Path, size: str, request: pytest.FixtureRequest) -> Path:
     """Mount a tmpfs of ``size`` (``1300k``) at ``d``, unmounted when the test ends: a
     real disk to fill. Skips the test where this process may not mount one (it needs
     root). ``resize(d, size)`` gives it more room."""
-    import os
-
     d.mkdir(parents=True, exist_ok=True)
     if os.geteuid() != 0 or subprocess.run(
             ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(d)],

@@ -617,32 +617,21 @@ def mend_torn_tail(journal: Path) -> int:
     """
     if not journal.is_file():
         return 0
-    with open(journal, "rb+") as f:
-        size = f.seek(0, os.SEEK_END)
-        end = size
-        while end > 0:  # back to the last newline, a block at a time
-            start = max(0, end - 65536)
-            f.seek(start)
-            block = f.read(end - start)
-            i = block.rfind(b"\n")
-            if i >= 0:
-                end = start + i + 1
-                break
-            end = start
-        if end == size:
-            return 0
-        f.seek(end)
-        torn = f.read()
-        try:
-            with open(_torn_path(journal), "ab") as side:
-                side.write(torn)
-                side.flush()
-                os.fsync(side.fileno())
-        except OSError as e:
-            raise UserError(f"{journal}: its last record was cut short and cannot be set "
-                            f"aside in {_torn_path(journal)} ({e.strerror or e}); free "
-                            "some space and run again") from None
-        f.truncate(end)
+    data = journal.read_bytes()  # a study's journal: a few MB at most
+    end = data.rfind(b"\n") + 1  # where the whole records end
+    torn = data[end:]
+    if not torn:
+        return 0
+    try:
+        with open(_torn_path(journal), "ab") as side:
+            side.write(torn)
+            side.flush()
+            os.fsync(side.fileno())
+    except OSError as e:
+        raise UserError(f"{journal}: its last record was cut short and cannot be set "
+                        f"aside in {_torn_path(journal)} ({e.strerror or e}); free "
+                        "some space and run again") from None
+    os.truncate(journal, end)
     return len(torn)
 
 
@@ -719,7 +708,7 @@ def main(argv: list[str] | None = None) -> int:
         print("tune: interrupted; run the same command to resume", file=sys.stderr)
         return 130
     except OSError as e:  # a full disk, say, while the journal or a trial's run is written
-        from hcnm_lab.tracking.store import os_line
+        from hcnm_lab.errors import os_line
 
         print(f"error: tune: {os_line(e, 'a file could not be written')}; the journal "
               "keeps every trial finished before it: run the same command to resume",

@@ -430,7 +430,7 @@ def test_a_fresh_store_the_disk_cannot_take_is_one_line_and_leaves_no_broken_sto
         assert f"the fresh store not made (File too large: '{db}')" in lines[0], lines[0]
         assert store.schema_cache().read_bytes() == kept  # the kept store is untouched
     assert not db.exists() or db.stat().st_size == 0  # nothing, or the probe's empty file
-    assert not list(db.parent.glob("mlflow.db.*.tmp"))
+    assert not list(db.parent.glob(".mlflow.db.*.tmp"))
     (code, lines, _), = finish({"room": start(*args, cwd=db.parent)}).values()
     assert code == 0, lines
     assert integrity(db) == "ok"

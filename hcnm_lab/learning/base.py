@@ -9,9 +9,7 @@ went. Subclasses say how to choose (:meth:`Learner.choose`), how to learn
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +19,7 @@ import numpy as np
 
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import UserError
+from hcnm_lab.files import write_whole
 from hcnm_lab.learning.behaviours import Behaviour
 from hcnm_lab.learning.hierarchy import Hierarchy
 from hcnm_lab.learning.operant import entropies, greedy_tried
@@ -329,13 +328,10 @@ class Learner:
             UserError: The file cannot be written (one line naming it).
         """
         path = Path(path)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        text = json.dumps(self.state_dict())
         try:
-            tmp.write_text(json.dumps(self.state_dict()))
-            os.replace(tmp, path)
+            write_whole(path, lambda tmp: tmp.write_text(text))
         except OSError as e:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
             raise UserError(f"cannot save the learner state to {str(path)!r} "
                             f"({e.strerror or e})") from None
         return path

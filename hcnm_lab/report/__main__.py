@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         res = write_report(a.experiment, a.out, a.tracking_uri, a.sweep,
                            figures=not a.no_figures)
     except OSError as e:  # a full disk, say: the report folder is left as it was
-        from hcnm_lab.tracking.store import os_line
+        from hcnm_lab.errors import os_line
 
         print(f"error: report: {os_line(e, 'the report not written')}; {a.out} is left as "
               "it was", file=sys.stderr)

@@ -145,9 +145,8 @@ def write_report(experiments: Sequence[str] | str, out: str | Path, uri: str | N
 def _move_in(part: Path, out: Path) -> None:
     """Move every file written in ``part`` to the same place in ``out`` (a rename on one
     disk: it needs no room), ``report.md`` last."""
-    files = sorted(f for f in part.rglob("*") if f.is_file())
-    files.sort(key=lambda f: f == part / "report.md")
-    for f in files:
+    last = part / "report.md"
+    for f in sorted((f for f in part.rglob("*") if f.is_file()), key=lambda f: (f == last, f)):
         dest = out / f.relative_to(part)
         dest.parent.mkdir(parents=True, exist_ok=True)
         os.replace(f, dest)

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from hcnm_lab import metrics
-from hcnm_lab.errors import StoreError
+from hcnm_lab.errors import StoreError, os_line
 from hcnm_lab.registry import TRACKERS
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.console import progress_writers
@@ -101,12 +101,9 @@ class MlflowWriter:
         except StoreError as e:
             self.failed = self.failed or e.cause
             raise
-        except OSError as e:
-            cause = store.os_line(e, f"{what} not stored")
-            self.failed = self.failed or cause
-            raise StoreError(self.uri, cause) from e
         except Exception as e:
-            cause = f"{what} not stored ({store.first_line(e)})"
+            cause = (os_line(e, f"{what} not stored") if isinstance(e, OSError)
+                     else f"{what} not stored ({store.first_line(e)})")
             self.failed = self.failed or cause
             raise StoreError(self.uri, cause) from e
 
@@ -309,7 +306,7 @@ class MlflowWriter:
             try:
                 (self.staging / "error.txt").write_text(text + extra)
             except OSError as e:
-                self.problems.append(store.os_line(e, "error.txt not written"))
+                self.problems.append(os_line(e, "error.txt not written"))
 
     # -- after the run ---------------------------------------------------------------
     def close(self, status: str = "FINISHED") -> None:

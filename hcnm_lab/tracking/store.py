@@ -8,7 +8,6 @@ only inside functions, so ``tracking=none`` never pays for it.
 from __future__ import annotations
 
 import contextlib
-import errno
 import functools
 import hashlib
 import json
@@ -24,7 +23,8 @@ from typing import Any
 from urllib.parse import urlparse
 
 from hcnm_lab import __version__
-from hcnm_lab.errors import StoreError, UserError
+from hcnm_lab.errors import StoreError, UserError, os_line
+from hcnm_lab.files import write_whole
 
 #: Seconds to wait for a tracking server's ``/health`` before giving up.
 PROBE_TIMEOUT_S = 3.0
@@ -221,8 +221,8 @@ def open_store(uri: str) -> Any:
                 fresh = path
                 kept = schema_cache()
                 if kept.is_file():
-                    try:
-                        _copy_whole(kept, path)
+                    try:  # whole or not at all: a full disk can stop a copy half-way
+                        write_whole(path, lambda tmp: shutil.copyfile(kept, tmp))
                     except OSError as e:  # shutil names its source: say which file it was
                         e.filename = str(path)
                         raise StoreError(uri, os_line(e, "the fresh store not made")) from None
@@ -245,30 +245,6 @@ def open_store(uri: str) -> Any:
     return c
 
 
-def _copy_whole(src: Path, dst: Path) -> None:
-    """Copy ``src`` to ``dst`` through a temporary file beside it: ``dst`` is the whole
-    copy or is left as it was, never a part (a full disk stops a copy half-way)."""
-    tmp = dst.with_name(f"{dst.name}.{os.getpid()}.tmp")
-    try:
-        shutil.copyfile(src, tmp)
-        os.replace(tmp, dst)
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-
-
-def os_line(e: OSError, what: str) -> str:
-    """``what (No space left on device: 'path')``: an operating-system error on one line,
-    with the file it was about and what a full disk or a file-size limit calls for."""
-    if e.strerror:
-        why = e.strerror + (f": {str(e.filename)!r}" if e.filename else "")
-    else:  # raised by a library with its own message (pyarrow's names the file)
-        why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-    hint = ("; free some space or write elsewhere"
-            if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else "")
-    return f"{what} ({why}){hint}"
-
-
 def schema_cache() -> Path:
     """Where a fresh SQLite store of this MLflow and SQLAlchemy is kept:
     ``$XDG_CACHE_HOME/hcnm_lab/`` (``~/.cache/hcnm_lab/``), named by both versions, so
@@ -286,9 +262,7 @@ def _keep_schema(made: Path, kept: Path) -> None:
     store is made by MLflow again."""
     import sqlite3
 
-    tmp = kept.with_name(f"{kept.name}.{os.getpid()}.tmp")
-    try:
-        kept.parent.mkdir(parents=True, exist_ok=True)
+    def without_default(tmp: Path) -> None:
         shutil.copyfile(made, tmp)
         con = sqlite3.connect(tmp)
         try:
@@ -297,10 +271,13 @@ def _keep_schema(made: Path, kept: Path) -> None:
             con.commit()
         finally:
             con.close()
-        os.replace(tmp, kept)  # whole or not at all, for a process that copies it now
+
+    try:
+        kept.parent.mkdir(parents=True, exist_ok=True)
+        # whole or not at all, for a process that copies it now
+        write_whole(kept, without_default)
     except (OSError, sqlite3.Error):
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+        pass
 
 
 def open_experiment(uri: str, name: str, probe: bool = True,

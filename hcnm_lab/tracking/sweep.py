@@ -36,7 +36,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from hcnm_lab.errors import UserError
+from hcnm_lab.errors import UserError, os_line
 from hcnm_lab.tracking import store
 
 ENV_SWEEP_ID = "HCNM_SWEEP_ID"
@@ -365,6 +365,7 @@ class SweepCallback(Callback):
         missing = total - len(jobs)
         bad = failed or missing
         listing = sweep_dir / FAILED_LIST
+        bad_listing = listing if bad else None  # the parent run's artifact, once written
         if bad:
             rows = [f"{j['job_num']}\t{j['status']}\t{j.get('run_id', '')}\t{j['overrides']}"
                     f"\t{j.get('error', '')}" for j in sorted(failed, key=_num)]
@@ -374,15 +375,15 @@ class SweepCallback(Callback):
                                    + "\n".join(rows) + "\n")
                 where = f"see {listing}"
             except OSError as e:  # a full disk: the parent run is still ended below
-                where = store.os_line(e, f"{listing.name} not written")
-                listing = None
+                where = os_line(e, f"{listing.name} not written")
+                bad_listing = None
             line = f"sweep {self.sweep_id}: {len(failed)} of {total} jobs failed{extra}; {where}"
         else:
             skipped = f" ({len(by['SKIPPED'])} skipped by resume)" if by["SKIPPED"] else ""
             line = f"sweep {self.sweep_id}: all {total} jobs finished{skipped}"
         print(line, file=sys.stderr, flush=True)
         if self.parent_run_id is not None:
-            self._end_parent(total, by, missing, listing if bad else None)
+            self._end_parent(total, by, missing, bad_listing)
         return len(failed) + missing
 
     def _collect(self, sweep_dir: Path,
