@@ -18,6 +18,7 @@ import numpy as np
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.base import Learner
 from hcnm_lab.metrics import evaluation_means, evaluation_records
+from hcnm_lab.sensing.kernels import play_and_read
 from hcnm_lab.sensing.sensor import Sensor
 from hcnm_lab.sensing.states import SUBTASKS, Perception, StateSpace
 from hcnm_lab.tracking.writer import Writer
@@ -55,14 +56,27 @@ class World:
     stand_still_ticks: int
     shortest_path: float = math.nan
 
+    def __post_init__(self):
+        # the event engine's kernel reads the sensor where each behaviour ends: one
+        # compiled call a decision (bit for bit the reading perceive would make then)
+        eng, sensor = self.engine, self.sensor
+        if eng.engine == "events" and sensor.scene is eng.scene:
+            args = sensor.fused_args(eng.dyn_moving, self.space.levels())
+            if args is not None:
+                eng.read_after(play_and_read, args)
+
     def perceive(self) -> Perception:
         """Read the sensor at the robot's pose and the movers' now, and discretize it
         (Defs. 4-5, Eqs. 20-24): what the learner sees before each decision."""
-        eng = self.engine
+        eng, sensor = self.engine, self.sensor
         s = eng.state
-        return self.space.perceive(self.sensor.read_row(
-            s.x, s.y, s.heading, eng.row(), eng.dyn_x, eng.dyn_y, eng.dyn_head,
-            eng.dyn_moving, eng.dyn_speed))
+        if eng.was_read():  # read by the engine's kernel where the behaviour ended
+            out = sensor.after_out
+            r = sensor.readings(out, s.x, s.y, s.heading, eng.row(), eng.tracks, eng.dyn_speed)
+            return self.space.perceive_coded(r, out[9])
+        r = sensor.read_row(s.x, s.y, s.heading, eng.row(), eng.tracks, eng.dyn_moving,
+                            eng.dyn_speed)
+        return self.space.perceive(r)
 
 
 def play_round(w: World, greedy: bool = False) -> RoundResult:

@@ -172,3 +172,63 @@ def test_a_body_turned_by_its_heading_is_shapelys(rotate):
         touch = [kernels.touching(dyn, 0, x, y, bodies, verts, inflate ** 2) for x, y in pts]
         keep = np.abs(want - inflate) > 1e-9
         assert np.array_equal(np.array(touch)[keep], (want < inflate)[keep])
+
+
+@pytest.mark.parametrize("overrides", [
+    ["env=mixed", "learner=hcnm"],
+    ["env=mixed", "learner=hrlm", "subtasks.static_levels=3", "subtasks.theta=binary"],
+    ["env=dynamic", "learner=cnm", "subtasks.danger=course"],
+    [f"env={POLYGON_MOVERS}", "learner=hcnm", "subtasks.mover_side_deg=180"],
+    ["env=heldout_timed_door", "learner=hcnm", "sim.round_time_limit_s=40"],
+], ids=["mixed", "graded", "course", "polygons", "time-limit"])
+def test_the_reading_made_where_a_behaviour_ends_is_the_one_perceive_makes(overrides):
+    """The event engine's kernel reads the sensor and grades the features where each
+    behaviour ends (one compiled call a decision): every such perception equals the
+    one the sensor and the state space make at that moment by themselves, movers past
+    the round's limit included."""
+    s = settings_from(compose(["tracking=none", "seed=5", *overrides]))
+    w = build_world(s)
+    eng, sensor, space = w.engine, w.sensor, w.space
+    fused = []
+    perceive = w.perceive
+
+    def checked():
+        p = perceive()
+        if eng.was_read():
+            st = eng.state
+            own = space.perceive(sensor.read_row(st.x, st.y, st.heading, eng.row(), eng.tracks,
+                                                 eng.dyn_moving, eng.dyn_speed))
+            assert p == own, f"decision {eng.decision} at tick {eng.tick}"
+            fused.append(eng.tick >= eng.limit_ticks)
+        return p
+
+    w.perceive = checked
+    for i in range(3):
+        play_round(w, greedy=i == 2)
+    assert len(fused) > 100
+    if "sim.round_time_limit_s=40" in overrides:
+        assert any(fused)  # a reading at the limit, with the movers' last row
+
+
+def test_a_robot_moved_after_its_behaviour_is_read_again():
+    """The kernel's reading is of the pose where the behaviour ended: once anything
+    moves the robot, or a new round starts, perceive reads the sensor itself."""
+    w = build_world(settings_from(compose(["tracking=none", "env=mixed"])))
+    eng = w.engine
+    env = eng.reset()
+    ev = eng.execute(Command(advance=0.2))
+    env.run(until=ev)
+    assert eng.was_read()
+    before = w.perceive()
+    eng.state.x += 0.3
+    assert not eng.was_read()
+    after = w.perceive()
+    assert after.readings.d_target != before.readings.d_target
+    eng.reset()
+    assert not eng.was_read()
+    # the reference engine and a scene whose edges an STRtree narrows never read in the kernel
+    for over in (["sim.engine=ticks"], ["env=scaled"]):
+        w = build_world(settings_from(compose(["tracking=none", *over])))
+        env = w.engine.reset()
+        env.run(until=w.engine.execute(Command(advance=0.2)))
+        assert not w.engine.was_read()

@@ -128,7 +128,7 @@ def test_reading_the_engines_tracks_at_a_row_is_reading_the_movers_there():
         pos, head, speed = eng.movers()
         for x, y, h in ((4.0, 4.0, 0.3), (2.0, 6.5, -2.0), (8.5, 1.0, 3.0)):
             want = s.read(x, y, h, pos, head, None, speed)
-            got = s.read_row(x, y, h, eng.row(), eng.dyn_x, eng.dyn_y, eng.dyn_head,
+            got = s.read_row(x, y, h, eng.row(), eng.tracks,
                              None, eng.dyn_speed)
             assert got == want
             seen.add(got.theta_d is None)

@@ -4,13 +4,15 @@ readings, the mixed-radix codes and sizes they give, and the default left as it 
 import itertools
 import math
 
+import numpy as np
 import pytest
 
 from hcnm_lab.assemble import assemble
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.schema import SubtasksCfg
+from hcnm_lab.sensing.kernels import discretize
 from hcnm_lab.sensing.sensor import Readings
-from hcnm_lab.sensing.states import STATE_FEATURES, STATIC, StateSpace, encode
+from hcnm_lab.sensing.states import FEATURES, STATE_FEATURES, STATIC, StateSpace, encode
 
 FAR = (2.0, 2.0, 2.0)
 
@@ -120,3 +122,47 @@ def test_every_learner_sizes_its_tables_to_the_graded_state(learner):
     assert all(b.n_states == want[b.space] for b in h.branches)
     rec = play_round(w).records  # states past the binary range index the tables
     assert rec["round/decisions"] > 0
+
+
+@pytest.mark.parametrize("kw", [{}, {"theta": "binary"}, {"static_levels": 3},
+                                {"static_levels": 3, "theta": "binary", "theta_ds_deg": 45.0}],
+                         ids=["default", "binary-theta", "three-levels", "both"])
+def test_the_kernels_grading_is_the_spaces(kw):
+    """The compiled grading at a behaviour's end (kernels.discretize, what
+    perceive_coded keys on) gives the features StateSpace.features gives, on random
+    readings and on readings one float either side of every threshold."""
+    sp = StateSpace(SubtasksCfg(d_near_static=0.5, **kw))
+    levels = sp.levels()
+    rng = np.random.default_rng(3)
+    edges = {"s": [sp.d_near_static, sp.d_very_near_static], "d": [sp.d_near_dynamic],
+             "th": [sp.theta_zero, -sp.theta_zero, 0.0], "td": [sp.theta_ds, -sp.theta_ds]}
+
+    def near(key, scale):
+        if rng.random() < 0.5:
+            return float(rng.uniform(-scale, scale) if key in ("th", "td")
+                         else rng.uniform(0.0, scale))
+        v = float(rng.choice(edges[key]))
+        return float(np.nextafter(v, rng.choice([-np.inf, np.inf]))) if rng.random() < 0.6 else v
+
+    sizes = [sp.sizes.get(n, 2) for n in FEATURES if n != "tar"]
+    seen = set()
+    for _ in range(4000):
+        out = np.zeros(10)
+        out[:3] = [near("s", 1.0) for _ in range(3)]
+        out[3:6] = [near("d", 1.5) for _ in range(3)]
+        out[6] = near("th", math.pi)
+        out[7] = math.nan if rng.random() < 0.3 else near("td", math.pi)
+        code = discretize(out, levels)
+        digits = []
+        for k in reversed(sizes):
+            digits.append(code % k)
+            code //= k
+        v = out.tolist()  # Python floats, as the sensor gives them
+        r = Readings(tuple(v[:3]), tuple(v[3:6]), 5.0, v[6], None if math.isnan(v[7]) else v[7])
+        want = sp.features(r)
+        assert code == 0 and digits[::-1] == [want[n] for n in FEATURES if n != "tar"]
+        seen.add(tuple(digits))
+    assert len(seen) > 100  # many feature combinations were graded
+    # danger: course needs the closest approach, computed in Python: not graded there
+    course = StateSpace(SubtasksCfg(danger="course"))
+    assert len(course.levels()) == 0 and discretize(np.zeros(10), course.levels()) == -1

@@ -78,6 +78,17 @@ class Grid:
         return (self.x0, self.y0, self.h, self.nx, self.ny, self.status, self.start,
                 self.edges_of, self.edges, self.lens, self.ref)
 
+    def packed(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`arrays` in two flat arrays, as :func:`run_disk` takes them (every
+        array argument of a compiled call costs some 45 ns to pass; :func:`unpack_grid`
+        gives the arrays back): integers ``nx, ny, E, status, start, edges_of`` and
+        floats ``x0, y0, h, edges, lens, ref``."""
+        ints = np.concatenate([[self.nx, self.ny, len(self.lens)], self.status, self.start,
+                               self.edges_of]).astype(np.int64)
+        floats = np.concatenate([[self.x0, self.y0, self.h], self.edges.ravel(), self.lens,
+                                 self.ref.ravel()]).astype(float)
+        return ints, floats
+
 
 #: Where in a cell (fractions of its side) a reference point is tried, in order.
 REFERENCE_POINTS = np.array([(0.5, 0.5), (0.3711, 0.6173), (0.6427, 0.2913),
@@ -184,6 +195,20 @@ def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref
 
 
 @njit(cache=True, nogil=True)
+def unpack_grid(gi, gf):  # pragma: no cover - compiled
+    """:meth:`Grid.arrays` from :meth:`Grid.packed`'s two arrays (views, no copy)."""
+    nx, ny, ne = gi[0], gi[1], gi[2]
+    nc = nx * ny
+    status = gi[3:3 + nc]
+    start = gi[3 + nc:4 + 2 * nc]
+    edges_of = gi[4 + 2 * nc:]
+    edges = gf[3:3 + 4 * ne].reshape((ne, 4))
+    lens = gf[3 + 4 * ne:3 + 5 * ne]
+    ref = gf[3 + 5 * ne:].reshape((nc, 2))
+    return gf[0], gf[1], gf[2], nx, ny, status, start, edges_of, edges, lens, ref
+
+
+@njit(cache=True, nogil=True)
 def polygon_dist2(qx, qy, verts, a, b):  # pragma: no cover - compiled
     """Squared distance from (qx, qy) to the polygon ``verts[a:b]`` (a ring, its last
     vertex joined to its first), 0 inside it (crossing number)."""
@@ -276,20 +301,24 @@ def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compile
 
 
 @njit(cache=True, nogil=True)
-def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn, bodies, verts, inflate2,
-             wait_clear, traj, n, decision,
-             x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
+def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # pragma: no cover
     """Play the disk's behaviour from tick ``t`` (the last tick played) on.
 
     ``st`` is a float array: x, y, heading, rem_turn, rem_adv, rem_wait, path length,
     ticks of the behaviour so far, waiting (0, or the collision's code while a mover still
     overlaps the restored robot), collisions, dynamic collisions, and the behaviour's
-    start x, y; updated in place. ``dyn`` to ``inflate2`` are the movers as
-    :func:`touching` takes them (packed: every array argument costs a call time).
-    Trajectory rows go to
-    ``traj`` from row ``n`` when ``traj`` has rows. Returns (code, tick, rows, timed_out):
-    the outcome (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
+    start x, y; updated in place. Trajectory rows go to ``traj`` from row ``n`` when
+    ``traj`` has rows, marked with ``decision``. ``consts`` holds what stays the same for
+    the scene and robot (:data:`CONSTS`: the round's last tick, the turn and advance
+    steps, the goal, its tolerance squared, the inflation squared and 1.0 for
+    ``wait_clear``); ``dyn``, ``bodies`` and ``verts`` are the movers as :func:`touching`
+    takes them; ``gi`` and ``gf`` the free region (:meth:`Grid.packed`). Few arguments:
+    each costs a call time. Returns (code, tick, rows, timed_out): the outcome
+    (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
     """
+    limit, turn_step, adv_step = int(consts[0]), consts[1], consts[2]
+    gx, gy, tol2, inflate2, wait_clear = consts[3], consts[4], consts[5], consts[6], consts[7]
+    x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref = unpack_grid(gi, gf)
     x, y, hd = st[0], st[1], st[2]
     rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
     path, ticks, waiting = st[6], int(st[7]), int(st[8])
@@ -358,7 +387,7 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn, bodies, verts
             if rec:
                 n = _record(traj, n, t, x, y, hd, decision, 1.0)
             timed_out = out_of_time
-            if (wait_clear and not out_of_time and has_dyn
+            if (wait_clear != 0.0 and not out_of_time and has_dyn
                     and near_mover(dyn, t, x, y, bodies, 0) >= 0
                     and touching(dyn, t, x, y, bodies, verts, inflate2)):
                 waiting = hit
@@ -384,6 +413,10 @@ def run_disk(st, t, limit, turn_step, adv_step, gx, gy, tol2, dyn, bodies, verts
     return code, t, n, timed_out
 
 
+#: What :func:`run_disk`'s ``consts`` holds, in order.
+CONSTS = ("limit", "turn_step", "adv_step", "gx", "gy", "tol2", "inflate2", "wait_clear")
+
+
 def no_movers(n_ticks: int = 1) -> tuple:
     """:func:`run_disk`'s ``dyn`` to ``inflate2`` for a scene without movers."""
     return np.zeros((n_ticks, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2)), 0.0
@@ -399,9 +432,9 @@ def warm_up() -> None:
     dyn = np.zeros((12, 2, 3))
     dyn[:, :, :2] = 1.5
     movers = (dyn, np.array([[0.25, 0.0, 0.0, 1.0], [0.25, 0.0, 4.0, 1.0]]), square, 0.04)
-    for m in (no_movers(), movers):
+    consts = np.array([10, 0.1, 0.05, 1.5, 1.5, 0.01, 0.04, 1.0])
+    for dyn, bodies, verts, _ in (no_movers(), movers):
         st[:] = 0.0
         st[0] = st[1] = st[11] = st[12] = 0.25
         st[4] = 0.05
-        run_disk(st, 0, 10, 0.1, 0.05, 1.5, 1.5, 0.01, *m, True, np.zeros((12, 6)), 0, 0,
-                 *grid.arrays())
+        run_disk(st, 0, 0, 0, np.zeros((12, 6)), consts, dyn, bodies, verts, *grid.packed())

@@ -100,10 +100,12 @@ class Engine:
         # kernels.touching tests before the polygon itself
         self.dyn_reach2 = np.array([(d.extent + self.inflate) ** 2 for d in scene.dynamic])
         spans, verts = scene.mover_bodies()
-        #: kernels.touching's movers: per tick x, y, heading; per mover reach2 and body
-        self.dyn_movers = (np.ascontiguousarray(np.stack([self.dyn_x, self.dyn_y,
-                                                          self.dyn_head], axis=-1)),
-                           np.column_stack([self.dyn_reach2, spans]), verts,
+        #: the movers per tick: x, y, heading (ticks, m, 3), as kernels.touching and the
+        #: sensor (:meth:`hcnm_lab.sensing.sensor.Sensor.read_row`) take them
+        self.tracks = np.ascontiguousarray(np.stack([self.dyn_x, self.dyn_y, self.dyn_head],
+                                                    axis=-1))
+        #: kernels.touching's movers: the tracks; per mover reach2 and body
+        self.dyn_movers = (self.tracks, np.column_stack([self.dyn_reach2, spans]), verts,
                            self.inflate ** 2)
         self.dyn_moving = np.array([d.speed > 0 for d in scene.dynamic], dtype=bool)
         self.has_dynamic = len(scene.dynamic) > 0
@@ -111,12 +113,17 @@ class Engine:
         self.traj = np.zeros((self.limit_ticks + 2 if record else 0, 6))
         self.rows = 0
         self._st = np.zeros(13)
-        self._grid = self.field.grid().arrays() if engine == "events" else None
-        self._kernel_class: type | None = None  # the robot class _kernel_ok was found for
-        #: run_disk's arguments that stay the same for the scene
-        self._goal_and_movers = (*scene.goal, scene.goal_tolerance ** 2, *self.dyn_movers,
-                                 recovery == "wait_clear")
+        self._grid = self.field.grid().packed() if engine == "events" else None
+        self._kernel_robot: DiskRobot | None = None  # the robot _kernel_ok was found for
         self._kernel_ok = False
+        #: run_disk's constants (kernels.CONSTS), set for the robot by _compiled
+        self._consts = np.zeros(len(kernels.CONSTS))
+        #: the compiled call that plays a behaviour, and what it takes after run_disk's
+        #: arguments (:meth:`read_after`)
+        self._play_fn, self._after = kernels.run_disk, ()
+        #: the decision, tick and pose (x, y, heading) where the reader of
+        #: :meth:`read_after` last read (:meth:`was_read`)
+        self._read_at: tuple[int, int, float, float, float] | None = None
         #: Ticks the compiled kernel handed to the Python path (a point within
         #: ``kernels.NEAR`` of a free-region edge's line), over the engine's life.
         self.deferred = 0
@@ -138,6 +145,7 @@ class Engine:
         self._cmd_ticks = 0
         self._waiting: Outcome | None = None
         self._event: simpy.Event | None = None
+        self._read_at = None
         self.rows = 0
         self._row(0, False)
         if self.engine == "ticks":
@@ -175,16 +183,36 @@ class Engine:
         self._cmd_start = (s.x, s.y)
         self._cmd_ticks = 0
         self.decision += 1
+        self._read_at = None
         if self.engine == "ticks":
             self._event = self.env.event()
             return self._event
-        now = self.tick
-        compiled = self._compiled() and now < self.limit_ticks
-        out, end = self._play_compiled(now) if compiled else self._play(now)
+        now = int(self.env.now)
+        if now < self.limit_ticks and (self._kernel_ok if self.robot is self._kernel_robot
+                                       else self._compiled()):
+            out, end = self._play_compiled(now)
+        else:
+            out, end = self._play(now)
         self._event = ev = self.env.timeout(end - now, out)
         # its first callback: a run(until=ev) that stops on it leaves it unprocessed
         ev.callbacks.append(self._ended)
         return ev
+
+    def read_after(self, play, args: tuple) -> None:
+        """Play behaviours with ``play`` instead of :func:`kernels.run_disk`: a compiled
+        function that takes run_disk's arguments, then ``args``, returns what run_disk
+        returns, and after a behaviour that ended in it (not on ``DEFER``) reads a
+        sensor where the robot stopped (as :func:`hcnm_lab.sensing.kernels.play_and_read`
+        does). :meth:`was_read` then says the reading is of now. The engine knows no
+        more of it: one call a decision instead of two."""
+        self._play_fn, self._after = play, tuple(args)
+
+    def was_read(self) -> bool:
+        """The reader of :meth:`read_after` read the robot's pose and the movers now: the
+        last behaviour ended in its call, at this tick, and nothing has moved the robot
+        since (the pose it read is the robot's)."""
+        s = self.state
+        return self._read_at == (self.decision, int(self.env.now), s.x, s.y, s.heading)
 
     def _ended(self, _ev: simpy.Event) -> None:
         self._event = None
@@ -280,29 +308,35 @@ class Engine:
 
     def _compiled(self) -> bool:
         """The robot moves as the disk does, so :func:`kernels.run_disk` can play it."""
-        cls = type(self.robot)
-        if cls is not self._kernel_class:
-            self._kernel_class = cls
+        robot = self.robot
+        if robot is not self._kernel_robot:
+            self._kernel_robot = robot
+            cls = type(robot)
             self._kernel_ok = all(getattr(cls, m) is getattr(DiskRobot, m)
                                   for m in _DISK_MOTION)
+            gx, gy = self.scene.goal
+            self._consts[:] = (self.limit_ticks, robot.turn_step, robot.adv_step, gx, gy,
+                               self.scene.goal_tolerance ** 2, self.inflate ** 2,
+                               float(self.recovery == "wait_clear"))
         return self._kernel_ok
 
     def _play_compiled(self, t: int) -> tuple[Outcome, int]:
         """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
         s, st = self.state, self._st
         if self._grid is None:  # the engine was switched after it was built
-            self._grid = self.field.grid().arrays()
+            self._grid = self.field.grid().packed()
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
-        robot = self.robot
+        dyn, bodies, verts, _ = self.dyn_movers
+        gi, gf = self._grid
         while True:
             w = self._waiting
             st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
                      self.path_length, self._cmd_ticks, _CODES[w.obstacle] if w else 0,
                      self.collisions, self.collisions_dynamic, *self._cmd_start)
-            code, t, self.rows, timed_out = kernels.run_disk(
-                st, t, self.limit_ticks, robot.turn_step, robot.adv_step,
-                *self._goal_and_movers, self.traj, self.rows, self.decision, *self._grid)
+            code, t, self.rows, timed_out = self._play_fn(
+                st, t, self.rows, self.decision, self.traj, self._consts, dyn, bodies, verts,
+                gi, gf, *self._after)
             (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
              ticks, wait, collisions, collisions_dynamic, _, _) = st.tolist()
             s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)
@@ -316,16 +350,18 @@ class Engine:
             out = self._tick(t)  # a tick too close to the boundary: shapely decides
             if out is not None:
                 return out, t
+        if self._after:
+            self._read_at = (self.decision, t, s.x, s.y, s.heading)
         n = self._cmd_ticks
         if code == kernels.DONE:
             return Outcome(n), t
         if code == kernels.ARRIVED:
             self.arrived = True
-            return Outcome(n, arrived=True), t
+            return Outcome(n, False, True), t
         self.timed_out = timed_out
         if code == kernels.TIMED_OUT:
-            return Outcome(n, timed_out=True), t
-        return Outcome(n, collided=True, timed_out=timed_out, obstacle=_OBSTACLE[code]), t
+            return Outcome(n, False, False, True), t
+        return Outcome(n, True, False, timed_out, _OBSTACLE[code]), t
 
     # -- after a round -----------------------------------------------------------------
     def trajectory(self) -> np.ndarray:

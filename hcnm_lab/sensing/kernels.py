@@ -9,9 +9,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 from numba import njit
 
-from hcnm_lab.engine.kernels import body_dist2
+from hcnm_lab.engine.kernels import DEFER, Grid, body_dist2, run_disk
 
 INF = math.inf
 
@@ -200,29 +201,39 @@ def wrap_angle(a):  # pragma: no cover - compiled
     return a - math.pi
 
 
+#: Where :func:`read_sectors`' ``consts`` holds each value: the reach, range and body
+#: radius, the goal's x and y, 1.0 when the movers' sectors have their own bounds, then
+#: the sector bounds (3, 2), the movers' sector bounds (3, 2), and their low and high
+#: angles (3 each).
+REACH, RANGE, RADIUS, GOAL_X, GOAL_Y, OWN_BOUNDS = range(6)
+BOUNDS, MOVER_BOUNDS, LO, HI = 6, 12, 18, 21
+
+
 @njit(cache=True, nogil=True)
-def read_sectors(segs, x, y, heading, t, bounds, mover_bounds, own_mover_bounds, consts,
-                 dyn_x, dyn_y, dyn_h, bodies, verts, lo_ang, hi_ang, moving,
+def read_sectors(segs, x, y, heading, t, consts, tracks, bodies, verts, moving,
                  out):  # pragma: no cover - compiled
     """One reading of :meth:`hcnm_lab.sensing.sensor.Sensor.read`, in one call.
 
-    The movers are their tracks (dyn_x, dyn_y, dyn_h: (ticks, m), as the engine keeps
-    them), read at row ``t``, and their bodies: per mover (m, 4) its disk radius (-1 for
-    a polygon body) and the rows of its polygon in ``verts`` with whether it turns (as
-    :meth:`hcnm_lab.engine.world.Scene.mover_bodies`). ``consts`` is the sensor's reach,
-    range, body radius and the goal's x and y.
+    The movers are their tracks (``tracks``: (ticks, m, 3) x, y and heading, as the
+    engine keeps them), read at row ``t``, and their bodies: per mover (m, 4) its disk
+    radius (-1 for a polygon body) and the rows of its polygon in ``verts`` with whether
+    it turns (as :meth:`hcnm_lab.engine.world.Scene.mover_bodies`). ``consts`` is the
+    sensor's constants, laid out as :data:`REACH` to :data:`HI` say (few arguments: each
+    costs a call time).
 
     Writes ``out`` with the static clearances (left, front, right) then the moving ones,
-    each capped at the range, the target's bearing theta and theta_d (NaN when no moving
-    mover is in range), and returns the index of the nearest moving mover and its
-    clearance (-1 and inf when there is none). For disks, the same floats as the NumPy
-    expressions it replaced: the sector bounds' cos and sin, then
+    each capped at the range, the target's bearing theta, theta_d (NaN when no moving
+    mover is in range) and the index of the nearest moving mover (-1: none), and returns
+    that index and its clearance (-1 and inf when there is none). For disks, the same
+    floats as the NumPy expressions it replaced: the sector bounds' cos and sin, then
     :func:`sector_segments` and :func:`sector_disks`, then ``hypot(mover - robot) -
     radius - r``; polygon bodies are read from their edges (:func:`_sector_bodies`).
     """
-    reach, sensor_range, r = consts[0], consts[1], consts[2]
-    out[6] = wrap_angle(math.atan2(consts[4] - y, consts[3] - x) - heading)
+    reach, sensor_range, r = consts[REACH], consts[RANGE], consts[RADIUS]
+    bounds = consts[BOUNDS:MOVER_BOUNDS].reshape((3, 2))
+    out[6] = wrap_angle(math.atan2(consts[GOAL_Y] - y, consts[GOAL_X] - x) - heading)
     out[7] = math.nan
+    out[8] = -1.0
     cx = np.empty((3, 2))
     sx = np.empty((3, 2))
     _bound_directions(bounds, heading, cx, sx)
@@ -230,16 +241,17 @@ def read_sectors(segs, x, y, heading, t, bounds, mover_bounds, own_mover_bounds,
     sector_segments(segs, x, y, cx, sx, reach, st)
     for j in range(3):
         out[j] = min(st[j] - r, sensor_range)
-    n = dyn_x.shape[1]
+    n = tracks.shape[1]
     if n == 0:
         for j in range(3):
             out[3 + j] = min(INF - r, sensor_range)
         return -1, INF
-    mx, my, mh = dyn_x[t], dyn_y[t], dyn_h[t]
-    if own_mover_bounds:
-        _bound_directions(mover_bounds, heading, cx, sx)
+    mx, my, mh = tracks[t, :, 0], tracks[t, :, 1], tracks[t, :, 2]
+    if consts[OWN_BOUNDS] != 0.0:
+        _bound_directions(consts[MOVER_BOUNDS:LO].reshape((3, 2)), heading, cx, sx)
     dy = np.empty(3)
-    sector_disks(mx, my, bodies[:, 0], x, y, heading, lo_ang, hi_ang, cx, sx, dy)
+    sector_disks(mx, my, bodies[:, 0], x, y, heading, consts[LO:HI], consts[HI:HI + 3], cx,
+                 sx, dy)
     if verts.shape[0] > 0:
         _sector_bodies(x, y, mx, my, mh, bodies, verts, reach, cx, sx, dy)
     for j in range(3):
@@ -247,7 +259,64 @@ def read_sectors(segs, x, y, heading, t, bounds, mover_bounds, own_mover_bounds,
     k, clear = _nearest_mover(x, y, r, mx, my, mh, bodies, verts, moving)
     if k >= 0 and clear <= sensor_range:
         out[7] = wrap_angle(mh[k] - heading)
+    out[8] = k
     return k, clear
+
+
+#: Where :func:`discretize`'s ``levels`` holds each threshold: the static near and very
+#: near distances, the movers' near distance, theta's zero band, theta_d's danger angle,
+#: the number of theta values (2 or 3) and of static levels (2 or 3).
+NEAR_STATIC, VERY_NEAR_STATIC, NEAR_DYNAMIC, THETA_ZERO, THETA_DS, N_THETA, N_STATIC = range(7)
+
+
+@njit(cache=True, nogil=True)
+def discretize(out, levels):  # pragma: no cover - compiled
+    """The discrete features of the reading in ``out`` (:func:`read_sectors`) but the
+    target's distance, as one code: the mixed-radix number of s_l, s_f, s_r, d_l, d_f,
+    d_r, theta_d (heading danger, Eq. 23) and theta, each as
+    :meth:`hcnm_lab.sensing.states.StateSpace.features` grades it (the same comparisons
+    of the same floats). -1 when ``levels`` is empty (a feature the kernel does not
+    grade: ``danger: course``)."""
+    if levels.shape[0] == 0:
+        return -1
+    ds, vn, dm = levels[NEAR_STATIC], levels[VERY_NEAR_STATIC], levels[NEAR_DYNAMIC]
+    three = levels[N_STATIC] == 3.0
+    code = 0
+    for j in range(3):
+        v = out[j]
+        if three:
+            code = code * 3 + (1 if v <= ds else 0) + (1 if v <= vn else 0)
+        else:
+            code = code * 2 + (1 if v <= ds else 0)
+    for j in range(3, 6):
+        code = code * 2 + (1 if out[j] <= dm else 0)
+    td = out[7]
+    code = code * 2 + (1 if td == td and abs(td) >= levels[THETA_DS] else 0)
+    th = out[6]
+    if levels[N_THETA] == 3.0:
+        theta = 0 if abs(th) <= levels[THETA_ZERO] else (1 if th > 0 else 2)
+        return code * 3 + theta
+    return code * 2 + (0 if abs(th) <= levels[THETA_ZERO] else 1)
+
+
+@njit(cache=True, nogil=True)
+def play_and_read(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf, segs,
+                  sensor_consts, sensor_bodies, moving, levels,
+                  out):  # pragma: no cover - compiled
+    """:func:`hcnm_lab.engine.kernels.run_disk`, then, unless it deferred, the reading
+    (:func:`read_sectors`) where the robot stopped, with the movers at that tick (the
+    round's last row past its limit, as the engine's ``row``), and its features' code
+    (:func:`discretize`, in ``out[9]``): a decision's one compiled call
+    (:meth:`hcnm_lab.engine.sim.Engine.read_after`). The movers' tracks and polygons are
+    the engine's ``dyn`` and ``verts``; ``segs`` is every static edge."""
+    code, t, n, timed_out = run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts,
+                                     gi, gf)
+    if code != DEFER:
+        limit = int(consts[0])
+        read_sectors(segs, st[0], st[1], st[2], t if t < limit else limit, sensor_consts,
+                     dyn, sensor_bodies, verts, moving, out)
+        out[9] = discretize(out, levels)
+    return code, t, n, timed_out
 
 
 def warm_up() -> None:
@@ -259,10 +328,25 @@ def warm_up() -> None:
     sector_segments(segs, 0.0, 0.0, c, c, 1.0, out)
     v = np.zeros(1)
     sector_disks(v, v, v + 1, 0.0, 0.0, 0.0, out, out, c, c, out.copy())
+    consts = np.ones(HI + 3)
+    consts[:OWN_BOUNDS + 1] = (1.0, 1.0, 0.1, 1.0, 1.0, 0.0)
     square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
     for bodies, verts in ((np.array([[0.1, 0.0, 0.0, 1.0]]), np.zeros((0, 2))),
                           (np.array([[-1.0, 0.0, 4.0, 1.0]]), square)):
-        track = np.zeros((2, 1))  # the movers' x, y and heading: (ticks, m)
-        read_sectors(segs, 0.0, 0.0, 0.0, 1, c, c, False, np.array([1.0, 1.0, 0.1, 1.0, 1.0]),
-                     track, track, track, bodies, verts, out, out,
-                     np.ones(1, dtype=np.bool_), np.zeros(8))
+        tracks = np.zeros((2, 1, 3))  # the movers' x, y and heading: (ticks, m, 3)
+        read_sectors(segs, 0.0, 0.0, 0.0, 1, consts, tracks, bodies, verts,
+                     np.ones(1, dtype=np.bool_), np.zeros(9))
+    for tracks, bodies, verts in ((np.zeros((12, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2))),
+                                  (np.full((12, 1, 3), 1.5), np.array([[0.25, 0.0, 4.0, 1.0]]),
+                                   square)):
+        moving = np.ones(bodies.shape[0], dtype=np.bool_)
+        grid = Grid(shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0)),
+                    cell=0.5)
+        st = np.zeros(13)
+        st[0] = st[1] = st[11] = st[12] = 0.25
+        st[4] = 0.05
+        for levels in (np.array([0.5, 0.25, 0.5, 0.1, 1.0, 3.0, 3.0]), np.zeros(0)):
+            play_and_read(st, 0, 0, 0, np.zeros((12, 6)),
+                          np.array([10, 0.1, 0.05, 1.5, 1.5, 0.01, 0.04, 1.0]), tracks,
+                          bodies, verts, *grid.packed(), segs, consts, bodies, moving,
+                          levels, np.zeros(10))

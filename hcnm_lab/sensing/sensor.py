@@ -90,9 +90,7 @@ class Sensor:
         self.bounds = np.array([[f, s], [-f, f], [-s, -f]])  # left, front, right
         m = s if mover_side_deg is None else math.radians(mover_side_deg)
         self.mover_bounds = np.array([[f, m], [-f, f], [-m, -f]])
-        self._own_mover_bounds = m != s
-        self._lo = np.ascontiguousarray(self.mover_bounds[:, 0])
-        self._hi = np.ascontiguousarray(self.mover_bounds[:, 1])
+        own_mover_bounds = m != s
         # per mover its disk radius (-1: a polygon body, read from its edges) and body
         self._dyn_r = np.array([d.radius if d.body is None else -1.0 for d in scene.dynamic],
                                dtype=float)
@@ -102,11 +100,19 @@ class Sensor:
         self._v = float(robot_speed)
         self._horizon = None if course_horizon_s is None else float(course_horizon_s)
         self._gx, self._gy = scene.goal
-        self._out = np.empty(8)
+        self._out = np.empty(10)
+        #: where the reading at a behaviour's end goes (:meth:`fused_args`): its own,
+        #: so that no other reading overwrites it before it is used
+        self.after_out = np.empty(10)
         self._reach = self.range + self.r
-        #: read_sectors' constants: reach, range, body radius, the goal's x and y
-        self._consts = np.array([self._reach, self.range, self.r, self._gx, self._gy])
+        #: read_sectors' constants (laid out as kernels.REACH to kernels.HI say)
+        self._consts = np.concatenate([
+            [self._reach, self.range, self.r, self._gx, self._gy, float(own_mover_bounds)],
+            self.bounds.ravel(), self.mover_bounds.ravel(), self.mover_bounds[:, 0],
+            self.mover_bounds[:, 1]])
         self._all_moving = np.ones(len(scene.dynamic), dtype=np.bool_)
+        #: every edge, when the field has no STRtree to narrow them (a small scene)
+        self._segs = self.field.segments if self.field.tree is None else None
 
     def read(self, x: float, y: float, heading: float, dyn_xy: np.ndarray,
              dyn_heading: np.ndarray, dyn_moving: np.ndarray | None = None,
@@ -114,35 +120,43 @@ class Sensor:
         """Readings at pose (x, y, heading) with movers at ``dyn_xy`` (m, 2), heading
         ``dyn_heading`` (m,) at speeds ``dyn_speed`` (m,; default: each mover's
         ``speed``), for :attr:`Readings.cpa`."""
-        def row(a):
-            return np.ascontiguousarray(a, dtype=float)[None]
-        return self.read_row(x, y, heading, 0, row(dyn_xy[:, 0]), row(dyn_xy[:, 1]),
-                             row(dyn_heading), dyn_moving,
-                             None if dyn_speed is None else row(dyn_speed))
+        tracks = np.empty((1, len(dyn_heading), 3))
+        tracks[0, :, :2] = dyn_xy
+        tracks[0, :, 2] = dyn_heading
+        return self.read_row(x, y, heading, 0, tracks, dyn_moving,
+                             None if dyn_speed is None
+                             else np.ascontiguousarray(dyn_speed, dtype=float)[None])
 
-    def read_row(self, x: float, y: float, heading: float, t: int, dyn_x: np.ndarray,
-                 dyn_y: np.ndarray, dyn_heading: np.ndarray,
+    def read_row(self, x: float, y: float, heading: float, t: int, tracks: np.ndarray,
                  dyn_moving: np.ndarray | None = None,
                  dyn_speed: np.ndarray | None = None) -> Readings:
-        """:meth:`read` with the movers read from their tracks at row ``t``: x, y,
-        heading and speed as (ticks, m) arrays, as the engine keeps them
-        (:meth:`hcnm_lab.engine.sim.Engine.row`), so a decision neither slices nor copies
-        them. The compiled kernel also gives theta and theta_d."""
-        segs = self.field.candidate_segments(x, y, self._reach)
-        out = self._out
-        k, clear = read_sectors(segs, x, y, heading, t, self.bounds, self.mover_bounds,
-                                self._own_mover_bounds, self._consts, dyn_x, dyn_y,
-                                dyn_heading, self._bodies, self._verts, self._lo, self._hi,
-                                self._all_moving if dyn_moving is None else dyn_moving, out)
+        """:meth:`read` with the movers read from their tracks at row ``t``: x, y and
+        heading as a (ticks, m, 3) array and speed as (ticks, m), as the engine keeps
+        them (:attr:`hcnm_lab.engine.sim.Engine.tracks`, :meth:`~hcnm_lab.engine.sim.Engine.row`),
+        so a decision neither slices nor copies them. The compiled kernel also gives
+        theta and theta_d."""
+        segs = self._segs
+        if segs is None:
+            segs = self.field.candidate_segments(x, y, self._reach)
+        read_sectors(segs, x, y, heading, t, self._consts, tracks, self._bodies, self._verts,
+                     self._all_moving if dyn_moving is None else dyn_moving, self._out)
+        return self.readings(self._out, x, y, heading, t, tracks, dyn_speed)
+
+    def readings(self, out: np.ndarray, x: float, y: float, heading: float, t: int,
+                 tracks: np.ndarray, dyn_speed: np.ndarray | None = None) -> Readings:
+        """The :class:`Readings` of a reading the kernel wrote in ``out`` (at the pose and
+        row of :meth:`read_row`'s arguments): :meth:`read_row`'s own, or
+        :attr:`after_out`, the one made where a behaviour ended (:meth:`fused_args`)."""
         # with no movers the kernel writes the range; theta_d is NaN with none in range
-        s_l, s_f, s_r, d_l, d_f, d_r, theta, theta_d = out.tolist()
+        s_l, s_f, s_r, d_l, d_f, d_r, theta, theta_d, k, _ = out.tolist()
         cpa = None
         if theta_d != theta_d:
             theta_d = None
         elif self._horizon is not None:
-            hk = float(dyn_heading[t, k])
+            k = int(k)
+            hk = float(tracks[t, k, 2])
             v = self._dyn_v[k] if dyn_speed is None else float(dyn_speed[t, k])
-            mx, my = float(dyn_x[t, k]), float(dyn_y[t, k])
+            mx, my = float(tracks[t, k, 0]), float(tracks[t, k, 1])
             wx = v * math.cos(hk) - self._v * math.cos(heading)
             wy = v * math.sin(hk) - self._v * math.sin(heading)
             body = self.scene.dynamic[k]
@@ -152,6 +166,17 @@ class Sensor:
                 cpa = self._cpa_body(body.body_at(mx, my, hk), x, y, wx, wy)
         return Readings((s_l, s_f, s_r), (d_l, d_f, d_r),
                         math.hypot(self._gx - x, self._gy - y), theta, theta_d, cpa)
+
+    def fused_args(self, dyn_moving: np.ndarray, levels: np.ndarray) -> tuple | None:
+        """What :func:`hcnm_lab.sensing.kernels.play_and_read` takes after the engine's
+        kernel's arguments, for an engine whose movers move as ``dyn_moving`` says, the
+        features graded by ``levels`` (:meth:`hcnm_lab.sensing.states.StateSpace.levels`;
+        it writes :attr:`after_out`, the code last); None
+        when this field narrows its edges by the robot's cell (an STRtree: the cell is
+        known only once the behaviour has been played)."""
+        if self._segs is None:
+            return None
+        return (self._segs, self._consts, self._bodies, dyn_moving, levels, self.after_out)
 
     def _cpa(self, px: float, py: float, wx: float, wy: float, r_m: float) -> float:
         """Least clearance over [0, horizon] of a mover at relative position (px, py)

@@ -9,7 +9,11 @@ features as one integer (mixed radix).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
 
 from hcnm_lab.registry import SUBTASK_RULES
 from hcnm_lab.schema import SubtasksCfg
@@ -51,12 +55,14 @@ def priority_rule(f: dict[str, int]) -> int:
 
 @dataclass(slots=True)
 class Perception:
-    """One decision's view: readings, discrete features, the chosen sub-task."""
+    """One decision's view: readings, discrete features, the chosen sub-task, and the
+    state in every space (``features`` and ``states`` are read-only: shared by every
+    perception of the same features)."""
 
     readings: Readings
-    features: dict[str, int]
+    features: Mapping[str, int]
     subtask: int
-    states: dict[str, int]
+    states: Mapping[str, int]
 
 
 def encode(f: dict[str, int], names: tuple[str, ...], sizes: dict[str, int]) -> int:
@@ -98,7 +104,13 @@ class StateSpace:
             self.sizes.update(dict.fromkeys(STATIC_SECTORS, 3))
         self.rule = SUBTASK_RULES.get(cfg.rules).obj
         #: Feature values -> (sub-task, every space's state, the features).
-        self._known: dict[tuple[int, ...], tuple[int, dict[str, int], dict[str, int]]] = {}
+        self._known: dict[tuple[int, ...], tuple[int, Mapping[str, int], Mapping[str, int]]] = {}
+        #: The same, by the compiled code and the target's feature (:meth:`perceive_coded`).
+        self._coded: dict[int, tuple[int, Mapping[str, int], Mapping[str, int]]] = {}
+
+    def __getstate__(self) -> dict:
+        # the caches hold read-only views, which neither pickle nor copy: they fill again
+        return {**self.__dict__, "_known": {}, "_coded": {}}
 
     def size(self, space: str) -> int:
         """Number of states of ``space`` (a sub-task name or ``all``)."""
@@ -131,8 +143,13 @@ class StateSpace:
         else:
             s_l, s_f, s_r = int(s_l <= ds), int(s_f <= ds), int(s_r <= ds)
         d_l, d_f, d_r = r.dynamic
+        if self.danger_mode == "course":
+            danger = self.danger(r)
+        else:  # heading_danger, inlined: this runs at every decision
+            td = r.theta_d
+            danger = td is not None and abs(td) >= self.theta_ds
         return (s_l, s_f, s_r, int(d_l <= dm), int(d_f <= dm), int(d_r <= dm),
-                int(self.danger(r)), int(r.d_target <= self.target_near), theta)
+                int(danger), int(r.d_target <= self.target_near), theta)
 
     def danger(self, r: Readings) -> bool:
         """The theta_d feature: with ``danger: heading`` (Eq. 23) the directions of
@@ -152,10 +169,37 @@ class StateSpace:
         key = self._values(r)
         known = self._known.get(key)
         if known is None:  # states and sub-task depend on the features alone
-            f = dict(zip(FEATURES, key, strict=True))
-            states = {sp: self.state(f, sp) for sp in STATE_FEATURES}
-            known = self._known[key] = (self.rule(f), states, f)
-        return Perception(r, dict(known[2]), known[0], dict(known[1]))
+            known = self._known[key] = self._know(key)
+        return Perception(r, known[2], known[0], known[1])
+
+    def perceive_coded(self, r: Readings, code: float) -> Perception:
+        """:meth:`perceive`, given the features of ``r`` but the target's distance graded
+        in compiled code (:func:`hcnm_lab.sensing.kernels.discretize` with
+        :meth:`levels`; -1: not graded there)."""
+        if code < 0:
+            return self.perceive(r)
+        key = int(code) * 2 + (r.d_target <= self.target_near)
+        known = self._coded.get(key)
+        if known is None:
+            known = self._coded[key] = self._know(self._values(r))
+        return Perception(r, known[2], known[0], known[1])
+
+    def levels(self) -> np.ndarray:
+        """The thresholds :func:`hcnm_lab.sensing.kernels.discretize` grades a reading
+        by (laid out as its ``NEAR_STATIC`` to ``N_STATIC`` say); empty with ``danger:
+        course``, which needs the closest approach the kernel does not compute."""
+        if self.danger_mode == "course":
+            return np.zeros(0)
+        return np.array([self.d_near_static, self.d_very_near_static, self.d_near_dynamic,
+                         self.theta_zero, self.theta_ds, self.n_theta, self.static_levels],
+                        dtype=float)
+
+    def _know(self, key: tuple[int, ...]) -> tuple[int, Mapping[str, int], Mapping[str, int]]:
+        """Sub-task, every space's state and the features of feature values ``key``, the
+        two mappings read-only: shared by every perception of these features."""
+        f = dict(zip(FEATURES, key, strict=True))
+        states = {sp: self.state(f, sp) for sp in STATE_FEATURES}
+        return self.rule(f), MappingProxyType(states), MappingProxyType(f)
 
     def describe(self, space: str, state: int) -> str:
         """Human-readable state, e.g. ``s_l=N s_f=F ... theta=left`` (``VN``: very
