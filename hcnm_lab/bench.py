@@ -2,14 +2,17 @@
 
 ``python -m hcnm_lab.bench [--ticks N] [--engines events ticks] [--json]``: each scenario
 headless for a fixed number of ticks with a random behaviour policy (engine + sensing +
-collision checks), on one core, plus the scaled scene (1,000 static and 20 moving
+collision checks; the fastest of three passes), on one core, plus the scaled scene (1,000 static and 20 moving
 obstacles), plus five whole learning rounds of each learner in ``mixed`` (engine, sensing
 and learner together); each row on the event engine and on the per-tick reference, with
 their ratio (``vs_ticks``) measured in the same run.
 
 ``python -m hcnm_lab.bench profile [--learners ...] [--scene S] [--json]``: where a
 decision's time goes (CPU microseconds per decision in sensing, discretization, the
-learner's act and learn, the engine, and the rest), on each engine.
+learner's act and learn, the engine, and the rest), on each engine. On the event engine
+the compiled reading and grading run inside the engine's call (one call a decision:
+:func:`hcnm_lab.sensing.kernels.play_and_read`), so "sensing" and "discretize" there
+are the Python that turns the kernel's numbers into a perception.
 
 ``python -m hcnm_lab.bench learning [--seeds N] [--scenes ...] [--learners ...] [--json]``:
 full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (the keys:
@@ -50,8 +53,12 @@ SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
 
 
-def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") -> dict[str, Any]:
-    """Ticks per second of engine + sensing + collision checks under a random policy."""
+def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events",
+                 repeats: int = 3) -> dict[str, Any]:
+    """Ticks per second of engine + sensing + collision checks under a random policy:
+    the fastest of ``repeats`` passes over the same rounds (a pass of 100,000 ticks
+    lasts a fifth of a second, short enough for a busy moment of the machine to slow
+    it by a fifth), as :func:`learner_speed` keeps its fastest."""
     from hcnm_lab.assemble import assemble
     from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.sensing.kernels import warm_up
@@ -83,14 +90,16 @@ def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events") 
     choice = choices()
     env = eng.reset()  # builds the scene's free-region grid, outside the timed region
     env.run(until=env.process(agent()))
-    choice = choices()  # the timed rounds are those without the warm-up
-    done = 0
-    t0 = time.perf_counter()
-    while done < ticks:
-        env = eng.reset()
-        env.run(until=env.process(agent()))
-        done += eng.tick
-    secs = time.perf_counter() - t0
+    secs = math.inf
+    for _ in range(repeats):
+        choice = choices()  # the timed rounds are those without the warm-up
+        done = 0
+        t0 = time.perf_counter()
+        while done < ticks:
+            env = eng.reset()
+            env.run(until=env.process(agent()))
+            done += eng.tick
+        secs = min(secs, time.perf_counter() - t0)
     return {"scenario": scene, "engine": engine, "ticks": done, "seconds": round(secs, 4),
             "ticks_per_s": round(done / secs, 1)}
 
@@ -134,7 +143,8 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5, seeds: in
 
 
 #: The stages of a decision that :func:`profile` times: (label, part, method).
-STAGES = (("sensing", "sensor", "read_row"), ("discretize", "space", "perceive"),
+STAGES = (("sensing", "sensor", "read_row"), ("sensing", "sensor", "readings"),
+          ("discretize", "space", "perceive"), ("discretize", "space", "perceive_coded"),
           ("learner act", "learner", "act"), ("engine", "engine", "execute"),
           ("learner learn", "learner", "learn"))
 
@@ -156,15 +166,20 @@ def profile(learner: str, scene: str = "mixed", rounds: int = 5, seed: int = 0,
                      f"sim.engine={engine}"])
     play_round(w)
     spent = dict.fromkeys([label for label, _, _ in STAGES], 0.0)
+    inside = dict.fromkeys(spent, 0)  # a stage's method that calls another of its own
     clock = time.process_time
 
     def timed(label, f):
         def g(*a, **k):
+            if inside[label]:  # counted by the call it is inside
+                return f(*a, **k)
+            inside[label] += 1
             t = clock()
             try:
                 return f(*a, **k)
             finally:
                 spent[label] += clock() - t
+                inside[label] -= 1
         return g
 
     for label, part, method in STAGES:

@@ -71,7 +71,7 @@ class World:
         eng, sensor = self.engine, self.sensor
         s = eng.state
         if eng.was_read():  # read by the engine's kernel where the behaviour ended
-            out = sensor.after_out
+            out = sensor.after_out.tolist()
             r = sensor.readings(out, s.x, s.y, s.heading, eng.row(), eng.tracks, eng.dyn_speed)
             return self.space.perceive_coded(r, out[9])
         r = sensor.read_row(s.x, s.y, s.heading, eng.row(), eng.tracks, eng.dyn_moving,

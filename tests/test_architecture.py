@@ -104,8 +104,13 @@ def test_engine_imports_simpy_shapely_numpy_numba_only(path):
     # numba: the event engine's compiled behaviour kernel (engine/kernels.py)
     assert libs <= {"simpy", "shapely", "numpy", "numba"}, f"{path.name} imports {sorted(libs)}"
     inner = {n for n in imported_roots(path) if n.startswith("hcnm_lab")}
-    # schema: the typed config dataclasses
-    allowed = ("hcnm_lab.engine", "hcnm_lab.registry", "hcnm_lab.errors", "hcnm_lab.schema")
+    # schema: the typed config dataclasses; compiled: the kernels' numba decorator, which
+    # imports numba and the standard library only
+    allowed = ("hcnm_lab.engine", "hcnm_lab.registry", "hcnm_lab.errors", "hcnm_lab.schema",
+               "hcnm_lab.compiled")
+    compiled = imported_roots(PKG / "compiled.py")
+    assert {n.split(".")[0] for n in third_party(compiled)} == {"numba"}
+    assert not {n for n in compiled if n.startswith("hcnm_lab")}
     outside = {n for n in inner if not n.startswith(allowed)}
     assert not outside, f"{path.name} reaches outside the engine: {sorted(outside)}"
 

@@ -77,7 +77,7 @@ def test_free_region_grid_is_shapely(name):
     s = settings_from(compose(["tracking=none", f"env={name}"]))
     field = build_world(s, path_ratio=False).engine.field
     grid = kernels.Grid(field.free)
-    args = grid.arrays()
+    args = grid.packed()
     rng = np.random.default_rng(0)
     w, h = s.env.arena
     pts = rng.uniform([-0.5, -0.5], [w + 0.5, h + 0.5], size=(20000, 2))

@@ -23,7 +23,8 @@ import math
 
 import numpy as np
 import shapely
-from numba import njit
+
+from hcnm_lab.compiled import kernel
 
 #: Distances (m) below which an orientation's sign is not trusted: the kernel defers.
 NEAR = 1e-9
@@ -73,16 +74,11 @@ class Grid:
             raise RuntimeError("a grid cell has no reference point clear of its edges")
         self.status = shapely.contains_xy(free, self.ref[:, 0], self.ref[:, 1]).astype(np.int64)
 
-    def arrays(self) -> tuple:
-        """The arguments :func:`free_at` takes after the point."""
-        return (self.x0, self.y0, self.h, self.nx, self.ny, self.status, self.start,
-                self.edges_of, self.edges, self.lens, self.ref)
-
     def packed(self) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`arrays` in two flat arrays, as :func:`run_disk` takes them (every
-        array argument of a compiled call costs some 45 ns to pass; :func:`unpack_grid`
-        gives the arrays back): integers ``nx, ny, E, status, start, edges_of`` and
-        floats ``x0, y0, h, edges, lens, ref``."""
+        """The grid in two flat arrays, as :func:`free_at` and :func:`run_disk` take it
+        (every array argument of a compiled call costs some 45 ns to pass): integers
+        ``nx, ny, E, status, start, edges_of`` and floats ``x0, y0, h, edges, lens,
+        ref``."""
         ints = np.concatenate([[self.nx, self.ny, len(self.lens)], self.status, self.start,
                                self.edges_of]).astype(np.int64)
         floats = np.concatenate([[self.x0, self.y0, self.h], self.edges.ravel(), self.lens,
@@ -95,7 +91,7 @@ REFERENCE_POINTS = np.array([(0.5, 0.5), (0.3711, 0.6173), (0.6427, 0.2913),
                              (0.2137, 0.1979), (0.8123, 0.8531)])
 
 
-@njit(cache=True)
+@kernel()
 def _bin_edges(lo_x, hi_x, lo_y, hi_y, nx, ny):  # pragma: no cover - compiled
     """Cell -> edges whose bounding box meets the cell, as CSR (start, indices)."""
     counts = np.zeros(nx * ny + 1, dtype=np.int64)
@@ -115,7 +111,7 @@ def _bin_edges(lo_x, hi_x, lo_y, hi_y, nx, ny):  # pragma: no cover - compiled
     return start, idx
 
 
-@njit(cache=True)
+@kernel()
 def _references(x0, y0, h, nx, ny, start, edges_of, edges, lens, tries, clear):  # pragma: no cover
     """Per cell, the first of ``tries`` at least ``clear`` from its edges' lines (NaN if
     none is)."""
@@ -154,33 +150,43 @@ def _boundary_edges(geom: shapely.Geometry) -> np.ndarray:
     return np.vstack([np.hstack([r[:-1], r[1:]]) for r in rings]).astype(float)
 
 
-@njit(cache=True, nogil=True)
-def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref):  # pragma: no cover
-    """1 when (px, py) lies in the free region's interior, 0 when not, -1 when unsure."""
+@kernel(nogil=True)
+def free_at(px, py, gi, gf):  # pragma: no cover - compiled
+    """1 when (px, py) lies in the free region's interior, 0 when not, -1 when unsure.
+
+    The grid is :meth:`Grid.packed`'s two arrays, read in place: integers ``nx, ny, E``,
+    then per cell its status, the cells' offsets into the edge lists (``nx * ny + 1``)
+    and the edge lists; floats ``x0, y0, h``, then the edges (E, 4), their lengths and
+    the cells' reference points (nx * ny, 2)."""
+    nx, ny, ne = gi[0], gi[1], gi[2]
+    x0, y0, h = gf[0], gf[1], gf[2]
     ix = int(math.floor((px - x0) / h))
     iy = int(math.floor((py - y0) / h))
     if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
         return 0
     c = iy * nx + ix
-    inside = status[c]
-    a0, a1 = start[c], start[c + 1]
+    nc = nx * ny
+    inside = gi[3 + c]
+    a0, a1 = gi[3 + nc + c], gi[4 + nc + c]
     if a0 == a1:
         return inside
-    cx = ref[c, 0]
-    cy = ref[c, 1]
+    of = 4 + 2 * nc  # the edge lists
+    lens = 3 + 4 * ne  # the lengths; the reference points follow them
+    cx = gf[lens + ne + 2 * c]
+    cy = gf[lens + ne + 2 * c + 1]
     dx = px - cx
     dy = py - cy
     lcp = math.sqrt(dx * dx + dy * dy)
     for k in range(a0, a1):
-        e = edges_of[k]
-        ax = edges[e, 0]
-        ay = edges[e, 1]
-        bx = edges[e, 2]
-        by = edges[e, 3]
+        e = gi[of + k]
+        ax = gf[3 + 4 * e]
+        ay = gf[4 + 4 * e]
+        bx = gf[5 + 4 * e]
+        by = gf[6 + 4 * e]
         ex = bx - ax
         ey = by - ay
         o_p = ex * (py - ay) - ey * (px - ax)
-        if abs(o_p) <= NEAR * lens[e]:
+        if abs(o_p) <= NEAR * gf[lens + e]:
             return -1
         o_c = ex * (cy - ay) - ey * (cx - ax)
         if (o_p > 0.0) == (o_c > 0.0):
@@ -194,21 +200,7 @@ def free_at(px, py, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref
     return inside
 
 
-@njit(cache=True, nogil=True)
-def unpack_grid(gi, gf):  # pragma: no cover - compiled
-    """:meth:`Grid.arrays` from :meth:`Grid.packed`'s two arrays (views, no copy)."""
-    nx, ny, ne = gi[0], gi[1], gi[2]
-    nc = nx * ny
-    status = gi[3:3 + nc]
-    start = gi[3 + nc:4 + 2 * nc]
-    edges_of = gi[4 + 2 * nc:]
-    edges = gf[3:3 + 4 * ne].reshape((ne, 4))
-    lens = gf[3 + 4 * ne:3 + 5 * ne]
-    ref = gf[3 + 5 * ne:].reshape((nc, 2))
-    return gf[0], gf[1], gf[2], nx, ny, status, start, edges_of, edges, lens, ref
-
-
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def polygon_dist2(qx, qy, verts, a, b):  # pragma: no cover - compiled
     """Squared distance from (qx, qy) to the polygon ``verts[a:b]`` (a ring, its last
     vertex joined to its first), 0 inside it (crossing number)."""
@@ -237,7 +229,7 @@ def polygon_dist2(qx, qy, verts, a, b):  # pragma: no cover - compiled
     return 0.0 if inside else best
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def body_dist2(px, py, mx, my, heading, rotates, verts, a, b):  # pragma: no cover
     """Squared distance from (px, py) to a polygon body (``verts[a:b]`` in its own
     frame) whose reference point is at (mx, my), turned by ``heading`` if it rotates."""
@@ -250,7 +242,7 @@ def body_dist2(px, py, mx, my, heading, rotates, verts, a, b):  # pragma: no cov
     return polygon_dist2(wx, wy, verts, a, b)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def near_mover(dyn, t, x, y, bodies, i0):  # pragma: no cover - compiled
     """The first mover from ``i0`` on whose bound a point (x, y) is inside at tick ``t``
     (-1: none): closer to its reference point than sqrt(bodies[i, 0]). ``dyn`` (ticks,
@@ -270,7 +262,7 @@ def near_mover(dyn, t, x, y, bodies, i0):  # pragma: no cover - compiled
     return -1
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def touching(dyn, t, x, y, bodies, verts, inflate2):  # pragma: no cover - compiled
     """True when a robot disk centred at (x, y) touches a mover at tick ``t``: a disk
     when it is inside its bound (:func:`near_mover`), a polygon body (``verts`` rows of
@@ -288,7 +280,7 @@ def touching(dyn, t, x, y, bodies, verts, inflate2):  # pragma: no cover - compi
     return False
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compiled
     """Write trajectory row ``n`` (tick, x, y, heading, decision, collision flag)."""
     traj[n, 0] = t
@@ -300,7 +292,7 @@ def _record(traj, n, t, x, y, hd, decision, flag):  # pragma: no cover - compile
     return n + 1
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # pragma: no cover
     """Play the disk's behaviour from tick ``t`` (the last tick played) on.
 
@@ -318,7 +310,6 @@ def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # p
     """
     limit, turn_step, adv_step = int(consts[0]), consts[1], consts[2]
     gx, gy, tol2, inflate2, wait_clear = consts[3], consts[4], consts[5], consts[6], consts[7]
-    x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref = unpack_grid(gi, gf)
     x, y, hd = st[0], st[1], st[2]
     rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
     path, ticks, waiting = st[6], int(st[7]), int(st[8])
@@ -360,7 +351,7 @@ def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # p
             moved = d
         elif n_wait > 0:
             n_wait -= 1
-        free = free_at(nx_, ny_, x0, y0, h, nx, ny, status, start, edges_of, edges, lens, ref)
+        free = free_at(nx_, ny_, gi, gf)
         if free < 0:
             code = DEFER
             break

@@ -121,6 +121,8 @@ class Engine:
         #: the compiled call that plays a behaviour, and what it takes after run_disk's
         #: arguments (:meth:`read_after`)
         self._play_fn, self._after = kernels.run_disk, ()
+        #: the call's arguments after the trajectory's, built at its first call
+        self._tail: tuple | None = None
         #: the decision, tick and pose (x, y, heading) where the reader of
         #: :meth:`read_after` last read (:meth:`was_read`)
         self._read_at: tuple[int, int, float, float, float] | None = None
@@ -194,9 +196,13 @@ class Engine:
         else:
             out, end = self._play(now)
         self._event = ev = self.env.timeout(end - now, out)
-        # its first callback: a run(until=ev) that stops on it leaves it unprocessed
+        # its first callback: a run(until=ev) that stops on it runs the callbacks before
+        # its own and leaves the rest for later (simpy's step)
         ev.callbacks.append(self._ended)
         return ev
+
+    def _ended(self, _ev: simpy.Event) -> None:
+        self._event = None
 
     def read_after(self, play, args: tuple) -> None:
         """Play behaviours with ``play`` instead of :func:`kernels.run_disk`: a compiled
@@ -205,7 +211,7 @@ class Engine:
         sensor where the robot stopped (as :func:`hcnm_lab.sensing.kernels.play_and_read`
         does). :meth:`was_read` then says the reading is of now. The engine knows no
         more of it: one call a decision instead of two."""
-        self._play_fn, self._after = play, tuple(args)
+        self._play_fn, self._after, self._tail = play, tuple(args), None
 
     def was_read(self) -> bool:
         """The reader of :meth:`read_after` read the robot's pose and the movers now: the
@@ -213,9 +219,6 @@ class Engine:
         since (the pose it read is the robot's)."""
         s = self.state
         return self._read_at == (self.decision, int(self.env.now), s.x, s.y, s.heading)
-
-    def _ended(self, _ev: simpy.Event) -> None:
-        self._event = None
 
     # -- a tick ----------------------------------------------------------------------
     def _row(self, t: int, flag: bool) -> None:
@@ -323,20 +326,21 @@ class Engine:
     def _play_compiled(self, t: int) -> tuple[Outcome, int]:
         """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
         s, st = self.state, self._st
-        if self._grid is None:  # the engine was switched after it was built
-            self._grid = self.field.grid().packed()
+        if self._tail is None:
+            if self._grid is None:  # the engine was switched after it was built
+                self._grid = self.field.grid().packed()
+            dyn, bodies, verts, _ = self.dyn_movers
+            self._tail = (self._consts, dyn, bodies, verts, *self._grid, *self._after)
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
-        dyn, bodies, verts, _ = self.dyn_movers
-        gi, gf = self._grid
+        tail = self._tail
         while True:
             w = self._waiting
             st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
                      self.path_length, self._cmd_ticks, _CODES[w.obstacle] if w else 0,
                      self.collisions, self.collisions_dynamic, *self._cmd_start)
-            code, t, self.rows, timed_out = self._play_fn(
-                st, t, self.rows, self.decision, self.traj, self._consts, dyn, bodies, verts,
-                gi, gf, *self._after)
+            code, t, self.rows, timed_out = self._play_fn(st, t, self.rows, self.decision,
+                                                          self.traj, *tail)
             (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
              ticks, wait, collisions, collisions_dynamic, _, _) = st.tolist()
             s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)

@@ -12,7 +12,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
+
+from hcnm_lab.compiled import kernel
 
 
 def project(p: np.ndarray, p_min: float, p_max: float) -> np.ndarray:
@@ -46,7 +47,7 @@ def boltzmann_update(p: np.ndarray, k: int, delta: float, kt: float, p_min: floa
     return out
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _lift(logp, k, d):  # pragma: no cover - compiled
     """``logp[k] += d``, then ``logp -= max(logp)``, in place: the floats of the NumPy
     expressions (the max as Python's ``max`` takes it, the first of equal maxima)."""
@@ -59,7 +60,7 @@ def _lift(logp, k, d):  # pragma: no cover - compiled
         logp[i] -= m
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _np_sum(a, n):  # pragma: no cover - compiled
     """``a[:n].sum()`` as NumPy adds it (pairwise, eight accumulators), bit for bit."""
     if n < 8:
@@ -84,7 +85,7 @@ def _np_sum(a, n):  # pragma: no cover - compiled
     return _np_sum(a, n2) + _np_sum(a[n2:], n - n2)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _masked_sum(q, mask, want, buf):  # pragma: no cover - compiled
     """``q[mask == want].sum()`` as NumPy computes it."""
     m = 0
@@ -95,7 +96,7 @@ def _masked_sum(q, mask, want, buf):  # pragma: no cover - compiled
     return _np_sum(buf, m)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _project(p, p_min, p_max, normalise, q):  # pragma: no cover - compiled
     """:func:`project` of ``p`` (of ``p / p.sum()`` first when ``normalise``), written
     into ``q`` (which may be ``p``)."""
@@ -116,7 +117,7 @@ def _project(p, p_min, p_max, normalise, q):  # pragma: no cover - compiled
         q[i] = q[i] / t
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _fit(q, p_min, p_max):  # pragma: no cover - compiled
     """:func:`project`'s loop, in place: fix clipped entries at their bound and rescale
     the free ones until the sum is 1."""
@@ -193,7 +194,7 @@ class Uniforms:
         return buf[i], buf[i + 1]
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def greedy_index(v, p):  # pragma: no cover - compiled
     """argmax V; ties go to the larger P, then to the lower index (arrays; compiled, so
     :func:`_metropolis` takes it as it is)."""
@@ -223,7 +224,7 @@ def metropolis_choice(v: np.ndarray, p: np.ndarray, kt: float, u_propose: float,
     return _metropolis(v, p, float(kt), float(u_propose), float(u_accept))
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _metropolis(v, p, kt, u_propose, u_accept):  # pragma: no cover - compiled
     """:func:`metropolis_choice`: r = searchsorted(cumsum(P), u, side="right") with the
     cumulative sums added in order, as np.cumsum does; and libm's exp, which Python's

@@ -10,14 +10,14 @@ import math
 
 import numpy as np
 import shapely
-from numba import njit
 
+from hcnm_lab.compiled import kernel
 from hcnm_lab.engine.kernels import DEFER, Grid, body_dist2, run_disk
 
 INF = math.inf
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _half_plane(c, d, lo, hi):  # pragma: no cover - compiled
     """[lo, hi] cut to the parameters t where c + d t >= 0 (empty: lo > hi)."""
     if d > 0.0:
@@ -29,7 +29,7 @@ def _half_plane(c, d, lo, hi):  # pragma: no cover - compiled
     return lo, hi
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def sector_segments(segs, x, y, cx, sx, reach, out):  # pragma: no cover - compiled
     """Per sector, the least distance from (x, y) to the segments' parts inside it.
 
@@ -78,7 +78,7 @@ def sector_segments(segs, x, y, cx, sx, reach, out):  # pragma: no cover - compi
                 out[j] = dist
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def sector_disks(cxs, cys, radii, x, y, heading, lo_ang, hi_ang, cx, sx, out):  # pragma: no cover
     """Per sector, the least distance from (x, y) to the disks' parts inside it.
 
@@ -116,7 +116,7 @@ def sector_disks(cxs, cys, radii, x, y, heading, lo_ang, hi_ang, cx, sx, out):  
                 out[j] = dist
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _bound_directions(bounds, heading, cx, sx):  # pragma: no cover - compiled
     """cos and sin of each sector bound (relative to the heading) turned by ``heading``."""
     for j in range(bounds.shape[0]):
@@ -126,7 +126,7 @@ def _bound_directions(bounds, heading, cx, sx):  # pragma: no cover - compiled
             sx[j, e] = math.sin(a)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def body_edges(dyn_x, dyn_y, dyn_h, bodies, verts, edges):  # pragma: no cover - compiled
     """The polygon bodies' edges in the world: row k of ``edges`` (n, 4) runs from
     vertex k of ``verts`` to the next of its body's ring; mover i's rows are
@@ -148,14 +148,14 @@ def body_edges(dyn_x, dyn_y, dyn_h, bodies, verts, edges):  # pragma: no cover -
             edges[k, 3] = dyn_y[i] + s * verts[j, 0] + c * verts[j, 1]
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _body_dist2(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, i):  # pragma: no cover
     """Squared distance from (x, y) to mover i's polygon body (0 inside)."""
     return body_dist2(x, y, dyn_x[i], dyn_y[i], dyn_h[i], bodies[i, 3] != 0.0, verts,
                       int(bodies[i, 1]), int(bodies[i, 2]))
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, reach, cx, sx,
                    out):  # pragma: no cover - compiled
     """Lower ``out`` (per sector) to the least distance from (x, y) to the polygon
@@ -173,7 +173,7 @@ def _sector_bodies(x, y, dyn_x, dyn_y, dyn_h, bodies, verts, reach, cx, sx,
         out[j] = min(out[j], ds[j])
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, bodies, verts,
                    moving):  # pragma: no cover - compiled
     """The index of the nearest moving mover and its clearance (-1 and inf: none): a
@@ -191,7 +191,7 @@ def _nearest_mover(x, y, r, dyn_x, dyn_y, dyn_h, bodies, verts,
     return best, best_clear
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def wrap_angle(a):  # pragma: no cover - compiled
     """``a`` wrapped to (-pi, pi], as :func:`hcnm_lab.sensing.sensor.wrap_angle`: the
     remainder ``fmod`` is exact, so every implementation gives the same float."""
@@ -209,7 +209,7 @@ REACH, RANGE, RADIUS, GOAL_X, GOAL_Y, OWN_BOUNDS = range(6)
 BOUNDS, MOVER_BOUNDS, LO, HI = 6, 12, 18, 21
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def read_sectors(segs, x, y, heading, t, consts, tracks, bodies, verts, moving,
                  out):  # pragma: no cover - compiled
     """One reading of :meth:`hcnm_lab.sensing.sensor.Sensor.read`, in one call.
@@ -269,7 +269,7 @@ def read_sectors(segs, x, y, heading, t, consts, tracks, bodies, verts, moving,
 NEAR_STATIC, VERY_NEAR_STATIC, NEAR_DYNAMIC, THETA_ZERO, THETA_DS, N_THETA, N_STATIC = range(7)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def discretize(out, levels):  # pragma: no cover - compiled
     """The discrete features of the reading in ``out`` (:func:`read_sectors`) but the
     target's distance, as one code: the mixed-radix number of s_l, s_f, s_r, d_l, d_f,
@@ -299,7 +299,7 @@ def discretize(out, levels):  # pragma: no cover - compiled
     return code * 2 + (0 if abs(th) <= levels[THETA_ZERO] else 1)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def play_and_read(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf, segs,
                   sensor_consts, sensor_bodies, moving, levels,
                   out):  # pragma: no cover - compiled

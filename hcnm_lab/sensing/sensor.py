@@ -140,15 +140,16 @@ class Sensor:
             segs = self.field.candidate_segments(x, y, self._reach)
         read_sectors(segs, x, y, heading, t, self._consts, tracks, self._bodies, self._verts,
                      self._all_moving if dyn_moving is None else dyn_moving, self._out)
-        return self.readings(self._out, x, y, heading, t, tracks, dyn_speed)
+        return self.readings(self._out.tolist(), x, y, heading, t, tracks, dyn_speed)
 
-    def readings(self, out: np.ndarray, x: float, y: float, heading: float, t: int,
+    def readings(self, out: list[float], x: float, y: float, heading: float, t: int,
                  tracks: np.ndarray, dyn_speed: np.ndarray | None = None) -> Readings:
-        """The :class:`Readings` of a reading the kernel wrote in ``out`` (at the pose and
-        row of :meth:`read_row`'s arguments): :meth:`read_row`'s own, or
-        :attr:`after_out`, the one made where a behaviour ended (:meth:`fused_args`)."""
+        """The :class:`Readings` of a reading the kernel wrote (``out``: its output array
+        as a list), at the pose and row of :meth:`read_row`'s arguments: :meth:`read_row`'s
+        own, or :attr:`after_out`, the one made where a behaviour ended
+        (:meth:`fused_args`)."""
         # with no movers the kernel writes the range; theta_d is NaN with none in range
-        s_l, s_f, s_r, d_l, d_f, d_r, theta, theta_d, k, _ = out.tolist()
+        s_l, s_f, s_r, d_l, d_f, d_r, theta, theta_d, k, _ = out
         cpa = None
         if theta_d != theta_d:
             theta_d = None

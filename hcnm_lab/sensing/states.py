@@ -106,7 +106,7 @@ class StateSpace:
         #: Feature values -> (sub-task, every space's state, the features).
         self._known: dict[tuple[int, ...], tuple[int, Mapping[str, int], Mapping[str, int]]] = {}
         #: The same, by the compiled code and the target's feature (:meth:`perceive_coded`).
-        self._coded: dict[int, tuple[int, Mapping[str, int], Mapping[str, int]]] = {}
+        self._coded: dict[float, tuple[int, Mapping[str, int], Mapping[str, int]]] = {}
 
     def __getstate__(self) -> dict:
         # the caches hold read-only views, which neither pickle nor copy: they fill again
@@ -178,7 +178,7 @@ class StateSpace:
         :meth:`levels`; -1: not graded there)."""
         if code < 0:
             return self.perceive(r)
-        key = int(code) * 2 + (r.d_target <= self.target_near)
+        key = code * 2.0 + (r.d_target <= self.target_near)  # a float: exact to 2^53
         known = self._coded.get(key)
         if known is None:
             known = self._coded[key] = self._know(self._values(r))
