@@ -21,6 +21,7 @@ Two engines play those ticks (``sim.engine``):
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +36,9 @@ ENGINES = ("events", "ticks")
 #: What a robot must not override for the compiled kernel to play it.
 _DISK_MOTION = ("begin", "step", "recover", "bodies")
 _CODES = {"static": kernels.STATIC, "dynamic": kernels.DYNAMIC}
+#: kernels.run_disk's state array, written and read as C doubles (a third of the time
+#: NumPy takes to fill 13 items from Python numbers; the same values)
+_STATE = struct.Struct("13d")
 _OBSTACLE = {kernels.STATIC: "static", kernels.DYNAMIC: "dynamic"}
 
 
@@ -336,13 +340,14 @@ class Engine:
         tail = self._tail
         while True:
             w = self._waiting
-            st[:] = (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
-                     self.path_length, self._cmd_ticks, _CODES[w.obstacle] if w else 0,
-                     self.collisions, self.collisions_dynamic, *self._cmd_start)
+            _STATE.pack_into(st, 0, s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
+                             self.path_length, self._cmd_ticks,
+                             _CODES[w.obstacle] if w else 0, self.collisions,
+                             self.collisions_dynamic, *self._cmd_start)
             code, t, self.rows, timed_out = self._play_fn(st, t, self.rows, self.decision,
                                                           self.traj, *tail)
             (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
-             ticks, wait, collisions, collisions_dynamic, _, _) = st.tolist()
+             ticks, wait, collisions, collisions_dynamic, _, _) = _STATE.unpack_from(st)
             s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)
             self.collisions, self.collisions_dynamic = int(collisions), int(collisions_dynamic)
             self._waiting = (Outcome(0, collided=True, obstacle=_OBSTACLE[int(wait)])
