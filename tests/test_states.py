@@ -166,3 +166,20 @@ def test_the_kernels_grading_is_the_spaces(kw):
     # danger: course needs the closest approach, computed in Python: not graded there
     course = StateSpace(SubtasksCfg(danger="course"))
     assert len(course.levels()) == 0 and discretize(np.zeros(10), course.levels()) == -1
+
+
+def test_a_perception_is_read_only_and_pickles_and_copies():
+    """Perceptions of the same features share their feature and state mappings, so the
+    mappings are read-only; a perception still pickles and deep-copies to an equal one."""
+    import copy
+    import pickle
+
+    sp = StateSpace(SubtasksCfg(d_near_static=0.5))
+    a, b = sp.perceive(readings((0.1, 2.0, 2.0))), sp.perceive(readings((0.2, 2.0, 2.0)))
+    assert a.features is b.features and a.states is b.states
+    with pytest.raises(TypeError):
+        a.features["s_l"] = 0
+    for twin in (pickle.loads(pickle.dumps(a)), copy.deepcopy(a)):
+        assert twin == a and twin.features == a.features
+        with pytest.raises(TypeError):
+            twin.states["static"] = 0

@@ -746,3 +746,31 @@ def test_job_against_a_real_tracking_server(tmp_path, mlflow_server):
     assert {"config.yaml", "hydra", "trajectories", "figures", "learner_state.json"} <= art
     hydra = {a.path for a in c.list_artifacts(r.info.run_id, "hydra")}
     assert "hydra/overrides.yaml" in hydra
+
+
+def test_a_store_opened_before_is_not_probed_again_while_it_is_the_same_file(tmp_path):
+    """A helper serves its sweep job's runs one after another: the store it opened for
+    the first is reused, not locked and probed again, while the SQLite file is the one it
+    opened; a store deleted since is made anew, and a file put in its place is probed
+    (and refused, if it is no store)."""
+    import sqlite3
+
+    db = tmp_path / "mlflow.db"
+    uri = f"sqlite:///{db}"
+    first = store.open_store(uri)
+    first.create_experiment("x")
+    assert store.open_store(uri) is first
+    db.unlink()
+    again = store.open_store(uri)
+    assert again is not first and db.stat().st_size > 0
+    # the new file, not the deleted one MLflow's pooled connection had open (it went on
+    # reading that one, and its first write failed: "attempt to write a readonly database")
+    assert "x" not in [e.name for e in again.search_experiments()]
+    again.create_experiment("y")
+    con = sqlite3.connect(db)
+    assert con.execute("SELECT name FROM experiments").fetchall() == [("y",)]
+    con.close()
+    db.unlink()
+    db.write_bytes(b"not a store, " * 1000)  # another file at that path
+    with pytest.raises(store.StoreError, match="not an SQLite database|file is not a database"):
+        store.open_store(uri)

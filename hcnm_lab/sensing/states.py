@@ -64,6 +64,17 @@ class Perception:
     subtask: int
     states: Mapping[str, int]
 
+    def __reduce__(self):
+        # pickled and copied with plain dicts (a read-only view does neither)
+        return _perception, (self.readings, dict(self.features), self.subtask,
+                             dict(self.states))
+
+
+def _perception(readings: Readings, features: dict[str, int], subtask: int,
+                states: dict[str, int]) -> Perception:
+    """A :class:`Perception` from its pickled parts, its mappings read-only again."""
+    return Perception(readings, MappingProxyType(features), subtask, MappingProxyType(states))
+
 
 def encode(f: dict[str, int], names: tuple[str, ...], sizes: dict[str, int]) -> int:
     """Mixed-radix code of features ``names`` (binary unless ``sizes`` says otherwise)."""

@@ -209,9 +209,21 @@ def open_store(uri: str) -> Any:
     or MLflow's migrations half-way), the file is removed, so that the next run, with
     room again, makes it anew instead of finding a corrupt one.
 
+    A store this process has opened before is not probed again (a helper serves a sweep
+    job's runs one after another; the probe took about 16 ms a run): its client is
+    reused while the SQLite file is still the one opened then (the same device and
+    inode, not emptied), or, for a server, always (a server that has gone fails the
+    run's first call, as one line).
+
     Raises:
         StoreError: MLflow cannot open the store (one line naming it and the cause).
     """
+    path = sqlite_path(uri)
+    known = _OPENED.get(uri)
+    if known is not None:
+        if _file_id(path) == known[1]:
+            return known[0]
+        _close_connections(path)  # deleted or replaced since: not the file opened then
     fresh = None  # the SQLite file this call makes, until MLflow has opened it
     try:
         with creation_lock(uri):
@@ -242,7 +254,46 @@ def open_store(uri: str) -> Any:
         raise
     except Exception as e:
         raise StoreError(uri, first_line(e)) from None
+    _OPENED[uri] = (c, _file_id(path))
     return c
+
+
+def _close_connections(path: Path | None) -> None:
+    """Close the connections MLflow's SQLAlchemy engines in this process hold to the
+    SQLite file ``path``. MLflow keeps one engine per database URI for the process
+    (``SqlAlchemyStore._engine_map``; its stores are cached too), and a pooled
+    connection stays on the file it opened: after that file is deleted and made anew,
+    the process went on reading the deleted one, and its first write failed ("attempt to
+    write a readonly database"). Disposing an engine closes its pool; it opens the file
+    at the path again when next used."""
+    if path is None:
+        return
+    try:
+        from mlflow.store.tracking.sqlalchemy_store import SqlAlchemyStore
+
+        engines = dict(SqlAlchemyStore._engine_map)
+    except (ImportError, AttributeError):  # another MLflow keeps them elsewhere
+        return
+    for key, engine in engines.items():
+        if sqlite_path(key) == path:
+            engine.dispose()
+
+
+#: The stores this process has opened (:func:`open_store`): URI -> (client, the SQLite
+#: file's :func:`_file_id` then).
+_OPENED: dict[str, tuple[Any, tuple[int, int] | None]] = {}
+
+
+def _file_id(path: Path | None) -> tuple[int, int] | None | bool:
+    """An SQLite file's device and inode (None for a server's store; False for a file
+    that is missing or empty: a store to make anew)."""
+    if path is None:
+        return None
+    try:
+        st = path.stat()
+    except OSError:
+        return False
+    return (st.st_dev, st.st_ino) if st.st_size > 0 else False
 
 
 def schema_cache() -> Path:
