@@ -12,7 +12,9 @@ Two engines play those ticks (``sim.engine``):
 * ``events`` (the default) plays a whole behaviour when it starts, in the compiled
   kernel :func:`hcnm_lab.engine.kernels.run_disk` for the disk robot (a robot that
   overrides the motion runs :meth:`Engine._tick` in a loop), and schedules one simpy
-  event at the tick where it ends. Nothing is decided between a decision and the end of
+  event at the tick where it ends. Given a reader (:meth:`Engine.read_after`; the run's
+  :class:`~hcnm_lab.runner.World` gives it the sensor's), the same call reads the sensor
+  where the behaviour ends. Nothing is decided between a decision and the end of
   its behaviour, so this is exact: the same ticks, poses and collisions.
 * ``ticks`` (the reference) is one simpy process that yields a timeout every tick and
   calls :meth:`Engine._tick`. A test holds the two equal, bit for bit.

@@ -1,7 +1,10 @@
 """Compiled geometry kernels for the hot path (numba, cached to disk).
 
 Sector sensing runs at every decision; as numpy expressions over a few dozen segments it
-cost ~100 us of call overhead, compiled it costs a few microseconds. Each kernel has a plain-geometry reference in the tests.
+cost ~100 us of call overhead, compiled it costs a few microseconds. Each kernel has a
+plain-geometry reference in the tests. :func:`play_and_read` is a decision's one call on
+the event engine: the behaviour (the engine's kernel), the reading where it ends and the
+grading of its features (:func:`discretize`).
 """
 
 from __future__ import annotations
