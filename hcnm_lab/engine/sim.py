@@ -119,7 +119,8 @@ class Engine:
         self.traj = np.zeros((self.limit_ticks + 2 if record else 0, 6))
         self.rows = 0
         self._st = np.zeros(13)
-        self._grid = self.field.grid().packed() if engine == "events" else None
+        if engine == "events":
+            self.field.grid()  # built now (once per field), not in a round's first call
         self._kernel_robot: DiskRobot | None = None  # the robot _kernel_ok was found for
         self._kernel_ok = False
         #: run_disk's constants (kernels.CONSTS), set for the robot by _compiled
@@ -333,10 +334,9 @@ class Engine:
         """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
         s, st = self.state, self._st
         if self._tail is None:
-            if self._grid is None:  # the engine was switched after it was built
-                self._grid = self.field.grid().packed()
             dyn, bodies, verts, _ = self.dyn_movers
-            self._tail = (self._consts, dyn, bodies, verts, *self._grid, *self._after)
+            self._tail = (self._consts, dyn, bodies, verts, *self.field.grid().packed(),
+                          *self._after)
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
         tail = self._tail

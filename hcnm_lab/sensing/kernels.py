@@ -339,12 +339,12 @@ def warm_up() -> None:
         tracks = np.zeros((2, 1, 3))  # the movers' x, y and heading: (ticks, m, 3)
         read_sectors(segs, 0.0, 0.0, 0.0, 1, consts, tracks, bodies, verts,
                      np.ones(1, dtype=np.bool_), np.zeros(9))
+    grid = Grid(shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0)),
+                cell=0.5)
     for tracks, bodies, verts in ((np.zeros((12, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2))),
                                   (np.full((12, 1, 3), 1.5), np.array([[0.25, 0.0, 4.0, 1.0]]),
                                    square)):
         moving = np.ones(bodies.shape[0], dtype=np.bool_)
-        grid = Grid(shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0)),
-                    cell=0.5)
         st = np.zeros(13)
         st[0] = st[1] = st[11] = st[12] = 0.25
         st[4] = 0.05

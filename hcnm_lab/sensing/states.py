@@ -154,13 +154,8 @@ class StateSpace:
         else:
             s_l, s_f, s_r = int(s_l <= ds), int(s_f <= ds), int(s_r <= ds)
         d_l, d_f, d_r = r.dynamic
-        if self.danger_mode == "course":
-            danger = self.danger(r)
-        else:  # heading_danger, inlined: this runs at every decision
-            td = r.theta_d
-            danger = td is not None and abs(td) >= self.theta_ds
         return (s_l, s_f, s_r, int(d_l <= dm), int(d_f <= dm), int(d_r <= dm),
-                int(danger), int(r.d_target <= self.target_near), theta)
+                int(self.danger(r)), int(r.d_target <= self.target_near), theta)
 
     def danger(self, r: Readings) -> bool:
         """The theta_d feature: with ``danger: heading`` (Eq. 23) the directions of

@@ -284,16 +284,14 @@ def _close_connections(path: Path | None) -> None:
 _OPENED: dict[str, tuple[Any, tuple[int, int] | None]] = {}
 
 
-def _file_id(path: Path | None) -> tuple[int, int] | None | bool:
-    """An SQLite file's device and inode (None for a server's store; False for a file
-    that is missing or empty: a store to make anew)."""
-    if path is None:
-        return None
+def _file_id(path: Path | None) -> tuple[int, int] | None:
+    """An SQLite file's device and inode; None for a server's store, and for a file that
+    is missing or empty (which an opened store's file never is: it is made anew)."""
     try:
-        st = path.stat()
+        st = path.stat() if path is not None else None
     except OSError:
-        return False
-    return (st.st_dev, st.st_ino) if st.st_size > 0 else False
+        return None
+    return (st.st_dev, st.st_ino) if st is not None and st.st_size > 0 else None
 
 
 def schema_cache() -> Path:
