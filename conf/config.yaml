@@ -3,6 +3,7 @@
 defaults:
   - env: mixed
   - subtasks: signed
+  - orientation: eq5   # the orientation function (Eq. 5): its gamma, zeta and error weights
   - behaviours: table1
   - robot: disk
   - learner: hcnm
@@ -20,15 +21,6 @@ sim:
   round_time_limit_s: 300.0 # a round ends here if the goal was not reached
   recovery: wait_clear      # after a collision: wait while a mover still overlaps (or: restore)
   engine: events            # a behaviour is one scheduled event (or: ticks, the per-tick reference)
-
-# The orientation function (Eq. 5) and its error (SPEC 4). Shared by every learner, so
-# HCNM, single CNM and HRLM learn from the same signal.
-orientation:
-  gamma: 0.5      # SPEC starting value: gamma * zeta * e_max stays near 1 (no saturation)
-  zeta: 1.5       # 1/s; >= speed / goal_tolerance = 1.33 keeps chi >= 0 until the goal
-  w_head: 0.3
-  w_obs: 0.3
-  w_danger: 0.5
 
 experiment:
   name: null

@@ -30,12 +30,14 @@ optimistic estimate (the best of many noisy trials), the validation's is not.
 
 ``search=<name>`` searches ``conf/search/<name>.yaml`` instead of the learner's own space,
 with the same budget (journal ``<tune.dir>/<learner>-<name>.jsonl``): ``search=sensing``
-tunes the shared sensing thresholds for each learner alike. A range at the top of a space
+tunes the sensing thresholds and ``search=orientation`` the error weights, for each
+learner alike. A range at the top of a space
 is for a key of ``learner``; one nested under group names is for that whole config key
 (``subtasks: {d_near_static: {low: ..., high: ...}}`` is ``subtasks.d_near_static``). A
 study over the keys of one group writes its chosen values to ``<search.write>/<learner>.yaml``
 when its search config declares ``write`` (conf/search/sensing.yaml: conf/subtasks/tuned,
-which the subtasks configs merge for the learner chosen); without it, its choice is
+which the subtasks configs merge for the learner chosen; conf/search/orientation.yaml:
+conf/orientation/tuned, which conf/orientation/eq5.yaml merges); without it, its choice is
 reported (``--show``, MLflow) and nothing is written.
 
 Other ``key=value`` overrides apply to every run of every trial (and are part of the

@@ -29,7 +29,10 @@ CASES: dict[str, list[str]] = {
     "static-hcnm": ["env=static", "learner=hcnm", "seed=1"],
     "dynamic-hcnm-restore": ["env=dynamic", "learner=hcnm", "seed=2", "sim.recovery=restore"],
     "mixed-hcnm": ["env=mixed", "learner=hcnm", "seed=3"],
-    "mixed-cnm": ["env=mixed", "learner=cnm", "seed=4"],
+    # SPEC 4's error weights, as the single CNM ran before its own (its default since
+    # 2026-12-17): the run stored before the orientation became a config group
+    "mixed-cnm": ["env=mixed", "learner=cnm", "seed=4", "~orientation/tuned@orientation"],
+    "mixed-cnm-own-weights": ["env=mixed", "learner=cnm", "seed=4"],
     "utrap-hrlm": ["env=utrap", "learner=hrlm", "seed=5"],
     "timed_door-hcnm": ["env=heldout_timed_door", "learner=hcnm", "seed=6"],
     "scaled-hrlm": ["env=scaled", "learner=hrlm", "seed=7"],

@@ -102,3 +102,14 @@ def test_a_learners_own_sensing_thresholds_are_shared_within_that_learner_only()
     static = [m for m in problems if "subtasks.d_near_static" in m]
     assert len(static) == 1 and "(learner hrlm)" in static[0] and "utrap/hrlm" in static[0]
     assert any("shared setting subtasks.d_m:" in m for m in problems)
+    # the orientation's error weights are each learner's own too (search=orientation);
+    # its gain is not
+    runs = table_of_runs(seeds=2)
+    w = {"hcnm": "1.0", "cnm": "0.3", "hrlm": "0.45"}
+    runs["config"] = [{**c, "orientation.w_obs": w[le], "orientation.gamma": "0.5"}
+                      for c, le in zip(runs["config"], runs["learner"], strict=True)]
+    assert not [m for m in consistent(runs).attrs["problems"] if "orientation." in m]
+    runs.loc[runs["learner"] == "cnm", "config"] = [
+        {**c, "orientation.gamma": "0.7"} for c in runs.loc[runs["learner"] == "cnm", "config"]]
+    assert any("shared setting orientation.gamma:" in m
+               for m in consistent(runs).attrs["problems"])

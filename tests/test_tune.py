@@ -291,6 +291,57 @@ def test_each_learner_runs_the_sensing_thresholds_its_study_wrote():
     assert paper.d_near_dynamic == OmegaConf.load(tuned / "hcnm.yaml").d_near_dynamic
 
 
+def test_each_learner_runs_the_error_weights_its_study_wrote(tmp_path):
+    """conf/orientation/tuned/<learner>.yaml (what search=orientation writes; a plugin's
+    on its own search path) is merged into the orientation for that learner only, under a
+    command-line value; a learner without one runs SPEC 4's starting values
+    (conf/orientation/eq5.yaml), and '~orientation/tuned@orientation' runs them for any."""
+    from hcnm_lab.app import compose
+
+    spec = OmegaConf.load(ROOT / "conf" / "orientation" / "eq5.yaml")
+    weights = ("w_head", "w_obs", "w_danger")
+    for learner in ("hcnm", "hrlm", "cnm"):
+        mine = OmegaConf.load(ROOT / "conf" / "orientation" / "tuned" / f"{learner}.yaml")
+        got = compose([f"learner={learner}"]).orientation
+        assert [got[k] for k in weights] == [mine[k] for k in weights], learner
+        assert got.gamma == spec.gamma and got.zeta == spec.zeta
+        literal = compose([f"learner={learner}", "~orientation/tuned@orientation"]).orientation
+        assert [literal[k] for k in weights] == [spec[k] for k in weights], learner
+    assert [compose(["learner=potential_field"]).orientation[k] for k in weights] == \
+        [spec[k] for k in weights]
+    plugin = tmp_path / "orientation" / "tuned"
+    plugin.mkdir(parents=True)
+    (plugin / "potential_field.yaml").write_text("w_obs: 0.9\nw_danger: 0.2\n")
+    where = f"hydra.searchpath=[file://{tmp_path}]"
+    got = compose(["learner=potential_field", where]).orientation
+    assert [got[k] for k in weights] == [spec.w_head, 0.9, 0.2]
+    assert compose(["learner=potential_field", where, "orientation.w_obs=0.4"]
+                   ).orientation.w_obs == 0.4
+    got = compose(["learner=hcnm", where]).orientation
+    assert got.w_obs == OmegaConf.load(ROOT / "conf" / "orientation" / "tuned" / "hcnm.yaml").w_obs
+
+
+@pytest.mark.slow
+def test_the_orientation_space_writes_its_weights_as_an_orientation_config(tmp_path):
+    """search=orientation sets the three error weights in every run of a trial and writes
+    the chosen ones as keys of orientation (conf/search/orientation.yaml's write)."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    assert main(["learner=hcnm", "search=orientation", f"tune.dir={tmp_path}",
+                 f"search.write={tmp_path / 'orientation'}", "tracking.name=none",
+                 *TINY]) == 0
+    study = optuna.load_study(study_name="hcnm-orientation", storage=JournalStorage(
+        JournalFileBackend(str(tmp_path / "hcnm-orientation.jsonl"))))
+    assert [t.params for t in study.trials] == [
+        {"orientation.w_head": 0.3, "orientation.w_obs": w_obs, "orientation.w_danger": 0.5}
+        for w_obs in (0.3, 1.0)]
+    written = OmegaConf.load(tmp_path / "orientation" / "hcnm.yaml")
+    best = study.best_trial.params
+    assert dict(written) == {k.split(".")[1]: v for k, v in best.items()}
+
+
 def test_a_config_error_from_a_worker_process_reaches_the_parent_whole():
     import pickle
 

@@ -155,9 +155,11 @@ IGNORED_PREFIXES = ("tracking.", "experiment.", "hydra.")
 SHARED_PREFIXES = ("sim.", "subtasks.", "orientation.", "robot.", "behaviours.")
 SHARED_PARAMS = ("max_rounds", "eval_rounds")
 #: Shared settings that are each learner's own, so need only be shared by the groups of
-#: one learner: the sensing thresholds, chosen by each learner's tuner study with one
-#: budget (conf/subtasks/tuned/<learner>.yaml; docs/tuning.md).
-PER_LEARNER_PARAMS = ("subtasks.d_near_static", "subtasks.d_near_dynamic")
+#: one learner: the sensing thresholds and the orientation's error weights, chosen by each
+#: learner's tuner studies with one budget (conf/subtasks/tuned/<learner>.yaml,
+#: conf/orientation/tuned/<learner>.yaml; docs/tuning.md).
+PER_LEARNER_PARAMS = ("subtasks.d_near_static", "subtasks.d_near_dynamic",
+                      "orientation.w_head", "orientation.w_obs", "orientation.w_danger")
 #: One configuration per group. The robot is part of the group so that an experiment
 #: that runs one scene with two robots (``+experiment=fish``) keeps both.
 GROUP = ["scene", "learner", "phase", "robot"]
