@@ -417,7 +417,6 @@ def test_single_cnm_error_holds_every_sub_task_term(cfg_for):
     goal = 5.0 / o.d_0
     # its own error weights (conf/orientation/tuned/cnm.yaml), on the sensing thresholds
     # 0.5 m (static) and 1.5 m (movers) its sensing study kept
-    assert (o.w_obs, o.w_danger) != (0.3, 0.5)
     assert e == pytest.approx(goal + o.w_obs * (0.5 - 0.3) / (0.5 - 0.1)
                               + o.w_obs * (1.5 - 1.0) / (1.5 - 0.1) + o.w_danger)
     lit = world(cfg_for, "learner=cnm", "env=mixed", "learner.single_error=dynamic")

@@ -323,8 +323,9 @@ def test_each_learner_runs_the_error_weights_its_study_wrote(tmp_path):
 
 @pytest.mark.slow
 def test_the_orientation_space_writes_its_weights_as_an_orientation_config(tmp_path):
-    """search=orientation sets the three error weights in every run of a trial and writes
-    the chosen ones as keys of orientation (conf/search/orientation.yaml's write)."""
+    """search=orientation tries its two starting points first (SPEC 4's weights, then
+    w_obs 1.0) in its own journal, and writes the chosen trial's weights as keys of
+    orientation (conf/search/orientation.yaml's write)."""
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
