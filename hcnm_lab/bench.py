@@ -2,8 +2,8 @@
 
 ``python -m hcnm_lab.bench [--ticks N] [--engines events ticks] [--json]``: each scenario
 headless for a fixed number of ticks with a random behaviour policy (engine + sensing +
-collision checks; the fastest of three passes), on one core, plus the scaled scene (1,000 static and 20 moving
-obstacles), plus five whole learning rounds of each learner in ``mixed`` (engine, sensing
+collision checks; the fastest of three passes), on one core, plus the scaled scene (1,000
+static and 20 moving obstacles), plus five whole learning rounds of each learner in ``mixed`` (engine, sensing
 and learner together); each row on the event engine and on the per-tick reference, with
 their ratio (``vs_ticks``) measured in the same run.
 

@@ -413,19 +413,26 @@ def no_movers(n_ticks: int = 1) -> tuple:
     return np.zeros((n_ticks, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2)), 0.0
 
 
-def warm_up() -> None:
-    """Compile (or load from numba's cache) the engine's kernels once, outside any timed
-    region: a scene without movers, and one with a disk and a polygon mover."""
+def warm_up_cases():
+    """:func:`run_disk`'s state and its arguments after the trajectory, for the warm-up
+    calls: a small scene without movers, and one with a disk and a polygon mover (the
+    sensing kernels' warm-up plays the same through its fused call)."""
     free = shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0))
-    grid = Grid(free, cell=0.5)
-    st = np.zeros(13)
+    gi, gf = Grid(free, cell=0.5).packed()
     square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
     dyn = np.zeros((12, 2, 3))
     dyn[:, :, :2] = 1.5
     movers = (dyn, np.array([[0.25, 0.0, 0.0, 1.0], [0.25, 0.0, 4.0, 1.0]]), square, 0.04)
     consts = np.array([10, 0.1, 0.05, 1.5, 1.5, 0.01, 0.04, 1.0])
-    for dyn, bodies, verts, _ in (no_movers(), movers):
-        st[:] = 0.0
+    for dyn, bodies, verts, _ in (no_movers(12), movers):
+        st = np.zeros(13)
         st[0] = st[1] = st[11] = st[12] = 0.25
         st[4] = 0.05
-        run_disk(st, 0, 0, 0, np.zeros((12, 6)), consts, dyn, bodies, verts, *grid.packed())
+        yield st, (consts, dyn, bodies, verts, gi, gf)
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the engine's kernels once, outside any timed
+    region (:func:`warm_up_cases`)."""
+    for st, args in warm_up_cases():
+        run_disk(st, 0, 0, 0, np.zeros((12, 6)), *args)

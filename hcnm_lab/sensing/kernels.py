@@ -12,10 +12,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 
 from hcnm_lab.compiled import kernel
-from hcnm_lab.engine.kernels import DEFER, Grid, body_dist2, run_disk
+from hcnm_lab.engine.kernels import DEFER, body_dist2, run_disk, warm_up_cases
 
 INF = math.inf
 
@@ -339,17 +338,9 @@ def warm_up() -> None:
         tracks = np.zeros((2, 1, 3))  # the movers' x, y and heading: (ticks, m, 3)
         read_sectors(segs, 0.0, 0.0, 0.0, 1, consts, tracks, bodies, verts,
                      np.ones(1, dtype=np.bool_), np.zeros(9))
-    grid = Grid(shapely.box(0.0, 0.0, 2.0, 2.0).difference(shapely.box(0.5, 0.5, 1.0, 1.0)),
-                cell=0.5)
-    for tracks, bodies, verts in ((np.zeros((12, 0, 3)), np.zeros((0, 4)), np.zeros((0, 2))),
-                                  (np.full((12, 1, 3), 1.5), np.array([[0.25, 0.0, 4.0, 1.0]]),
-                                   square)):
+    for st, args in warm_up_cases():  # the engine's, through the fused call
+        bodies = args[2]
         moving = np.ones(bodies.shape[0], dtype=np.bool_)
-        st = np.zeros(13)
-        st[0] = st[1] = st[11] = st[12] = 0.25
-        st[4] = 0.05
         for levels in (np.array([0.5, 0.25, 0.5, 0.1, 1.0, 3.0, 3.0]), np.zeros(0)):
-            play_and_read(st, 0, 0, 0, np.zeros((12, 6)),
-                          np.array([10, 0.1, 0.05, 1.5, 1.5, 0.01, 0.04, 1.0]), tracks,
-                          bodies, verts, *grid.packed(), segs, consts, bodies, moving,
-                          levels, np.zeros(10))
+            play_and_read(st, 0, 0, 0, np.zeros((12, 6)), *args, segs, consts, bodies,
+                          moving, levels, np.zeros(10))
