@@ -375,7 +375,7 @@ class TrackingCfg:
     uri: str | None = None
     experiment: str | None = None
     artifacts: bool = True
-    figures: bool = True
+    figures: bool | None = None
     progress: bool | None = None
     background: bool = True
     flush_interval_s: Annotated[float, Ge(0)] = 1.0

@@ -404,7 +404,8 @@ def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     assert r.data.metrics["run/success"] == summary["run/success"]
     assert "eval_mean/success" in r.data.metrics
     art = {a.path for a in c.list_artifacts(r.info.run_id)}
-    assert {"config.yaml", "learner_state.json", "figures", "trajectories"} <= art
+    assert {"config.yaml", "learner_state.json", "round_states.json", "figures",
+            "trajectories"} <= art
     figs = {a.path for a in c.list_artifacts(r.info.run_id, "figures")}
     assert figs == {"figures/paths.png", "figures/path_probabilities.png"}
     trajs = sorted(a.path for a in c.list_artifacts(r.info.run_id, "trajectories"))

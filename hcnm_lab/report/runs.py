@@ -290,7 +290,12 @@ def _column(df: pd.DataFrame, key: str, default: Any) -> np.ndarray:
 
 
 # -- one run -------------------------------------------------------------------------
-def _client(uri: str | None):
+def store_client(uri: str | None = None):
+    """An ``MlflowClient`` on the store :func:`resolve_uri` gives for ``uri``.
+
+    Raises:
+        ReportError: An SQLite store that does not exist (a typo must not create one).
+    """
     from mlflow.tracking import MlflowClient
 
     uri = resolve_uri(uri)
@@ -347,7 +352,7 @@ def unflatten(params: dict[str, str]) -> dict[str, Any]:
     return lists(root)
 
 
-def _download(c: Any, run_id: str, path: str, dst: str) -> str:
+def download(c: Any, run_id: str, path: str, dst: str) -> str:
     """One artifact into ``dst``, without MLflow's progress bar on stderr (a report
     prints one line per problem, and its bars would drown them)."""
     key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
@@ -366,10 +371,10 @@ def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
     """The run's resolved config: its ``config.yaml`` artifact, else rebuilt from params."""
     import yaml
 
-    c = _client(uri)
+    c = store_client(uri)
     with tempfile.TemporaryDirectory() as tmp:
         try:
-            path = _download(c, run_id, "config.yaml", tmp)
+            path = download(c, run_id, "config.yaml", tmp)
             with open(path) as f:
                 data = yaml.safe_load(f)
             if isinstance(data, dict):
@@ -416,7 +421,7 @@ def trajectories(run_id: str, uri: str | None = None,
         ReportError: The run logged no trajectories (``tracking.artifacts=false``) or
             none of ``steps``.
     """
-    c = _client(uri)
+    c = store_client(uri)
     try:
         files = [f.path for f in c.list_artifacts(run_id, "trajectories")]
     except Exception:
@@ -436,7 +441,7 @@ def trajectories(run_id: str, uri: str | None = None,
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         for step, ev, f in sorted(found):
-            local = _download(c, run_id, f, tmp)
+            local = download(c, run_id, f, tmp)
             out.append(RoundTrace(step, ev, pd.read_parquet(local)))
     return out
 
@@ -445,7 +450,7 @@ def path_history(run_id: str, uri: str | None = None
                  ) -> tuple[list[int], list[dict[str, dict[str, float]]]]:
     """Eq. 4 behaviour-path probabilities by learning round, from the ``paths/*`` metric
     history: (rounds, [sub-task -> {path -> probability}])."""
-    c = _client(uri)
+    c = store_client(uri)
     run = c.get_run(run_id)
     max_rounds = _parse(run.data.params.get("max_rounds", "nan"))
     by_step: dict[int, dict[str, dict[str, float]]] = {}
@@ -464,7 +469,7 @@ def path_history(run_id: str, uri: str | None = None
 def round_metrics(run_id: str, uri: str | None = None,
                   prefixes: tuple[str, ...] = ("round/", "learner/")) -> pd.DataFrame:
     """Per-round metric history of one run: one row per step, one column per key."""
-    c = _client(uri)
+    c = store_client(uri)
     run = c.get_run(run_id)
     rows: dict[int, dict[str, float]] = {}
     for key in run.data.metrics:

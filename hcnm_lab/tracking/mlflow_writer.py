@@ -24,10 +24,14 @@ Layout of a run's artifacts::
     trajectories/eval_011.parquet    evaluation rounds
     figures/paths.png                rounds overlaid on the scene (Figs. 5, 8, 10)
     figures/path_probabilities.png   behaviour-path probabilities by round (Figs. 6, 9)
+    round_states.json                per learning round, each sub-task's most visited state
     learner_state.json               the learner's state at the end (init_from can load it)
     error.txt                        traceback, when the run FAILED
 
-Until uploaded they sit in ``<job output dir>/mlflow_artifacts/<run id>/``.
+Until uploaded they sit in ``<job output dir>/mlflow_artifacts/<run id>/``. The figures are
+drawn when ``tracking.figures`` says so (by default not in a sweep's jobs);
+``python -m hcnm_lab.draw`` draws them later from the trajectories, the ``paths/*``
+metrics and ``round_states.json`` (:mod:`hcnm_lab.draw`).
 """
 
 from __future__ import annotations
@@ -85,6 +89,9 @@ class MlflowWriter:
         self._flushed_at = time.monotonic()
         self._last_step = 0
         self._figures: Any = None
+        #: Per learning round with path probabilities: sub-task -> its most visited
+        #: state's description (``round_states.json``; the probability figure's titles).
+        self._states: dict[int, dict[str, str]] = {}
         #: What the store failed to take (one line), once a store call has failed.
         self.failed: str | None = None
         self._metrics_lost = False
@@ -205,6 +212,8 @@ class MlflowWriter:
         evaluation = bool(getattr(result, "evaluation", False))
         probs = getattr(result, "path_probs", None) or {}
         if not evaluation:  # a greedy round learns nothing: its P is the last round's
+            if probs:
+                self._states[step] = dict(getattr(result, "states", None) or {})
             for sub, ps in probs.items():
                 self._batch += [Metric(store.metric_key(metrics.path_key(sub, p)), float(q),
                                        ts, step) for p, q in ps.items()]
@@ -331,11 +340,7 @@ class MlflowWriter:
             self.flush(force=True)
         except StoreError as e:
             also = "" if e.cause == self.failed else f"; {e.cause}"
-        if self._figures is not None:
-            try:
-                self._figures.save(self.staging / "figures")
-            except Exception as e:
-                self.problems.append(f"figures: {type(e).__name__}: {e}")
+        self._write_figures()
         staged = self._staging is not None and any(f.is_file() for f in self._staging.rglob("*"))
         hydra_dir = Path(self.spec.output_dir) / ".hydra" if self.spec.output_dir else None
         with contextlib.suppress(StoreError):
@@ -371,6 +376,23 @@ class MlflowWriter:
             raise err
         if not failed_before or not status_stored:
             print(f"warning: {err}", file=sys.stderr)
+
+
+    def _write_figures(self) -> None:
+        """Into the staging folder: the figures, if drawn, and ``round_states.json``
+        (what the probability figure shows of the states, for drawing it later). A
+        problem with either is a warning at :meth:`close`."""
+        if self._states and self.spec.artifacts and not self.failed:
+            try:
+                (self.staging / "round_states.json").write_text(json.dumps(
+                    {str(k): v for k, v in self._states.items()}))
+            except OSError as e:
+                self.problems.append(os_line(e, "round_states.json not written"))
+        if self._figures is not None:
+            try:
+                self._figures.save(self.staging / "figures")
+            except Exception as e:
+                self.problems.append(f"figures: {type(e).__name__}: {e}")
 
 
 def _yaml(data: dict[str, Any]) -> str:

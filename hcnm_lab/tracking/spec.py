@@ -29,7 +29,8 @@ class RunSpec:
         dt: Seconds per tick (trajectory times are derived from integer ticks).
         output_dir: The Hydra job's output folder (holds ``.hydra/`` and the staging
             folder); None stages in a temporary folder.
-        artifacts, figures: Log artifacts at all; draw the two figures.
+        artifacts, figures: Log artifacts at all; draw the two figures (the config's
+            ``tracking.figures``; null: not in a sweep's jobs).
         flush_interval_s: How long a deferring writer (the helper's) may hold finished
             rounds before storing them together.
         steps: (step, evaluation) of every round the run will play (the figures are
@@ -77,5 +78,6 @@ def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec
         experiment_id=job.get("experiment_id") or None,
         run_name=name, tags=store.clip_tags(tags), config=container, dt=settings.sim.dt,
         output_dir=job.get("output_dir"), artifacts=bool(t.artifacts),
-        figures=bool(t.figures), flush_interval_s=float(t.flush_interval_s),
+        figures=bool(t.figures if t.figures is not None else not job.get("sweep_id")),
+        flush_interval_s=float(t.flush_interval_s),
         steps=[(i, False) for i in range(1, m + 1)] + [(m + i, True) for i in range(1, e + 1)])

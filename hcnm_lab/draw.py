@@ -1,0 +1,190 @@
+"""Draw the figures of stored runs: ``python -m hcnm_lab.draw --experiment paper``.
+
+A sweep's jobs draw no figures by default (``tracking.figures: null``: drawn for single
+runs only), since drawing them took about a sixth of the paper sweep's CPU
+(docs/speed.md). This command draws them afterwards, for the runs you want, from what
+each run stored; nothing is simulated again:
+
+- the scene and the learner's behaviour paths, from the run's resolved config
+  (``config.yaml``), built as the run built them;
+- each round's path and collisions, from its trajectory (``trajectories/*.parquet``);
+- the behaviour-path probabilities, from the ``paths/*`` metrics;
+- the states under the probability panels' titles, from ``round_states.json``.
+
+It draws them with :class:`hcnm_lab.figures.RunFigures`, as a live run does, and logs
+them to the run as ``figures/paths.png`` and ``figures/path_probabilities.png``: the
+same pixels the run would have stored with ``tracking.figures=true``
+(``tests/test_draw.py``). Runs that already have figures are left alone unless
+``--force``; runs without trajectories (``tracking.artifacts=false``, a sweep's parent
+run) are counted and skipped.
+
+    python -m hcnm_lab.draw --experiment paper [--experiment transfer] [--sweep ID]
+    python -m hcnm_lab.draw --run <run id> [--run <run id> ...] [--force]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from hcnm_lab.errors import one_line_errors
+
+
+def draw_run(client: Any, run_id: str, out: Path, uri: str | None = None) -> list[Path]:
+    """Draw a stored run's two figures into folder ``out``.
+
+    Returns:
+        The files written (``paths.png``, and ``path_probabilities.png`` when the run
+        logged path probabilities).
+
+    Raises:
+        ReportError: The run stored no trajectory.
+    """
+    from hcnm_lab import metrics
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.figures import RunFigures
+    from hcnm_lab.layout import run_layout
+    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.report.runs import run_config, trajectories
+    from hcnm_lab.tracking.store import metric_key
+
+    rounds = trajectories(run_id, uri)  # first: a run without them is skipped cheaply
+    load_plugins()
+    _, world = assemble(cfg=run_config(run_id, uri), record=False, path_ratio=False)
+    layout = run_layout(world)
+    run = client.get_run(run_id)
+    # each behaviour path's probability by step, under the names the writer stored
+    probs: dict[int, dict[str, dict[str, float]]] = {}
+    for sub, names in layout.paths.items():
+        for p in names:
+            key = metric_key(metrics.path_key(sub, p))
+            if key in run.data.metrics:
+                for m in client.get_metric_history(run_id, key):
+                    probs.setdefault(int(m.step), {}).setdefault(sub, {})[p] = float(m.value)
+    states = _round_states(client, run_id)
+    figs = RunFigures(layout.scene, layout.paths, [(r.step, r.evaluation) for r in rounds],
+                      title=run.info.run_name)
+    for r in rounds:
+        learned = None if r.evaluation else probs.get(r.step)
+        figs.add(r.step, r.evaluation, r.table, learned,
+                 None if learned is None else states.get(r.step, {}))
+    return figs.save(out)
+
+
+def _round_states(client: Any, run_id: str) -> dict[int, dict[str, str]]:
+    """``round_states.json`` by step (empty if the run did not store it)."""
+    from hcnm_lab.report.runs import download
+
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            path = download(client, run_id, "round_states.json", tmp)
+        except Exception:  # stored before round_states.json existed: titles without states
+            return {}
+        return {int(k): dict(v) for k, v in json.loads(Path(path).read_text()).items()}
+
+
+def runs_to_draw(client: Any, experiments: list[str], sweep: str | None,
+                 run_ids: list[str]) -> list[Any]:
+    """The named runs, then every run of the named experiments (one sweep's if given),
+    oldest first, without the sweeps' parent runs.
+
+    Raises:
+        UserError: An experiment or a run that the store does not hold.
+    """
+    from hcnm_lab.report.runs import ReportError
+
+    found = []
+    for rid in run_ids:
+        try:
+            found.append(client.get_run(rid))
+        except Exception as e:
+            raise ReportError(f"no run {rid!r} in the store ({type(e).__name__})") from e
+    ids = []
+    for name in experiments:
+        exp = client.get_experiment_by_name(name)
+        if exp is None:
+            known = ", ".join(sorted(e.name for e in client.search_experiments())) or "none"
+            raise ReportError(f"no experiment {name!r} in the store; experiments there: {known}")
+        ids.append(exp.experiment_id)
+    token = None
+    while ids:
+        page = client.search_runs(ids, filter_string=f"tags.sweep_id = '{sweep}'" if sweep
+                                  else "", max_results=1000,
+                                  order_by=["attributes.start_time ASC"], page_token=token)
+        found += [r for r in page if r.data.tags.get("sweep_parent") != "true"]
+        token = page.token
+        if not token:
+            break
+    return found
+
+
+def _draw_and_log(client: Any, run: Any, force: bool, uri: str | None) -> str:
+    """Draw one run's figures and log them to it, unless it has some (and not
+    ``force``); what became of it: ``drawn``, ``had figures``, ``no trajectory`` or
+    ``failed`` (a warning line says why)."""
+    from hcnm_lab.report.runs import ReportError
+    from hcnm_lab.tracking.store import first_line
+
+    rid = run.info.run_id
+    try:
+        if not force and client.list_artifacts(rid, "figures"):
+            return "had figures"
+        with tempfile.TemporaryDirectory() as tmp:
+            draw_run(client, rid, Path(tmp), uri)
+            client.log_artifacts(rid, tmp, "figures")
+        return "drawn"
+    except ReportError:  # no trajectory: nothing to draw
+        return "no trajectory"
+    except Exception as e:  # one run's problem is its own: the others are drawn
+        print(f"warning: run {rid} ({run.info.run_name}): figures not stored: "
+              f"{first_line(e)}", file=sys.stderr)
+        return "failed"
+
+
+@one_line_errors
+def main(argv: list[str] | None = None) -> int:
+    """Command line: see the module docstring."""
+    p = argparse.ArgumentParser(
+        prog="python -m hcnm_lab.draw",
+        description="Draw the figures of stored runs (a sweep's runs store none by "
+                    "default) and log them to each run.")
+    p.add_argument("--experiment", action="append", default=[],
+                   help="MLflow experiment name (repeat for several)")
+    p.add_argument("--sweep", help="with --experiment: only the runs of this sweep id")
+    p.add_argument("--run", action="append", default=[], help="MLflow run id (repeat)")
+    p.add_argument("--tracking-uri", help="MLflow store; default $MLFLOW_TRACKING_URI, "
+                   "else sqlite:///<cwd>/mlflow.db")
+    p.add_argument("--force", action="store_true",
+                   help="draw runs that have figures again")
+    a = p.parse_args(argv)
+    if not a.experiment and not a.run:
+        p.error("name the runs: --experiment NAME and/or --run RUN_ID")
+    if a.sweep and not a.experiment:
+        p.error("--sweep needs --experiment")
+
+    from hcnm_lab.report.runs import store_client
+
+    client = store_client(a.tracking_uri)
+    runs = runs_to_draw(client, a.experiment, a.sweep, a.run)
+    t0 = time.perf_counter()
+    count = {"drawn": 0, "had figures": 0, "no trajectory": 0, "failed": 0}
+    for i, run in enumerate(runs, 1):
+        count[_draw_and_log(client, run, a.force, a.tracking_uri)] += 1
+        if i % 20 == 0 or i == len(runs):
+            print(f"draw: {i} of {len(runs)} runs looked at, {count['drawn']} drawn "
+                  f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    drawn, had, failed = count["drawn"], count["had figures"], count["failed"]
+    print(f"drew the figures of {drawn} run{'s' * (drawn != 1)}; {had} had figures"
+          f"{' (--force draws them again)' if had else ''}, {count['no trajectory']} "
+          "stored no trajectory" + (f", {failed} failed (warnings above)" if failed else "")
+          + f" ({time.perf_counter() - t0:.1f} s)")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
