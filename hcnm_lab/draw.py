@@ -1,8 +1,7 @@
 """Draw the figures of stored runs: ``python -m hcnm_lab.draw --experiment paper``.
 
 A sweep's jobs draw no figures by default (``tracking.figures: null``: drawn for single
-runs only), since drawing them took about a sixth of the paper sweep's CPU
-(docs/speed.md). This command draws them afterwards, for the runs you want, from what
+runs only), since drawing them took a fifth of the paper sweep's CPU (docs/speed.md). This command draws them afterwards, for the runs you want, from what
 each run stored; nothing is simulated again:
 
 - the scene and the learner's behaviour paths, from the run's resolved config

@@ -5,8 +5,8 @@ uri: null
 experiment: null     # null -> derived: the experiment preset's name, else hcnm-<scene>
 artifacts: true
 # The two figures of a run (paths.png, path_probabilities.png). null -> drawn for single
-# runs, not in sweeps (a tenth of a sweep's CPU); python -m hcnm_lab.draw draws a stored
-# run's figures later, the same pixels (docs/tracking.md).
+# runs, not in a sweep's jobs (a fifth of the paper sweep's CPU); python -m hcnm_lab.draw
+# draws stored runs' figures later, the same pixels (docs/tracking.md).
 figures: null
 progress: null       # null -> on for single runs, off in sweeps
 # true: a helper process does the logging while the run simulates (one per Python
