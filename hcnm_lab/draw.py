@@ -54,7 +54,12 @@ def draw_run(client: Any, run_id: str, out: Path, uri: str | None = None) -> lis
 
     rounds = trajectories(run_id, uri)  # first: a run without them is skipped cheaply
     load_plugins()
-    _, world = assemble(cfg=run_config(run_id, uri), record=False, path_ratio=False)
+    cfg = run_config(run_id, uri)
+    if isinstance(cfg.get("learner"), dict):
+        # the figures need the learner's behaviour paths, not what it had learned: a
+        # warm-started phase's state file may be long gone (a sweep's are temporary)
+        cfg["learner"]["init_from"] = None
+    _, world = assemble(cfg=cfg, record=False, path_ratio=False)
     layout = run_layout(world)
     run = client.get_run(run_id)
     # each behaviour path's probability by step, under the names the writer stored

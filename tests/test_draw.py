@@ -111,6 +111,26 @@ def test_draw_gives_a_sweeps_runs_the_figures_a_live_run_stores(stored):
     assert same
 
 
+def test_a_warm_started_run_is_drawn_without_the_state_it_started_from(stored):
+    """A transfer phase's config names the learner state it started from, a file a
+    sweep does not keep: the figures need only the learner's behaviour paths."""
+    d, uri = stored
+    c = MlflowClient(uri)
+    run, live = children(c, "later")["hcnm-mixed-s1-j0"], children(c, "live")["hcnm-mixed-s1-j0"]
+    config = Path(unquote(urlparse(run.info.artifact_uri).path)) / "config.yaml"
+    kept = config.read_text()
+    assert "init_from: null" in kept
+    config.write_text(kept.replace("init_from: null", f"init_from: {d / 'gone.json'}"))
+    try:
+        p = draw(d, "--run", run.info.run_id, "--force", "--tracking-uri", uri)
+    finally:
+        config.write_text(kept)
+    assert p.returncode == 0 and p.stdout.startswith("drew the figures of 1 run;"), p.stderr
+    for f in FIGURES:
+        same = np.array_equal(pixels(c, run, f), pixels(c, live, f))
+        assert same, f
+
+
 def test_draw_names_the_runs_it_could_not_draw_and_fails(stored):
     d, uri = stored
     c = MlflowClient(uri)
