@@ -375,8 +375,8 @@ def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         try:
             path = download(c, run_id, "config.yaml", tmp)
-            with open(path) as f:
-                data = yaml.safe_load(f)
+            with open(path) as f:  # libyaml when present: a tenth of the time
+                data = yaml.load(f, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
             if isinstance(data, dict):
                 return data
         except Exception:  # no artifact (tracking.artifacts=false): fall back to params
@@ -440,8 +440,10 @@ def trajectories(run_id: str, uri: str | None = None,
                           "(was it logged with tracking.artifacts=false?)")
     out = []
     with tempfile.TemporaryDirectory() as tmp:
+        if steps is None:  # the folder in one call: MLflow's cost is per call, not per byte
+            folder = Path(download(c, run_id, "trajectories", tmp))
         for step, ev, f in sorted(found):
-            local = download(c, run_id, f, tmp)
+            local = folder / Path(f).name if steps is None else download(c, run_id, f, tmp)
             out.append(RoundTrace(step, ev, pd.read_parquet(local)))
     return out
 
