@@ -81,6 +81,9 @@ def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],
             OmegaConf.set_struct(pcfg, False)
             pcfg.experiment.phases = []  # a phase is a plain run
             pcfg.experiment.arms = {}
+            # of the job's experiment: logged under its name when no sweep made the
+            # MLflow experiment (a single job, hydra.mode=RUN)
+            pcfg.experiment.name = cfg.experiment.get("name")
             # the run writes its learner's final state where the next phase reads it
             results.append(run(pcfg, {**job, "phase": name}, save_state=str(state)))
             prev_state = str(state)

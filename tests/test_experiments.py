@@ -57,13 +57,16 @@ def test_each_phase_after_the_first_starts_from_the_previous_state(cfg_for, tmp_
     seen = []
 
     def spy(cfg, job, save_state=None):
-        seen.append((job["phase"], cfg.learner.init_from, cfg.learner.cooling, cfg.env.name))
+        seen.append((job["phase"], cfg.learner.init_from, cfg.learner.cooling, cfg.env.name,
+                     cfg.experiment.name))
         return run(cfg, job, save_state=save_state)
 
     cfg = cfg_for("+experiment=transfer", *QUICK)
     summaries = run_phases(cfg, {}, ["+experiment=transfer", *QUICK], spy,
                            lambda ovs: cfg_for(*ovs), state_dir=tmp_path)
     assert [s.phase for s in summaries] == ["both/static", "both/dynamic"]
-    assert seen[0] == ("both/static", None, cfg.learner.cooling, "static")
+    # each phase is a run of the job's experiment (its MLflow experiment when the job
+    # runs alone, hydra.mode=RUN), not of hcnm-<scene>
+    assert seen[0] == ("both/static", None, cfg.learner.cooling, "static", "transfer")
     assert seen[1] == ("both/dynamic", str(tmp_path / "phase0_both_static_learner.json"),
-                       0.95, "dynamic")
+                       0.95, "dynamic", "transfer")
