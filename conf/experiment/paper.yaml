@@ -11,8 +11,9 @@
 #   python -m hcnm_lab -m +experiment=transfer seed='range(20)' hydra/launcher=joblib \
 #       hydra.launcher.n_jobs=2
 #   python -m hcnm_lab.report --experiment paper --experiment transfer --out report/
-# Measured on this 2-core machine (2026-12-16, nothing else running, figures on):
-# 57.8-64.4 s for these 240 runs with MLflow, 30.3-35.5 s with tracking=none (docs/speed.md).
+# Measured on this 2-core machine (2026-12-17, nothing else running): 47.9-58.0 s for these
+# 240 runs with MLflow (eight runs; a sweep's runs draw no figures unless
+# tracking.figures=true: 61.4-68.2 s), 27.8-36.2 s with tracking=none (docs/speed.md).
 #
 # Every run logs to the MLflow experiment "paper" (sqlite:///mlflow.db in the directory
 # you ran from unless tracking.uri is set). Any key can still be overridden on the
