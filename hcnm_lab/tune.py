@@ -279,8 +279,14 @@ class Study:
             pruner = optuna.pruners.NopPruner()
         else:
             raise ConfigError("tune.pruner.name", f"must be median or none; got {pp['name']!r}")
-        study = optuna.create_study(study_name=self.name, storage=storage, sampler=sampler,
-                                    pruner=pruner, direction="maximize", load_if_exists=True)
+        if self.name in optuna.get_all_study_names(storage):
+            # loaded, not created again: Optuna's create_study(load_if_exists=True) appends
+            # a create record to the journal even when it finds the study
+            study = optuna.load_study(study_name=self.name, storage=storage, sampler=sampler,
+                                      pruner=pruner)
+        else:
+            study = optuna.create_study(study_name=self.name, storage=storage,
+                                        sampler=sampler, pruner=pruner, direction="maximize")
         stored = study.user_attrs.get("setup")
         if stored is None:
             study.set_user_attr("setup", json.loads(json.dumps(self.setup)))

@@ -103,6 +103,12 @@ def test_a_study_logs_every_trial_writes_its_best_and_resumes(tmp_path, capsys, 
     written = (tmp_path / "tuned" / "hcnm.yaml").read_text()
     assert "trial 0 of 3, the reference (trial 0)" in written
     assert "steps_per_temperature: 1\n" in written
+    # the finished, validated study asked again is read, not written: its journal (a
+    # file kept in git) stays as it was, byte for byte
+    before = journal.read_bytes()
+    assert main([*args, "tune.trials=3", "--validate", "tune.validation.top=1",
+                 "tune.validation.seeds.count=2"]) == 0
+    assert journal.read_bytes() == before
     # resumed beside another store (a new session's), where the parent run is not:
     # a new parent run, said in one line, and the study goes on
     other = store_at(tmp_path / "other.db")
