@@ -1,8 +1,9 @@
 """Draw the figures of stored runs: ``python -m hcnm_lab.draw --experiment paper``.
 
 A sweep's jobs draw no figures by default (``tracking.figures: null``: drawn for single
-runs only), since drawing them took a fifth of the paper sweep's CPU (docs/speed.md). This command draws them afterwards, for the runs you want, from what
-each run stored; nothing is simulated again:
+runs only), since drawing them took a fifth of the paper sweep's CPU (docs/speed.md).
+This command draws them afterwards, for the runs you want, from what each run stored;
+nothing is simulated again:
 
 - the scene and the learner's behaviour paths, from the run's resolved config
   (``config.yaml``), built as the run built them;
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import tempfile
 import time
@@ -170,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("name the runs: --experiment NAME and/or --run RUN_ID")
     if a.sweep and not a.experiment:
         p.error("--sweep needs --experiment")
+    if a.sweep and not re.fullmatch(r"[\w.-]+", a.sweep):
+        p.error(f"--sweep: not a sweep id: {a.sweep!r} (e.g. 20261217-120045-875014)")
 
     from hcnm_lab.report.runs import store_client
 

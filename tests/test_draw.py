@@ -109,6 +109,14 @@ def test_draw_gives_a_sweeps_runs_the_figures_a_live_run_stores(stored):
     same = np.array_equal(pixels(c, later["hcnm-mixed-s1-j0"], FIGURES[0]),
                           pixels(c, live["hcnm-mixed-s1-j0"], FIGURES[0]))
     assert same
+    # one sweep's runs: the two of this one, none of another
+    sweep_id = later["cnm-mixed-s1-j1"].data.tags["sweep_id"]
+    p = draw(d, "--experiment", "later", "--sweep", sweep_id, "--force", "--tracking-uri", uri)
+    assert p.returncode == 0 and p.stdout.startswith("drew the figures of 2 runs;"), p.stdout
+    p = draw(d, "--experiment", "later", "--sweep", "20000101-000000-000000", "--tracking-uri",
+             uri)
+    assert p.returncode == 0 and p.stdout.startswith("drew the figures of 0 runs; 0 had"), \
+        p.stdout
 
 
 def test_a_warm_started_run_is_drawn_without_the_state_it_started_from(stored):

@@ -377,7 +377,6 @@ class MlflowWriter:
         if not failed_before or not status_stored:
             print(f"warning: {err}", file=sys.stderr)
 
-
     def _write_figures(self) -> None:
         """Into the staging folder: the figures, if drawn, and ``round_states.json``
         (what the probability figure shows of the states, for drawing it later). A
