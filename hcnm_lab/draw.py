@@ -36,8 +36,8 @@ from typing import Any
 from hcnm_lab.errors import one_line_errors
 
 
-def draw_run(client: Any, run_id: str, out: Path, uri: str | None = None) -> list[Path]:
-    """Draw a stored run's two figures into folder ``out``.
+def draw_run(client: Any, run: Any, out: Path, uri: str | None = None) -> list[Path]:
+    """Draw a stored run's (an MLflow ``Run``'s) two figures into folder ``out``.
 
     Returns:
         The files written (``paths.png``, and ``path_probabilities.png`` when the run
@@ -46,14 +46,13 @@ def draw_run(client: Any, run_id: str, out: Path, uri: str | None = None) -> lis
     Raises:
         ReportError: The run stored no trajectory.
     """
-    from hcnm_lab import metrics
     from hcnm_lab.assemble import assemble
     from hcnm_lab.figures import RunFigures
     from hcnm_lab.layout import run_layout
     from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.report.runs import run_config, trajectories
-    from hcnm_lab.tracking.store import metric_key
+    from hcnm_lab.report.runs import path_history, run_config, trajectories
 
+    run_id = run.info.run_id
     rounds = trajectories(run_id, uri)  # first: a run without them is skipped cheaply
     load_plugins()
     cfg = run_config(run_id, uri)
@@ -63,15 +62,7 @@ def draw_run(client: Any, run_id: str, out: Path, uri: str | None = None) -> lis
         cfg["learner"]["init_from"] = None
     _, world = assemble(cfg=cfg, record=False, path_ratio=False)
     layout = run_layout(world)
-    run = client.get_run(run_id)
-    # each behaviour path's probability by step, under the names the writer stored
-    probs: dict[int, dict[str, dict[str, float]]] = {}
-    for sub, names in layout.paths.items():
-        for p in names:
-            key = metric_key(metrics.path_key(sub, p))
-            if key in run.data.metrics:
-                for m in client.get_metric_history(run_id, key):
-                    probs.setdefault(int(m.step), {}).setdefault(sub, {})[p] = float(m.value)
+    probs = dict(zip(*path_history(run_id, uri, layout.paths), strict=True))
     states = _round_states(client, run_id)
     figs = RunFigures(layout.scene, layout.paths, [(r.step, r.evaluation) for r in rounds],
                       title=run.info.run_name)
@@ -141,7 +132,7 @@ def _draw_and_log(client: Any, run: Any, force: bool, uri: str | None) -> str:
         if not force and client.list_artifacts(rid, "figures"):
             return "had figures"
         with tempfile.TemporaryDirectory() as tmp:
-            draw_run(client, rid, Path(tmp), uri)
+            draw_run(client, run, Path(tmp), uri)
             client.log_artifacts(rid, tmp, "figures")
         return "drawn"
     except ReportError:  # no trajectory: nothing to draw

@@ -448,18 +448,31 @@ def trajectories(run_id: str, uri: str | None = None,
     return out
 
 
-def path_history(run_id: str, uri: str | None = None
+def path_history(run_id: str, uri: str | None = None,
+                 paths: dict[str, list[str]] | None = None
                  ) -> tuple[list[int], list[dict[str, dict[str, float]]]]:
     """Eq. 4 behaviour-path probabilities by learning round, from the ``paths/*`` metric
-    history: (rounds, [sub-task -> {path -> probability}])."""
+    history: (rounds, [sub-task -> {path -> probability}]).
+
+    Args:
+        paths: Sub-task -> its behaviour paths (a :class:`~hcnm_lab.layout.RunLayout`'s):
+            read under the keys the writer stored them as and named as given, whatever
+            characters the store's keys replaced. None: every ``paths/*`` metric, named
+            as stored.
+    """
     c = store_client(uri)
     run = c.get_run(run_id)
     max_rounds = _parse(run.data.params.get("max_rounds", "nan"))
+    if paths is None:
+        keys = {k: k[len("paths/"):].partition("/")[::2] for k in run.data.metrics
+                if k.startswith("paths/")}
+    else:
+        keys = {store.metric_key(metrics.path_key(sub, p)): (sub, p)
+                for sub, names in paths.items() for p in names}
     by_step: dict[int, dict[str, dict[str, float]]] = {}
-    for key in run.data.metrics:
-        if not key.startswith("paths/"):
+    for key, (sub, path) in keys.items():
+        if key not in run.data.metrics:
             continue
-        sub, _, path = key[len("paths/"):].partition("/")
         for m in c.get_metric_history(run_id, key):
             if isinstance(max_rounds, int) and m.step > max_rounds:
                 continue  # evaluation rounds do not learn

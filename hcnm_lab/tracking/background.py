@@ -144,6 +144,8 @@ class BackgroundWriter:
 
     def __init__(self, spec: Any):
         self.uri = spec.uri
+        #: The helper draws the figures (else it has no use for the run's layout).
+        self._draws = bool(spec.artifacts and spec.figures)
         self.run_id: str | None = None
         self._helper: _Helper | None = _Helper.take()
         self._closed = False
@@ -253,8 +255,9 @@ class BackgroundWriter:
         self._check()
 
     def describe(self, layout: Any) -> None:
-        """Send the run's layout (plain data) to the helper."""
-        self._send("describe", layout)
+        """Send the run's layout (plain data) to the helper, if it draws the figures."""
+        if self._draws:
+            self._send("describe", layout)
 
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
         """Raise what the helper reported so far; send the round's plain data."""

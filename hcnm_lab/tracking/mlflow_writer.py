@@ -53,7 +53,7 @@ from hcnm_lab.errors import StoreError, os_line
 from hcnm_lab.registry import TRACKERS
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.console import progress_writers
-from hcnm_lab.tracking.spec import RunSpec, run_spec
+from hcnm_lab.tracking.spec import RunSpec, run_spec, single_runs_only
 from hcnm_lab.tracking.ui import experiment_tags
 from hcnm_lab.tracking.writer import fan_out
 
@@ -440,7 +440,7 @@ def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> An
     spec = run_spec(settings, cfg, job)
     store.check_reachable(spec.uri)
     t = settings.tracking
-    progress = bool(t.progress if t.progress is not None else not (job or {}).get("sweep_id"))
+    progress = single_runs_only(t.progress, job)
     if t.background:
         from hcnm_lab.tracking.background import BackgroundWriter
 

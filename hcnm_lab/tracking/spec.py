@@ -54,6 +54,12 @@ class RunSpec:
     cwd: str = field(default_factory=os.getcwd)
 
 
+def single_runs_only(setting: bool | None, job: dict | None) -> bool:
+    """A tracking setting whose null means on for a single run and off in a sweep's jobs
+    (``tracking.figures``, ``tracking.progress``); true or false as set."""
+    return bool(setting if setting is not None else not (job or {}).get("sweep_id"))
+
+
 def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec:
     """The :class:`RunSpec` of a run from its settings, config and job (tags, routing)."""
     from omegaconf import OmegaConf
@@ -78,6 +84,6 @@ def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec
         experiment_id=job.get("experiment_id") or None,
         run_name=name, tags=store.clip_tags(tags), config=container, dt=settings.sim.dt,
         output_dir=job.get("output_dir"), artifacts=bool(t.artifacts),
-        figures=bool(t.figures if t.figures is not None else not job.get("sweep_id")),
+        figures=single_runs_only(t.figures, job),
         flush_interval_s=float(t.flush_interval_s),
         steps=[(i, False) for i in range(1, m + 1)] + [(m + i, True) for i in range(1, e + 1)])
