@@ -12,7 +12,7 @@ defaults:
   - _self_
 
 seed: 0
-max_rounds: 10        # learning rounds per run (SPEC 6)
+max_rounds: 10        # learning rounds per run (docs/model.md §6)
 eval_rounds: 1        # greedy evaluation rounds after learning (temperature / epsilon 0)
 resume: false         # in a sweep: skip jobs whose identical config already finished
 

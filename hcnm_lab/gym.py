@@ -12,11 +12,11 @@ this module itself) builds one scene from the app's config groups, plugins inclu
   theta; theta_d (rad, 0 when no mover is in range); 1 when a mover is in range, else 0.
 * Action: ``Discrete(n)`` over the distinct leaf behaviours of the behaviour table (the
   single CNM's action set, Sec. 4.2.2); :attr:`NavEnv.behaviours` names them.
-* Reward: the reinforcement HCNM learns from, delta = phi(t) - phi(t+1) (Eq. 5, SPEC
-  section 4) with the error of the sub-task chosen for the observation; phi(t+1) is 1 on
+* Reward: the reinforcement HCNM learns from, delta = phi(t) - phi(t+1) (Eq. 5,
+  docs/model.md §4) with the error of the sub-task chosen for the observation; phi(t+1) is 1 on
   a collision and 0 on arrival.
 * ``terminated`` on arrival; ``truncated`` at the round's time limit
-  (``sim.round_time_limit_s``). A collision does not end the episode (SPEC section 1).
+  (``sim.round_time_limit_s``). A collision does not end the episode (docs/model.md §1).
 * Randomness only through ``reset(seed=...)``: the robot's generator is drawn from the
   env's ``np_random`` (the config's ``seed`` key is not used).
 """

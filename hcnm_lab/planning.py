@@ -1,4 +1,4 @@
-"""Shortest collision-free paths: the denominator of ``path_ratio`` (SPEC section 6) and
+"""Shortest collision-free paths: the denominator of ``path_ratio`` (docs/model.md §6) and
 the check that a scene's goal can be reached at all (:mod:`hcnm_lab.validate`).
 
 A measurement of the scene, not part of the simulation, so it lives outside the engine

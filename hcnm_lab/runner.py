@@ -1,4 +1,4 @@
-"""Rounds and runs (SPEC section 6): the loop that joins engine, sensing and learner.
+"""Rounds and runs (docs/model.md §6): the loop that joins engine, sensing and learner.
 
 A round starts the robot at the start pose with the movers at their initial states and
 ends on arrival or at the time limit; learning carries over between rounds. A run is up
@@ -29,7 +29,7 @@ class RoundResult:
     """Everything a round produced.
 
     Attributes:
-        records: Metric name -> value (SPEC section 6).
+        records: Metric name -> value (docs/model.md §6).
         trajectory: (n, 6) tick, x, y, heading, decision index, collision flag.
         decisions: One (tick started, sub-task name, behaviour path, delta) per decision.
         path_probs: Sub-task -> {behaviour path -> Eq. 4 probability} for its most

@@ -243,7 +243,7 @@ class SimCfg(Block):
 
 @dataclass
 class OrientationCfg(Block):
-    """Eq. 5's gain and the error weights (SPEC section 4)."""
+    """Eq. 5's gain and the error weights (docs/model.md §4)."""
 
     key: ClassVar[str] = "orientation"
     gamma: Annotated[float, Gt(0)] = 0.5
@@ -255,7 +255,7 @@ class OrientationCfg(Block):
 
 @dataclass
 class SubtasksCfg(Block):
-    """Sensing, discretization and sub-task selection (SPEC sections 2-3).
+    """Sensing, discretization and sub-task selection (docs/model.md §2-3).
 
     Attributes:
         static_levels: Levels of each static sector feature (s_l, s_f, s_r): 2 is the

@@ -120,7 +120,7 @@ def validate_scene_config(
         robot_radius: Robot body radius in metres.
         d_s: Minimum dangerous distance; the centre must stay ``robot_radius + d_s`` from
             every obstacle and wall.
-        d_m: Maximum safe distance (SPEC section 1). No scene check depends on it yet; it
+        d_m: Maximum safe distance (docs/model.md §1). No scene check depends on it yet; it
             is taken so callers pass the whole distance context in one place.
         dt: Seconds per tick, to check that no mover jumps over the robot within a tick.
         key_prefix: The dotted key the env block sits at.

@@ -1,11 +1,22 @@
-"""Golden runs: a fixed config and seed give the same run, bit for bit, across refactors.
+"""Golden runs: a fixed config and seed give the same run across refactors and CPUs.
 
 Each case plays a short run (3 learning rounds, 1 evaluation round) with tracking off
-and compares every round's records (wall time aside), a SHA-256 of its trajectory array
-and of its decision list with the copy stored in ``tests/golden/runs.json``. The stored
-copy changes only with a deliberate change of behaviour, in a commit that says so:
+and compares it with the copy stored in ``tests/golden/runs.json``:
 
-    python tests/test_golden.py --update
+- **exactly**: a SHA-256 of every round's trajectory array (ticks, poses, decision
+  indices, collision flags) and of its decision list, and every record whose stored
+  value is a whole number (successes, collisions, decisions, states visited, ...);
+- **to a relative tolerance** of :data:`REL_TOL`: the other records, floats derived by
+  reductions (a mean of entropies, a share, a path length). NumPy's ``log``, ``exp``
+  and sums take other code paths on other CPUs (AVX-512 against AVX2), which moves
+  such a float by an ulp or two while the run itself, every pose and decision, is the
+  same; a last-digit comparison of them failed on a new machine (issue 31).
+
+The stored copy changes only with a deliberate change of behaviour, in a commit that
+says so (one case, or all with ``--all``):
+
+    python tests/test_golden.py --update mixed-hcnm
+    python tests/test_golden.py --update --all
 """
 
 from __future__ import annotations
@@ -29,7 +40,7 @@ CASES: dict[str, list[str]] = {
     "static-hcnm": ["env=static", "learner=hcnm", "seed=1"],
     "dynamic-hcnm-restore": ["env=dynamic", "learner=hcnm", "seed=2", "sim.recovery=restore"],
     "mixed-hcnm": ["env=mixed", "learner=hcnm", "seed=3"],
-    # SPEC 4's error weights, as the single CNM ran before its own (its default since
+    # docs/model.md §4's error weights, as the single CNM ran before its own (its default since
     # 2026-12-17): the run stored before the orientation became a config group
     "mixed-cnm": ["env=mixed", "learner=cnm", "seed=4", "~orientation/tuned@orientation"],
     "mixed-cnm-own-weights": ["env=mixed", "learner=cnm", "seed=4"],
@@ -40,6 +51,8 @@ CASES: dict[str, list[str]] = {
                       "seed=8"],
 }
 LEARN_ROUNDS, EVAL_ROUNDS = 3, 1
+#: How far a derived float may move: a few ulps, far below any change of behaviour.
+REL_TOL = 1e-12
 
 
 def _digest(a) -> str:
@@ -66,21 +79,76 @@ def _stored() -> dict:
     return json.loads(STORE.read_text()) if STORE.exists() else {}
 
 
+def _exact(v) -> bool:
+    """A stored value compared exactly: text, None (NaN) and whole numbers."""
+    return not isinstance(v, float) or v.is_integer()
+
+
+def differences(got: list[dict], want: list[dict]) -> list[str]:
+    """What differs between two plays of a case, one line each (empty: the same run)."""
+    out = []
+    if len(got) != len(want):
+        return [f"{len(got)} rounds against {len(want)} stored"]
+    for i, (g, w) in enumerate(zip(got, want, strict=True), 1):
+        for what in ("trajectory", "decisions"):
+            if g[what] != w[what]:
+                out.append(f"round {i}: {what} differs")
+        gr, wr = g["records"], w["records"]
+        for k in sorted(set(gr) | set(wr)):
+            a, b = gr.get(k, "missing"), wr.get(k, "missing")
+            same = a == b if _exact(b) or _exact(a) else math.isclose(a, b, rel_tol=REL_TOL)
+            if not same:
+                out.append(f"round {i}: {k} {a!r} != stored {b!r}")
+    return out
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_golden_run(name):
     stored = _stored()
     assert name in stored, f"no stored copy of {name}: run python tests/test_golden.py --update"
-    got = play(CASES[name])
-    for i, (g, want) in enumerate(zip(got, stored[name], strict=True), 1):
-        assert g["records"] == want["records"], f"{name} round {i}: records differ"
-        assert g["trajectory"] == want["trajectory"], f"{name} round {i}: trajectory differs"
-        assert g["decisions"] == want["decisions"], f"{name} round {i}: decisions differ"
+    diff = differences(play(CASES[name]), stored[name])
+    assert not diff, f"{name}: " + "; ".join(diff[:5])
+
+
+def test_the_comparison_is_exact_on_counts_and_tolerant_on_derived_floats():
+    """An ulp on a derived float passes; a count, a trajectory or a float beyond the
+    tolerance fails."""
+    want = _stored()["mixed-hcnm"]
+    same = json.loads(json.dumps(want))
+    assert differences(same, want) == []
+    ent = want[0]["records"]["learner/mean_entropy"]
+    same[0]["records"]["learner/mean_entropy"] = math.nextafter(ent, 2.0)
+    assert differences(same, want) == []
+    for key, value in (("learner/mean_entropy", ent * (1 + 1e-9)),
+                       ("round/collisions", want[0]["records"]["round/collisions"] + 1),
+                       ("round/sim_time_s", want[0]["records"]["round/sim_time_s"] + 0.1)):
+        bad = json.loads(json.dumps(want))
+        bad[0]["records"][key] = value
+        assert differences(bad, want) == [f"round 1: {key} {value!r} != stored "
+                                          f"{want[0]['records'][key]!r}"]
+    bad = json.loads(json.dumps(want))
+    bad[2]["trajectory"] = "0" * 16
+    assert differences(bad, want) == ["round 3: trajectory differs"]
+
+
+@pytest.mark.slow
+def test_a_changed_behaviour_fails_the_goldens():
+    """A deliberate change of behaviour (HCNM's value memory smoothed a little less)
+    changes the run: the goldens catch it, in its trajectory and decisions."""
+    diff = differences(play([*CASES["static-hcnm"], "learner.beta=0.45"]),
+                       _stored()["static-hcnm"])
+    assert any("trajectory differs" in d for d in diff), diff
+    assert any("decisions differs" in d for d in diff), diff
 
 
 if __name__ == "__main__":
-    if "--update" not in sys.argv:
-        sys.exit("usage: python tests/test_golden.py --update")
+    args = sys.argv[1:]
+    names = sorted(CASES) if "--all" in args else [a for a in args if a in CASES]
+    if "--update" not in args or not names or set(args) - {"--update", "--all", *names}:
+        sys.exit("usage: python tests/test_golden.py --update (--all | CASE ...); cases: "
+                 + ", ".join(sorted(CASES)))
     STORE.parent.mkdir(exist_ok=True)
-    STORE.write_text(json.dumps({n: play(o) for n, o in sorted(CASES.items())}, indent=1)
-                     + "\n")
-    print(f"wrote {STORE}")
+    stored = _stored()
+    stored.update({n: play(CASES[n]) for n in names})
+    STORE.write_text(json.dumps(dict(sorted(stored.items())), indent=1) + "\n")
+    print(f"wrote {', '.join(names)} to {STORE}")

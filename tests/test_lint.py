@@ -77,3 +77,31 @@ def test_the_scene_files_of_readme_and_docs_are_valid_scenes(tmp_path):
             assert world.engine.scene.obstacles, f"{page.name}: example {i}"
             found += 1
     assert found >= 2
+
+
+def _tracked_text_files() -> list[Path]:
+    out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout.split()
+    keep = (".py", ".md", ".yaml", ".yml", ".toml", ".ipynb", ".txt", "run")
+    return [ROOT / f for f in out if f.endswith(keep) and (ROOT / f).is_file()]
+
+
+def test_the_project_stands_alone():
+    """Nothing points outside the repository (a clone has no ``../shared``), and every
+    ``docs/model.md §N`` a file cites is a section of docs/model.md."""
+    import re
+
+    model = (ROOT / "docs" / "model.md").read_text()
+    sections = set(re.findall(r"^## (\d+)\. ", model, re.M))
+    assert sections == {str(n) for n in range(1, 9)}, sections
+    cited = 0
+    for f in _tracked_text_files():
+        text = f.read_text(errors="replace")
+        rel = f.relative_to(ROOT)
+        assert "../shared" not in text, f"{rel} points outside the repository"
+        assert not re.search(r"\bSPEC\b", text), f"{rel} cites SPEC, which a clone lacks"
+        for first, last in re.findall(r"docs/model\.md §(\d+)(?:-(\d+))?", text):
+            for n in {first, last or first}:
+                assert n in sections, f"{rel} cites docs/model.md §{n}, which is not there"
+                cited += 1
+    assert cited > 20  # the docstrings do cite it

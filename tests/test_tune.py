@@ -300,7 +300,7 @@ def test_each_learner_runs_the_sensing_thresholds_its_study_wrote():
 def test_each_learner_runs_the_error_weights_its_study_wrote(tmp_path):
     """conf/orientation/tuned/<learner>.yaml (what search=orientation writes; a plugin's
     on its own search path) is merged into the orientation for that learner only, under a
-    command-line value; a learner without one runs SPEC 4's starting values
+    command-line value; a learner without one runs docs/model.md §4's starting values
     (conf/orientation/eq5.yaml), and '~orientation/tuned@orientation' runs them for any."""
     from hcnm_lab.app import compose
 
@@ -329,7 +329,7 @@ def test_each_learner_runs_the_error_weights_its_study_wrote(tmp_path):
 
 @pytest.mark.slow
 def test_the_orientation_space_writes_its_weights_as_an_orientation_config(tmp_path):
-    """search=orientation tries its two starting points first (SPEC 4's weights, then
+    """search=orientation tries its two starting points first (docs/model.md §4's weights, then
     w_obs 1.0) in its own journal, and writes the chosen trial's weights as keys of
     orientation (conf/search/orientation.yaml's write)."""
     import optuna

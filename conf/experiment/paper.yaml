@@ -1,5 +1,5 @@
 # @package _global_
-# The paper's comparison study (Sec. 4.2.2, SPEC 6-7): HCNM, single CNM and HRLM in the
+# The paper's comparison study (Sec. 4.2.2, docs/model.md §6-7): HCNM, single CNM and HRLM in the
 # static (Fig. 4), dynamic (Fig. 7), mixed (Fig. 10) and utrap (Fig. 12) scenes, 20 seeds
 # each (the paper's "twenty times experiments"): 240 runs, two at a time with joblib.
 #

@@ -1,4 +1,4 @@
-# HCNM (Sec. 3; SPEC 4): the values of base/cognitive.yaml, then the tuned ones of
+# HCNM (Sec. 3; docs/model.md §4): the values of base/cognitive.yaml, then the tuned ones of
 # tuned/hcnm.yaml (python -m hcnm_lab.tune learner=hcnm; docs/tuning.md).
 defaults:
   - base/cognitive@_here_

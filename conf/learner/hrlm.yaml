@@ -1,5 +1,5 @@
-# HRLM: hierarchical SMDP Q-learning (Eq. 3; SPEC 5) on the same hierarchy and reward.
-# SPEC 5's values, then the tuned ones of tuned/hrlm.yaml (python -m hcnm_lab.tune
+# HRLM: hierarchical SMDP Q-learning (Eq. 3; docs/model.md §5) on the same hierarchy and reward.
+# docs/model.md §5's values, then the tuned ones of tuned/hrlm.yaml (python -m hcnm_lab.tune
 # learner=hrlm, the same budget as HCNM's; docs/tuning.md). ~learner/tuned@learner runs
 # these untuned values.
 defaults:

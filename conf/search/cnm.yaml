@@ -1,5 +1,5 @@
 # The single CNM's search space: the same as HCNM's (conf/search/hcnm.yaml), since it
-# shares HCNM's orientation, update, selection and cooling (Sec. 4.2.2; SPEC 5).
+# shares HCNM's orientation, update, selection and cooling (Sec. 4.2.2; docs/model.md §5).
 space:
   steps_per_temperature: {low: 1, high: 20, log: true, int: true}  # 1: the literal reading
   kb_t0: {low: 1.0, high: 10000.0, log: true}

@@ -1,6 +1,6 @@
 # HCNM's search space for python -m hcnm_lab.tune (learner.<key>: range). The annealing
 # schedule is searched as one: K_B T_0, lambda, the floor and the decisions per
-# temperature together (SPEC 4), plus the reheating that HRLM gets on epsilon.
+# temperature together (docs/model.md §4), plus the reheating that HRLM gets on epsilon.
 space:
   steps_per_temperature: {low: 1, high: 20, log: true, int: true}  # 1: the literal reading
   kb_t0: {low: 1.0, high: 10000.0, log: true}

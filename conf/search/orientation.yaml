@@ -1,7 +1,7 @@
-# The orientation function's error weights (Eq. 5, SPEC 4: "tune inside this structure
+# The orientation function's error weights (Eq. 5, docs/model.md §4: "tune inside this structure
 # (... error weights ...)"), a search space for every learner alike
 # (python -m hcnm_lab.tune learner=<name> search=orientation --validate): w_head, w_obs and
-# w_danger, SPEC 4's starting values until now, shared by every learner and never searched.
+# w_danger, docs/model.md §4's starting values until now, shared by every learner and never searched.
 # Each learner keeps its own tuned values otherwise (its schedule, its sensing
 # thresholds); the budget, seeds, scenes and objective are those of conf/tune/default.yaml,
 # as for every other study. The chosen values go to <write>/<learner>.yaml, which
@@ -12,7 +12,7 @@ space:
     w_head: {low: 0.05, high: 1.5, log: true}
     w_obs: {low: 0.05, high: 1.5, log: true}
     w_danger: {low: 0.05, high: 1.5, log: true}
-# Tried first, counted in the budget: SPEC 4's starting values, the reference that
+# Tried first, counted in the budget: docs/model.md §4's starting values, the reference that
 # --validate keeps unless a trial beats it there; and w_obs 1.0, the one other value
 # measured by hand before on every learner (docs/history.md).
 enqueue:

@@ -13,7 +13,7 @@ space:
     d_near_static: {low: 0.3, high: 1.2}
     d_near_dynamic: {low: 0.5, high: 2.0}
 # Tried first, counted in the budget: the paper's reading (every sector N within
-# d_m = 0.9 m, SPEC 2), the reference that --validate keeps unless a trial beats it
+# d_m = 0.9 m, docs/model.md §2), the reference that --validate keeps unless a trial beats it
 # there, and the hand-set defaults.
 enqueue:
   - {subtasks: {d_near_static: 0.9, d_near_dynamic: 0.9}}

@@ -14,13 +14,13 @@ theta: binary            # the paper literal: {zero, not zero}
 theta_zero_deg: 10.0     # |theta| <= this reads as zero
 sensor_range: 2.0        # m; nothing in range reads as the range
 d_m: 0.9                 # m, maximum safe distance (Sec. 4.2.1): sector N when <= d_m
-# Hand-set (SPEC: every sector N when <= d_m = 0.9). N threshold of the static sectors and
+# Hand-set (docs/model.md: every sector N when <= d_m = 0.9). N threshold of the static sectors and
 # the range of the static e_obs term. At 0.9 the pocket around the static scene's start
 # reads all-N and e_obs punishes every move through its 1.2 m gaps: HCNM converged in
 # 50% of runs there (10 seeds), 95% at 0.5 (20 seeds). Moving obstacles: at 0.5 they
 # are noticed too late (mixed: 0% converged); see d_near_dynamic. Shared by all learners.
 d_near_static: 0.5
-# Hand-set (SPEC: d_m = 0.9). N threshold of the mover sectors and range of the mover
+# Hand-set (docs/model.md: d_m = 0.9). N threshold of the mover sectors and range of the mover
 # e_obs term. A mover closes at up to 0.4 m/s and leaving its 0.6 m-wide corridor takes
 # the robot ~3-4 s of behaviours, so at 0.9 m it is noticed too late. Converged in mixed /
 # dynamic, 100 seeds each, 0.9 -> 1.5: HCNM 85/92 -> 93/91 (seeds 5000-5099, where 1.2

@@ -3,7 +3,7 @@
 # tune.<key>=value; the search space is the learner's own, conf/search/<learner>.yaml.
 #
 # The objective, stated once: the mean over `scenes` of the share of runs that converged
-# within max_rounds (SPEC 6), with convergence time as the tie-breaker: minus
+# within max_rounds (docs/model.md §6), with convergence time as the tie-breaker: minus
 # mean(censored time) / time limit / (runs + 1), where a run that never converged counts
 # the whole limit (max_rounds x round_time_limit_s). That term is below one run's worth
 # of share, so a trial that converges in more runs always ranks higher.

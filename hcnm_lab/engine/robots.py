@@ -1,4 +1,4 @@
-"""Robot bodies and their motion, one tick at a time (SPEC section 1).
+"""Robot bodies and their motion, one tick at a time (docs/model.md §1).
 
 A behaviour reaches the engine as a :class:`Command` (turn, advance, wait). The default
 robot, ``disk``, turns in place at its turn rate and then advances at its speed; a robot
@@ -100,7 +100,7 @@ class DiskRobot:
 
     def recover(self, s: RobotState, start: tuple[float, float]) -> None:
         """After a collision: back to where the behaviour started, keeping the heading it
-        had turned to (SPEC section 1; restoring the heading too traps it at a wall)."""
+        had turned to (docs/model.md §1; restoring the heading too traps it at a wall)."""
         s.x, s.y = start
         s.rem_turn = s.rem_adv = 0.0
         s.rem_wait = 0

@@ -73,7 +73,7 @@ class Engine:
         round_time_limit_s: The round ends at this simulated time.
         record: Keep the per-tick trajectory (for artifacts and metrics).
         recovery: After a collision the robot is put back where the behaviour started
-            (SPEC section 1). With ``wait_clear`` it then waits there while a mover still
+            (docs/model.md §1). With ``wait_clear`` it then waits there while a mover still
             overlaps it, and the behaviour ends (one collision) once it is free; with
             ``restore`` the behaviour ends at once, so a mover passing over the restored
             position interrupts every following behaviour on its first tick, each

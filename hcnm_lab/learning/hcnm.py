@@ -35,8 +35,8 @@ from hcnm_lab.sensing.states import Perception
 
 @dataclass
 class HCNMParams(LearnerCfg):
-    """HCNM's parameters (SPEC section 4). The defaults are the untuned ones of
-    conf/learner/base/cognitive.yaml (the paper's values, SPEC's starting values,
+    """HCNM's parameters (docs/model.md §4). The defaults are the untuned ones of
+    conf/learner/base/cognitive.yaml (the paper's values, the model's starting values,
     additions off); the tuned values live in conf/learner/tuned/hcnm.yaml.
 
     ``eval_policy``: how evaluation rounds choose; ``carry``: what a warm start keeps.

@@ -85,7 +85,7 @@ def build_hierarchy(tables: dict[str, list[Behaviour]], space: StateSpace, struc
     """The node hierarchy for behaviour ``tables`` (one list per sub-task name).
 
     ``single_error`` is the single structure's error: ``all`` (every sub-task's terms,
-    the error its union state implies; SPEC 5) or ``dynamic`` (the dynamic-avoidance
+    the error its union state implies; docs/model.md §5) or ``dynamic`` (the dynamic-avoidance
     error alone, which says nothing of static obstacles: the earlier reading).
     """
     if structure == "single":

@@ -1,4 +1,4 @@
-"""HRLM: hierarchical SMDP Q-learning (Eq. 3) on the same hierarchy (SPEC section 5).
+"""HRLM: hierarchical SMDP Q-learning (Eq. 3) on the same hierarchy (docs/model.md §5).
 
 Every node holds a Q-table per conditioning state. A behaviour that ran tau ticks earns
 the reward r (the same orientation improvement delta as HCNM; ``goal_reward`` on arrival,
@@ -27,7 +27,7 @@ from hcnm_lab.sensing.states import Perception
 
 @dataclass
 class HRLMParams(LearnerCfg):
-    """HRLM's parameters: SPEC 5's untuned values (conf/learner/hrlm.yaml); the tuned
+    """HRLM's parameters: docs/model.md §5's untuned values (conf/learner/hrlm.yaml); the tuned
     ones live in conf/learner/tuned/hrlm.yaml."""
 
     name: str = "hrlm"

@@ -1,4 +1,4 @@
-"""The CNM's equations as pure functions (Eqs. 4, 7-8, 10-12; SPEC section 4).
+"""The CNM's equations as pure functions (Eqs. 4, 7-8, 10-12; docs/model.md §4).
 
 Small arrays (3 to 20 entries) are updated one decision at a time, so these work on
 Python floats, short numpy vectors and, for the projection, a compiled loop that adds in

@@ -1,7 +1,7 @@
 """The orientation function (Eq. 5) and the per-sub-task error it evaluates.
 
 phi = |tanh(gamma * chi)|, chi = de/dt + zeta * e, e = s(t) - s_d with s_d = 0. phi = 0 is
-good, phi -> 1 poor. The paper leaves e open for navigation; SPEC section 4 fixes it:
+good, phi -> 1 poor. The paper leaves e open for navigation; docs/model.md §4 fixes it:
 e_goal = d_goal / d_0 + w_head * |theta| / pi, plus obstacle terms per sub-task.
 """
 
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 @dataclass
 class Orientation:
-    """Eq. 5 with the SPEC's error.
+    """Eq. 5 with the error of docs/model.md §4.
 
     Attributes:
         gamma, zeta: Eq. 5's gain and error weight (zeta in 1/s).
@@ -87,7 +87,7 @@ class Orientation:
                       after: Readings, duration: float) -> float:
         """delta = phi(t) - phi(t+1) of a behaviour that began at error ``e0`` (``phi0``
         its Eq. 5 value) and ended in ``outcome`` at readings ``after``: phi(t+1) is 1 on
-        a collision, 0 on arrival, else Eq. 5 after the behaviour (SPEC section 4). The
+        a collision, 0 on arrival, else Eq. 5 after the behaviour (docs/model.md §4). The
         learners' reinforcement and the Gymnasium reward alike."""
         if outcome.collided:
             phi1 = 1.0

@@ -1,4 +1,4 @@
-"""The paper's claims (SPEC section 7, and Fig. 11's HCNM-vs-single convergence time) as
+"""The paper's claims (docs/model.md §7, and Fig. 11's HCNM-vs-single convergence time) as
 data, and the one evaluator that measures them.
 
 A claim is a :class:`Claim`: what the paper says and its number, the scene, the learners
@@ -208,7 +208,7 @@ def _time_reduction(c: Claim, groups: Sequence[pd.DataFrame],
 def _mean_time(c: Claim, groups: Sequence[pd.DataFrame], ctx: dict[str, Any]) -> Measured:
     """Mean convergence time of the first learner, near the paper's seconds."""
     a = groups[0]
-    note = ("SPEC 6 counts simulated time from the start of round 1 to the end of the "
+    note = ("docs/model.md §6 counts simulated time from the start of round 1 to the end of the "
             "converged round")
     floor = _shortest_round_s(a, ctx.get("uri"))
     if not math.isnan(floor):

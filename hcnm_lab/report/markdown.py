@@ -162,7 +162,7 @@ def report_markdown(a: Analysis) -> str:
              "## How to read this",
              "",
              "A run is one seed. It *succeeds* when it converges, i.e. some learning round "
-             "reaches the goal with zero collisions, within `max_rounds` (SPEC 6). Every "
+             "reaches the goal with zero collisions, within `max_rounds` (docs/model.md §6). Every "
              "interval is a 95% interval over seeds, never over rounds: Wilson for a "
              "success rate; Newcombe's hybrid score interval (built from the two Wilson "
              "intervals) for a difference of success rates; a seeded percentile bootstrap "

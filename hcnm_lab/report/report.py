@@ -4,7 +4,7 @@
 :mod:`hcnm_lab.report.__main__`) calls :func:`write_report`; the notebook
 ``notebooks/compare_learners.ipynb`` calls the same functions one at a time.
 
-What is counted (SPEC section 6): a run is one seed; it *succeeds* when it converges
+What is counted (docs/model.md §6): a run is one seed; it *succeeds* when it converges
 (reaches the goal with zero collisions) within ``max_rounds``. Every interval is over
 seeds, never over rounds: Wilson for a success rate, Newcombe's hybrid score interval for
 a difference of success rates, a seeded percentile bootstrap for means and medians, and

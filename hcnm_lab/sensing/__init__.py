@@ -1,1 +1,1 @@
-"""Sensing (SPEC section 2): sector distances, target bearing, the states they make."""
+"""Sensing (docs/model.md §2): sector distances, target bearing, the states they make."""

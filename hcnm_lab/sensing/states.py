@@ -1,4 +1,4 @@
-"""Discrete states and sub-task selection (SPEC sections 2-3; Eqs. 20-24, Sec. 4.1.2).
+"""Discrete states and sub-task selection (docs/model.md §2-3; Eqs. 20-24, Sec. 4.1.2).
 
 Readings become discrete features (N/F per sector, target near/far, theta zero/left/right,
 theta_d danger/safe; with ``subtasks.static_levels: 3`` the static sectors F/N/VN); a
@@ -23,7 +23,7 @@ from hcnm_lab.sensing.sensor import Readings
 SUBTASKS = ("static", "dynamic", "target")
 STATIC, DYNAMIC, TARGET = 0, 1, 2
 #: The error kind of a structure that serves every sub-task at once (the single CNM):
-#: every term of the three sub-task errors (SPEC 5).
+#: every term of the three sub-task errors (docs/model.md §5).
 ALL = 3
 
 #: The static sector features, graded F / N (/ VN) by ``subtasks.static_levels``.

@@ -1,11 +1,11 @@
 # The cognitive models' parameters before tuning (HCNM, Sec. 3; the single CNM, Sec. 4.2.2;
-# SPEC 4): the paper's values where it gives them, SPEC's starting values elsewhere, and
+# docs/model.md §4): the paper's values where it gives them, the model's starting values elsewhere, and
 # additions switched off. conf/learner/hcnm.yaml and cnm.yaml start from here and merge
 # their tuned values (conf/learner/tuned/<name>.yaml, written by python -m hcnm_lab.tune);
 # ~learner/tuned@learner on the command line runs these untuned values.
 structure: hierarchical
 update: boltzmann          # boltzmann | linear
-# Level 2+ conditioned on the discrete state too (SPEC 4). Measured both (20 seeds,
+# Level 2+ conditioned on the discrete state too (docs/model.md §4). Measured both (20 seeds,
 # hand-tuned values of the time): true 100/90/90/100% converged in static/dynamic/mixed/
 # utrap, false (the paper's literal S_ij = {a_ij}) 70/50/30/95%.
 condition_on_state: true
@@ -15,8 +15,8 @@ cooling: 0.9               # lambda (Sec. 4.2.1; 0.95 when the mover is added, S
 # T = lambda^n T_0 with n "the total number of iterations" (Sec. 3.2.1): cool at every
 # decision (1, the literal reading); n > 1 is SA Step 5's "n times at each temperature".
 steps_per_temperature: 1
-t_min: 1.0e-6              # floor of K_B T (SPEC's start; the paper's T -> 0)
-# An addition (neither the paper nor SPEC has it), off here: after c collisions in a row
+t_min: 1.0e-6              # floor of K_B T (the model's start; the paper's T -> 0)
+# An addition (neither the paper nor docs/model.md has it), off here: after c collisions in a row
 # the temperature floor is t_min * collision_reheat^c, at most reheat_max; one behaviour
 # without a collision (or a new round) ends it. HRLM has the same on epsilon.
 collision_reheat: 1.0
@@ -41,6 +41,6 @@ restart_temperature: true
 # selection (the selection rule at zero temperature: argmax V, untried options first).
 eval_policy: final
 # The single structure's error: all (every term its union state implies: goal, heading,
-# static and mover proximity, danger; SPEC 5) | dynamic (the dynamic-avoidance error
+# static and mover proximity, danger; docs/model.md §5) | dynamic (the dynamic-avoidance error
 # alone, which says nothing of static obstacles).
 single_error: all

@@ -7,7 +7,7 @@ body_length: 0.3        # m, snout to tail tip: every body circle counts for col
 speed: 0.1              # m/s, mean over a tail beat (~1/3 body length per second)
 v_max: 0.15             # m/s, kept for reference as for the disk
 turn_rate_deg_s: 90.0   # in-place turn (C-start), slower than the disk's 180 deg/s
-d_s: 0.05               # m, minimum dangerous distance, for every body circle: SPEC's 0.1 m is 1/5
+d_s: 0.05               # m, minimum dangerous distance, for every body circle: the model's 0.1 m is 1/5
                         # of the 0.5 m disk; scaled to a 0.1 m wide fish in a 3 m pond
 c1: 0.05                # envelope, linear coefficient
 c2: 0.2                 # 1/m, envelope, quadratic: tail-tip amplitude c1 L + c2 L^2 = 0.033 m (0.11 L)
