@@ -42,28 +42,29 @@ hydra:
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${hcnm_lab.pid:}
     subdir: ${hydra.job.num}
+  # --help: what to type first, within one screen; the whole config is one flag away
+  # (--cfg job). tests/test_app.py holds it to 40 lines.
   help:
     app_name: hcnm_lab
     header: |-
       HCNM Lab: hierarchical cognitive navigation (Cai et al.) and its baselines.
-      Run one experiment:  python -m hcnm_lab env=mixed learner=hcnm seed=0
-      Sweep:               python -m hcnm_lab -m learner=hcnm,cnm,hrlm seed='range(20)'
-      Plugins and names:   python -m hcnm_lab plugins
+
+        python -m hcnm_lab env=mixed learner=hcnm seed=0        one run, logged to ./mlflow.db
+        python -m hcnm_lab -m learner=hcnm,cnm,hrlm seed='range(20)'   a sweep, on every core
+        python -m hcnm_lab -m +experiment=paper                 the paper's study (240 runs)
+        python -m hcnm_lab.tracking.ui                          MLflow, on the latest comparison
+        python -m hcnm_lab plugins                              the registered names, by plugin
     footer: |-
-      Config keys can be overridden as key=value (e.g. max_rounds=5 tracking=none).
-      A scene file kept anywhere: env=path/to/scene.yaml (or +env.file=path/to/scene.yaml).
-      Docs: README.md
+      == Common keys (key=value) ==
+        seed=0  max_rounds=10  eval_rounds=1  sim.round_time_limit_s=300  sim.recovery=wait_clear
+        tracking=mlflow|console|none  tracking.uri=http://127.0.0.1:5000  tracking.experiment=NAME
+        env=path/to/scene.yaml (a scene file kept anywhere)   resume=true (skip finished jobs)
+
+      The whole config, resolved: python -m hcnm_lab --cfg job  (one part: --cfg job -p learner)
+      Docs: README.md, docs/running.md (every group and key), docs/model.md (the model)
     template: |-
       ${hydra.help.header}
 
-      == Configuration groups ==
-      Compose your configuration from those groups (group=option)
-
+      == Config groups (group=option) ==
       $APP_CONFIG_GROUPS
-
-      == Config ==
-      Override anything in the config (foo.bar=value)
-
-      $CONFIG
-
       ${hydra.help.footer}

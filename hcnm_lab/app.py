@@ -77,6 +77,8 @@ class RunResult:
             run's has the same keys, read back from the store.
         rounds: Each learning round's records (none for a resumed run: nothing played).
         run_id: The store's id of the run (None when nothing is stored).
+        where: With a run stored, the line that says where and how to look at it
+            (:func:`hcnm_lab.tracking.ui.where_line`).
         resumed_from: With ``resume=true``, the finished run that stood in for this one.
         phase: The phase of a multi-phase experiment (``job["phase"]``), or "".
     """
@@ -86,6 +88,7 @@ class RunResult:
     run_id: str | None = None
     resumed_from: str | None = None
     phase: str = ""
+    where: str | None = None
 
 
 def run(cfg: DictConfig, job: dict[str, str] | None = None,
@@ -132,7 +135,8 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
                   file=sys.stderr)
             summary = {k: v for k, v in done.items() if k != "resumed_from"}
             return RunResult(summary, run_id=done["resumed_from"],
-                             resumed_from=done["resumed_from"], phase=phase)
+                             resumed_from=done["resumed_from"], phase=phase,
+                             where=_where(s, cfg, job, done["resumed_from"]))
     status, world, err = "FAILED", None, None
     with _sigterm_as_interrupt():
         try:
@@ -145,7 +149,8 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
                 world.learner.save(save_state)
             status = "FINISHED"
             rounds = summary.pop("rounds")
-            return RunResult(summary, rounds, writer.run_id, phase=phase)
+            return RunResult(summary, rounds, writer.run_id, phase=phase,
+                             where=_where(s, cfg, job, writer.run_id))
         except KeyboardInterrupt as e:
             status, err = "KILLED", e
             raise
@@ -169,6 +174,17 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
                 finally:  # a background writer may learn the run's id only on the way
                     if err is not None:
                         _note_run(err, writer)
+
+
+def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:
+    """Where the run is stored and how to look at it, one line (None: nothing stored)."""
+    if not run_id:
+        return None
+    from hcnm_lab.tracking.spec import run_spec
+    from hcnm_lab.tracking.ui import where_line
+
+    spec = run_spec(s, None, job)
+    return where_line(f"run {run_id}", spec.experiment or "", spec.uri, run_id=run_id)
 
 
 def _note_run(e: BaseException, writer: Any) -> None:
@@ -249,6 +265,8 @@ def _task(cfg: DictConfig) -> float:
                 run_id=run_id_of(e))
         return math.nan
     _record(job, label, "SKIPPED" if result.resumed_from else "FINISHED", run_id=result.run_id)
+    if not in_sweep and result.where:
+        print(result.where, flush=True)
     return float(result.summary["run/success"])
 
 

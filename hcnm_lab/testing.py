@@ -8,6 +8,9 @@ Python with that view as its only site directory. :func:`wait_for` waits until a
 running process has written a file (a stored round), not for its console output.
 :func:`small_disk` mounts a small tmpfs for a test to fill (a full disk).
 
+Loaded as a pytest plugin (``-p hcnm_lab.testing`` in pyproject.toml), it also holds the
+rule :data:`REQUIRE_ALL`: under ``HCNM_REQUIRE_ALL=1`` (CI) a skipped test fails.
+
 A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`, :func:`store_at`,
 :func:`site_without_plugin` and :func:`run_without_plugin` from here and defines one of
 its own, ``plugin_dists``: the distributions to hide.
@@ -143,3 +146,19 @@ def run_without_plugin(site_without_plugin, tmp_path_factory):
         return run_without(site_without_plugin, code, *args, cwd=cwd)
 
     return run
+
+
+#: ``HCNM_REQUIRE_ALL=1`` (set by .ci/run): a test that would be skipped fails instead. The
+#: skips are the real parts a machine may lack (a browser, mount rights for a full disk,
+#: chattr for a read-only store); CI must have them all, so a skip there is a defect.
+REQUIRE_ALL = os.environ.get("HCNM_REQUIRE_ALL") == "1"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    if REQUIRE_ALL and rep.skipped and not hasattr(rep, "wasxfail"):
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        rep.outcome = "failed"
+        rep.longrepr = f"skipped, and HCNM_REQUIRE_ALL=1 allows no skip: {reason}"

@@ -14,6 +14,9 @@ import pytest  # noqa: E402
 from hcnm_lab.app import compose  # noqa: E402
 from hcnm_lab.testing import store_at  # noqa: E402, F401
 
+#: pytester: a test runs pytest on a file it writes (the skip rule of hcnm_lab.testing).
+pytest_plugins = ["pytester"]
+
 
 @pytest.fixture
 def cfg_for():
@@ -26,11 +29,10 @@ def cfg_for():
 
 
 def pytest_xdist_auto_num_workers(config):
-    """``-n auto``: one worker more than there are cores. Many tests wait on a process
-    they started (a run, a sweep, a tracking server, a browser); the extra worker keeps
-    the cores busy meanwhile (measured on 2 cores, the whole suite: 226 s and 236 s with 3
-    workers, 244 s with 2, 244 s with 4)."""
-    return (os.cpu_count() or 1) + 1
+    """``-n auto``: one worker per core this process may run on, never more (a test that
+    times a process, or waits on one, must not share its core with a third worker)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+        else (os.cpu_count() or 1)
 
 
 def pytest_collection_modifyitems(items):
@@ -45,3 +47,4 @@ def pytest_collection_modifyitems(items):
                         if defs and defs[-1].scope == "module" and name in item.fixturenames)
         if shared:
             item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}:{shared[0]}"))
+

@@ -20,7 +20,11 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
-def test_help_lists_the_config_groups(tmp_path):
+def test_help_lists_the_config_groups_within_one_screen(tmp_path):
+    """--help: the commands to type first, every group with its options and the common
+    keys, in at most 40 lines of a 100-column terminal; the whole config is --cfg job."""
+    import math
+
     out = cli("--help", cwd=tmp_path)
     assert out.returncode == 0
     for group in ("env:", "subtasks:", "behaviours:", "robot:", "learner:", "tracking:",
@@ -28,6 +32,14 @@ def test_help_lists_the_config_groups(tmp_path):
         assert group in out.stdout
     for option in ("mixed", "hcnm", "hrlm", "table1", "paper_binary"):
         assert option in out.stdout
+    for key in ("seed=", "max_rounds=", "tracking.uri=", "--cfg job"):
+        assert key in out.stdout
+    lines = out.stdout.rstrip("\n").splitlines()
+    assert sum(max(1, math.ceil(len(ln) / 100)) for ln in lines) <= 40, len(lines)
+    assert "kb_t0" not in out.stdout  # the config dump is not in it
+    whole = cli("--cfg", "job", cwd=tmp_path)
+    assert whole.returncode == 0 and "kb_t0:" in whole.stdout and "round_time_limit_s:" \
+        in whole.stdout
 
 
 def test_plugins_listing(tmp_path):
@@ -38,9 +50,13 @@ def test_plugins_listing(tmp_path):
 
 
 def test_a_run_from_the_command_line(tmp_path):
+    """The round table and the summary are the run's output, on stdout."""
     out = cli("env=static", "learner=hcnm", *QUICK[:-1], "tracking=console", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
-    assert "summary:" in out.stderr
+    rows = out.stdout.splitlines()
+    assert rows[0].split()[:3] == ["round", "kind", "success"], out.stdout
+    assert rows[1].split()[:2] == ["1", "learn"] and rows[2].startswith("summary:"), out.stdout
+    assert "summary:" not in out.stderr
 
 
 BAD = [
@@ -149,3 +165,30 @@ def test_run_returns_the_summary(cfg_for):
     r = run(cfg_for("env=utrap", *QUICK))
     assert r.summary["run/rounds"] == 1 and len(r.rounds) == 1
     assert "rounds" not in r.summary and r.resumed_from is None
+
+
+def test_under_require_all_a_skipped_test_fails(pytester, monkeypatch):
+    """CI sets HCNM_REQUIRE_ALL=1: a test that skips (a browser or mount rights missing)
+    fails there, saying why it skipped; without the variable it is a skip."""
+    pytester.makepyfile(test_x="""
+        import pytest
+
+        @pytest.mark.skipif(True, reason="no headless Chromium")
+        def test_browser():
+            pass
+
+        def test_disk():
+            pytest.skip("no mount rights")
+
+        def test_ok():
+            pass
+    """)
+    monkeypatch.delenv("HCNM_REQUIRE_ALL", raising=False)
+    pytester.runpytest_subprocess("-p", "hcnm_lab.testing", "-p", "no:xdist").assert_outcomes(
+        passed=1, skipped=2)
+    monkeypatch.setenv("HCNM_REQUIRE_ALL", "1")
+    res = pytester.runpytest_subprocess("-p", "hcnm_lab.testing", "-p", "no:xdist")
+    res.assert_outcomes(passed=1, failed=1, errors=1)  # a skipif skips in setup: an error
+    res.stdout.fnmatch_lines(["*HCNM_REQUIRE_ALL=1 allows no skip*no headless Chromium*",
+                              "*HCNM_REQUIRE_ALL=1 allows no skip*no mount rights*"],
+                             consecutive=False)

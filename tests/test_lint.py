@@ -17,7 +17,8 @@ def test_readme_test_command_is_what_ci_runs():
     """README's test command is .ci/run's venv, install and pytest lines, as typed by hand."""
     ci = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
     venv = next(line for line in ci if line.startswith("python3 -m venv"))
-    install = next(line for line in ci if line.startswith("python -m pip install --quiet -e"))
+    install = next(line for line in ci if line.startswith("python -m pip install --quiet -c "
+                                                          "constraints.txt -e"))
     pytest = next(line for line in ci if line.startswith("python -m pytest"))
     command = " && ".join([venv, ". .venv/bin/activate", install.replace("--quiet ", ""), pytest])
     readme = (ROOT / "README.md").read_text()
@@ -31,21 +32,25 @@ def test_readme_test_command_is_what_ci_runs():
 
 
 def test_readme_shows_what_the_main_job_prints(tmp_path):
-    """The lines README.md quotes from the main job are the lines it prints (its console
-    table and summary; tracking=console, so that nothing is written to a store)."""
+    """The lines README.md quotes from the main job are the lines it prints on stdout (its
+    console table, summary and the line saying where the run is stored; ``<run id>`` and
+    ``<here>`` stand for the run's id and the directory it ran in)."""
     import re
 
     readme = (ROOT / "README.md").read_text()
     quoted = re.search(r"```text\n(round  kind.*?)```", readme, re.S).group(1).splitlines()
     out = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=mixed", "learner=hcnm",
-                          "tracking=console"], cwd=tmp_path, capture_output=True, text=True,
-                         timeout=300)
+                          "tracking.figures=false"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    printed = out.stderr.splitlines()
+    printed = out.stdout.splitlines()
     lines = [line for line in quoted if line.strip() != "..."]
-    assert len(lines) >= 5 and lines[-1].startswith("summary:")
-    for line in lines:
+    assert len(lines) >= 6 and lines[-2].startswith("summary:"), lines
+    for line in lines[:-1]:
         assert line in printed, line
+    stored = re.escape(lines[-1]).replace(re.escape("<run id>"), "[0-9a-f]{32}").replace(
+        re.escape("<here>"), re.escape(str(tmp_path.resolve())))
+    assert re.fullmatch(stored, printed[-1]), (lines[-1], printed[-1])
 
 
 def test_readme_links_resolve():
@@ -87,8 +92,8 @@ def _tracked_text_files() -> list[Path]:
 
 
 def test_the_project_stands_alone():
-    """Nothing points outside the repository (a clone has no ``../shared``), and every
-    ``docs/model.md §N`` a file cites is a section of docs/model.md."""
+    """Nothing points outside the repository (a clone has no sibling folder of shared
+    files), and every ``docs/model.md §N`` a file cites is a section of docs/model.md."""
     import re
 
     model = (ROOT / "docs" / "model.md").read_text()
@@ -98,8 +103,8 @@ def test_the_project_stands_alone():
     for f in _tracked_text_files():
         text = f.read_text(errors="replace")
         rel = f.relative_to(ROOT)
-        assert "../shared" not in text, f"{rel} points outside the repository"
-        assert not re.search(r"\bSPEC\b", text), f"{rel} cites SPEC, which a clone lacks"
+        assert "../" + "shared" not in text, f"{rel} points outside the repository"
+        assert not re.search(r"\bS" + r"PEC\b", text), f"{rel} cites a spec a clone lacks"
         for first, last in re.findall(r"docs/model\.md §(\d+)(?:-(\d+))?", text):
             for n in {first, last or first}:
                 assert n in sections, f"{rel} cites docs/model.md §{n}, which is not there"

@@ -659,9 +659,9 @@ def test_the_quoting_the_line_suggests_works(tmp_path):
     p = start(f"hydra.searchpath=[file://{tmp_path / 'conf'}]", "env='café'",
               "tracking=console", "max_rounds=1", "eval_rounds=0",
               "sim.round_time_limit_s=5", "hydra.run.dir=out", cwd=tmp_path)
-    (code, lines, _), = finish({"run": p}).values()
-    assert code == 0, lines
-    assert lines[-1].startswith("summary:")
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    assert out.splitlines()[-1].startswith("summary:"), out
 
 
 # -- learner.init_from: what the file must hold --------------------------------------------

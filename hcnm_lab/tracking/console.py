@@ -12,12 +12,13 @@ from hcnm_lab.tracking.writer import NullWriter
 
 
 class ConsoleWriter(NullWriter):
-    """Prints a row per round and the run's summary to ``stream`` (stderr by default);
-    keeps nothing. Beside a store it is one more writer of a
+    """Prints a row per round and the run's summary to ``stream`` (stdout by default:
+    they are the run's output, ``> rounds.txt`` keeps them; warnings and errors go to
+    stderr); keeps nothing. Beside a store it is one more writer of a
     :class:`~hcnm_lab.tracking.writer.FanOut`."""
 
     def __init__(self, stream: TextIO | None = None):
-        self.stream = stream or sys.stderr
+        self.stream = stream or sys.stdout
         self._header = False
 
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
@@ -37,7 +38,7 @@ class ConsoleWriter(NullWriter):
 
     def log_summary(self, summary: dict[str, Any]) -> None:
         """The summary line (:func:`format_summary`)."""
-        print(format_summary(summary), file=self.stream)
+        print(format_summary(summary), file=self.stream, flush=True)
 
 
 def format_summary(summary: dict[str, Any]) -> str:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hcnm_lab.tracking import store
+from hcnm_lab.tracking.ui import GROUP_TAG
 
 #: Keys of the ``job`` dict that route a job (where its run is stored, under which
 #: parent, where its files go) or that the sweep records of it, rather than tags.
@@ -69,7 +70,8 @@ def run_spec(settings: Any, cfg: Any = None, job: dict | None = None) -> RunSpec
     container = OmegaConf.to_container(cfg, resolve=True) if cfg is not None else {}
     tags = store.base_tags()
     tags.update({"learner": settings.learner.name, "scene": settings.env.name,
-                 "seed": str(settings.seed), "config_hash": store.config_hash(container)})
+                 "seed": str(settings.seed), "config_hash": store.config_hash(container),
+                 GROUP_TAG: settings.learner.name})  # the UI's group (tracking/ui.py)
     tags.update({k: v for k, v in job.items() if k not in ROUTING_KEYS})
     if job.get("parent_run_id"):
         tags["mlflow.parentRunId"] = job["parent_run_id"]

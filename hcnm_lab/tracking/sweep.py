@@ -383,7 +383,13 @@ class SweepCallback(Callback):
             line = f"sweep {self.sweep_id}: all {total} jobs finished{skipped}"
         print(line, file=sys.stderr, flush=True)
         if self.parent_run_id is not None:
+            parent = self.parent_run_id
             self._end_parent(total, by, missing, bad_listing)
+            from hcnm_lab.tracking.ui import where_line
+
+            print(where_line(f"sweep {self.sweep_id} (parent run {parent})",
+                             self._experiment or "", self.uri or "", sweep_id=self.sweep_id),
+                  flush=True)
         return len(failed) + missing
 
     def _collect(self, sweep_dir: Path,
