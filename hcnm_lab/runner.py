@@ -130,36 +130,25 @@ def play_round(w: World, greedy: bool = False) -> RoundResult:
     return RoundResult(rec, eng.trajectory(), decisions, probs, states, greedy)
 
 
-def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | None = None,
-               stop_at_convergence: bool = False) -> dict[str, Any]:
-    """A run: learning rounds, then greedy evaluation rounds; returns the summary.
+def summarize(rounds: list[dict[str, float]],
+              evals: list[dict[str, float]]) -> dict[str, Any]:
+    """A run's summary from its learning rounds' and evaluation rounds' records (both as
+    ``round/*``), in the order they were played (docs/model.md §6).
 
-    Summary keys: ``run/converged_round`` (first round reaching the goal with no
-    collision; NaN if none), ``run/convergence_time_s`` (simulated seconds from the start
-    of round 1 to the end of that round), ``run/success``, ``run/rounds``, and the mean of
-    each evaluation record under ``eval/`` (:mod:`hcnm_lab.metrics`).
+    ``run/converged_round``: the first learning round (counted from 1) whose
+    ``round/converged`` is set (it reached the goal with no collision); NaN if none.
+    ``run/convergence_time_s``: the simulated seconds of every round up to and including
+    that one; NaN if none. ``run/success``: 1 if the run converged, else 0.
+    ``run/rounds``: learning rounds played. ``run/collisions_round1``: round 1's
+    collisions (NaN without rounds). ``eval/*``: the mean of each evaluation record
+    (:func:`hcnm_lab.metrics.evaluation_means`).
     """
     converged, elapsed, conv_time = math.nan, 0.0, math.nan
-    step = 0
-    rounds: list[dict[str, float]] = []
-    for i in range(1, max_rounds + 1):
-        res = play_round(w)
-        step += 1
-        elapsed += res.records["round/sim_time_s"]
-        if math.isnan(converged) and res.records["round/converged"]:
+    for i, rec in enumerate(rounds, 1):
+        elapsed += rec["round/sim_time_s"]
+        if rec["round/converged"]:
             converged, conv_time = float(i), elapsed
-        rounds.append(res.records)
-        if writer is not None:
-            writer.log_round(step, res.records, res)
-        if stop_at_convergence and not math.isnan(converged):
             break
-    evals: list[dict[str, float]] = []
-    for _ in range(eval_rounds):
-        res = play_round(w, greedy=True)
-        step += 1
-        evals.append(res.records)
-        if writer is not None:
-            writer.log_round(step, evaluation_records(res.records), res)
     summary: dict[str, Any] = {
         "run/converged_round": converged,
         "run/convergence_time_s": conv_time,
@@ -168,6 +157,31 @@ def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | Non
         "run/collisions_round1": rounds[0]["round/collisions"] if rounds else math.nan,
     }
     summary.update(evaluation_means(evals))
+    return summary
+
+
+def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | None = None,
+               stop_at_convergence: bool = False) -> dict[str, Any]:
+    """A run: learning rounds, then greedy evaluation rounds; returns the summary
+    (:func:`summarize`) and, under ``rounds``, every learning round's records."""
+    step = 0
+    rounds: list[dict[str, float]] = []
+    for _ in range(1, max_rounds + 1):
+        res = play_round(w)
+        step += 1
+        rounds.append(res.records)
+        if writer is not None:
+            writer.log_round(step, res.records, res)
+        if stop_at_convergence and res.records["round/converged"]:
+            break
+    evals: list[dict[str, float]] = []
+    for _ in range(eval_rounds):
+        res = play_round(w, greedy=True)
+        step += 1
+        evals.append(res.records)
+        if writer is not None:
+            writer.log_round(step, evaluation_records(res.records), res)
+    summary = summarize(rounds, evals)
     if writer is not None:
         writer.log_summary(summary)
     summary["rounds"] = rounds

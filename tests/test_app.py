@@ -20,6 +20,7 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_help_lists_the_config_groups_within_one_screen(tmp_path):
     """--help: the commands to type first, every group with its options and the common
     keys, in at most 40 lines of a 100-column terminal; the whole config is --cfg job."""
@@ -42,6 +43,7 @@ def test_help_lists_the_config_groups_within_one_screen(tmp_path):
         in whole.stdout
 
 
+@pytest.mark.slow
 def test_plugins_listing(tmp_path):
     out = cli("plugins", cwd=tmp_path)
     assert out.returncode == 0
@@ -49,6 +51,7 @@ def test_plugins_listing(tmp_path):
     assert all(n in learners for n in ("cnm", "hcnm", "hrlm"))
 
 
+@pytest.mark.slow
 def test_a_run_from_the_command_line(tmp_path):
     """The round table and the summary are the run's output, on stdout."""
     out = cli("env=static", "learner=hcnm", *QUICK[:-1], "tracking=console", cwd=tmp_path)
@@ -87,6 +90,7 @@ def test_bad_input_names_the_key(cfg_for, override, key, fragment):
     assert fragment in str(e.value) and "\n" not in str(e.value)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [BAD[0], BAD[2], BAD[10]], ids=lambda c: c[1])
 def test_bad_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, case):
     override, key, fragment = case
@@ -98,6 +102,7 @@ def test_bad_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, case):
     assert fragment in lines[0]
 
 
+@pytest.mark.slow
 def test_an_option_missing_because_its_hydra_plugin_does_not_import_names_the_plugin(tmp_path):
     """Hydra skips a plugin module that fails to import (with its own warning), so the
     sweeper it registers is an unknown option: the error line says which module failed
@@ -118,6 +123,7 @@ def test_an_option_missing_because_its_hydra_plugin_does_not_import_names_the_pl
                          "'no_such_module_for_this_test')"), last
 
 
+@pytest.mark.slow
 def test_a_block_built_again_is_a_copy_and_a_bad_one_fails_every_time(cfg_for):
     """settings_from builds a block once per content in a process and copies it after
     (a sweep's jobs differ in a seed): no job shares, or sees, another's objects."""
@@ -167,6 +173,7 @@ def test_run_returns_the_summary(cfg_for):
     assert "rounds" not in r.summary and r.resumed_from is None
 
 
+@pytest.mark.slow
 def test_under_require_all_a_skipped_test_fails(pytester, monkeypatch):
     """CI sets HCNM_REQUIRE_ALL=1: a test that skips (a browser or mount rights missing)
     fails there, saying why it skipped; without the variable it is a skip."""

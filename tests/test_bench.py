@@ -6,6 +6,10 @@ import pytest
 
 from hcnm_lab.bench import main
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 KEYS = {"scene", "learner", "runs", "converged_share", "median_converged_round",
         "mean_convergence_time_s"}
 SHORT = ["max_rounds=1", "eval_rounds=1", "sim.round_time_limit_s=20"]

@@ -19,6 +19,10 @@ from omegaconf.errors import ConfigAttributeError
 from hcnm_lab import compose_cache
 from hcnm_lab.compose_cache import ReusingConfigLoader, _comparable
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 CONF = Path(__file__).resolve().parent.parent / "conf"
 # The sweep's own overrides (its master config's hydra.overrides.hydra among them).
 MASTER = ["hydra.sweep.dir=/tmp/x", "hydra.job.chdir=true", "tracking=none"]

@@ -19,7 +19,7 @@ from PIL import Image
 
 from hcnm_lab.tracking.spec import run_spec
 
-pytestmark = pytest.mark.xdist_group("draw")
+pytestmark = [pytest.mark.xdist_group("draw"), pytest.mark.slow]  # slow: every test starts processes
 
 SHORT = ["max_rounds=2", "sim.round_time_limit_s=60"]
 FIGURES = ("paths.png", "path_probabilities.png")

@@ -210,6 +210,7 @@ def test_the_reading_made_where_a_behaviour_ends_is_the_one_perceive_makes(overr
         assert any(fused)  # a reading at the limit, with the movers' last row
 
 
+@pytest.mark.slow
 def test_a_robot_moved_after_its_behaviour_is_read_again():
     """The kernel's reading is of the pose where the behaviour ended: once anything
     moves the robot, or a new round starts, perceive reads the sensor itself."""

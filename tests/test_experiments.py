@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from hcnm_lab.experiments import phase_configs
 
 QUICK = ["max_rounds=2", "eval_rounds=0", "sim.round_time_limit_s=30", "tracking=none"]
@@ -17,6 +19,7 @@ def test_phase_overrides_follow_the_job_overrides(cfg_for):
     assert phases[1][1] == ["seed=3", "learner=hrlm", "env=dynamic", "learner.cooling=0.95"]
 
 
+@pytest.mark.slow
 def test_each_arm_runs_its_own_phases_and_the_control_starts_from_scratch(cfg_for):
     arms = {arm: phase_configs(cfg_for("+experiment=transfer", f"experiment.arm={arm}"), [])
             for arm in ("scratch", "both", "P", "V", "keep_T")}
@@ -36,6 +39,7 @@ def test_an_unknown_arm_is_one_line_naming_the_arms(cfg_for):
         phase_configs(cfg_for("+experiment=transfer", "experiment.arm=nope"), [])
 
 
+@pytest.mark.slow
 def test_transfer_runs_both_phases_and_warm_starts_the_second(tmp_path):
     out = subprocess.run(
         [sys.executable, "-m", "hcnm_lab", "+experiment=transfer", "hydra.mode=RUN", *QUICK,

@@ -296,6 +296,7 @@ def test_short_run_of_every_learner_on_every_scene(cfg_for, scene, learner):
     assert "eval/success" in summary
 
 
+@pytest.mark.slow
 def test_whole_learning_run_is_deterministic(cfg_for):
     runs = []
     for _ in range(2):

@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -15,6 +17,8 @@ def test_ruff_check_passes():  # ruff comes with the test extra
 
 def test_readme_test_command_is_what_ci_runs():
     """README's test command is .ci/run's venv, install and pytest lines, as typed by hand."""
+    import re
+
     ci = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
     venv = next(line for line in ci if line.startswith("python3 -m venv"))
     install = next(line for line in ci if line.startswith("python -m pip install --quiet -c "
@@ -26,11 +30,12 @@ def test_readme_test_command_is_what_ci_runs():
     # a system package CI installs besides (the UI test's browser) the README names too
     for line in ci:
         if "apt-get install" in line:
-            words = line.split("apt-get install", 1)[1].split()
+            words = re.split(r"[);>|&]", line.split("apt-get install", 1)[1])[0].split()
             for package in [w for w in words if w[0].isalpha()]:  # not -y, >/dev/null
                 assert f"`apt-get install {package}`" in readme, package
 
 
+@pytest.mark.slow
 def test_readme_shows_what_the_main_job_prints(tmp_path):
     """The lines README.md quotes from the main job are the lines it prints on stdout (its
     console table, summary and the line saying where the run is stored; ``<run id>`` and

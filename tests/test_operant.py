@@ -155,6 +155,7 @@ def _numpy_metropolis(v, p, kt, u1, u2):
     return r if u2 < math.exp(min(0.0, (v[r] - v[g]) / kt)) else g
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:overflow encountered")  # both sides alike
 def test_compiled_updates_equal_numpy_bit_for_bit():
     """project, boltzmann_update (into a new array and in place) and metropolis_choice

@@ -24,6 +24,10 @@ from PIL import Image
 from hcnm_lab.report import stats
 from hcnm_lab.report.stats import Interval
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parent.parent
 PNG = b"\x89PNG\r\n\x1a\n"
 SCENES, LEARNERS, SEEDS = ("static", "dynamic"), ("hcnm", "cnm"), (0, 1, 2)

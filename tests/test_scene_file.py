@@ -102,6 +102,7 @@ def test_a_required_coordinate(cfg_for):
     assert str(err) == "env.start.y: missing; this key is required"
 
 
+@pytest.mark.slow
 def test_a_wrong_nested_key_names_its_own_path(cfg_for):
     err = error_of(cfg_for, "env=static", "+env.obstacles.2.thickness=abc")
     assert err.key == "env.obstacles[2].thickness"
@@ -122,6 +123,7 @@ def test_bench_takes_a_scene_path(scene_file):
     check_configs([str(scene_file), "static"], ["hcnm"], [])
 
 
+@pytest.mark.slow
 def test_the_cli_runs_a_scene_by_path_and_reports_a_bad_one_in_one_line(scene_file, tmp_path):
     env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
 

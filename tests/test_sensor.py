@@ -149,6 +149,7 @@ def _reference(sc, x, y, heading, r, rng):
     return tuple(out)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(x=st.floats(0.5, 9.5), y=st.floats(0.5, 9.5), h=st.floats(-math.pi, math.pi))
 @example(x=1.5, y=8.0, h=-math.pi)  # an obstacle point on the right sector's edge
@@ -222,6 +223,7 @@ def _mover_reference(bodies, x, y, heading, r, rng, side=90):
 @given(x=st.floats(0.5, 9.5), y=st.floats(0.5, 9.5), h=st.floats(-math.pi, math.pi),
        hb=st.floats(-math.pi, math.pi), side=st.sampled_from([90.0, 180.0]))
 # a sector's edge grazing the disk mover: the engine's 64-gon of the disk read 2.5 mm far
+@pytest.mark.slow
 @example(x=4.828125, y=8.0546875, h=0.0, hb=0.0, side=90.0)
 def test_polygon_mover_sectors_match_shapely(x, y, h, hb, side):
     sc = scene(dynamic_obstacles=[

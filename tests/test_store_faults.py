@@ -32,8 +32,15 @@ from mlflow.tracking import MlflowClient
 from hcnm_lab.errors import UserError
 from hcnm_lab.testing import small_disk, wait_for
 
-SHORT = ["max_rounds=2", "sim.round_time_limit_s=30"]
-LONG = ["max_rounds=1000", "sim.round_time_limit_s=30"]  # interrupted long before the end
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
+# Figures off: these cases are about the store and the disk; drawing a run's two figures
+# cost each run about 2 s (they are tested in test_tracking.py and test_draw.py).
+SHORT = ["max_rounds=2", "sim.round_time_limit_s=30", "tracking.figures=false"]
+LONG = ["max_rounds=1000", "sim.round_time_limit_s=30",  # interrupted long before the end
+        "tracking.figures=false"]
 
 
 # -- helpers ------------------------------------------------------------------------------

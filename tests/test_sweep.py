@@ -16,6 +16,10 @@ import pandas as pd
 import pytest
 from mlflow.tracking import MlflowClient
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 SHORT = ["max_rounds=2", "sim.round_time_limit_s=60"]
 ROUNDS = 2 + 1  # learning rounds + the evaluation round
 

@@ -29,6 +29,10 @@ from hcnm_lab.testing import wait_for
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.mlflow_writer import write_trajectory
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 matplotlib.use("Agg")
 
 REPO = Path(__file__).resolve().parent.parent
@@ -476,6 +480,7 @@ def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path, store_at):
     uri = store_at(tmp_path / "mlflow.db")
     proc = subprocess.Popen(
         [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         "tracking.figures=false",
          f"tracking.uri={uri}", "tracking.progress=true", "hydra.run.dir=out"],
         cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
@@ -508,6 +513,7 @@ def test_rounds_the_helper_holds_back_are_stored_when_the_run_is_killed(tmp_path
     uri = store_at(tmp_path / "mlflow.db")
     proc = subprocess.Popen(
         [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         "tracking.figures=false",
          f"tracking.uri={uri}", "tracking.flush_interval_s=3600", "tracking.progress=false",
          "hydra.run.dir=out"],
         cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
@@ -595,6 +601,7 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at
         d.mkdir()
         procs[sig] = (d, subprocess.Popen(
             [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         "tracking.figures=false",
              f"tracking.uri={store_at(d / 'mlflow.db')}", "tracking.progress=true",
              "hydra.run.dir=out"],
             cwd=d, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True))
@@ -631,7 +638,8 @@ def served(tmp_path: Path, store_at):
     env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
     log = open(tmp_path / "server.log", "w")  # noqa: SIM115 (closed in the finalizer)
     proc = subprocess.Popen(
-        ["mlflow", "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
+        [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
+         "--workers", "1",
          "--backend-store-uri", store_at(tmp_path / "server.db"),
          "--artifacts-destination", str(tmp_path / "server-artifacts")],
         stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
@@ -673,6 +681,7 @@ def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path, 
     with served(tmp_path, store_at) as (uri, server):
         proc = subprocess.Popen(
             [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         "tracking.figures=false",
              f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out"],
             cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
         try:

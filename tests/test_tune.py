@@ -8,6 +8,10 @@ from omegaconf import OmegaConf
 
 from hcnm_lab.tune import ROOT, flat_point, flat_space, main, objective, override
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 TINY = ["tune.trials=2", "tune.seeds.count=2", "tune.scenes=[static]", "tune.jobs=1",
         "tune.sampler.startup_trials=1", "tune.pruner.name=none",
         "max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=20"]

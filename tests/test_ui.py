@@ -22,6 +22,10 @@ from test_tracking import free_port
 from hcnm_lab import metrics
 from hcnm_lab.tracking import store, ui
 
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 LEARNERS = ("hcnm", "cnm", "hrlm")
 
@@ -121,7 +125,7 @@ def _page(url: str, profile, screenshot=None) -> str:
     """The page's DOM once its scripts have run (and a screenshot, if asked), in a
     browser profile of its own (the UI keeps choices per browser)."""
     args = [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-            "--window-size=1500,950", "--virtual-time-budget=40000", "--no-first-run",
+            "--window-size=1500,950", "--virtual-time-budget=25000", "--no-first-run",
             "--disable-background-networking", "--disable-component-update",
             "--disable-sync", f"--user-data-dir={profile}"]
     if screenshot is not None:
@@ -148,7 +152,7 @@ def test_the_readme_command_opens_the_learners_compared(tmp_path, store_at):
     its address opens the sweep's runs only, a group of two seeds per learner (the
     single run not counted again), learner, scene and seed as columns, and the per-round
     charts first, every learner in the legend in a colour far from the others'.
-    Screenshots are left in tmp_path."""
+    The charts' screenshot is left in tmp_path."""
     uri, _ = sweep_store(tmp_path, store_at)
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "hcnm_lab.tracking.ui", "--tracking-uri",
@@ -162,7 +166,7 @@ def test_the_readme_command_opens_the_learners_compared(tmp_path, store_at):
         charts = _page(charts_url, tmp_path / "profile-charts", tmp_path / "charts.png")
         table = _text(_page(charts_url.replace("compareRunsMode=CHART",
                                                "compareRunsMode=TABLE"),
-                            tmp_path / "profile-table", tmp_path / "table.png"))
+                            tmp_path / "profile-table"))
     finally:
         proc.terminate()
         proc.wait(timeout=30)
@@ -182,5 +186,4 @@ def test_the_readme_command_opens_the_learners_compared(tmp_path, store_at):
         assert f" {column} " in table, column
     for learner in LEARNERS:
         assert f"Group: {learner} 2" in table
-    for png in ("table.png", "charts.png"):
-        assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "charts.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -198,6 +198,7 @@ def test_a_box_swept_along_a_straight_path():
 
 @pytest.mark.parametrize(("mode", "rotate"), [("ping_pong", True), ("loop", True),
                                               ("ping_pong", False)])
+@pytest.mark.slow
 def test_a_polygon_body_sweeps_what_its_track_covers(mode, rotate):
     """The swept body (place) against shapely's union of the body at 0.5 mm steps of
     its track: it covers every one, and they leave almost none of it uncovered."""

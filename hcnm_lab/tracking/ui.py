@@ -299,8 +299,10 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
     if not _port_free(host, port):
         raise UserError(f"--port {port}: something already listens on {host}:{port}; "
                         "choose another port, or --no-serve to print the address only")
+    # one worker: a UI for one person (MLflow's default, 4, took 25 s to start on 2 cores;
+    # one, 14 s)
     proc = subprocess.Popen([sys.executable, "-m", "mlflow", "ui", "--backend-store-uri", uri,
-                             "--host", host, "--port", str(port)],
+                             "--host", host, "--port", str(port), "--workers", "1"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:

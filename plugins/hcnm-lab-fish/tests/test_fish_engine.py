@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.sim import Engine
@@ -58,6 +59,7 @@ def test_after_a_turning_collision_the_fish_turns_back_to_a_free_pose():
     assert 0.0 < robot.mean_heading(s) < math.radians(90)  # it kept the part it could turn
 
 
+@pytest.mark.slow
 def test_fish_rounds_are_deterministic_and_ignore_the_rng(compose_cfg):
     from hcnm_lab.assemble import assemble
     from hcnm_lab.runner import play_round

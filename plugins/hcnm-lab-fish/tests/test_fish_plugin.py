@@ -52,6 +52,7 @@ def test_experiment_preset_is_a_multirun_over_both_robots_and_20_seeds():
 
 
 @pytest.mark.slow
+@pytest.mark.slow
 def test_cli_runs_the_fish_in_the_pond(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=fishpond", "robot=fish",
                            "max_rounds=1", "tracking=none"],
@@ -59,6 +60,7 @@ def test_cli_runs_the_fish_in_the_pond(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 
+@pytest.mark.slow
 def test_without_the_plugin_the_cli_lists_the_known_robots(run_without_plugin):
     proc = run_without_plugin("import runpy\n"
                               "runpy.run_module('hcnm_lab', run_name='__main__')",
@@ -97,6 +99,7 @@ print(json.dumps(out))
 """
 
 
+@pytest.mark.slow
 def test_without_the_plugin_its_names_are_absent(run_without_plugin):
     proc = run_without_plugin(PROBE)
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -8,9 +8,14 @@ import sys
 from pathlib import Path
 
 import pandas as pd
+import pytest
 from hcnm_lab.registry import REPORT_SECTIONS
 
 from hcnm_lab_fish.report_section import FIGURE, fish_navigation
+
+#: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
+#: runs back: the full suite only, not the fast tier (-m "not slow").
+pytestmark = pytest.mark.slow
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -5,7 +5,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 
+
+@pytest.mark.slow
 def test_cli_runs_the_potential_field(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=static",
                            "learner=potential_field", "max_rounds=1", "eval_rounds=0",
@@ -15,6 +18,7 @@ def test_cli_runs_the_potential_field(tmp_path):
     assert "converged in round 1" in proc.stderr + proc.stdout
 
 
+@pytest.mark.slow
 def test_without_the_plugin_the_known_learners_are_listed(run_without_plugin):
     code = "import runpy\nrunpy.run_module('hcnm_lab', run_name='__main__')"
     proc = run_without_plugin(code, "learner=potential_field",

@@ -1,0 +1,61 @@
+"""A run's summary (docs/model.md §6), on round records written by hand: the numbers every
+verdict of the report rests on (converged round, convergence time, success)."""
+
+from __future__ import annotations
+
+import math
+
+from hcnm_lab.runner import summarize
+
+
+def rnd(success: int, collisions: int, sim_time_s: float, **more: float) -> dict:
+    """A round's records as the runner makes them: converged = reached the goal with no
+    collision."""
+    return {"round/success": float(success), "round/collisions": float(collisions),
+            "round/sim_time_s": sim_time_s, "round/converged": float(success and not collisions),
+            **more}
+
+
+def test_the_first_collision_free_arrival_converges_and_its_time_is_the_running_total():
+    rounds = [rnd(0, 7, 300.0), rnd(1, 2, 180.75), rnd(1, 0, 60.125), rnd(1, 0, 50.5)]
+    s = summarize(rounds, [])
+    assert s["run/converged_round"] == 3.0
+    # every round's simulated time up to the end of round 3, not round 3's own 60.125
+    assert s["run/convergence_time_s"] == 540.875
+    assert s["run/success"] == 1.0
+    assert s["run/rounds"] == 4.0
+    assert s["run/collisions_round1"] == 7.0
+
+
+def test_reaching_the_goal_with_collisions_is_not_convergence():
+    """round/success alone (the goal reached, with collisions) does not converge a run."""
+    s = summarize([rnd(1, 3, 90.0), rnd(1, 1, 80.0)], [])
+    assert math.isnan(s["run/converged_round"]) and math.isnan(s["run/convergence_time_s"])
+    assert s["run/success"] == 0.0
+    assert s["run/rounds"] == 2.0
+
+
+def test_a_run_converged_in_its_first_round():
+    s = summarize([rnd(1, 0, 42.5), rnd(0, 4, 300.0)], [])
+    assert (s["run/converged_round"], s["run/convergence_time_s"], s["run/success"]) \
+        == (1.0, 42.5, 1.0)
+
+
+def test_a_run_that_never_converges_and_one_without_rounds():
+    s = summarize([rnd(0, 12, 300.0)] * 10, [])
+    assert math.isnan(s["run/converged_round"]) and s["run/success"] == 0.0
+    assert s["run/rounds"] == 10.0 and s["run/collisions_round1"] == 12.0
+    empty = summarize([], [])
+    assert empty["run/rounds"] == 0.0 and empty["run/success"] == 0.0
+    assert math.isnan(empty["run/collisions_round1"])
+
+
+def test_evaluation_rounds_are_averaged_under_eval_and_do_not_converge_a_run():
+    evals = [rnd(1, 0, 70.0, **{"round/path_ratio": 1.5}),
+             rnd(0, 4, 300.0, **{"round/path_ratio": math.nan})]
+    s = summarize([rnd(0, 1, 300.0)], evals)
+    assert s["run/success"] == 0.0  # a clean evaluation round is not a learning round
+    assert s["eval/success"] == 0.5 and s["eval/collisions"] == 2.0
+    assert s["eval/sim_time_s"] == 185.0
+    assert math.isnan(s["eval/path_ratio"])  # a failed round has no path ratio
+    assert "eval/success" not in summarize([rnd(1, 0, 1.0)], [])
