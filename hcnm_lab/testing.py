@@ -148,6 +148,18 @@ def run_without_plugin(site_without_plugin, tmp_path_factory):
     return run
 
 
+#: How much slower than the 2-core machine the tests' time bounds were set on this one is
+#: (``HCNM_TEST_SLOWDOWN``, default 1). A bound such as "fails within 60 s" tells seconds
+#: from MLflow's retries of many minutes, with room for a loaded machine; on a machine
+#: several times slower, set the factor instead of editing bounds.
+SLOWDOWN = float(os.environ.get("HCNM_TEST_SLOWDOWN", "1"))
+
+
+def within(seconds: float) -> float:
+    """A time bound of ``seconds`` on the reference machine, here (:data:`SLOWDOWN`)."""
+    return seconds * SLOWDOWN
+
+
 #: ``HCNM_REQUIRE_ALL=1`` (set by .ci/run): a test that would be skipped fails instead. The
 #: skips are the real parts a machine may lack (a browser, mount rights for a full disk,
 #: chattr for a read-only store); CI must have them all, so a skip there is a defect.

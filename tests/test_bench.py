@@ -43,7 +43,11 @@ def test_late_collisions_count_rounds_four_and_later(cfg_for):
     assert got["lock_rounds"] == sum(c > 100 for c in per_round[3:])
 
 
-def test_every_override_reaches_the_runs_wherever_it_stands(monkeypatch, capsys):
+def test_every_override_is_handed_to_the_runs_wherever_it_stands(monkeypatch, capsys):
+    """The command line's overrides, wherever they stand among the options (after
+    --scenes, after --learners, after --), are all handed to the learning benchmark, in
+    order (its runs compose them: test_learning_prints_one_json_object_per_scene_and_learner
+    runs one)."""
     import hcnm_lab.bench as bench
 
     got = {}

@@ -175,10 +175,19 @@ def test_errors_are_one_line():
         env.step(env.action_space.n)
 
 
-def test_docs_snippet_trains_an_agent():
+def test_docs_snippet_trains_an_agent(capsys):
+    """docs/gym.md's Q-learner runs its five episodes: it prints one line each and
+    leaves a Q-table that learned something (non-zero entries) of the right shape."""
     text = (ROOT / "docs" / "gym.md").read_text()
     code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
-    exec(compile(code, "docs/gym.md", "exec"), {})
+    space: dict = {}
+    exec(compile(code, "docs/gym.md", "exec"), space)
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines] == ["0", "1", "2", "3", "4"], lines
+    assert all(ln.endswith("collisions") for ln in lines)
+    env, q = space["env"], space["q"]
+    assert q.shape == (env.observation_space.n, env.action_space.n)
+    assert (q != 0).sum() > 10
 
 
 def test_readme_and_plugin_page_point_to_the_snippet():

@@ -65,12 +65,23 @@ def test_start_inside_an_obstacle_has_no_path():
     assert shortest_path_length(sc, INFLATE) == math.inf
 
 
-def test_result_is_cached_and_the_cache_is_not_shared_out():
+def test_result_is_cached_and_the_cache_is_not_shared_out(monkeypatch):
+    """The path is solved once per scene and inflation (a second call does not solve
+    again), and callers get a copy they may change."""
+    import hcnm_lab.planning as planning
+
     sc = scene([make_polygon("box", center=[5.0, 5.0], size=[1.0, 2.0])])
+    solved = []
+    real = planning._solve
+    monkeypatch.setattr(planning, "_solve", lambda *a: solved.append(a) or real(*a))
     first = shortest_path(sc, INFLATE)
     first[:] = 0.0  # callers get a copy
     assert shortest_path(sc, INFLATE)[0].tolist() == [2.0, 5.0]
-    assert shortest_path_length(sc, INFLATE) == shortest_path_length(sc, INFLATE)
+    length = shortest_path_length(sc, INFLATE)
+    assert len(solved) == 1  # three calls, one solve
+    shortest_path(sc, INFLATE + 0.1)
+    assert len(solved) == 2  # another inflation is solved for itself
+    assert shortest_path_length(sc, INFLATE) == length
 
 
 def test_a_run_measures_its_scene_once_per_body_in_a_process(cfg_for):

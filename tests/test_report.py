@@ -275,11 +275,7 @@ def test_bootstrap_known_cases():
     se = x.std(ddof=1) / math.sqrt(len(x))
     assert iv.lo == pytest.approx(x.mean() - 1.96 * se, abs=0.1 * se * 1.96)
     assert iv.hi == pytest.approx(x.mean() + 1.96 * se, abs=0.1 * se * 1.96)
-    from scipy.stats import bootstrap as sp_bootstrap
-
-    ref = sp_bootstrap((x,), np.mean, method="percentile", n_resamples=10_000,
-                       random_state=0).confidence_interval
-    assert iv.lo == pytest.approx(ref.low, abs=0.05) and iv.hi == pytest.approx(ref.high, abs=0.05)
+    # scipy's bootstrap as the reference, to its Monte Carlo error: test_report_stats.py
     assert stats.bootstrap(x, seed=3) == stats.bootstrap(x, seed=3)  # seeded: reproducible
 
 

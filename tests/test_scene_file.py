@@ -118,9 +118,17 @@ def test_a_wrong_nested_key_names_its_own_path(cfg_for):
 
 
 def test_bench_takes_a_scene_path(scene_file):
+    """The benchmark checks a scene given by path like one given by name: a good file
+    passes, the same file with a bad value is one line naming the file's key."""
     from hcnm_lab.bench import check_configs
 
-    check_configs([str(scene_file), "static"], ["hcnm"], [])
+    assert check_configs([str(scene_file), "static"], ["hcnm"], []) is None
+    bad = scene_file.with_name("bad.yaml")
+    bad.write_text(scene_file.read_text().replace("name: corridor", "name: bad")
+                   .replace("arena: [10.0, 6.0]", "arena: [10.0, -6.0]"))
+    with pytest.raises(SystemExit) as e:
+        check_configs([str(bad)], ["hcnm"], [])
+    assert str(e.value).startswith(f"bench: env={bad} learner=hcnm: env.arena"), str(e.value)
 
 
 @pytest.mark.slow

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import example, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scene_helpers import scene
 
@@ -159,8 +159,7 @@ def test_sectors_match_shapely_reference(x, y, h):
         {"shape": "circle", "center": [6.5, 6.0], "radius": 0.8},
         {"shape": "polygon", "vertices": [[2, 7], [3.5, 8.5], [1.5, 9]]},
     ])
-    if shapely.contains_xy(sc.obstacle_union, x, y):
-        return
+    assume(not shapely.contains_xy(sc.obstacle_union, x, y))  # a pose outside obstacles
     got = read(sc, x, y, h, rng=3.0).static
     # The reference wedge is a 64-gon: its chord error is below 1e-3 at these ranges. An
     # obstacle point exactly on a sector's edge (hypothesis finds them: x=1.5, y=8.0,

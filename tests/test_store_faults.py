@@ -30,7 +30,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hcnm_lab.errors import UserError
-from hcnm_lab.testing import small_disk, wait_for
+from hcnm_lab.testing import small_disk, wait_for, within
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
 #: runs back: the full suite only, not the fast tier (-m "not slow").
@@ -224,7 +224,7 @@ def test_a_store_that_cannot_take_records_stops_the_run_before_its_first_tick(
     assert len(lines) == 1, "\n".join(lines)
     assert lines[0].startswith(f"error: tracking store {uri}: "), lines[0]
     assert fragment in lines[0], lines[0]
-    assert elapsed < 60  # MLflow's own retries took ~109 s on procfs
+    assert elapsed < within(60)  # MLflow's own retries took ~109 s on procfs
     assert helpers_in(d) == []
     assert not list((d / "out").glob("mlflow_artifacts/*/trajectories/*"))  # no round played
     if name == "corrupt":
@@ -293,7 +293,7 @@ def test_a_store_failing_mid_run_ends_it_failed_with_every_stored_round(
     assert re.match(rf"error: tracking store {re.escape(uri)}: the trajector(y of round|ies of "
                     r"rounds) ", lines[0]), lines
     assert "not stored" in lines[0]
-    assert elapsed < 30
+    assert elapsed < within(30)
     assert helpers_in(tmp_path) == []
     assert integrity(tmp_path / "mlflow.db") == "ok"
     [r] = all_runs(uri)
@@ -320,7 +320,7 @@ def test_a_database_turning_read_only_mid_run_ends_in_its_error_line_with_every_
     assert "not stored" in lines[-1]
     assert all(w.startswith(f"warning: tracking store {uri}: ") and "may be left RUNNING" in w
                for w in lines[:-1]), lines
-    assert elapsed < 60
+    assert elapsed < within(60)
     assert helpers_in(tmp_path) == []
     after = tmp_path / "after.db"  # a writable copy: MLflow's client writes when it opens
     shutil.copy(tmp_path / "mlflow.db", after)
@@ -340,7 +340,7 @@ def test_a_helper_that_dies_mid_run_fails_the_run_and_leaves_nothing_running(
     assert len(lines) == 1, "\n".join(lines)
     assert lines[0] == (f"error: tracking store {uri}: the tracking helper process ended "
                         "unexpectedly (exit status -9)")
-    assert elapsed < 30
+    assert elapsed < within(30)
     assert integrity(tmp_path / "mlflow.db") == "ok"
     [r] = all_runs(uri)
     assert r.info.status == "FAILED"  # ended by the run's own process
@@ -462,7 +462,7 @@ def test_a_store_whose_disk_fills_up_mid_run_ends_it_failed_with_every_stored_ro
     assert 1 <= len(lines) <= 2, "\n".join(lines)
     assert lines[-1].startswith(f"error: tracking store {uri}: the metrics of step"), lines
     assert "not stored" in lines[-1]
-    assert elapsed < 90
+    assert elapsed < within(90)
     assert helpers_in(tmp_path) == []
     assert integrity(db) == "ok"
     [r] = all_runs(uri)

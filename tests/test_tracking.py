@@ -25,7 +25,7 @@ from mlflow.tracking import MlflowClient
 
 from hcnm_lab.app import compose, run
 from hcnm_lab.figures import path_figure, probability_figure
-from hcnm_lab.testing import wait_for
+from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.mlflow_writer import write_trajectory
 
@@ -144,14 +144,19 @@ def test_a_signal_during_a_message_to_the_helper_is_raised_after_it(ctrl_c_raise
 
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signal handlers run only in the main thread")
-    other = threading.Thread(target=lambda: (time.sleep(0.05),
-                                             os.kill(os.getpid(), signal.SIGINT)))
+    inside, sent = threading.Event(), threading.Event()
+
+    def ctrl_c_while_inside() -> None:  # synchronized on events, not on sleeps
+        if inside.wait(30):
+            os.kill(os.getpid(), signal.SIGINT)
+            sent.set()
+
+    other = threading.Thread(target=ctrl_c_while_inside)
+    other.start()
     whole = []
     with pytest.raises(KeyboardInterrupt), _uninterrupted():
-        other.start()
-        until = time.monotonic() + 0.5
-        while time.monotonic() < until:  # the message, half sent: no handler here
-            pass
+        inside.set()  # the message, half sent: no handler may raise here
+        assert sent.wait(30)
         whole.append(True)
     other.join()
     assert whole == [True]
@@ -568,7 +573,7 @@ def test_unreachable_server_fails_fast_before_any_simulation(tmp_path):
     assert len(lines) == 1 and uri in lines[0] and "unreachable" in lines[0], p.stderr
     assert "round" not in p.stdout + p.stderr  # no round was played
     assert not (tmp_path / "out" / "mlflow_artifacts").exists()
-    assert elapsed < 30
+    assert elapsed < within(30)
 
 
 def test_unreachable_server_stops_a_sweep_before_its_jobs(tmp_path):
@@ -702,7 +707,7 @@ def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path, 
     retries = os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"]  # hcnm_lab.tracking's default
     assert f"the tracking server did not answer (Connection refused, after {retries} " \
         "retries)" in errors[0], errors[0]
-    assert elapsed < 60, elapsed
+    assert elapsed < within(60), elapsed
     c = MlflowClient(f"sqlite:///{tmp_path / 'server.db'}")  # the dead server's own store
     [r] = c.search_runs([c.get_experiment_by_name("hcnm-mixed").experiment_id])
     done = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]

@@ -56,13 +56,27 @@ def check(env: EnvCfg, key: str, fragment: str) -> None:
     assert str(err).startswith(f"{key}: ")
 
 
-def test_good_env_passes():
-    validate_scene_config(good_env(), R, D_S, D_M, DT)
+def test_good_env_passes_and_one_bad_value_does_not():
+    """The check passes the good scene (no error, no warning) and fails it once one value
+    is wrong: it is live, not a check that passes everything."""
+    assert validate_scene_config(good_env(), R, D_S, D_M, DT) == []
+    env = good_env()
+    env.arena = [10.0, 0.0]
+    with pytest.raises(ConfigError):
+        validate_scene_config(env, R, D_S, D_M, DT)
 
 
 @pytest.mark.parametrize("name", PAPER_SCENES)
 def test_paper_scenes_pass(name):
-    validate_scene_config(load_env(name), R, D_S, D_M, DT)
+    """Each paper scene passes; moved so its start sits inside its first obstacle, it
+    does not."""
+    assert validate_scene_config(load_env(name), R, D_S, D_M, DT) == []  # no warning either
+    env = load_env(name)
+    ob = env.obstacles[0]
+    inside = ob.center or np.mean(ob.vertices or ob.points, axis=0)  # its middle
+    env.start.x, env.start.y = float(inside[0]), float(inside[1])
+    with pytest.raises(ConfigError):
+        validate_scene_config(env, R, D_S, D_M, DT)
 
 
 def test_arena_size_must_be_positive():
