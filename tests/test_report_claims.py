@@ -14,7 +14,6 @@ from hcnm_lab.report import stats
 from hcnm_lab.report.claims import CLAIMS, MEASURES, Claim, claims, claims_frame, evaluate
 from hcnm_lab.report.markdown import claims_markdown
 from hcnm_lab.report.report import analyse, report_markdown
-from hcnm_lab.report.stats import Interval
 from hcnm_lab.report.tables import comparisons, summarize
 
 VERDICTS = {stats.HOLDS, stats.DOES_NOT_HOLD, stats.CANNOT_TELL}
@@ -25,13 +24,19 @@ def runs() -> pd.DataFrame:
     return table_of_runs()
 
 
-def _follows(c) -> bool:
-    iv = Interval(c.est, c.lo, c.hi)
-    if c.kind == "above":
-        return c.verdict == stats.verdict_above(iv, c.target)
-    if c.kind == "near":
-        return c.verdict == stats.verdict_near(iv, c.target, c.tolerance)
-    return c.verdict == stats.CANNOT_TELL
+#: The verdict each claim must get on the table of tests/report_runs.py, worked out by
+#: hand from its interval (printed beside it) and the claim's rule, not by the verdict
+#: functions under test.
+EXPECTED = {
+    "static_rounds": stats.HOLDS,           # [2.0, 3.5] inside 3 +- 1
+    "dynamic_rounds": stats.CANNOT_TELL,    # [2.5, inf] runs over the edge of 4 +- 1
+    "success_hcnm_cnm": stats.HOLDS,        # [0.038, 0.687] all above 0
+    "time_hcnm_hrlm": stats.HOLDS,          # P(sooner) [0.76, 1.0] all above 0.5
+    "time_reduction": stats.HOLDS,          # [0.835, 0.910] inside 0.865 +- 0.1
+    "time_hcnm": stats.CANNOT_TELL,         # [18.4, 32.6] over both edges of 25 +- 6.25
+    "time_hcnm_cnm": stats.HOLDS,           # P(sooner) [1, 1]
+    "fish_error": stats.CANNOT_TELL,        # not measured
+}
 
 
 def test_every_claim_is_data_with_a_known_measure():
@@ -44,8 +49,9 @@ def test_every_claim_is_data_with_a_known_measure():
 def test_every_claim_is_measured_and_its_verdict_follows_its_interval(runs):
     results = claims(runs)
     assert [r.id for r in results] == [c.id for c in CLAIMS]
+    assert {r.id: r.verdict for r in results} == EXPECTED
     for r in results:
-        assert r.verdict in VERDICTS and _follows(r), r
+        assert r.verdict in VERDICTS, r
         if r.kind != "none":
             assert r.lo <= r.est <= r.hi or math.isinf(r.hi), r
     by = {r.id: r for r in results}
@@ -79,13 +85,15 @@ def test_a_new_claim_is_a_few_lines_of_data(runs):
     mine = Claim("cnm_static_rounds", "single CNM, static scene: rounds to converge",
                  "5 rounds", "static", "median_rounds", ("cnm",), target=5.0, tolerance=1.0)
     r = evaluate(mine, runs)
-    assert r.measured.startswith("median ") and r.kind == "near" and _follows(r)
+    assert r.measured.startswith("median ") and r.kind == "near"
+    assert r.verdict == stats.CANNOT_TELL  # by hand: [5.5, inf] runs over 5 +- 1
     assert r.n == ((runs["scene"] == "static") & (runs["learner"] == "cnm")
                    & (runs["phase"] == "")).sum()  # the single CNM's seeds
     other = Claim("success_hcnm_hrlm", "success: HCNM vs HRLM", "more", "mixed",
                   "success_difference", ("hcnm", "hrlm"), target=0.0, paper_rates=(0.9, 0.5))
     r = evaluate(other, runs)
-    assert r.kind == "above" and _follows(r) and "HRLM interval" in r.note
+    assert r.kind == "above" and "HRLM interval" in r.note
+    assert r.verdict == stats.HOLDS  # by hand: [0.289, 0.892] all above 0
     assert claims_markdown([r]).count("success: HCNM vs HRLM") == 1
 
 
@@ -130,10 +138,16 @@ def test_comparisons_verdicts_follow_their_intervals(runs):
         for q in ("success_diff", "p_fewer_rounds", "p_sooner", "time_diff"):
             if not math.isnan(r[q]):
                 assert r[f"{q}_lo"] <= r[q] + 1e-12 <= r[f"{q}_hi"] + 2e-12, q
-        assert r["more_successful"] == stats.verdict_above(
-            Interval(r["success_diff"], r["success_diff_lo"], r["success_diff_hi"]), 0.0)
-        assert r["converges_sooner"] == stats.verdict_above(
-            Interval(r["p_sooner"], r["p_sooner_lo"], r["p_sooner_hi"]), 0.5)
+    # by hand: "more successful" holds where the difference's interval is all above 0
+    # (dynamic, mixed, and clutter against HRLM: lo 0.201, 0.384, 0.038, 0.289, 0.066),
+    # and cannot tell where it straddles 0; "converges sooner" holds everywhere, every
+    # P(sooner) interval lying above 0.5 (lowest lo: 0.650)
+    holds = {("dynamic", "cnm"), ("dynamic", "hrlm"), ("mixed", "cnm"), ("mixed", "hrlm"),
+             ("heldout_clutter", "hrlm")}
+    for _, r in comp.iterrows():
+        want = stats.HOLDS if (r["scene"], r["versus"]) in holds else stats.CANNOT_TELL
+        assert r["more_successful"] == want, (r["scene"], r["versus"])
+        assert r["converges_sooner"] == stats.HOLDS, (r["scene"], r["versus"])
 
 
 def test_the_markdown_report_shows_every_claim_and_table(runs):
