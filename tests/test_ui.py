@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -168,8 +169,10 @@ def test_the_readme_command_opens_the_learners_compared(tmp_path, store_at):
                                                "compareRunsMode=TABLE"),
                             tmp_path / "profile-table"))
     finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+        proc.terminate()  # SIGTERM: the command ends, and the server it started with it
+        proc.wait(timeout=60)
+    with socket.socket() as s:
+        assert s.connect_ex(("127.0.0.1", port)) != 0, "mlflow ui still serves"
     text = _text(charts)
     assert "Send your first trace" not in text  # not the GenAI view
     for learner in LEARNERS:  # one group each, of the sweep's two seeds

@@ -28,7 +28,10 @@ tracking server the store is) and prints the address; ``docs/tracking.md`` says 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -299,11 +302,14 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
     if not _port_free(host, port):
         raise UserError(f"--port {port}: something already listens on {host}:{port}; "
                         "choose another port, or --no-serve to print the address only")
-    # one worker: a UI for one person (MLflow's default, 4, took 25 s to start on 2 cores;
-    # one, 14 s)
+    # one worker and no job runner: a UI for one person (MLflow's default, 4 workers and
+    # two job consumers, took 25 s to start on 2 cores; this, 14 s); in a session of its
+    # own, so that stop() ends its workers with it
+    env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
     proc = subprocess.Popen([sys.executable, "-m", "mlflow", "ui", "--backend-store-uri", uri,
                              "--host", host, "--port", str(port), "--workers", "1"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env=env, start_new_session=True)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if proc.poll() is not None:
@@ -315,8 +321,24 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
                 return proc
         except (urllib.error.URLError, OSError):
             time.sleep(0.3)
-    proc.terminate()
+    stop(proc)
     raise UserError(f"mlflow ui did not answer on {host}:{port} within {timeout_s:.0f} s")
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """End ``mlflow ui`` and every process it started (its session's group)."""
+    for sig, wait in ((signal.SIGTERM, 20.0), (signal.SIGKILL, 10.0)):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def _sigterm(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
 
 
 @one_line_errors
@@ -351,15 +373,16 @@ def main(argv: list[str] | None = None) -> int:
     if remote or a.no_serve:
         print(f"{target.describe()}:\n{target.url(server)}", flush=True)
         return 0
+    signal.signal(signal.SIGTERM, _sigterm)  # kill, a scheduler: stop the UI with this
     proc = serve(uri, a.host, a.port)
-    print(f"MLflow UI on {target.describe()} (Ctrl-C stops it):\n{target.url(server)}",
-          flush=True)
     try:
+        print(f"MLflow UI on {target.describe()} (Ctrl-C stops it):\n{target.url(server)}",
+              flush=True)
         return proc.wait()
     except KeyboardInterrupt:
-        proc.terminate()
-        proc.wait(timeout=30)
         return 0
+    finally:
+        stop(proc)
 
 
 if __name__ == "__main__":
