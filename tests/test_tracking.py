@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 import select
 import signal
 import socket
@@ -47,6 +48,8 @@ def compose_cfg(*overrides: str):
 
 
 def free_port() -> int:
+    """A loopback port nothing listens on (bound and released): the address of a server
+    that is not there. A server of a test binds port 0 itself (:func:`served`)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -636,29 +639,35 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at
 # -- a real tracking server ---------------------------------------------------------------
 @contextlib.contextmanager
 def served(tmp_path: Path, store_at):
-    """``mlflow server`` on a free loopback port (its store ``server.db``, its artifacts
-    in ``server-artifacts``); yields (URI, process), stopped (its whole process group)
-    at the end."""
-    port = free_port()
+    """``mlflow server`` on loopback (its store ``server.db``, its artifacts in
+    ``server-artifacts``), bound to a port it chose itself (``--port 0``: no other
+    process can take the port between a choice and the bind) and read from its log; yields
+    (URI, process), stopped (its whole process group) at the end."""
     env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
-    log = open(tmp_path / "server.log", "w")  # noqa: SIM115 (closed in the finalizer)
+    log_path = tmp_path / "server.log"
+    log = open(log_path, "w")  # noqa: SIM115 (closed in the finalizer)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
+        [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", "0",
          "--workers", "1",
          "--backend-store-uri", store_at(tmp_path / "server.db"),
          "--artifacts-destination", str(tmp_path / "server-artifacts")],
         stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-    uri = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 120
+        uri = None
         while True:
+            if uri is None:
+                bound = re.search(r"running on (http://127\.0\.0\.1:\d+)", log_path.read_text())
+                uri = bound.group(1) if bound else None
             try:
-                with urllib.request.urlopen(uri + "/health", timeout=2):
-                    break
+                if uri is not None:
+                    with urllib.request.urlopen(uri + "/health", timeout=2):
+                        break
             except OSError:
-                assert proc.poll() is None, (tmp_path / "server.log").read_text()
-                assert time.monotonic() < deadline, "mlflow server did not start"
-                time.sleep(0.3)
+                pass
+            assert proc.poll() is None, log_path.read_text()
+            assert time.monotonic() < deadline, "mlflow server did not start"
+            time.sleep(0.3)
         yield uri, proc
     finally:
         with contextlib.suppress(ProcessLookupError):
