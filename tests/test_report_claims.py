@@ -59,6 +59,12 @@ def test_every_claim_is_measured_and_its_verdict_follows_its_interval(runs):
     # static scene, and far sooner than HRLM in the U-trap
     assert by["static_rounds"].verdict == stats.HOLDS
     assert by["time_hcnm_hrlm"].verdict == stats.HOLDS
+    # what the report prints, worked out by hand from the table: HCNM's static rounds
+    # 2, 2, 2, 2, 3, 3, 3, 3, 4, 4 (all ten converged); mixed, HCNM 10 of 10 against the
+    # single CNM's 6 of 10, whose Wilson intervals are [72, 100] and [31, 83]
+    assert by["static_rounds"].measured == "median 3 [2, 3.5]; 10 of 10 seeds converged"
+    assert by["success_hcnm_cnm"].measured.startswith(
+        "100% [72, 100] vs 60% [31, 83] (Wilson); difference +40")
     assert by["dynamic_rounds"].note.startswith("transfer runs")
     assert "cooling lambda logged: 0.95" in by["dynamic_rounds"].note
     assert "paper's 94%" in by["success_hcnm_cnm"].note
