@@ -117,6 +117,13 @@ def test_the_command_finds_the_latest_sweep_and_names_what_it_opens(tmp_path, st
                       (["--run", "0" * 32], f"error: --run {'0' * 32}: no such run")):
         assert ui.main(["--tracking-uri", uri, "--no-serve", *bad]) == 2
         assert capsys.readouterr().err.startswith(line)
+    with socket.socket() as taken:  # a port in use: one line, and no server started
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert ui.main(["--tracking-uri", uri, "--port", str(port)]) == 2
+        assert capsys.readouterr().err.startswith(f"error: --port {port}: something "
+                                                   "already listens")
     empty = tmp_path / "none.db"
     assert ui.main(["--tracking-uri", f"sqlite:///{empty}", "--no-serve"]) == 2
     assert capsys.readouterr().err.startswith(f"error: no MLflow store at {empty}")

@@ -35,6 +35,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.error
 import urllib.request
@@ -305,24 +306,31 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
     # one worker and no job runner: a UI for one person (MLflow's default, 4 workers and
     # two job consumers, took 25 s to start on 2 cores; this, 14 s); in a session of its
     # own, so that stop() ends its workers with it
+    # Its log (a line per request) goes to an unnamed file, not a pipe nobody reads,
+    # which would fill and stall the server.
     env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
+    log = tempfile.TemporaryFile("w+")  # noqa: SIM115 (lives as long as the server)
     proc = subprocess.Popen([sys.executable, "-m", "mlflow", "ui", "--backend-store-uri", uri,
                              "--host", host, "--port", str(port), "--workers", "1"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            env=env, start_new_session=True)
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            err = (proc.stderr.read() or "").strip().splitlines()
-            raise UserError(f"mlflow ui exited ({proc.returncode}): "
-                            f"{err[-1] if err else 'no message'}")
-        try:
-            with urllib.request.urlopen(f"http://{host}:{port}/health", timeout=2):
-                return proc
-        except (urllib.error.URLError, OSError):
-            time.sleep(0.3)
-    stop(proc)
-    raise UserError(f"mlflow ui did not answer on {host}:{port} within {timeout_s:.0f} s")
+                            stdout=subprocess.DEVNULL, stderr=log, env=env,
+                            start_new_session=True)
+    try:  # a Ctrl-C (or SIGTERM) while it starts stops it too
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if proc.poll() is not None:
+                log.seek(0)
+                err = log.read().strip().splitlines()
+                raise UserError(f"mlflow ui exited ({proc.returncode}): "
+                                f"{err[-1] if err else 'no message'}")
+            try:
+                with urllib.request.urlopen(f"http://{host}:{port}/health", timeout=2):
+                    return proc
+            except (urllib.error.URLError, OSError):
+                time.sleep(0.3)
+        raise UserError(f"mlflow ui did not answer on {host}:{port} within {timeout_s:.0f} s")
+    except BaseException:
+        stop(proc)
+        raise
 
 
 def stop(proc: subprocess.Popen) -> None:
