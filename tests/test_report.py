@@ -1,7 +1,7 @@
 """The report on a small real sweep (made here, in tmp_path), end to end: what is read
-from the store, the files and figures written, the command line; and the statistics
-helpers against published values. The claims, tables and verdicts are tested on an
-in-memory table of runs in tests/test_report_claims.py.
+from the store, the files and figures written, the command line. The claims, tables and
+verdicts are tested on an in-memory table of runs in tests/test_report_claims.py, the
+statistics against published values and scipy in tests/test_report_stats.py.
 
 The sweep is 2 learners x 2 scenes x 3 seeds, 3 rounds of at most 40 s, with the goal
 moved next to the start so that some runs converge and some do not: every number the
@@ -22,7 +22,6 @@ import pytest
 from PIL import Image
 
 from hcnm_lab.report import stats
-from hcnm_lab.report.stats import Interval
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
 #: runs back: the full suite only, not the fast tier (-m "not slow").
@@ -236,80 +235,6 @@ def test_notebook_runs_headless(sweep, monkeypatch):
     images = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs
               if "image/png" in o.get("data", {})]
     assert len(images) == 3 + 2 * len(LEARNERS)  # study figures + one seed per learner
-
-
-# -- the helpers against known values -------------------------------------------------
-@pytest.mark.parametrize(("k", "n", "lo", "hi"), [
-    (81, 263, 0.2553, 0.3662), (15, 148, 0.0624, 0.1605), (0, 20, 0.0, 0.1611),
-    (1, 29, 0.0061, 0.1718)])
-def test_wilson_matches_newcombe_1998(k, n, lo, hi):
-    iv = stats.wilson(k, n)
-    assert (round(iv.lo, 4), round(iv.hi, 4)) == (lo, hi)
-    assert iv.est == k / n
-
-
-def test_wilson_closed_form_and_empty():
-    k, n, z = 19, 20, 1.959963984540054
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    iv = stats.wilson(k, n)
-    assert iv.lo == pytest.approx(centre - half) and iv.hi == pytest.approx(centre + half)
-    assert not stats.wilson(0, 0).defined
-
-
-@pytest.mark.parametrize(("a", "b", "lo", "hi"), [
-    ((56, 70), (48, 80), 0.0524, 0.3339), ((9, 10), (3, 10), 0.1705, 0.8090)])
-def test_newcombe_difference_matches_published(a, b, lo, hi):
-    iv = stats.newcombe_difference(*a, *b)
-    assert (round(iv.lo, 4), round(iv.hi, 4)) == (lo, hi)
-
-
-def test_bootstrap_known_cases():
-    assert stats.bootstrap([3.0, 3.0, 3.0]) == Interval(3.0, 3.0, 3.0, 3)
-    one = stats.bootstrap([7.0])
-    assert one.est == 7.0 and not one.defined  # one seed: no interval
-    assert not stats.bootstrap([]).defined
-    x = np.random.default_rng(1).normal(10.0, 2.0, 400)
-    iv = stats.bootstrap(x, "mean")
-    se = x.std(ddof=1) / math.sqrt(len(x))
-    assert iv.lo == pytest.approx(x.mean() - 1.96 * se, abs=0.1 * se * 1.96)
-    assert iv.hi == pytest.approx(x.mean() + 1.96 * se, abs=0.1 * se * 1.96)
-    # scipy's bootstrap as the reference, to its Monte Carlo error: test_report_stats.py
-    assert stats.bootstrap(x, seed=3) == stats.bootstrap(x, seed=3)  # seeded: reproducible
-
-
-def test_median_with_never_converged():
-    r = [2.0, 3.0, math.inf, math.inf, math.inf]
-    iv = stats.bootstrap(r, "median", keep_inf=True)
-    assert math.isinf(iv.est) and math.isinf(iv.hi) and iv.lo >= 2.0
-    assert stats.iqr([1.0, 2.0, 3.0, math.inf]) == (2.5, 1.75, math.inf)
-    assert stats.iqr([1.0, 2.0, 3.0, 4.0, 5.0]) == (3.0, 2.0, 4.0)
-
-
-def test_probability_of_improvement_is_mann_whitney():
-    from scipy.stats import mannwhitneyu
-
-    rng = np.random.default_rng(2)
-    a, b = rng.integers(1, 8, 15).astype(float), rng.integers(2, 10, 12).astype(float)
-    u = mannwhitneyu(b, a).statistic  # U counts b > a, ties half: a lower = better
-    assert stats.prob_improvement(a, b).est == pytest.approx(u / (len(a) * len(b)))
-    assert stats.prob_improvement([1, 2, 3], [4, 5, 6]).est == 1.0
-    assert stats.prob_improvement([1, 2], [1, 2]).est == 0.5
-    never = stats.prob_improvement([5.0, math.inf], [math.inf, math.inf])
-    assert never.est == 0.75  # a converged run beats a never-converged one; inf ties inf
-
-
-def test_verdict_rules():
-    assert stats.verdict_above(Interval(0.2, 0.05, 0.4)) == stats.HOLDS
-    assert stats.verdict_above(Interval(-0.2, -0.4, -0.05)) == stats.DOES_NOT_HOLD
-    assert stats.verdict_above(Interval(0.0, 0.0, 0.0)) == stats.DOES_NOT_HOLD
-    assert stats.verdict_above(Interval(0.1, -0.1, 0.3)) == stats.CANNOT_TELL
-    assert stats.verdict_above(stats.NAN) == stats.CANNOT_TELL
-    assert stats.verdict_near(Interval(3, 2.5, 3.5), 3, 1) == stats.HOLDS
-    assert stats.verdict_near(Interval(3, 1, 8), 3, 1) == stats.CANNOT_TELL  # too wide
-    assert stats.verdict_near(Interval(7, 6, 9), 3, 1) == stats.DOES_NOT_HOLD
-    assert stats.verdict_near(Interval(math.inf, 6, math.inf), 3, 1) == stats.DOES_NOT_HOLD
 
 
 def test_registered_sections_are_appended_and_a_failing_one_is_a_warning(sweep, tmp_path):

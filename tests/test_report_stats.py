@@ -103,16 +103,6 @@ def test_probability_of_improvement_with_never_converged_runs():
     assert stats.prob_improvement([10.0, math.inf], [20.0, math.inf]).est == 0.625
 
 
-@pytest.mark.parametrize(("k", "n", "lo", "hi"), [
-    (81, 263, 0.2553, 0.3662),  # Newcombe (1998), Table I, method 3 (Wilson)
-    (15, 148, 0.0624, 0.1605),
-    (0, 20, 0.0, 0.1611),
-    (1, 29, 0.0061, 0.1718)])
-def test_wilson_matches_newcombes_table(k, n, lo, hi):
-    iv = stats.wilson(k, n)
-    assert (round(iv.lo, 4), round(iv.hi, 4)) == (lo, hi)
-
-
 # -- verdicts, written out by hand ----------------------------------------------------
 @pytest.mark.parametrize(("lo", "hi", "threshold", "want"), [
     (0.1, 0.4, 0.0, stats.HOLDS),          # all above 0
@@ -137,3 +127,77 @@ def test_verdict_above_by_hand(lo, hi, threshold, want):
     (math.nan, 3.0, stats.CANNOT_TELL)])
 def test_verdict_near_by_hand(lo, hi, want):
     assert stats.verdict_near(Interval(3.0, lo, hi), 3.0, 1.0) == want
+
+
+# -- the helpers against known values (Newcombe 1998's tables, closed forms) ----------
+@pytest.mark.parametrize(("k", "n", "lo", "hi"), [
+    (81, 263, 0.2553, 0.3662), (15, 148, 0.0624, 0.1605), (0, 20, 0.0, 0.1611),
+    (1, 29, 0.0061, 0.1718)])
+def test_wilson_matches_newcombe_1998(k, n, lo, hi):  # Table I, method 3
+    iv = stats.wilson(k, n)
+    assert (round(iv.lo, 4), round(iv.hi, 4)) == (lo, hi)
+    assert iv.est == k / n
+
+
+def test_wilson_closed_form_and_empty():
+    k, n, z = 19, 20, 1.959963984540054
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    iv = stats.wilson(k, n)
+    assert iv.lo == pytest.approx(centre - half) and iv.hi == pytest.approx(centre + half)
+    assert not stats.wilson(0, 0).defined
+
+
+@pytest.mark.parametrize(("a", "b", "lo", "hi"), [
+    ((56, 70), (48, 80), 0.0524, 0.3339), ((9, 10), (3, 10), 0.1705, 0.8090)])
+def test_newcombe_difference_matches_published(a, b, lo, hi):
+    iv = stats.newcombe_difference(*a, *b)
+    assert (round(iv.lo, 4), round(iv.hi, 4)) == (lo, hi)
+
+
+def test_bootstrap_known_cases():
+    assert stats.bootstrap([3.0, 3.0, 3.0]) == Interval(3.0, 3.0, 3.0, 3)
+    one = stats.bootstrap([7.0])
+    assert one.est == 7.0 and not one.defined  # one seed: no interval
+    assert not stats.bootstrap([]).defined
+    x = np.random.default_rng(1).normal(10.0, 2.0, 400)
+    iv = stats.bootstrap(x, "mean")
+    se = x.std(ddof=1) / math.sqrt(len(x))
+    assert iv.lo == pytest.approx(x.mean() - 1.96 * se, abs=0.1 * se * 1.96)
+    assert iv.hi == pytest.approx(x.mean() + 1.96 * se, abs=0.1 * se * 1.96)
+    # scipy's bootstrap as the reference, to its Monte Carlo error: test_report_stats.py
+    assert stats.bootstrap(x, seed=3) == stats.bootstrap(x, seed=3)  # seeded: reproducible
+
+
+def test_median_with_never_converged():
+    r = [2.0, 3.0, math.inf, math.inf, math.inf]
+    iv = stats.bootstrap(r, "median", keep_inf=True)
+    assert math.isinf(iv.est) and math.isinf(iv.hi) and iv.lo >= 2.0
+    assert stats.iqr([1.0, 2.0, 3.0, math.inf]) == (2.5, 1.75, math.inf)
+    assert stats.iqr([1.0, 2.0, 3.0, 4.0, 5.0]) == (3.0, 2.0, 4.0)
+
+
+def test_probability_of_improvement_is_mann_whitney():
+    from scipy.stats import mannwhitneyu
+
+    rng = np.random.default_rng(2)
+    a, b = rng.integers(1, 8, 15).astype(float), rng.integers(2, 10, 12).astype(float)
+    u = mannwhitneyu(b, a).statistic  # U counts b > a, ties half: a lower = better
+    assert stats.prob_improvement(a, b).est == pytest.approx(u / (len(a) * len(b)))
+    assert stats.prob_improvement([1, 2, 3], [4, 5, 6]).est == 1.0
+    assert stats.prob_improvement([1, 2], [1, 2]).est == 0.5
+    never = stats.prob_improvement([5.0, math.inf], [math.inf, math.inf])
+    assert never.est == 0.75  # a converged run beats a never-converged one; inf ties inf
+
+
+def test_verdict_rules():
+    assert stats.verdict_above(Interval(0.2, 0.05, 0.4)) == stats.HOLDS
+    assert stats.verdict_above(Interval(-0.2, -0.4, -0.05)) == stats.DOES_NOT_HOLD
+    assert stats.verdict_above(Interval(0.0, 0.0, 0.0)) == stats.DOES_NOT_HOLD
+    assert stats.verdict_above(Interval(0.1, -0.1, 0.3)) == stats.CANNOT_TELL
+    assert stats.verdict_above(stats.NAN) == stats.CANNOT_TELL
+    assert stats.verdict_near(Interval(3, 2.5, 3.5), 3, 1) == stats.HOLDS
+    assert stats.verdict_near(Interval(3, 1, 8), 3, 1) == stats.CANNOT_TELL  # too wide
+    assert stats.verdict_near(Interval(7, 6, 9), 3, 1) == stats.DOES_NOT_HOLD
+    assert stats.verdict_near(Interval(math.inf, 6, math.inf), 3, 1) == stats.DOES_NOT_HOLD
