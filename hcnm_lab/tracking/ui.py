@@ -275,19 +275,6 @@ def prepare(c: Any, target: Target) -> None:
             c.set_tag(r.info.run_id, GROUP_TAG, learner)
 
 
-def tag_experiment(uri: str, name: str) -> str:
-    """Give an existing experiment the tags :func:`experiment_tags` gives a new one;
-    returns its id.
-
-    Raises:
-        UserError: No such experiment (one line naming the ones there are).
-    """
-    c = store.open_store(uri)
-    t = find_target(c, experiment=name)
-    prepare(c, Target(t.experiment_id, t.experiment))
-    return t.experiment_id
-
-
 def _port_free(host: str, port: int) -> bool:
     with socket.socket() as s:
         return s.connect_ex((host, port)) != 0
