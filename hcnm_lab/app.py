@@ -460,6 +460,33 @@ def _override_line(e: BaseException) -> str:
     return f"{key}: no such key in the config{hint}; to add one, write +{key}=..."
 
 
+#: Flags after which Hydra runs no job (help, the config printed, shell completion).
+_NO_JOB_FLAGS = ("-h", "--help", "-hh", "--hydra-help", "-c", "--cfg", "-i", "--info",
+                 "-sc", "--shell-completion", "--version", "-m", "--multirun")
+#: Override keys after which this process may run no job of its own, or run a sweep
+#: (whose callback starts a helper itself where the jobs run in this process).
+_NO_RUN_KEYS = ("experiment", "hydra.mode", "hydra/launcher")
+#: The tracking overrides that keep the default, logging to MLflow from a helper.
+_BACKGROUND_VALUES = {"tracking": "mlflow", "tracking.name": "mlflow",
+                      "tracking.background": "true"}
+
+
+def _run_tracks_in_background(argv: Sequence[str]) -> bool:
+    """Whether this command line is one run that logs to MLflow from a helper process
+    (the default), as far as the command line says: then the helper is started before
+    Hydra composes the config. A guess only decides when the helper starts: a helper
+    no run takes is killed at exit, and a run that finds none starts one."""
+    for arg in argv:
+        if arg in _NO_JOB_FLAGS or arg.split("=")[0] in _NO_JOB_FLAGS:
+            return False
+        key, _, value = arg.lstrip("+~").partition("=")
+        if key in _NO_RUN_KEYS:
+            return False
+        if key in _BACKGROUND_VALUES and value.lower() != _BACKGROUND_VALUES[key]:
+            return False
+    return True
+
+
 def main() -> None:
     """Console entry point (``python -m hcnm_lab`` / ``hcnm-lab``)."""
     if len(sys.argv) > 1 and sys.argv[1] == "plugins":
@@ -482,6 +509,10 @@ def main() -> None:
     # are this app's helpers and workers, whose errors are handled in _task.)
     given = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
+    if _run_tracks_in_background(sys.argv[1:]):
+        from hcnm_lab.tracking.background import prewarm
+
+        prewarm()  # MLflow imported in the helper while Hydra composes (about 1.7 s)
     try:
         hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")(_task)()
     except KeyboardInterrupt:

@@ -29,6 +29,7 @@ import contextlib
 import copy
 import pickle
 import warnings
+from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
@@ -71,6 +72,10 @@ class _Base:
 _BASES: dict[tuple[Any, ...], _Base] = {}
 #: (config name, hydra overrides) -> a repository that answers which keys are groups.
 _REPOS: dict[tuple[Any, ...], Any] = {}
+#: A base key -> Hydra's own composition of the one job of a sweep with that config-group
+#: choice (:meth:`ReusingConfigLoader.check_against_hydra`): nothing to reuse, so that
+#: job is composed once, by Hydra, not as a base and again by Hydra to check it.
+_ALONE: dict[tuple[Any, ...], tuple[tuple[str, ...], _Base]] = {}
 
 
 class ReusingConfigLoader(ConfigLoaderImpl):
@@ -86,16 +91,22 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         # sent to a launcher's worker: with the pickles of the bases composed here (the
         # covering sweeper's check composes some before launch), so that it need not
         # compose them again (about 140 ms each)
-        return {**self.__dict__, "_shipped": {key: base.blob for key, base in _BASES.items()
-                                              if base.blob is not None}}
+        return {**self.__dict__,
+                "_shipped": {key: base.blob for key, base in _BASES.items()
+                             if base.blob is not None},
+                "_alone": {key: (job, blob) for key, (job, base) in _ALONE.items()
+                           if (blob := _pickled(base.cfg)) is not None}}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # unpickled: this process is a launcher's worker, about to run the sweep's jobs
         shipped = state.pop("_shipped", {})
+        alone = state.pop("_alone", {})
         self.__dict__.update(state)
         for key, blob in shipped.items():
             if key not in _BASES:
                 _BASES[key] = _Base(pickle.loads(blob), blob)
+        for key, (job, blob) in alone.items():
+            _ALONE[key] = (job, _Base(pickle.loads(blob), blob))
         keep_plugins()
 
     @classmethod
@@ -113,6 +124,16 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                  ) -> tuple[tuple[Any, ...], DictConfig]:
         """The job's base key and its config, from the base composed for its groups."""
         key, base_lines, values, app, hydra = self._split(master_config, sweep_overrides)
+        job_lines, alone = _ALONE.pop(key, ((), None))
+        if alone is not None and job_lines == tuple(sweep_overrides):
+            # Hydra's composition of this job: only the sweep's environment lines came
+            # since (added to the master after the check)
+            cfg = alone.copy()
+            ConfigLoaderImpl._apply_overrides_to_config(_env_lines(master_config), cfg)
+            with open_dict(cfg.hydra):
+                cfg.hydra.overrides.hydra = hydra
+            OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
+            return key, cfg
         cfg = remembered(_BASES, key, lambda: _Base(self.load_configuration(
             config_name=key[0], overrides=base_lines, run_mode=RunMode.RUN))).copy()
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
@@ -169,8 +190,15 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         """Compose ``jobs`` (a value that fails fails here, as in Hydra), and the first
         job of each config-group choice both ways as well; on a difference warn, turn
         reuse off and return False."""
+        _ALONE.clear()  # none of an earlier sweep's
+        keys = [self._split(master_config, list(job))[0] for job in jobs]
+        shared = {key for key, n in Counter(keys).items() if n > 1}
         checked: set[tuple[Any, ...]] = set()
-        for job in jobs:
+        for key, job in zip(keys, jobs, strict=True):
+            if key not in shared:  # the only job of its choice: Hydra's, kept for it
+                _ALONE[key] = (tuple(job), _Base(super().load_sweep_config(master_config,
+                                                                           list(job))))
+                continue
             key, mine = self._compose(master_config, list(job))
             if key in checked:
                 continue
@@ -183,6 +211,20 @@ class ReusingConfigLoader(ConfigLoaderImpl):
                 self.enabled = False
                 return False
         return True
+
+
+def _env_lines(master_config: DictConfig) -> list[Override]:
+    """The master's hydra overrides that only set a job's environment variable."""
+    lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
+    return [o for o in OverridesParser.create().parse_overrides(lines) if _sets_env(o)]
+
+
+def _pickled(cfg: DictConfig) -> bytes | None:
+    """``cfg``'s pickle, or None where pickle refuses it (see :meth:`_Base.copy`)."""
+    try:
+        return pickle.dumps(cfg, pickle.HIGHEST_PROTOCOL)
+    except Exception:
+        return None
 
 
 def _sets_env(o: Override) -> bool:

@@ -8,7 +8,8 @@ Python with that view as its only site directory. :func:`wait_for` waits until a
 running process has written a file (a stored round), not for its console output.
 :func:`small_disk` mounts a small tmpfs for a test to fill (a full disk).
 
-Loaded as a pytest plugin (``-p hcnm_lab.testing`` in pyproject.toml), it also holds the
+Loaded as a pytest plugin (``-p hcnm_lab.testing`` in pyproject.toml), it compiles the
+project to bytecode before the session (:func:`pytest_sessionstart`) and holds the
 rule :data:`REQUIRE_ALL`: under ``HCNM_REQUIRE_ALL=1`` (CI) a skipped test fails.
 
 A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`, :func:`store_at`,
@@ -174,3 +175,21 @@ def pytest_runtest_makereport(item, call):
         reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
         rep.outcome = "failed"
         rep.longrepr = f"skipped, and HCNM_REQUIRE_ALL=1 allows no skip: {reason}"
+
+
+def pytest_sessionstart(session):
+    """Compile the project's sources to bytecode once, before any worker or subprocess
+    imports them. Where ``PYTHONDONTWRITEBYTECODE`` is set (this machine's environment
+    sets it), Python never writes ``__pycache__`` itself, so each of the suite's several
+    hundred processes (runs, helpers, sweeps, xdist workers) compiled every module it
+    imported from source again: about 0.45 s of a one-round run's 3.1 s here. pip
+    compiles what it installs, but not an editable install's sources. Reading bytecode is
+    not affected by the variable, and a stale file is recompiled by its timestamp."""
+    if hasattr(session.config, "workerinput"):
+        return  # an xdist worker: the controller did it before starting it
+    import compileall
+
+    root = Path(__file__).resolve().parents[1]
+    for d in (root / "hcnm_lab", root / "hydra_plugins", root / "plugins"):
+        if d.is_dir():
+            compileall.compile_dir(str(d), quiet=2, workers=1)

@@ -62,6 +62,63 @@ def test_a_run_from_the_command_line(tmp_path):
     assert "summary:" not in out.stderr
 
 
+@pytest.mark.parametrize(("argv", "early"), [
+    ([], True),
+    (["env=static", "learner=cnm", "seed=3", "tracking.uri=http://127.0.0.1:5000"], True),
+    (["tracking=mlflow", "tracking.background=true", "tracking.name=mlflow"], True),
+    (["tracking=none"], False),
+    (["tracking=console"], False),
+    (["tracking.background=false"], False),
+    (["tracking.name=console"], False),
+    (["--help"], False),
+    (["--cfg", "job"], False),
+    (["--cfg=job"], False),
+    (["-c", "job"], False),
+    (["--info"], False),
+    (["-m", "seed=1,2"], False),        # a sweep: its callback starts one where jobs run
+    (["--multirun", "seed=1,2"], False),
+    (["+experiment=paper"], False),    # may be a sweep (hydra.mode: MULTIRUN)
+    (["hydra.mode=MULTIRUN"], False),
+    (["hydra/launcher=joblib"], False),
+])
+def test_a_helper_is_started_before_composing_only_for_one_tracked_run(argv, early):
+    from hcnm_lab.app import _run_tracks_in_background
+
+    assert _run_tracks_in_background(argv) is early
+
+
+def _processes_marked(marker: str) -> list[int]:
+    """The pids of the live processes whose environment holds ``marker``."""
+    found = []
+    for d in Path("/proc").iterdir():
+        try:
+            if d.name.isdigit() and marker.encode() in (d / "environ").read_bytes():
+                found.append(int(d.name))
+        except OSError:
+            continue
+    return found
+
+
+@pytest.mark.slow
+def test_a_helper_started_for_a_run_that_never_came_is_killed_at_exit(tmp_path):
+    """A bad key ends the process before any run: the helper started for the run is
+    killed at exit, and none is left."""
+    import time
+
+    from hcnm_lab.testing import within
+
+    marker = f"HCNM_TEST_MARK=early-helper-{os.getpid()}"
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0", marker.split("=")[0]: marker.split("=")[1]}
+    out = subprocess.run([sys.executable, "-m", "hcnm_lab", "env=static", "nope=1"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.startswith("error: nope: no such key"), out.stderr
+    deadline = time.monotonic() + within(5)
+    while _processes_marked(marker) and time.monotonic() < deadline:
+        time.sleep(0.05)  # a killed helper is reaped by the kernel a moment later
+    assert not _processes_marked(marker)
+    assert not (tmp_path / "mlflow.db").exists()  # it never opened the store
+
+
 BAD = [
     ("sim.dt=-0.1", "sim.dt", "positive"),
     ("sim.dt=abc", "sim.dt", "could not be converted"),

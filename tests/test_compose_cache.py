@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 from hydra import initialize_config_dir
+from hydra._internal.config_loader_impl import ConfigLoaderImpl
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from hydra.types import RunMode
@@ -125,20 +126,48 @@ def test_bad_jobs_fail_as_hydra_fails(loaders, job, error):
 def test_a_difference_from_hydra_turns_the_reuse_off(loaders):
     master, hydra_loader, _ = loaders
     mine = ReusingConfigLoader.wrapping(hydra_loader)
-    job = ["learner=hcnm", "env=static", "seed=0"]
-    assert mine.check_against_hydra(master, [job]) and mine.enabled
+    job, other = ["learner=hcnm", "env=static", "seed=0"], ["learner=hcnm", "env=static", "seed=1"]
+    assert mine.check_against_hydra(master, [job, other]) and mine.enabled
     [key] = [k for k in compose_cache._BASES if "env=static" in k[1] and "learner=hcnm" in k[1]]
     base = compose_cache._BASES[key]
     try:
         compose_cache._BASES[key] = compose_cache._Base(
             hydra_loader.load_sweep_config(master, ["env=utrap"]))
         with pytest.warns(UserWarning, match="composed by Hydra in this sweep"):
-            assert not mine.check_against_hydra(master, [job])
+            assert not mine.check_against_hydra(master, [job, other])
         assert not mine.enabled
         cfg = mine.load_sweep_config(master, job)  # now Hydra's composition
         assert cfg.env.name == "static"
     finally:
         compose_cache._BASES[key] = base
+
+
+def test_the_only_job_of_its_groups_is_composed_once_by_hydra(loaders, monkeypatch):
+    """Nothing to reuse: the check keeps Hydra's composition for the launch, which adds
+    the sweep's environment lines to it (they come after the check), as Hydra would."""
+    master, hydra_loader, _ = loaders
+    mine = ReusingConfigLoader.wrapping(hydra_loader)
+    alone, pair = ["learner=cnm", "env=utrap", "seed=5"], (["seed=1"], ["seed=2"])
+    calls: list[list[str]] = []
+    hydras = ConfigLoaderImpl.load_configuration
+
+    def counted(self, config_name, overrides, run_mode, **kw):
+        calls.append(list(overrides))
+        return hydras(self, config_name, overrides, run_mode, **kw)
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration", counted)
+    assert mine.check_against_hydra(master, [alone, *pair])
+    assert sum("learner=cnm" in c for c in calls) == 1  # once, not as a base and again
+    launched = copy.deepcopy(master)
+    with open_dict(launched.hydra):
+        launched.hydra.overrides.hydra.append("++hydra.job.env_set.HCNM_SWEEP_ID=s1")
+    ours = mine.load_sweep_config(launched, list(alone))
+    assert sum("learner=cnm" in c for c in calls) == 1  # the kept one, not composed again
+    theirs = hydra_loader.load_sweep_config(launched, list(alone))
+    assert ours.hydra.job.env_set.HCNM_SWEEP_ID == "s1"
+    assert _comparable(ours) == _comparable(theirs)
+    again = mine.load_sweep_config(launched, list(alone))  # used once: now from a base
+    assert _comparable(again) == _comparable(theirs)
 
 
 def test_the_check_composes_every_job_so_a_bad_value_fails_before_launch(loaders):

@@ -95,6 +95,7 @@ class _Helper:
         self.down = Connection(down_w, readable=False)
         self.up = Connection(up_r, writable=False)
         self.owner = os.getpid()
+        self.served = False  # a run took it (else, at exit, it is killed, not awaited)
         if not _Helper._all:
             atexit.register(_Helper.end_all)
         _Helper._all.append(self)
@@ -106,9 +107,23 @@ class _Helper:
             while cls._idle:
                 h = cls._idle.pop()
                 if h.owner == os.getpid() and h.proc.poll() is None:
+                    h.served = True
                     return h
                 h.discard()
-        return cls()
+        h = cls()
+        h.served = True
+        return h
+
+    @classmethod
+    def prewarm(cls) -> None:
+        """Start an idle helper now, for a run this process is about to make: it imports
+        MLflow (about 3 s here) while this process composes the config and builds the
+        world, instead of after. A helper no run took is killed at exit, not awaited.
+        Nothing changes for the run but when its helper was started."""
+        with cls._lock:
+            if any(h.owner == os.getpid() for h in cls._idle):
+                return
+        cls().give_back()
 
     def give_back(self) -> None:
         with self._lock:
@@ -128,11 +143,20 @@ class _Helper:
             if h.owner != os.getpid():
                 continue  # a forked child's copy: the parent owns that helper
             h.discard()
+            if not h.served:  # prewarmed for a run that never came: it holds nothing
+                h.proc.kill()
             try:
                 h.proc.wait(timeout=EXIT_WAIT_S)
             except subprocess.TimeoutExpired:
                 h.proc.kill()
                 h.proc.wait()
+
+
+def prewarm() -> None:
+    """Start this process's helper now, for a run it is about to make
+    (:meth:`_Helper.prewarm`): called where a run is likely to follow (the app's command
+    line, a sweep whose jobs run in the launching process)."""
+    _Helper.prewarm()
 
 
 class BackgroundWriter:

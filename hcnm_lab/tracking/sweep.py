@@ -235,6 +235,15 @@ def count_jobs(config: DictConfig) -> int | None:
     return sum(len(b) for b in batches)
 
 
+#: The launcher that runs a sweep's jobs one after another in the launching process.
+BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
+
+
+def _jobs_run_here(config: DictConfig) -> bool:
+    """Whether the sweep's jobs run in this process (the basic launcher)."""
+    return OmegaConf.select(config, "hydra.launcher._target_") == BASIC_LAUNCHER
+
+
 class SweepCallback(Callback):
     """Creates the sweep's parent MLflow run before the jobs start and ends it after,
     with a one-line count of the failed jobs."""
@@ -314,6 +323,10 @@ class SweepCallback(Callback):
                                      f"sweep-{self.sweep_id}")
             self._experiment = name
             atexit.register(self._abandon)
+            if t.get("background", True) and _jobs_run_here(config):
+                from hcnm_lab.tracking.background import prewarm
+
+                prewarm()  # the first job's helper imports MLflow meanwhile, too
         if threading.current_thread() is threading.main_thread():
             self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         if getattr(_sweeper(config), "calls_before_launch", False):
