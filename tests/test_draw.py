@@ -33,9 +33,31 @@ def _sweep(d: Path, uri: str, experiment: str, *args: str) -> None:
     assert p.returncode == 0, p.stderr
 
 
-def draw(d: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "hcnm_lab.draw", *args], cwd=d,
-                          capture_output=True, text=True, timeout=300)
+def draw(d: Path, *args: str, process: bool = False) -> subprocess.CompletedProcess:
+    """``python -m hcnm_lab.draw ARGS`` in ``d``: as a process (``process=True``: what a
+    user types, once per test), else its ``main`` in this process, its output captured
+    (the same code on the same store, without importing MLflow again: about 4 s a call)."""
+    if process:
+        return subprocess.run([sys.executable, "-m", "hcnm_lab.draw", *args], cwd=d,
+                              capture_output=True, text=True, timeout=300)
+    import contextlib
+    import io
+    import os
+
+    from hcnm_lab.draw import main
+
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        os.chdir(d)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(list(args))
+            except SystemExit as e:  # argparse's usage errors
+                code = e.code
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(["hcnm_lab.draw", *args], code, out.getvalue(),
+                                       err.getvalue())
 
 
 def children(c: MlflowClient, experiment: str) -> dict[str, object]:
@@ -90,7 +112,7 @@ def test_draw_gives_a_sweeps_runs_the_figures_a_live_run_stores(stored):
         assert {Path(a.path).name for a in c.list_artifacts(r.info.run_id, "figures")} == \
             set(FIGURES)
 
-    p = draw(d, "--experiment", "later", "--tracking-uri", uri)
+    p = draw(d, "--experiment", "later", "--tracking-uri", uri, process=True)
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("drew the figures of 2 runs; 0 had figures, 0 stored no "
                                "trajectory ("), p.stdout
@@ -161,7 +183,7 @@ def test_draw_names_the_runs_it_could_not_draw_and_fails(stored):
     assert p.stdout.startswith("drew the figures of 1 run; 0 had figures, 2 stored no "
                                "trajectory, 1 failed (warnings above)"), p.stdout
 
-    p = draw(d, "--experiment", "nope", "--tracking-uri", uri)
+    p = draw(d, "--experiment", "nope", "--tracking-uri", uri, process=True)
     assert p.returncode == 2
     assert p.stderr.strip() == ("error: no experiment 'nope' in the store; experiments "
                                 "there: Default, bare, later, live")

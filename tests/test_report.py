@@ -140,7 +140,7 @@ def test_sweep_filter_and_one_line_errors(sweep):
 
 
 def test_a_report_the_disk_cannot_take_leaves_the_earlier_one_whole(sweep, tmp_path,
-                                                                      request):
+                                                                      request, capsys):
     """A real full disk: a report without figures is written on a tmpfs, which is then
     left with room for less than the report with its figures. That one exits 1 in one
     line and leaves the folder as it was, file for file. (Before, it rewrote the CSVs,
@@ -150,21 +150,24 @@ def test_a_report_the_disk_cannot_take_leaves_the_earlier_one_whole(sweep, tmp_p
 
     from hcnm_lab.testing import resize, small_disk
 
+    from hcnm_lab.report.__main__ import main
+
     d = small_disk(tmp_path / "disk", "8m", request)
     out = d / "report"
-    cmd = ["-m", "hcnm_lab.report", "--experiment", "t", "--tracking-uri", sweep["uri"],
-           "--out", str(out)]
-    first = _run([*cmd, "--no-figures"], cwd=tmp_path, timeout=120)
-    assert first.returncode == 0, first.stderr
+    # the command's main in this process (``python -m hcnm_lab.report`` as a process:
+    # test_sweep_filter_and_one_line_errors), its stderr captured
+    cmd = ["--experiment", "t", "--tracking-uri", sweep["uri"], "--out", str(out)]
+    assert main([*cmd, "--no-figures"]) == 0, capsys.readouterr().err
     before = {f.relative_to(out): f.read_bytes() for f in out.rglob("*") if f.is_file()}
     assert Path("report.md") in before and not list(out.glob("*.png"))
     figures = sum(f.stat().st_size for f in sweep["out"].glob("*.png"))
     assert figures > 256 << 10  # the figures need more than the room left below
     resize(d, f"{shutil.disk_usage(d).used // 1024 + 128}k")
-    second = _run(cmd, cwd=tmp_path, timeout=120)
-    assert second.returncode == 1, second.stderr
-    lines = second.stderr.strip().splitlines()
-    assert len(lines) == 1, second.stderr
+    capsys.readouterr()
+    assert main(cmd) == 1
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
     assert lines[0].startswith("error: report: the report not written (No space left on "
                                "device"), lines[0]
     assert lines[0].endswith(f"{out} is left as it was"), lines[0]
