@@ -1,11 +1,12 @@
 """Benchmarks: engine speed and learning quality. Not timed tests.
 
-``python -m hcnm_lab.bench [--ticks N] [--engines events ticks] [--json]``: each scenario
-headless for a fixed number of ticks with a random behaviour policy (engine + sensing +
-collision checks; the fastest of three passes), on one core, plus the scaled scene (1,000
-static and 20 moving obstacles), plus five whole learning rounds of each learner in ``mixed`` (engine, sensing
-and learner together); each row on the event engine and on the per-tick reference, with
-their ratio (``vs_ticks``) measured in the same run.
+``python -m hcnm_lab.bench [--ticks N] [--engines events ticks] [--repeats 3] [--rounds 5]
+[--seeds 4] [--json]``: each scenario headless for a fixed number of ticks with a random
+behaviour policy (engine + sensing + collision checks; the fastest of three passes), on
+one core, plus the scaled scene (1,000 static and 20 moving obstacles), plus five whole
+learning rounds of four seeds of each learner in ``mixed`` (engine, sensing and learner
+together); each row on the event engine and on the per-tick reference, with their ratio
+(``vs_ticks``) measured in the same run.
 
 ``python -m hcnm_lab.bench profile [--learners ...] [--scene S] [--json]``: where a
 decision's time goes (CPU microseconds per decision in sensing, discretization, the
@@ -495,14 +496,19 @@ def _speed_main(argv: list[str]) -> None:
                    help="also time whole learning rounds of these learners in mixed")
     p.add_argument("--engines", nargs="+", default=list(ENGINES),
                    help="engines to time side by side (sim.engine); the ratio is printed")
+    p.add_argument("--repeats", type=int, default=3, help="passes timed; the fastest is kept")
+    p.add_argument("--rounds", type=int, default=5, help="learning rounds timed per seed")
+    p.add_argument("--seeds", type=int, default=4, help="seeds of the learning rounds")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     rows = []
     for sc in a.scenes:
         n = a.ticks if sc != "scaled" else max(a.ticks // 5, 1000)
-        rows += _beside([engine_speed(sc, n, engine=e) for e in a.engines])
+        rows += _beside([engine_speed(sc, n, engine=e, repeats=a.repeats)
+                         for e in a.engines])
     for le in a.learners:
-        rows += _beside([learner_speed(le, engine=e) for e in a.engines])
+        rows += _beside([learner_speed(le, rounds=a.rounds, seeds=a.seeds,
+                                       repeats=a.repeats, engine=e) for e in a.engines])
     for r in rows:
         if a.json:
             print(json.dumps(r))

@@ -90,7 +90,8 @@ def test_tracking_cost_times_each_mode_and_leaves_nothing_behind(capsys, tmp_pat
 
 
 def test_speed_rows_time_both_engines_with_their_ratio(capsys):
-    main(["--json", "--ticks", "2000", "--scenes", "static", "--learners", "hrlm"])
+    main(["--json", "--ticks", "2000", "--scenes", "static", "--learners", "hrlm",
+          "--repeats", "1", "--rounds", "1", "--seeds", "1"])
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [(r["scenario"], r["engine"]) for r in rows] == [
         ("static", "events"), ("static", "ticks"), ("mixed+hrlm", "events"),
