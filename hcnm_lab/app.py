@@ -509,6 +509,9 @@ def main() -> None:
     # are this app's helpers and workers, whose errors are handled in _task.)
     given = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
+    from hcnm_lab.compose_cache import compose_once_per_command
+
+    compose_once_per_command()  # Hydra composes the command line twice, from scratch
     if _run_tracks_in_background(sys.argv[1:]):
         from hcnm_lab.tracking.background import prewarm
 

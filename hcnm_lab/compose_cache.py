@@ -1,4 +1,5 @@
-"""A sweep's job configs, composed once per choice of config groups.
+"""A sweep's job configs, composed once per choice of config groups; a command line's
+config, composed once.
 
 Hydra composes every job of a multirun from scratch (``ConfigLoaderImpl.
 load_sweep_config``): it builds the defaults tree, loads and merges every config file,
@@ -17,6 +18,10 @@ process composed, whose pickles travel with the loader.
 composes every job it checks before launch through it (a bad value fails there, as it
 would in Hydra) and the first of each config-group choice by Hydra as well: where the two
 differ it falls back to Hydra's for the whole sweep, with a warning.
+
+The command line itself is composed once (:func:`compose_once_per_command`, installed by
+:func:`hcnm_lab.app.main`): ``hydra.main`` composes it to read ``hydra.mode`` and then again
+for the run or the sweep; the second gets the first.
 
 A launcher worker that receives the loader also keeps the Hydra plugins it found for its
 first job (:func:`keep_plugins`): Hydra's launchers restore the parent's singletons before
@@ -270,3 +275,66 @@ def keep_plugins() -> None:
 
     set_state.keeps_plugins = True  # type: ignore[attr-defined]
     Singleton.set_state = staticmethod(set_state)  # type: ignore[method-assign]
+
+
+#: The composition ``Hydra.get_mode`` made, kept for the one that follows it.
+_MODE: list[tuple[tuple[Any, ...], DictConfig]] = []
+
+
+def compose_once_per_command() -> None:
+    """Make Hydra compose a command line's config once, not twice.
+
+    ``hydra.main`` composes the config first only to read ``hydra.mode``
+    (``Hydra.get_mode``: the one composition that does not check sweep overrides), then
+    again, from scratch, for the run or the sweep, with the same overrides and
+    ``hydra.mode=RUN`` (or ``MULTIRUN``) appended when the config sets no mode: about
+    0.85 s of every command's start here. This keeps the first composition and hands it
+    to the second, after the second's own check of the overrides (a sweep override
+    without ``--multirun`` still fails as in Hydra), with the appended ``hydra.mode``
+    applied and recorded as Hydra records a hydra override. A run refuses a missing
+    config-group choice that ``get_mode`` skips: a config that has one is composed
+    again. ``tests/test_compose_cache.py`` holds the result to Hydra's own composition.
+    Idempotent; the wrapped method is Hydra's, unchanged in every other call."""
+    hydras = ConfigLoaderImpl.load_configuration
+    if getattr(hydras, "once_per_command", False):
+        return
+
+    def load_configuration(self: ConfigLoaderImpl, config_name: Any, overrides: list[str],
+                           run_mode: RunMode, from_shell: bool = True,
+                           validate_sweep_overrides: bool = True) -> DictConfig:
+        kept = _MODE.pop() if _MODE else None
+        cfg = _reused(self, kept, config_name, list(overrides), run_mode, from_shell) \
+            if validate_sweep_overrides else None
+        if cfg is not None:
+            return cfg
+        cfg = hydras(self, config_name, overrides, run_mode, from_shell=from_shell,
+                     validate_sweep_overrides=validate_sweep_overrides)
+        if not validate_sweep_overrides:  # Hydra.get_mode: it only reads hydra.mode
+            _MODE[:] = [((config_name, tuple(overrides)), cfg)]
+        return cfg
+
+    load_configuration.once_per_command = True  # type: ignore[attr-defined]
+    ConfigLoaderImpl.load_configuration = load_configuration  # type: ignore[method-assign]
+
+
+def _reused(loader: ConfigLoaderImpl, kept: Any, config_name: Any, overrides: list[str],
+            run_mode: RunMode, from_shell: bool) -> DictConfig | None:
+    """``kept`` (get_mode's key and composition) for this composition, or None."""
+    if kept is None:
+        return None
+    (name, first), cfg = kept
+    extra = overrides[len(first):]
+    if name != config_name or tuple(overrides[:len(first)]) != first or \
+            extra not in ([], ["hydra.mode=RUN"], ["hydra.mode=MULTIRUN"]):
+        return None
+    choices = cfg.hydra.runtime.choices
+    if run_mode == RunMode.RUN and any(OmegaConf.is_missing(choices, k) for k in choices):
+        return None  # a missing choice get_mode skipped: the run's composition refuses it
+    parser = OverridesParser.create()
+    loader.validate_sweep_overrides_legal(overrides=parser.parse_overrides(overrides),
+                                          run_mode=run_mode, from_shell=from_shell)
+    added = parser.parse_overrides(extra)
+    ConfigLoaderImpl._apply_overrides_to_config(added, cfg)
+    for o in added:
+        cfg.hydra.overrides.hydra.append(o.input_line)
+    return cfg

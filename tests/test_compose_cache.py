@@ -268,3 +268,86 @@ def test_a_worker_that_receives_the_loader_keeps_its_plugins_from_job_to_job(loa
         assert {"JoblibLauncher", "BasicLauncher"} <= names  # still every plugin
     finally:
         Singleton.set_state = hydras
+
+
+# -- a command line composed once (compose_cache.compose_once_per_command) --------------
+@pytest.mark.parametrize(("overrides", "mode", "extra"), [
+    ([], RunMode.RUN, ["hydra.mode=RUN"]),
+    (["learner=cnm", "seed=3", "hydra.job.name=other", "+extra_key=5"], RunMode.RUN,
+     ["hydra.mode=RUN"]),
+    (["learner=hcnm,cnm", "seed=1,2"], RunMode.MULTIRUN, ["hydra.mode=MULTIRUN"]),
+    (["+experiment=paper"], RunMode.MULTIRUN, []),  # the experiment sets hydra.mode
+], ids=["defaults", "values", "multirun", "experiment"])
+def test_a_command_line_is_composed_once_as_hydra_composes_it_twice(
+        monkeypatch, overrides, mode, extra):
+    """Hydra's own sequence (``hydra.main``: ``get_mode``, then the run's or the sweep's
+    composition with the mode appended) composes once, and gives Hydra's config."""
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
+                        ConfigLoaderImpl.load_configuration)  # put back after the test
+    hydras = ConfigLoaderImpl.load_configuration
+    compose_cache.compose_once_per_command()
+    compose_cache.compose_once_per_command()  # idempotent: wrapped once
+    calls = []
+    impl = ConfigLoaderImpl._load_configuration_impl
+    monkeypatch.setattr(ConfigLoaderImpl, "_load_configuration_impl",
+                        lambda self, *a, **k: calls.append(a) or impl(self, *a, **k))
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        h = GlobalHydra.instance().hydra
+        got = h.get_mode("config", list(overrides))
+        assert got == (RunMode.MULTIRUN if "+experiment=paper" in overrides else None)
+        ours = h.compose_config("config", [*overrides, *extra], run_mode=mode)
+        assert len(calls) == 1
+        theirs = hydras(h.config_loader, "config", [*overrides, *extra], mode)
+    assert _comparable(ours) == _comparable(theirs)
+    assert _flags(ours) == _flags(theirs)
+
+
+def test_a_sweep_override_without_multirun_still_fails_as_in_hydra(monkeypatch):
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
+                        ConfigLoaderImpl.load_configuration)
+    hydras = ConfigLoaderImpl.load_configuration
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        h = GlobalHydra.instance().hydra
+        with pytest.raises(ConfigCompositionException) as theirs:
+            hydras(h.config_loader, "config", ["seed=1,2", "hydra.mode=RUN"], RunMode.RUN)
+        compose_cache.compose_once_per_command()
+        assert h.get_mode("config", ["seed=1,2"]) is None
+        with pytest.raises(ConfigCompositionException) as ours:
+            h.compose_config("config", ["seed=1,2", "hydra.mode=RUN"], run_mode=RunMode.RUN)
+    assert str(ours.value) == str(theirs.value)
+    assert "--multirun" in str(ours.value)
+
+
+def test_only_the_composition_after_get_mode_is_reused(monkeypatch):
+    """Another command line, or a second composition of the same one, is Hydra's own."""
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
+                        ConfigLoaderImpl.load_configuration)
+    compose_cache.compose_once_per_command()
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        h = GlobalHydra.instance().hydra
+        h.get_mode("config", ["seed=3"])
+        other = h.compose_config("config", ["seed=4", "hydra.mode=RUN"], run_mode=RunMode.RUN)
+        assert other.seed == 4
+        h.get_mode("config", ["seed=3"])
+        first = h.compose_config("config", ["seed=3", "hydra.mode=RUN"], run_mode=RunMode.RUN)
+        second = h.compose_config("config", ["seed=3", "hydra.mode=RUN"], run_mode=RunMode.RUN)
+        assert first is not second and _comparable(first) == _comparable(second)
+
+
+def test_a_missing_choice_get_mode_skipped_is_refused_by_the_run_as_in_hydra(
+        monkeypatch, tmp_path):
+    (tmp_path / "db").mkdir()
+    (tmp_path / "db" / "a.yaml").write_text("x: 1\n")
+    (tmp_path / "config.yaml").write_text("defaults:\n  - db: ???\n  - _self_\n")
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
+                        ConfigLoaderImpl.load_configuration)
+    hydras = ConfigLoaderImpl.load_configuration
+    with initialize_config_dir(config_dir=str(tmp_path), version_base=None):
+        h = GlobalHydra.instance().hydra
+        with pytest.raises(ConfigCompositionException) as theirs:
+            hydras(h.config_loader, "config", ["hydra.mode=RUN"], RunMode.RUN)
+        compose_cache.compose_once_per_command()
+        assert h.get_mode("config", []) is None  # composed: the missing choice skipped
+        with pytest.raises(ConfigCompositionException) as ours:
+            h.compose_config("config", ["hydra.mode=RUN"], run_mode=RunMode.RUN)
+    assert str(ours.value) == str(theirs.value) and "db" in str(ours.value)

@@ -148,9 +148,8 @@ def test_a_report_the_disk_cannot_take_leaves_the_earlier_one_whole(sweep, tmp_p
     traceback.)"""
     import shutil
 
-    from hcnm_lab.testing import resize, small_disk
-
     from hcnm_lab.report.__main__ import main
+    from hcnm_lab.testing import resize, small_disk
 
     d = small_disk(tmp_path / "disk", "8m", request)
     out = d / "report"
