@@ -7,7 +7,9 @@ writer's interface but only passes each call on, through a pipe, to an
 (``python -m hcnm_lab.tracking.helper``), which makes the store calls, writes the
 Parquet files and draws the figures while the simulation goes on. The helper imports
 MLflow once and serves one run after another for its Python process (a reused sweep
-worker's runs share it; each run gets a new writer, so nothing of a run is kept).
+worker's runs share it; each run gets a new writer, so nothing of a run is kept). The
+command line starts it before Hydra composes the config (:func:`prewarm`), and so does a
+sweep whose jobs run in its launching process.
 
 What the run can rely on:
 
