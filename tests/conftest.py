@@ -38,8 +38,8 @@ def pytest_xdist_auto_num_workers(config):
 def pytest_collection_modifyitems(items):
     """The suite runs on every core (pytest-xdist, ``-n auto --dist loadgroup`` in
     pyproject.toml): the tests that share a module-scoped fixture (a real sweep, a batch of
-    runs started together) are kept on one worker, so it is built once; the slow ones are
-    handed out first."""
+    runs started together) are kept on one worker, so it is built once; the modules with
+    slow tests are handed out first."""
     for item in items:
         info = getattr(item, "_fixtureinfo", None)
         if info is None:
@@ -48,8 +48,10 @@ def pytest_collection_modifyitems(items):
                         if defs and defs[-1].scope == "module" and name in item.fixturenames)
         if shared:
             item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}:{shared[0]}"))
-    # The slow tests first (a stable sort: each keeps its place among its kind), so that
-    # the workers end on short tests together instead of one waiting for the other's
-    # last sweep.
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    # The modules with slow tests first, so that the workers end on short tests together
+    # instead of one waiting for the other's last sweep. A stable sort of whole modules:
+    # a module's tests stay together, so its module-scoped fixtures are built once (pytest
+    # tears them down when the next test is another module's).
+    slow = {item.module.__name__ for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.module.__name__ not in slow)
 

@@ -32,3 +32,21 @@ def test_every_report_column_is_read_from_the_stored_summary_first():
         keys = metrics.report_keys(col)
         assert keys[0] == metrics.stored_key(key)
         assert keys == ((key,) if key.startswith("run/") else (keys[0], key)), col
+
+
+def test_only_the_first_part_of_a_name_is_renamed():
+    """``round/x/y`` keeps ``x/y`` whole (a behaviour path's name has slashes of its own)."""
+    assert metrics.eval_key("round/paths/s1/a1") == "eval/paths/s1/a1"
+    assert metrics.evaluation_records({"learner/a/b": 2.0}) == {"eval/a/b": 2.0}
+    assert metrics.stored_key("eval/paths/s1/a1") == "eval_mean/paths/s1/a1"
+    assert metrics.stored_key("run/a/b") == "run/a/b"
+    assert metrics.stored_key("success") == "eval_mean/success"  # no prefix to drop
+    back = metrics.summary_from_stored({"eval_mean/a/b": 1.0, "run/x/y": 2.0})
+    assert back == {"eval/a/b": 1.0, "run/x/y": 2.0, "run/success": back["run/success"]}
+
+
+def test_evaluation_means_of_one_round_and_of_every_round():
+    assert metrics.evaluation_means([{"round/success": 1.0, "round/path_ratio": 1.25}]) \
+        == {"eval/success": 1.0, "eval/path_ratio": 1.25}
+    three = [{"round/collisions": c} for c in (0.0, 2.0, 7.0)]
+    assert metrics.evaluation_means(three) == {"eval/collisions": 3.0}  # (0 + 2 + 7) / 3

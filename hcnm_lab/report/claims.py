@@ -199,8 +199,13 @@ def _time_reduction(c: Claim, groups: Sequence[pd.DataFrame],
     r = stats.relative_reduction(convergence_times(a), convergence_times(b))
     na, nb = len(convergence_times(a)), len(convergence_times(b))
     first, second = label(c.learners[0]), label(c.learners[1])
-    measured = ("undefined: " + (first if na == 0 else second) + " never converged"
-                if not r.defined else f"{r.est:.0%} [{r.lo:.0%}, {r.hi:.0%}]")
+    if r.defined:
+        measured = f"{r.est:.0%} [{r.lo:.0%}, {r.hi:.0%}]"
+    elif na == 0 or nb == 0:
+        measured = f"undefined: {first if na == 0 else second} never converged"
+    else:  # one converged seed on a side: an estimate, no interval over seeds
+        measured = (f"{r.est:.0%}, no interval: {first if na == 1 else second} converged "
+                    "in one seed only")
     return Measured(measured, f"1 - mean({first}) / mean({second}) over converged seeds "
                     f"(n={na} vs {nb}), bootstrap 95%; band +-{c.tolerance:.0%}", "near", r)
 

@@ -44,8 +44,11 @@ def fmt_ci(est: float, lo: float, hi: float, digits: int = 1, n: int | None = No
 
 
 def fmt_time(g: pd.DataFrame) -> str:
-    """Mean convergence time over the converged seeds with its bootstrap interval."""
+    """Mean convergence time over the converged seeds with its bootstrap interval (one
+    converged seed: its time alone)."""
     iv = stats.bootstrap(convergence_times(g), "mean")
-    if not iv.defined:
+    if math.isnan(iv.est):
         return "none converged"
+    if not iv.defined:  # one converged seed: its time, no interval
+        return f"{iv.est:.0f} s (n={iv.n})"
     return f"{iv.est:.0f} s [{iv.lo:.0f}, {iv.hi:.0f}] (n={iv.n})"

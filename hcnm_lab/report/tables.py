@@ -211,7 +211,8 @@ def transfer_comparison(runs: pd.DataFrame) -> pd.DataFrame:
     paired difference (arm - control, bootstrap 95% over seeds) in rounds to converge and
     in the phase's simulated time to converge. A run that never converged counts
     ``max_rounds + 1`` rounds and the whole phase (``max_rounds`` x the round limit).
-    Empty without a control arm."""
+    Arms come control, transfer, P, V, keep_T, then any other in the order the runs first
+    show it. Empty without a control arm."""
     g = runs[runs["phase"].str.contains("/")]
     last = g[g["phase"].str.endswith("/dynamic")]
     control = last[last["phase"] == f"{CONTROL_ARM}/dynamic"]
@@ -242,7 +243,7 @@ def transfer_comparison(runs: pd.DataFrame) -> pd.DataFrame:
             row["d_time_s"] = stats.bootstrap(paired["time"] - paired["time_control"])
         rows.append(row)
     order = {a: i for i, a in enumerate([CONTROL_ARM, TRANSFER_ARM, "P", "V", "keep_T"])}
-    return pd.DataFrame(rows).sort_values("arm", key=lambda c: c.map(
+    return pd.DataFrame(rows).sort_values("arm", kind="stable", key=lambda c: c.map(
         lambda a: order.get(a, len(order)))).reset_index(drop=True)
 
 
