@@ -363,6 +363,10 @@ def test_time_reduction_text_and_undefined():
     r = evaluate(claim("time_reduction"), one)
     assert r.measured == "75%, no interval: HCNM converged in one seed only"
     assert r.verdict == stats.CANNOT_TELL and "(n=1 vs 2)" in r.basis
+    other = hand_runs(seeds("utrap", "hcnm", [1.0, 1.0], [25.0, 25.0])
+                      + seeds("utrap", "hrlm", [4.0, math.nan], [100.0, math.nan]))
+    assert evaluate(claim("time_reduction"), other).measured == \
+        "75%, no interval: HRLM converged in one seed only"
 
 
 def test_a_mean_time_of_one_converged_seed_is_its_time_alone():
