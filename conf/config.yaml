@@ -54,6 +54,7 @@ hydra:
         python -m hcnm_lab -m +experiment=paper                 the paper's study (240 runs)
         python -m hcnm_lab.tracking.ui                          MLflow, on the latest comparison
         python -m hcnm_lab plugins                              the registered names, by plugin
+        python -m hcnm_lab.tune learner=hrlm                    tune a learner (search=, tune.*)
     footer: |-
       == Common keys (key=value) ==
         seed=0  max_rounds=10  eval_rounds=1  sim.round_time_limit_s=300  sim.recovery=wait_clear
@@ -66,5 +67,5 @@ hydra:
       ${hydra.help.header}
 
       == Config groups (group=option) ==
-      $APP_CONFIG_GROUPS
+      ${hcnm_lab.help_groups:}
       ${hydra.help.footer}

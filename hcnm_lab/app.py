@@ -44,6 +44,24 @@ CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 if not OmegaConf.has_resolver("hcnm_lab.pid"):
     OmegaConf.register_new_resolver("hcnm_lab.pid", os.getpid, use_cache=True)
 
+#: Config groups ``--help`` leaves out: the tuner's own (``python -m hcnm_lab.tune``).
+TUNER_GROUPS = ("search", "tune")
+
+
+def help_groups() -> str:
+    """The config groups a run is chosen from, each with its options, for ``--help``
+    (``${hcnm_lab.help_groups:}`` in conf/config.yaml): Hydra's list without its own
+    groups, the nested ones (``learner/base``, ``*/tuned``: files the configs and the
+    tuner's results include) and the tuner's (:data:`TUNER_GROUPS`)."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    return GlobalHydra.instance().hydra.format_config_groups(
+        lambda g: "/" not in g and not g.startswith("hydra") and g not in TUNER_GROUPS)
+
+
+if not OmegaConf.has_resolver("hcnm_lab.help_groups"):
+    OmegaConf.register_new_resolver("hcnm_lab.help_groups", help_groups)
+
 
 def compose(overrides: Sequence[str] = ()) -> DictConfig:
     """The app's config composed with ``overrides``, plugins loaded, without starting a

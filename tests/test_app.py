@@ -38,6 +38,12 @@ def test_help_lists_the_config_groups_within_one_screen(tmp_path):
     lines = out.stdout.rstrip("\n").splitlines()
     assert sum(max(1, math.ceil(len(ln) / 100)) for ln in lines) <= 40, len(lines)
     assert "kb_t0" not in out.stdout  # the config dump is not in it
+    # groups a run is not chosen by: nested ones the configs include, the tuner's own
+    listed = {ln.split(":")[0] for ln in lines if ": " in ln and not ln.startswith(" ")}
+    assert {"env", "learner", "tracking", "robot"} <= listed
+    assert not listed & {"learner/base", "learner/tuned", "orientation/tuned",
+                         "subtasks/tuned", "search", "tune"}, listed
+    assert "python -m hcnm_lab.tune" in out.stdout
     whole = cli("--cfg", "job", cwd=tmp_path)
     assert whole.returncode == 0 and "kb_t0:" in whole.stdout and "round_time_limit_s:" \
         in whole.stdout
