@@ -533,7 +533,7 @@ def main() -> None:
     if _run_tracks_in_background(sys.argv[1:]):
         from hcnm_lab.tracking.background import prewarm
 
-        prewarm()  # MLflow imported in the helper while Hydra composes (about 1.7 s)
+        prewarm()  # the helper imports MLflow while Hydra composes and the world is built
     try:
         hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")(_task)()
     except KeyboardInterrupt:
