@@ -271,6 +271,14 @@ def test_a_worker_that_receives_the_loader_keeps_its_plugins_from_job_to_job(loa
 
 
 # -- a command line composed once (compose_cache.compose_once_per_command) --------------
+@pytest.fixture
+def hydras(monkeypatch):
+    """Hydra's own ``load_configuration``, put back after the test (which wraps it)."""
+    hydras = ConfigLoaderImpl.load_configuration
+    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration", hydras)
+    return hydras
+
+
 @pytest.mark.parametrize(("overrides", "mode", "extra"), [
     ([], RunMode.RUN, ["hydra.mode=RUN"]),
     (["learner=cnm", "seed=3", "hydra.job.name=other", "+extra_key=5"], RunMode.RUN,
@@ -279,12 +287,9 @@ def test_a_worker_that_receives_the_loader_keeps_its_plugins_from_job_to_job(loa
     (["+experiment=paper"], RunMode.MULTIRUN, []),  # the experiment sets hydra.mode
 ], ids=["defaults", "values", "multirun", "experiment"])
 def test_a_command_line_is_composed_once_as_hydra_composes_it_twice(
-        monkeypatch, overrides, mode, extra):
+        monkeypatch, hydras, overrides, mode, extra):
     """Hydra's own sequence (``hydra.main``: ``get_mode``, then the run's or the sweep's
     composition with the mode appended) composes once, and gives Hydra's config."""
-    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
-                        ConfigLoaderImpl.load_configuration)  # put back after the test
-    hydras = ConfigLoaderImpl.load_configuration
     compose_cache.compose_once_per_command()
     compose_cache.compose_once_per_command()  # idempotent: wrapped once
     calls = []
@@ -302,26 +307,28 @@ def test_a_command_line_is_composed_once_as_hydra_composes_it_twice(
     assert _flags(ours) == _flags(theirs)
 
 
-def test_a_sweep_override_without_multirun_still_fails_as_in_hydra(monkeypatch):
-    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
-                        ConfigLoaderImpl.load_configuration)
-    hydras = ConfigLoaderImpl.load_configuration
-    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+def _refused_as_by_hydra(conf: Path, hydras, overrides: list[str]) -> str:
+    """A run's composition of ``overrides`` that Hydra refuses, refused again with the
+    same message after ``get_mode`` composed it through the wrapped loader; the message."""
+    run = [*overrides, "hydra.mode=RUN"]
+    with initialize_config_dir(config_dir=str(conf), version_base=None):
         h = GlobalHydra.instance().hydra
         with pytest.raises(ConfigCompositionException) as theirs:
-            hydras(h.config_loader, "config", ["seed=1,2", "hydra.mode=RUN"], RunMode.RUN)
+            hydras(h.config_loader, "config", run, RunMode.RUN)
         compose_cache.compose_once_per_command()
-        assert h.get_mode("config", ["seed=1,2"]) is None
+        assert h.get_mode("config", list(overrides)) is None  # composed: nothing refused
         with pytest.raises(ConfigCompositionException) as ours:
-            h.compose_config("config", ["seed=1,2", "hydra.mode=RUN"], run_mode=RunMode.RUN)
+            h.compose_config("config", run, run_mode=RunMode.RUN)
     assert str(ours.value) == str(theirs.value)
-    assert "--multirun" in str(ours.value)
+    return str(ours.value)
 
 
-def test_only_the_composition_after_get_mode_is_reused(monkeypatch):
+def test_a_sweep_override_without_multirun_still_fails_as_in_hydra(hydras):
+    assert "--multirun" in _refused_as_by_hydra(CONF, hydras, ["seed=1,2"])
+
+
+def test_only_the_composition_after_get_mode_is_reused(hydras):
     """Another command line, or a second composition of the same one, is Hydra's own."""
-    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
-                        ConfigLoaderImpl.load_configuration)
     compose_cache.compose_once_per_command()
     with initialize_config_dir(config_dir=str(CONF), version_base=None):
         h = GlobalHydra.instance().hydra
@@ -335,19 +342,8 @@ def test_only_the_composition_after_get_mode_is_reused(monkeypatch):
 
 
 def test_a_missing_choice_get_mode_skipped_is_refused_by_the_run_as_in_hydra(
-        monkeypatch, tmp_path):
+        hydras, tmp_path):
     (tmp_path / "db").mkdir()
     (tmp_path / "db" / "a.yaml").write_text("x: 1\n")
     (tmp_path / "config.yaml").write_text("defaults:\n  - db: ???\n  - _self_\n")
-    monkeypatch.setattr(ConfigLoaderImpl, "load_configuration",
-                        ConfigLoaderImpl.load_configuration)
-    hydras = ConfigLoaderImpl.load_configuration
-    with initialize_config_dir(config_dir=str(tmp_path), version_base=None):
-        h = GlobalHydra.instance().hydra
-        with pytest.raises(ConfigCompositionException) as theirs:
-            hydras(h.config_loader, "config", ["hydra.mode=RUN"], RunMode.RUN)
-        compose_cache.compose_once_per_command()
-        assert h.get_mode("config", []) is None  # composed: the missing choice skipped
-        with pytest.raises(ConfigCompositionException) as ours:
-            h.compose_config("config", ["hydra.mode=RUN"], run_mode=RunMode.RUN)
-    assert str(ours.value) == str(theirs.value) and "db" in str(ours.value)
+    assert "db" in _refused_as_by_hydra(tmp_path, hydras, [])
