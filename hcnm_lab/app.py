@@ -34,7 +34,7 @@ from omegaconf.errors import (
     OmegaConfBaseException,
 )
 
-from hcnm_lab.errors import UserError
+from hcnm_lab.errors import UserError, shown
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -73,9 +73,11 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    from hcnm_lab.files import bound_omegaconf_loads
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.scene_file import path_overrides, resolve
 
+    bound_omegaconf_loads()  # the config group files read within bounds, like any file
     load_plugins()
     overrides = path_overrides(overrides)  # env=path/to/scene.yaml -> env.file=...
     if GlobalHydra.instance().is_initialized():
@@ -377,12 +379,20 @@ def _hydra_line(e: BaseException) -> str | None:
         OverrideParseException,
     )
 
+    from hcnm_lab.files import BoundExceeded, yaml_problem
+
+    if isinstance(e, UserError):  # a config file refused by hcnm_lab.files
+        return str(e)
+    if isinstance(e, BoundExceeded) or (isinstance(e, yaml.MarkedYAMLError)
+                                        and "maximum nesting depth" in str(e.problem)):
+        mark = e.problem_mark
+        return f"{mark.name}:{mark.line + 1}:{mark.column + 1}: {yaml_problem(e)}"
     if isinstance(e, yaml.MarkedYAMLError):
         mark, ctx = e.problem_mark or e.context_mark, e.context_mark
         where = f"{mark.name}:{mark.line + 1}:{mark.column + 1}" if mark else "a config file"
         since = (f" ({e.context} at line {ctx.line + 1}, column {ctx.column + 1})"
                  if e.context and ctx else "")
-        return f"{where}: YAML syntax error: {e.problem or e.context}{since}"
+        return f"{where}: YAML syntax error: {shown(e.problem or e.context, quote=False)}{since}"
     if isinstance(e, yaml.YAMLError):
         return f"YAML error in a config file: {_joined(str(e))}"
     if isinstance(e, UnicodeDecodeError) and (name := _file_in(e)):
@@ -528,7 +538,9 @@ def main() -> None:
     given = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
     from hcnm_lab.compose_cache import compose_once_per_command
+    from hcnm_lab.files import bound_omegaconf_loads
 
+    bound_omegaconf_loads()  # Hydra reads the config group files within bounds
     compose_once_per_command()  # Hydra composes the command line twice, from scratch
     if _run_tracks_in_background(sys.argv[1:]):
         from hcnm_lab.tracking.background import prewarm

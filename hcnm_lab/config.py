@@ -19,7 +19,8 @@ import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
-from hcnm_lab.errors import ConfigError, require_positive
+from hcnm_lab.errors import ConfigError, require_positive, shown
+from hcnm_lab.files import load_json
 from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
 from hcnm_lab.memo import content_key, remembered
 from hcnm_lab.registry import LEARNERS, ROBOTS, SUBTASK_RULES, TRACKERS, Registry
@@ -87,7 +88,7 @@ def typed(schema: type, data: Any, key: str) -> Any:
     if data is None:
         data = {}
     if not isinstance(data, dict | DictConfig):
-        raise ConfigError(key, f"must be a mapping; got {data!r}")
+        raise ConfigError(key, f"must be a mapping; got {shown(data)}")
     try:
         seen = (schema, key, json.dumps(OmegaConf.to_container(data, resolve=True)
                                         if isinstance(data, DictConfig) else data,
@@ -204,7 +205,7 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     for k in ("seed", "max_rounds", "eval_rounds"):
         v = cfg.get(k)
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise ConfigError(k, f"must be a whole number >= 0; got {v!r}")
+            raise ConfigError(k, f"must be a whole number >= 0; got {shown(v)}")
     if cfg.max_rounds < 1:
         raise ConfigError("max_rounds", f"must be at least 1; got {cfg.max_rounds}")
     sim = typed(SimCfg, cfg.get("sim"), "sim")
@@ -215,6 +216,8 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
         raise ConfigError("subtasks.rules", SUBTASK_RULES.unknown_message(sub.rules))
     robot = _entry_params(ROBOTS, cfg.get("robot"), "robot")
     learner = _entry_params(LEARNERS, cfg.get("learner"), "learner")
+    if getattr(learner, "init_from", None):  # a file refused here leaves nothing stored
+        load_json(learner.init_from, "learner.init_from", "learner state")
     tracking = typed(TrackingCfg, cfg.get("tracking"), "tracking")
     if tracking.name not in TRACKERS:
         raise ConfigError("tracking.name", TRACKERS.unknown_message(tracking.name))

@@ -25,7 +25,6 @@ run) are counted and skipped.
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
 import tempfile
@@ -34,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from hcnm_lab.errors import one_line_errors
+from hcnm_lab.files import FileRefused, load_json
 
 
 def draw_run(client: Any, run: Any, out: Path, uri: str | None = None) -> list[Path]:
@@ -82,7 +82,12 @@ def _round_states(client: Any, run_id: str) -> dict[int, dict[str, str]]:
             path = download(client, run_id, "round_states.json", tmp)
         except Exception:  # stored before round_states.json existed: titles without states
             return {}
-        return {int(k): dict(v) for k, v in json.loads(Path(path).read_text()).items()}
+        data = load_json(path, f"run {run_id}", "round states", name="round_states.json")
+        try:
+            return {int(k): dict(v) for k, v in data.items()}
+        except (AttributeError, TypeError, ValueError):
+            raise FileRefused(f"run {run_id}", "round_states.json", "must map each round "
+                              "number to that round's states") from None
 
 
 def runs_to_draw(client: Any, experiments: list[str], sweep: str | None,

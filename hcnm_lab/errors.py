@@ -3,8 +3,39 @@
 import errno
 import functools
 import math
+import re
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+
+#: How much of a value from a file an error line quotes (:func:`shown`).
+SHOWN = 60
+
+
+def shown(value: object, quote: bool = True) -> str:
+    """``value`` as an error line quotes it: its ``repr`` (its text if not ``quote``),
+    cut to :data:`SHOWN` characters with an ellipsis. A value may come from a file the
+    user did not mean to share (``env=/etc/passwd``): a line never quotes more of it."""
+    if isinstance(value, str):
+        text = value
+    elif not quote:
+        text = str(value)
+    else:  # a ListConfig shows as the list it holds; a repr's line breaks as spaces
+        seq = isinstance(value, Sequence) and not isinstance(value, bytes | bytearray)
+        text = " ".join(repr(list(value) if seq else value).split())
+    cut = text if len(text) <= SHOWN else text[:SHOWN - 1] + "…"
+    return repr(cut) if quote and isinstance(value, str) else cut
+
+
+#: A value in single quotes: the quotes not inside a word (an apostrophe is: "scene's").
+_QUOTED = re.compile(r"(?<!\w)'([^'\n]*)'(?!\w)")
+
+
+def cut_quoted(text: str) -> str:
+    """``text`` with every quoted value longer than :data:`SHOWN` cut (a library's
+    message about a value, OmegaConf's ``Value '...' could not be converted``). Quotes
+    pair from the left, as they were written."""
+    return _QUOTED.sub(lambda m: shown(m.group(1)) if len(m.group(1)) > SHOWN
+                       else m.group(0), text)
 
 
 class UserError(Exception):
@@ -35,6 +66,9 @@ class ConfigError(UserError):
     """
 
     def __init__(self, key: str, message: str):
+        # a key read from a file is file content too: each part is cut (see shown)
+        key = ".".join(shown(part, quote=False) for part in str(key).split("."))
+        message = cut_quoted(message)  # and so is a value it quotes
         self.key = key
         self.message = message
         super().__init__(f"{key}: {message}")
@@ -75,7 +109,7 @@ def require(key: str, ok: bool, message: str) -> None:
 def require_positive(key: str, value: object) -> None:
     """Raise :class:`ConfigError` unless ``value`` is a finite number above zero."""
     if not (isinstance(value, int | float) and value > 0 and math.isfinite(value)):
-        raise ConfigError(key, f"must be a positive number; got {value!r}")
+        raise ConfigError(key, f"must be a positive number; got {shown(value)}")
 
 
 def os_line(e: OSError, what: str) -> str:

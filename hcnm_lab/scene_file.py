@@ -16,10 +16,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from hcnm_lab.errors import ConfigError
+from hcnm_lab import files
+from hcnm_lab.errors import ConfigError, shown
 
 
 def is_scene_path(value: str) -> bool:
@@ -47,24 +47,16 @@ def load_scene(path: str, key: str = "env.file") -> dict[str, Any]:
     """The mapping in a scene YAML file.
 
     Raises:
-        ConfigError: No such file, a YAML syntax error (with file, line and column), or
-            the file does not hold a mapping.
+        ConfigError: A file :func:`hcnm_lab.files.load_yaml` refuses (missing, not a
+            regular file, past a bound, not UTF-8, a YAML error with line and column), or
+            one that does not hold a mapping.
     """
     p = Path(path).expanduser()
-    if not p.is_file():
-        raise ConfigError(key, f"no such scene file: {path} (relative paths start at "
-                          f"{Path.cwd()})")
-    try:
-        data = OmegaConf.load(p)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"{p}:{mark.line + 1}:{mark.column + 1}" if mark else str(p)
-        what = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise ConfigError(key, f"{where}: YAML syntax error: {what}") from None
-    if not isinstance(data, DictConfig):
+    data = files.load_yaml(p, key, "scene file")
+    if not isinstance(data, dict):
         raise ConfigError(key, f"{p}: a scene file must hold a mapping (name, arena, start, "
                           "goal, ...)")
-    return OmegaConf.to_container(data)
+    return OmegaConf.to_container(OmegaConf.create(data))
 
 
 def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
@@ -121,7 +113,7 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
 
 def _check_name(name: Any, expected: str, selected_by: str) -> None:
     if name is not None and str(name) != expected:
-        raise ConfigError("env.name", f"{name!r} is not the name of {selected_by}; a scene "
+        raise ConfigError("env.name", f"{shown(name)} is not the name of {selected_by}; a scene "
                           f"is named by its file: write name: {expected} or leave name out")
 
 

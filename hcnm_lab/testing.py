@@ -99,11 +99,12 @@ def compose_cfg():
     from omegaconf import OmegaConf
 
     from hcnm_lab.app import compose
+    from hcnm_lab.scene_file import load_scene
 
     def make(*overrides: str, env_file: str | Path | None = None):
         cfg = compose(["tracking=none", *overrides])
         if env_file:
-            cfg.env = OmegaConf.load(env_file)
+            cfg.env = OmegaConf.create(load_scene(str(env_file)))
         return cfg
 
     return make

@@ -60,9 +60,12 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from hcnm_lab.errors import ConfigError, UserError, one_line_errors
+from hcnm_lab.files import Bound, check_file
 
 ROOT = Path(__file__).resolve().parent.parent
 _MISSING = object()
+#: A study's journal: about 3 kB a trial, so a 200-trial study is under 1 MB.
+JOURNAL_BOUND = Bound(bytes=1 << 30)
 #: The keys of one range in a search space (the rest of a space's mappings are groups).
 RANGE_KEYS = frozenset({"low", "high", "log", "int"})
 
@@ -257,6 +260,8 @@ class Study:
         import optuna
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.exists() or self.path.is_symlink():  # Optuna reads it whole, line by line
+            check_file(self.path, "tune.dir", "tuning journal", JOURNAL_BOUND)
         torn = mend_torn_tail(self.path)
         if torn:
             print(f"tune: the journal's last record was cut short (a full disk or a kill "

@@ -29,7 +29,7 @@ from hcnm_lab.engine.world import (
     Scene,
     Shape,
 )
-from hcnm_lab.errors import ConfigError, UnknownNameError, require, require_positive
+from hcnm_lab.errors import ConfigError, UnknownNameError, require, require_positive, shown
 from hcnm_lab.planning import GraphTooLargeError, path_exists, shortest_path
 from hcnm_lab.registry import SCENARIOS
 from hcnm_lab.schema import (
@@ -204,7 +204,7 @@ def _pair(key: str, v: Any, what: str = "[x, y]") -> tuple[float, float]:
         or len(v) != 2
         or not all(_is_number(c) for c in v)
     ):
-        raise ConfigError(key, f"must be a pair of numbers {what}; got {_show(v)}")
+        raise ConfigError(key, f"must be a pair of numbers {what}; got {shown(v)}")
     return float(v[0]), float(v[1])
 
 
@@ -212,18 +212,10 @@ def _point(key: str, x: Any, y: Any) -> shapely.Point:
     return shapely.Point(_pair(key, [x, y]))
 
 
-def _show(v: Any) -> str:
-    """A short one-line rendering of a user value for a message."""
-    text = " ".join(
-        repr(list(v) if isinstance(v, Sequence) and not isinstance(v, str) else v).split()
-    )
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
 def _arena(key: str, arena: Any) -> tuple[float, float]:
     w, h = _pair(key, arena, "[width, height] in metres")
     if w <= 0 or h <= 0:
-        raise ConfigError(key, f"width and height must be positive metres; got {_show(arena)}")
+        raise ConfigError(key, f"width and height must be positive metres; got {shown(arena)}")
     return w, h
 
 
@@ -283,7 +275,7 @@ def _kind(key: str, kind: str, v: Any) -> Any:
     if kind == "size":
         size = _pair(key, v, "[width, height] in metres")
         if size[0] <= 0 or size[1] <= 0:
-            raise ConfigError(key, f"width and height must be positive metres; got {_show(v)}")
+            raise ConfigError(key, f"width and height must be positive metres; got {shown(v)}")
         return size
     if kind == "positive":
         return _positive(key, v, "metres")
@@ -293,7 +285,7 @@ def _kind(key: str, kind: str, v: Any) -> Any:
         return float(v)
     if kind == "rings":
         if not _is_list(v):
-            raise ConfigError(key, f"must be {KEY_KINDS[kind]}; got {_show(v)}")
+            raise ConfigError(key, f"must be {KEY_KINDS[kind]}; got {shown(v)}")
         return [_kind(f"{key}[{j}]", "ring", r) for j, r in enumerate(v)]
     least = 3 if kind == "ring" else 2
     if not _is_list(v) or len(v) < least:
@@ -362,7 +354,7 @@ def _mover(
         raise ConfigError(
             f"{key}.path",
             "needs at least one [x, y] waypoint (one waypoint: "
-            f"it stands still); got {_show(path)}",
+            f"it stands still); got {shown(path)}",
         )
     pts = np.array([_pair(f"{key}.path[{j}]", v) for j, v in enumerate(path)])
     _mover_body(key, d)
@@ -503,7 +495,7 @@ def _mover_start_point(key: str, d: Any, line: shapely.Geometry) -> None:
 
 def _numbers(key: str, v: Any, n: int, what: str) -> None:
     if not _is_list(v) or not all(_is_number(x) for x in v):
-        raise ConfigError(key, f"must be a list of numbers ({what}); got {_show(v)}")
+        raise ConfigError(key, f"must be a list of numbers ({what}); got {shown(v)}")
     if len(v) != n:
         raise ConfigError(key, f"needs {n} values ({what}); got {len(v)}")
 

@@ -278,7 +278,7 @@ def test_load_rejects_another_learners_state(cfg_for, tmp_path):
     other = world(cfg_for, "learner=hrlm")
     with pytest.raises(UserError, match="learner.init_from"):
         other.learner.load(path)
-    with pytest.raises(UserError, match="no such file"):
+    with pytest.raises(UserError, match="missing.json: no such learner state"):
         other.learner.load(tmp_path / "missing.json")
 
 

@@ -72,7 +72,7 @@ def test_a_yaml_syntax_error_names_file_line_and_column(cfg_for, tmp_path):
 
 
 def test_a_missing_file(cfg_for, tmp_path):
-    with pytest.raises(ConfigError, match="^env.file: no such scene file: .*nope.yaml"):
+    with pytest.raises(ConfigError, match="^env.file: .*nope.yaml: no such scene file"):
         cfg_for(f"env={tmp_path / 'nope.yaml'}")
 
 

@@ -600,7 +600,7 @@ BAD_INPUT = [
     ("nested_close_key", ["sim.dtt=0.1"], ["did you mean 'sim.dt'?"]),
     ("group_option", ["env=mixd"], ["error: env=mixd: unknown option 'mixd'",
                                     "did you mean 'mixed'?", "options: "]),
-    ("yaml_syntax", ["env=broken"], ["{conf}/env/broken.yaml:4:6: YAML syntax error: "
+    ("yaml_syntax", ["env=broken"], ["{conf}/env/broken.yaml:4:6: YAML syntax error: ",
                                      "expected ',' or ']'"]),
     ("not_utf8", ["env=latin"], ["{conf}/env/latin.yaml: not UTF-8 text"]),
     ("non_ascii", ["env=café"], ["error: env=café: ", "env='café'", "quote"]),
@@ -721,8 +721,9 @@ def test_init_from_of_the_wrong_shape_says_what_the_file_should_hold(
 
 
 @pytest.mark.parametrize(("name", "make", "fragment"), [
-    ("directory", lambda p: p.mkdir(), "cannot read"),
-    ("not_utf8", lambda p: p.write_bytes(b"\xff\xfe{}"), "is not JSON (not UTF-8 text)"),
+    ("directory", lambda p: p.mkdir(), "is a directory, not a learner state"),
+    ("not_utf8", lambda p: p.write_bytes(b"\xff\xfe{}"), "is not UTF-8 text (invalid start "
+                                                          "byte: byte 0xff at offset 0)"),
     ("not_json", lambda p: p.write_text("{\n  'P': 1}"), "is not JSON (Expecting property "
                                                          "name enclosed in double quotes "
                                                          "at line 2, column 3)"),

@@ -347,11 +347,12 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
 
 def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path, store_at):
     uri = store_at(tmp_path / "mlflow.db")
-    a_dir = tmp_path / "not-a-state-file"
-    a_dir.mkdir()
-    # (null, 2) runs; max_rounds=0 is a config error (before the run exists); a folder as
-    # init_from is an error found after the run started (when the learner is built)
-    p = sweep(tmp_path, f"learner.init_from=null,{a_dir}", "max_rounds=2,0",
+    a_list = tmp_path / "not-a-state.json"
+    a_list.write_text("[1, 2, 3]")
+    # (null, 2) runs; max_rounds=0 is a config error (before the run exists); JSON that is
+    # not a learner state is an error found after the run started (when the learner is
+    # built)
+    p = sweep(tmp_path, f"learner.init_from=null,{a_list}", "max_rounds=2,0",
               "sim.round_time_limit_s=60", f"tracking.uri={uri}")
     assert p.returncode == 1, p.stderr
     last = p.stderr.strip().splitlines()[-1]
@@ -372,7 +373,7 @@ def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path, store_at):
         assert "Traceback" in text.read_text()
     err = Path(c.download_artifacts(children["2"].info.run_id, "error.txt",
                                     str(tmp_path / "e2"))).read_text()
-    assert "cannot read" in err and "Is a directory" in err
+    assert "learner.init_from" in err and "holds an array, not an object" in err
     assert [s for s, _ in history(c, children["0"].info.run_id, "round/success")] == [1, 2]
 
 

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import UserError
-from hcnm_lab.files import write_whole
+from hcnm_lab.errors import UserError, shown
+from hcnm_lab.files import load_json, write_whole
 from hcnm_lab.learning.behaviours import Behaviour
 from hcnm_lab.learning.hierarchy import Hierarchy
 from hcnm_lab.learning.operant import entropies, greedy_tried
@@ -291,15 +291,15 @@ class Learner:
             raise bad(f"holds {kind}, not an object")
         if data.get("learner") != self.name or data.get("signature") != self.h.signature():
             raise UserError(
-                f"learner.init_from: {source} holds a {data.get('learner')!r} state for "
+                f"learner.init_from: {source} holds a {shown(data.get('learner'))} state for "
                 f"another hierarchy; it must come from learner={self.name} with the same "
                 "behaviours and subtasks"
             )
         mine, saved = self.arrays(), data.get("arrays")
         scalars = data.get("scalars", {})
         if not isinstance(saved, dict) or set(saved) != set(mine):
-            raise bad(f"has arrays {sorted(saved) if isinstance(saved, dict) else saved!r}, "
-                      f"not {sorted(mine)}")
+            raise bad(f"has arrays {shown(sorted(saved) if isinstance(saved, dict) else saved)}"
+                      f", not {sorted(mine)}")
         if not isinstance(scalars, dict):
             raise bad("has 'scalars' that are not an object")
         loaded = {}
@@ -307,7 +307,7 @@ class Learner:
             srcs = saved[key]
             if not isinstance(srcs, list) or len(srcs) != len(dsts):
                 n = len(srcs) if isinstance(srcs, list) else type(srcs).__name__
-                raise bad(f"has {n} {key!r} arrays, not {len(dsts)} (one per node)")
+                raise bad(f"has {n} {shown(key)} arrays, not {len(dsts)} (one per node)")
             for i, (dst, src) in enumerate(zip(dsts, srcs, strict=True)):
                 try:
                     arr = np.asarray(src, dtype=float)
@@ -340,21 +340,10 @@ class Learner:
         """Read a JSON state written by :meth:`save`.
 
         Raises:
-            UserError: The file is missing, unreadable, not JSON or not a state of this
-                learner (one line).
+            UserError: The file is refused (missing, unreadable, past a bound, not JSON:
+                :func:`hcnm_lab.files.load_json`) or not a state of this learner (one
+                line).
         """
         path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise UserError(f"learner.init_from: no such file {str(path)!r}") from None
-        except OSError as e:
-            raise UserError(f"learner.init_from: cannot read {str(path)!r} "
-                            f"({e.strerror or e})") from None
-        except UnicodeDecodeError:
-            raise UserError(f"learner.init_from: {str(path)!r} is not JSON (not UTF-8 "
-                            "text)") from None
-        except json.JSONDecodeError as e:
-            raise UserError(f"learner.init_from: {str(path)!r} is not JSON ({e.msg} at "
-                            f"line {e.lineno}, column {e.colno})") from None
+        data = load_json(path, "learner.init_from", "learner state")
         self.load_state_dict(data, repr(str(path)))

@@ -309,14 +309,14 @@ def _parse(v: str) -> Any:
     is one leaf of the flattened config or a list, so it is never a non-empty mapping:
     a string YAML would read as one (``"Fig. 4: five static obstacles"``) stays a
     string."""
-    import yaml
+    from hcnm_lab.files import parse_yaml
 
     if v.startswith("["):
-        with contextlib.suppress(ValueError):
+        with contextlib.suppress(ValueError, RecursionError):
             return json.loads(v)
-    try:
-        out = yaml.safe_load(v)
-    except yaml.YAMLError:
+    try:  # within the bounds of any file read (a store may be handed on)
+        out = parse_yaml(v, "a param", "param", plain=True)
+    except UserError:
         return v
     return v if isinstance(out, dict) and out else out
 
@@ -369,18 +369,19 @@ def download(c: Any, run_id: str, path: str, dst: str) -> str:
 
 def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
     """The run's resolved config: its ``config.yaml`` artifact, else rebuilt from params."""
-    import yaml
+    from hcnm_lab.files import load_yaml
 
     c = store_client(uri)
     with tempfile.TemporaryDirectory() as tmp:
         try:
             path = download(c, run_id, "config.yaml", tmp)
-            with open(path) as f:  # libyaml when present: a tenth of the time
-                data = yaml.load(f, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        except Exception:  # no artifact (tracking.artifacts=false): fall back to params
+            path = None
+        if path is not None:
+            data = load_yaml(path, f"run {run_id}", "stored config", name="config.yaml",
+                             plain=True)  # read as yaml.dump wrote it
             if isinstance(data, dict):
                 return data
-        except Exception:  # no artifact (tracking.artifacts=false): fall back to params
-            pass
     return unflatten(c.get_run(run_id).data.params)
 
 

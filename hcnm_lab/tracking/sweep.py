@@ -111,6 +111,17 @@ def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "
     (out / STATUS_FILE).write_text(json.dumps(info))
 
 
+def _status(path: Path) -> dict[str, Any] | None:
+    """A job's status file, or None while it is being written (or is not one)."""
+    from hcnm_lab.files import Bound, load_json
+
+    try:
+        info = load_json(path, "sweep", "job status", Bound(bytes=1 << 16))
+    except UserError:
+        return None
+    return info if isinstance(info, dict) else None
+
+
 def _failed_run(job: dict[str, str], error: str, trace: str) -> str:
     c = store.open_store(job["tracking_uri"])
     tags = store.base_tags()
@@ -158,9 +169,8 @@ class Progress:
             for f in self.sweep_dir.rglob(STATUS_FILE) if self.sweep_dir.is_dir() else ():
                 if f in self.status:
                     continue
-                try:
-                    info = json.loads(f.read_text())
-                except (OSError, json.JSONDecodeError):
+                info = _status(f)
+                if info is None:
                     continue  # being written: read at the next look
                 if info.get("sweep_id") == self.sweep_id:
                     self.status[f] = str(info.get("status", ""))
@@ -413,9 +423,8 @@ class SweepCallback(Callback):
         child run whole (2 s for the paper sweep's 240)."""
         jobs: dict[str, dict[str, str]] = {}
         for f in sweep_dir.rglob(STATUS_FILE):
-            try:
-                info = json.loads(f.read_text())
-            except (OSError, json.JSONDecodeError):
+            info = _status(f)
+            if info is None:
                 continue
             if info.get("sweep_id") == self.sweep_id:
                 jobs[str(info.get("job_num"))] = info
