@@ -379,14 +379,17 @@ def _hydra_line(e: BaseException) -> str | None:
         OverrideParseException,
     )
 
-    from hcnm_lab.files import BoundExceeded, yaml_problem
+    from hcnm_lab.files import BoundExceeded, FileRefused, yaml_problem
 
-    if isinstance(e, UserError):  # a config file refused by hcnm_lab.files
+    if isinstance(e, FileRefused) and not e.key:  # a config file, refused by its size
+        return f"{_choice_of(e.name)}{e}"
+    if isinstance(e, UserError):
         return str(e)
     if isinstance(e, BoundExceeded) or (isinstance(e, yaml.MarkedYAMLError)
                                         and "maximum nesting depth" in str(e.problem)):
         mark = e.problem_mark
-        return f"{mark.name}:{mark.line + 1}:{mark.column + 1}: {yaml_problem(e)}"
+        return (f"{_choice_of(mark.name)}{mark.name}:{mark.line + 1}:{mark.column + 1}: "
+                f"{yaml_problem(e)}")
     if isinstance(e, yaml.MarkedYAMLError):
         mark, ctx = e.problem_mark or e.context_mark, e.context_mark
         where = f"{mark.name}:{mark.line + 1}:{mark.column + 1}" if mark else "a config file"
@@ -415,6 +418,22 @@ def _hydra_line(e: BaseException) -> str | None:
         text = str(e).split("\nConfig search path:")[0].split("\nSee https://hydra.cc")[0]
         return _joined(text)
     return None
+
+
+def _choice_of(path: str) -> str:
+    """``group=option: `` for a config group file (``env=hostile: `` for
+    ``<conf>/env/hostile.yaml``) under the app's config folder or a ``file://`` folder of
+    ``hydra.searchpath`` on the command line, else "" (the file's path says the rest)."""
+    roots = [Path(CONF_DIR)]
+    for arg in sys.argv[1:]:
+        if arg.lstrip("+").startswith("hydra.searchpath="):
+            roots += [Path(m) for m in re.findall(r"file://([^,\]'\"]+)", arg)]
+    for root in roots:
+        with contextlib.suppress(ValueError):
+            rel = Path(path).resolve().relative_to(root.resolve())
+            if len(rel.parts) > 1:
+                return f"{rel.parent.as_posix()}={rel.stem}: "
+    return ""
 
 
 def _broken_hydra_plugin() -> str | None:

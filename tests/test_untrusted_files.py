@@ -306,7 +306,8 @@ def test_hostile_files_on_the_command_line_are_one_line_exit_2_nothing_stored(tm
     cases = {
         "bomb_by_path": (["env=bomb.yaml"], "env.file: bomb.yaml:5:5: expands to more than"),
         "bomb_by_name": (["env=bomb", f"hydra.searchpath=[file://{conf}]"],
-                         f"{conf}/env/bomb.yaml:5:5: expands to more than 100,000 nodes"),
+                         f"env=bomb: {conf}/env/bomb.yaml:5:5: expands to more than "
+                         "100,000 nodes"),
         "passwd": ([f"env={secret}"], f"env.file: {secret}: "),
         "loop": (["env=loop.yaml"], "env.file: loop.yaml: cannot be read (a symlink loop)"),
         "state": ([f"learner.init_from={tmp_path / 'state.json'}"],
