@@ -251,6 +251,42 @@ def load_json(path: str | Path, key: str, what: str = "JSON file",
     return data
 
 
+#: A stored trajectory (Parquet): a round of 300 s at 0.1 s is 3,000 rows and about
+#: 100 kB; ``nodes`` bounds its rows, ``bytes`` the file, :data:`PARQUET_UNPACKED` what its
+#: compressed columns unpack to (a small file can unpack to gigabytes).
+PARQUET_BOUND = Bound(bytes=256 << 20, nodes=10_000_000)
+PARQUET_UNPACKED = 1 << 30
+
+
+def read_parquet(path: str | Path, key: str, what: str = "trajectory file",
+                 bound: Bound = PARQUET_BOUND, name: str | None = None) -> Any:
+    """The table in the Parquet file at ``path`` as a pandas DataFrame, once its size,
+    its row count and the size its columns unpack to (from the file's own metadata,
+    before any column is read) are within bounds.
+
+    Raises:
+        FileRefused: See :func:`check_file`; not Parquet; past a bound.
+    """
+    import pyarrow.parquet as pq
+
+    p = check_file(path, key, what, bound, name)
+    name = name or str(p)
+    try:
+        meta = pq.ParquetFile(p).metadata
+    except Exception as e:  # noqa: BLE001 (pyarrow's errors for a bad file vary)
+        why = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise FileRefused(key, name, f"is not a Parquet file ({shown(why, quote=False)})"
+                          ) from None
+    unpacked = sum(meta.row_group(i).total_byte_size for i in range(meta.num_row_groups))
+    if meta.num_rows > bound.nodes:
+        raise FileRefused(key, name, f"has {meta.num_rows:,} rows; a {what} may have at most "
+                          f"{bound.nodes:,} (the bound on its rows)")
+    if unpacked > PARQUET_UNPACKED:
+        raise FileRefused(key, name, f"unpacks to {unpacked:,} bytes; a {what} may unpack to "
+                          f"at most {PARQUET_UNPACKED:,} (the bound on its size)")
+    return pq.read_table(p).to_pandas()
+
+
 def _too_deep(bound: Bound) -> str:
     return f"nests deeper than {bound.depth} levels (the bound on its nesting)"
 

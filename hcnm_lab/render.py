@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from hcnm_lab.errors import one_line_errors
+from hcnm_lab.errors import UserError, one_line_errors
 
 #: Trail colour per sub-task (the mover orange and the collision red are taken).
 SUBTASK_COLORS = {"static": "#9467bd", "dynamic": "#e377c2", "target": "#17becf",
@@ -52,6 +52,8 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
 
     try:
         cfg = run_config(run_id, uri)
+    except UserError:  # the run's stored config refused (hcnm_lab.files)
+        raise
     except Exception as e:
         raise ReportError(f"run {run_id}: not found in the store "
                           f"({type(e).__name__}: {str(e).splitlines()[0]})") from None

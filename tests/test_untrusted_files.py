@@ -344,3 +344,24 @@ def _cwd_in(p: Path, d: Path) -> bool:
         return Path(os.readlink(p / "cwd")).is_relative_to(d)
     except OSError:
         return False
+
+
+def test_a_stored_trajectory_is_bounded_by_its_metadata_before_it_is_read(tmp_path):
+    """A Parquet file of 12 million rows in a few kilobytes (its column compresses to
+    nothing) is refused from its footer; a file that is not Parquet in one line."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    bomb = tmp_path / "round_1.parquet"
+    pq.write_table(pa.table({"x": pa.nulls(12_000_000, pa.float64())}), bomb)
+    assert bomb.stat().st_size < 100_000
+    line, cpu = refused(files.read_parquet, bomb, "run r1")
+    assert line == (f"run r1: {bomb}: has 12,000,000 rows; a trajectory file may have at "
+                    "most 10,000,000 (the bound on its rows)")
+    assert cpu < within(1.0), cpu
+    (tmp_path / "text.parquet").write_text("x,y\n1,2\n")
+    line, _ = refused(files.read_parquet, tmp_path / "text.parquet", "run r1")
+    assert line.startswith(f"run r1: {tmp_path / 'text.parquet'}: is not a Parquet file ("), line
+    small = tmp_path / "round_2.parquet"
+    pq.write_table(pa.table({"x": [1.0, 2.0]}), small)
+    assert files.read_parquet(small, "run r1")["x"].tolist() == [1.0, 2.0]

@@ -26,6 +26,7 @@ import pandas as pd
 
 from hcnm_lab import metrics
 from hcnm_lab.errors import UserError
+from hcnm_lab.files import read_parquet
 from hcnm_lab.tracking import store
 
 #: Environment variable naming the store when ``--tracking-uri`` is not given.
@@ -445,7 +446,8 @@ def trajectories(run_id: str, uri: str | None = None,
             folder = Path(download(c, run_id, "trajectories", tmp))
         for step, ev, f in sorted(found):
             local = folder / Path(f).name if steps is None else download(c, run_id, f, tmp)
-            out.append(RoundTrace(step, ev, pd.read_parquet(local)))
+            table = read_parquet(local, f"run {run_id}", name=f)  # a store may be handed on
+            out.append(RoundTrace(step, ev, table))
     return out
 
 
