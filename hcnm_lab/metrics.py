@@ -26,12 +26,22 @@ RUN = "run/"
 PATHS = "paths/"
 #: The stored name of the summary's ``eval/*`` means.
 EVAL_MEAN = "eval_mean/"
+#: ``round/leading_p/<branch>``: after the round, the largest Eq. 4 probability among a
+#: branch's behaviour paths in its most visited state (the curves of Figs. 6 and 9).
+LEADING_P = ROUND + "leading_p/"
+#: The round a run's behaviour paths converged by (docs/model.md §6), and its threshold:
+#: a branch's leading path at this probability or more. The paper reads convergence off
+#: Figs. 6 and 9 without a number; 0.9 is this project's reading.
+PATHS_CONVERGED = RUN + "paths_converged_round"
+PATHS_CONVERGED_P = 0.9
 
 #: Report column -> the summary key it reads (``hcnm_lab.report.runs``).
 REPORT_COLUMNS = {
     "success": "run/success",
     "converged_round": "run/converged_round",
     "convergence_time_s": "run/convergence_time_s",
+    "converged_round_time_s": "run/converged_round_time_s",
+    "paths_converged_round": PATHS_CONVERGED,
     "rounds": "run/rounds",
     "collisions_round1": "run/collisions_round1",
     "eval_success": "eval/success",
@@ -39,6 +49,11 @@ REPORT_COLUMNS = {
     "eval_collisions": "eval/collisions",
     "eval_sim_time_s": "eval/sim_time_s",
 }
+
+
+def leading_key(branch: str) -> str:
+    """The record of ``branch``'s leading behaviour-path probability (:data:`LEADING_P`)."""
+    return LEADING_P + branch
 
 
 def eval_key(key: str) -> str:

@@ -17,7 +17,14 @@ import numpy as np
 
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.base import Learner
-from hcnm_lab.metrics import evaluation_means, evaluation_records
+from hcnm_lab.metrics import (
+    LEADING_P,
+    PATHS_CONVERGED,
+    PATHS_CONVERGED_P,
+    evaluation_means,
+    evaluation_records,
+    leading_key,
+)
 from hcnm_lab.sensing.kernels import play_and_read
 from hcnm_lab.sensing.sensor import Sensor
 from hcnm_lab.sensing.states import SUBTASKS, Perception, StateSpace
@@ -126,6 +133,7 @@ def play_round(w: World, greedy: bool = False) -> RoundResult:
         br = learner.h.branches[b]
         probs[br.name] = learner.path_probabilities(b, s)
         states[br.name] = space.describe(br.space, s)
+        rec[leading_key(br.name)] = max(probs[br.name].values(), default=math.nan)
     rec["round/wall_time_s"] = time.perf_counter() - wall0
     return RoundResult(rec, eng.trajectory(), decisions, probs, states, greedy)
 
@@ -137,27 +145,52 @@ def summarize(rounds: list[dict[str, float]],
 
     ``run/converged_round``: the first learning round (counted from 1) whose
     ``round/converged`` is set (it reached the goal with no collision); NaN if none.
-    ``run/convergence_time_s``: the simulated seconds of every round up to and including
-    that one; NaN if none. ``run/success``: 1 if the run converged, else 0.
-    ``run/rounds``: learning rounds played. ``run/collisions_round1``: round 1's
-    collisions (NaN without rounds). ``eval/*``: the mean of each evaluation record
+    Its time three ways (docs/model.md §6): ``run/convergence_time_s``, the simulated
+    seconds of every round up to and including that one; ``run/converged_round_time_s``,
+    that round's own seconds; and ``run/paths_converged_round``, the first round by which
+    the leading behaviour path of every branch (sub-task) has reached
+    :data:`hcnm_lab.metrics.PATHS_CONVERGED_P` at least once (Figs. 6 and 9), with each
+    branch's own round under ``run/paths_converged_round/<branch>``; each NaN if never.
+    ``run/success``: 1 if the run converged, else 0. ``run/rounds``: learning rounds
+    played. ``run/collisions_round1``: round 1's collisions (NaN without rounds).
+    ``eval/*``: the mean of each evaluation record
     (:func:`hcnm_lab.metrics.evaluation_means`).
     """
-    converged, elapsed, conv_time = math.nan, 0.0, math.nan
+    converged, elapsed, conv_time, round_time = math.nan, 0.0, math.nan, math.nan
     for i, rec in enumerate(rounds, 1):
         elapsed += rec["round/sim_time_s"]
         if rec["round/converged"]:
-            converged, conv_time = float(i), elapsed
+            converged, conv_time, round_time = float(i), elapsed, rec["round/sim_time_s"]
             break
     summary: dict[str, Any] = {
         "run/converged_round": converged,
         "run/convergence_time_s": conv_time,
+        "run/converged_round_time_s": round_time,
         "run/success": float(not math.isnan(converged)),
         "run/rounds": float(len(rounds)),
         "run/collisions_round1": rounds[0]["round/collisions"] if rounds else math.nan,
     }
+    summary.update(paths_converged(rounds))
     summary.update(evaluation_means(evals))
     return summary
+
+
+def paths_converged(rounds: list[dict[str, float]],
+                    p: float = PATHS_CONVERGED_P) -> dict[str, float]:
+    """``run/paths_converged_round/<branch>``: the first round (from 1) whose
+    ``round/leading_p/<branch>`` reaches ``p``, NaN if none; ``run/paths_converged_round``:
+    the latest of these (the round by which every branch had), NaN if a branch never did
+    or the rounds hold no branch (runs stored before the record existed)."""
+    branches = list(dict.fromkeys(k[len(LEADING_P):] for rec in rounds for k in rec
+                                  if k.startswith(LEADING_P)))
+    first = {}
+    for b in branches:
+        first[b] = next((float(i) for i, rec in enumerate(rounds, 1)
+                         if rec.get(LEADING_P + b, math.nan) >= p), math.nan)
+    out = {f"{PATHS_CONVERGED}/{b}": r for b, r in first.items()}
+    out[PATHS_CONVERGED] = max(first.values()) if first and not any(
+        math.isnan(r) for r in first.values()) else math.nan
+    return out
 
 
 def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | None = None,

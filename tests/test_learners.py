@@ -443,3 +443,15 @@ def test_final_policy_evaluation_explores_as_learning_ended_and_learns_nothing(c
     for k, arrs in L.arrays().items():
         for a, b in zip(arrs, before[k], strict=True):
             np.testing.assert_array_equal(a, b)
+
+
+def test_a_rounds_leading_path_record_is_each_branchs_largest_path_probability(cfg_for):
+    """``round/leading_p/<branch>`` (Figs. 6 and 9's curves, docs/model.md §6): the largest
+    Eq. 4 probability in the branch's most visited state, one per branch visited."""
+    for learner in ("hcnm", "cnm"):
+        res = play_round(world(cfg_for, "env=mixed", f"learner={learner}", "seed=3"))
+        leading = {k.rsplit("/", 1)[1]: v for k, v in res.records.items()
+                   if k.startswith("round/leading_p/")}
+        assert set(leading) == set(res.path_probs) and leading, learner
+        for branch, probs in res.path_probs.items():
+            assert leading[branch] == max(probs.values()), (learner, branch)

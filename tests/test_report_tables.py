@@ -6,7 +6,7 @@ import math
 import pandas as pd
 import pytest
 
-from hcnm_lab.report.markdown import heldout_markdown
+from hcnm_lab.report.markdown import convergence_markdown, heldout_markdown
 from hcnm_lab.report.tables import summarize, transfer_comparison
 
 
@@ -388,3 +388,30 @@ def test_the_representative_run_by_hand():
     rep = representative(g([2.0, 3.0, 9.0, 1.0], [20.0, 30.0, 90.0, 10.0], [0, 1, 2, 3]))
     # and their times 20, 30 (median 25) are both 5 away: the lower seed
     assert rep["seed"] == 0 and rep.name == 10
+
+
+def test_convergence_three_ways_by_hand():
+    """Own times 12, 18, 9 s over three converged seeds (mean 13; 1/27 > 2.5% each way, so
+    the interval is [9, 18] exactly); paths converged by rounds 1, 4, never, 2: median
+    (2 + 4) / 2 = 3, q25 1.75, q75 beyond 4, so never; 3 of 4 seeds."""
+    rows = [{"scene": "static", "phase": "", "seed": s, "converged_round": r,
+             "convergence_time_s": t, "converged_round_time_s": own,
+             "paths_converged_round": pc}
+            for s, (r, t, own, pc) in enumerate([
+                (2.0, 20.0, 12.0, 1.0), (3.0, 30.0, 18.0, 4.0),
+                (math.nan, math.nan, math.nan, math.nan), (5.0, 50.0, 9.0, 2.0)])]
+    r = summarize(runs(rows)).iloc[0]
+    assert r["round_time_n"] == 3 and r["round_time_mean"] == pytest.approx(13.0)
+    assert (r["round_time_lo"], r["round_time_hi"]) == (9.0, 18.0)
+    assert (r["paths_round_median"], r["paths_round_q25"]) == (3.0, 1.75)
+    assert math.isinf(r["paths_round_q75"]) and r["paths_converged_n"] == 3
+    md = convergence_markdown(summarize(runs(rows)))
+    assert md.startswith("## Convergence, three ways\n")
+    assert ("| static | HCNM | 3/4 | 33 [20, 50] (n=3) | 13 [9, 18] (n=3) | 3 [1.75, >10] "
+            "| 3/4 |") in md, md
+    # runs stored before the two readings were recorded: no columns, no table
+    old = [{k: v for k, v in x.items()
+            if k not in ("converged_round_time_s", "paths_converged_round")} for x in rows]
+    r = summarize(runs(old)).iloc[0]
+    assert r["round_time_n"] == 0 and math.isnan(r["paths_round_median"])
+    assert convergence_markdown(summarize(runs(old))) == ""

@@ -22,6 +22,7 @@ def test_the_first_collision_free_arrival_converges_and_its_time_is_the_running_
     assert s["run/converged_round"] == 3.0
     # every round's simulated time up to the end of round 3, not round 3's own 60.125
     assert s["run/convergence_time_s"] == 540.875
+    assert s["run/converged_round_time_s"] == 60.125  # the other reading: its own time
     assert s["run/success"] == 1.0
     assert s["run/rounds"] == 4.0
     assert s["run/collisions_round1"] == 7.0
@@ -31,6 +32,7 @@ def test_reaching_the_goal_with_collisions_is_not_convergence():
     """round/success alone (the goal reached, with collisions) does not converge a run."""
     s = summarize([rnd(1, 3, 90.0), rnd(1, 1, 80.0)], [])
     assert math.isnan(s["run/converged_round"]) and math.isnan(s["run/convergence_time_s"])
+    assert math.isnan(s["run/converged_round_time_s"])
     assert s["run/success"] == 0.0
     assert s["run/rounds"] == 2.0
 
@@ -59,3 +61,34 @@ def test_evaluation_rounds_are_averaged_under_eval_and_do_not_converge_a_run():
     assert s["eval/sim_time_s"] == 185.0
     assert math.isnan(s["eval/path_ratio"])  # a failed round has no path ratio
     assert "eval/success" not in summarize([rnd(1, 0, 1.0)], [])
+
+
+def lead(**p: float) -> dict:
+    """``round/leading_p/<branch>`` records."""
+    return {f"round/leading_p/{b}": v for b, v in p.items()}
+
+
+def test_the_paths_converge_by_the_round_every_branch_first_reached_the_threshold():
+    """Figs. 6 and 9's reading: each branch's first round at 0.9 or more (a later fall
+    does not undo it); the run's is the latest of them."""
+    rounds = [rnd(0, 3, 300.0, **lead(static=0.5, target=0.95)),
+              rnd(0, 1, 200.0, **lead(static=0.9, target=0.2)),  # exactly 0.9 reaches it
+              rnd(1, 0, 90.0, **lead(static=0.4, target=0.3, dynamic=0.89)),
+              rnd(1, 0, 80.0, **lead(static=0.4, target=0.3, dynamic=0.91))]
+    s = summarize(rounds, [])
+    assert s["run/paths_converged_round/target"] == 1.0
+    assert s["run/paths_converged_round/static"] == 2.0
+    assert s["run/paths_converged_round/dynamic"] == 4.0  # a branch first seen in round 3
+    assert s["run/paths_converged_round"] == 4.0
+    assert s["run/converged_round"] == 3.0  # the two readings need not agree
+
+
+def test_a_branch_that_never_reaches_the_threshold_leaves_the_paths_unconverged():
+    s = summarize([rnd(0, 3, 300.0, **lead(static=0.95, target=0.899999))] * 3, [])
+    assert s["run/paths_converged_round/static"] == 1.0
+    assert math.isnan(s["run/paths_converged_round/target"])
+    assert math.isnan(s["run/paths_converged_round"])
+    # rounds stored before the record existed: no branch, nothing converged
+    old = summarize([rnd(1, 0, 50.0)], [])
+    assert math.isnan(old["run/paths_converged_round"])
+    assert [k for k in old if k.startswith("run/paths_converged_round/")] == []

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hcnm_lab.metrics import PATHS_CONVERGED_P
 from hcnm_lab.report import stats
 from hcnm_lab.report.analysis import Analysis
 from hcnm_lab.report.claims import TOLERANCE, ClaimResult
@@ -53,6 +54,42 @@ def summary_markdown(summary: pd.DataFrame) -> str:
                 f"{fmt_ci(r['collisions_round1_mean'], r['collisions_round1_lo'], r['collisions_round1_hi'], 1)} |")
         parts.append("")
     return "\n".join(parts)
+
+
+def convergence_markdown(summary: pd.DataFrame) -> str:
+    """Convergence three ways (docs/model.md §6), one table for every scene: the time
+    to the converged round summed over rounds (the report's reading), that round's own
+    time, and the round the behaviour paths converged by. Empty if no run recorded
+    the last two."""
+    if "paths_round_median" not in summary or (
+            summary["round_time_n"].fillna(0).sum() == 0
+            and summary["paths_round_median"].isna().all()):
+        return ""
+    lines = ["## Convergence, three ways", "",
+             "The paper's convergence time can be read three ways (docs/model.md §6). "
+             "*Summed*: every round's simulated time up to the end of the first "
+             "collision-free round at the goal (this report's reading, used by the "
+             "claims). *Own*: that round's own time. *Paths*: the first round by which "
+             "the leading behaviour path of every sub-task's most visited state has "
+             f"reached an Eq. 4 probability of {PATHS_CONVERGED_P:g} (Figs. 6 and 9); "
+             "its median is over all seeds, a seed whose paths never did counting as "
+             "beyond the last round. n: the seeds each figure is over.", "",
+             "| scene | learner | converged | summed time s, mean [bootstrap 95%] | own "
+             "time s, mean [bootstrap 95%] | paths converged by round, median [IQR] | "
+             "paths converged |",
+             "|---|---|---|---|---|---|---|"]
+    for scene in order(summary["scene"], SCENES):
+        for _, r in summary[summary["scene"] == scene].iterrows():
+            mr = r["max_rounds"] if isinstance(r["max_rounds"], int | np.integer) else None
+            name = label(r["learner"]) + (f" ({r['phase']})" if r.get("phase") else "")
+            lines.append(
+                f"| {scene} | {name} | {r['successes']}/{r['runs']} | "
+                f"{fmt_ci(r['convergence_time_mean'], r['convergence_time_lo'], r['convergence_time_hi'], 0, r['converged_n'])} | "
+                f"{fmt_ci(r['round_time_mean'], r['round_time_lo'], r['round_time_hi'], 0, r['round_time_n'])} | "
+                f"{fmt_round(r['paths_round_median'], mr)} "
+                f"[{fmt_round(r['paths_round_q25'], mr)}, {fmt_round(r['paths_round_q75'], mr)}] | "
+                f"{r['paths_converged_n']}/{r['runs']} |")
+    return "\n".join([*lines, ""])
 
 
 def claims_markdown(results: Sequence[ClaimResult]) -> str:
@@ -188,6 +225,7 @@ def report_markdown(a: Analysis) -> str:
              "## Per scene and learner",
              "",
              summary_markdown(a.summary),
+             convergence_markdown(a.summary),
              "## HCNM against the baselines",
              "",
              comparisons_markdown(a.comparisons),

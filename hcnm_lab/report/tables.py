@@ -58,6 +58,15 @@ def converged_rounds(g: pd.DataFrame) -> np.ndarray:
     return np.where(np.isnan(r), math.inf, r)
 
 
+def paths_converged_rounds(g: pd.DataFrame) -> np.ndarray:
+    """The round each run's behaviour paths converged by (docs/model.md §6), +inf for a
+    run whose paths never did; empty for runs stored before the record existed."""
+    if "paths_converged_round" not in g:
+        return np.array([])
+    r = g["paths_converged_round"].to_numpy(dtype=float)
+    return np.where(np.isnan(r), math.inf, r)
+
+
 def convergence_times(g: pd.DataFrame, censored: bool = False) -> np.ndarray:
     """Convergence time per converged run; with ``censored``, +inf for the others."""
     t = g["convergence_time_s"].to_numpy(dtype=float)
@@ -90,7 +99,10 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     Columns: ``runs``; ``successes``, ``success_rate`` with Wilson ``success_lo/hi``;
     ``converged_round_median`` with ``_q25``/``_q75`` (+inf: beyond ``max_rounds``);
     ``convergence_time_mean`` with bootstrap ``_lo``/``_hi`` over the ``converged_n``
-    converged seeds; ``eval_path_ratio_mean`` (``_lo``, ``_hi``, ``_n``: seeds whose
+    converged seeds; the other two readings of docs/model.md §6: ``round_time_mean``
+    (``_lo``, ``_hi``, ``_n``), the converged round's own time, and
+    ``paths_round_median`` with ``_q25``/``_q75`` (+inf: never) and
+    ``paths_converged_n``, the round the behaviour paths converged by; ``eval_path_ratio_mean`` (``_lo``, ``_hi``, ``_n``: seeds whose
     evaluation round reached the goal); ``eval_success_rate``;
     ``eval_collisions_median`` (collisions in the evaluation round);
     ``collisions_round1_mean`` (``_lo``, ``_hi``); ``max_rounds``.
@@ -116,6 +128,10 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
     w = stats.wilson(k, n)
     med, q25, q75 = stats.iqr(converged_rounds(g))
     ct = stats.bootstrap(convergence_times(g), "mean")
+    # runs stored before these two readings were recorded have neither column
+    rt = stats.bootstrap(g.get("converged_round_time_s", pd.Series([], dtype=float)), "mean")
+    paths = paths_converged_rounds(g)
+    pmed, pq25, pq75 = stats.iqr(paths)
     pr = stats.bootstrap(g["eval_path_ratio"], "mean")
     c1 = stats.bootstrap(g["collisions_round1"], "mean")
     ev = g["eval_success"].dropna()
@@ -128,6 +144,10 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
         "converged_round_q75": q75,
         "converged_n": ct.n, "convergence_time_mean": ct.est,
         "convergence_time_lo": ct.lo, "convergence_time_hi": ct.hi,
+        "round_time_n": rt.n, "round_time_mean": rt.est, "round_time_lo": rt.lo,
+        "round_time_hi": rt.hi,
+        "paths_converged_n": int(np.isfinite(paths).sum()), "paths_round_median": pmed,
+        "paths_round_q25": pq25, "paths_round_q75": pq75,
         "eval_path_ratio_mean": pr.est, "eval_path_ratio_lo": pr.lo,
         "eval_path_ratio_hi": pr.hi, "eval_path_ratio_n": pr.n,
         "eval_success_rate": float(ev.mean()) if len(ev) else math.nan,
