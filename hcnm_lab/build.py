@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from hcnm_lab.config import Settings, seeds
@@ -40,6 +41,8 @@ def build_world(s: Settings, record: bool = True, path_ratio: bool = True) -> Wo
                          math.radians(s.subtasks.theta_ds_deg), space.d_near_static,
                          space.d_near_dynamic, space.danger)
     lp = s.learner
+    if getattr(lp, "mover_cooling", None) is not None and scene.dynamic:
+        lp = dataclasses.replace(lp, cooling=lp.mover_cooling)  # the paper's lambda with a mover
     hierarchy = build_hierarchy(s.behaviours.subtasks, space, lp.structure,
                                 lp.condition_on_state, lp.single_error)
     learner = LEARNERS.get(lp.name).obj(lp, hierarchy, space, orient, rngs["learner"])

@@ -224,16 +224,19 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
     behaviours = parse_behaviour_table(cfg.get("behaviours"))
     experiment = typed(ExperimentCfg, cfg.get("experiment"), "experiment")
 
+    from hcnm_lab.engine.scenarios import scaled
     from hcnm_lab.validate import validate_blocks, validate_scene_config
 
     validate_blocks(sim, env, sub, robot)
+    scaled(env)  # a bad env.scale fails here, before a run exists
     if env.round_time_limit_s is not None:  # the scene's own limit beats sim's
         sim.round_time_limit_s = float(env.round_time_limit_s)
     if env.kind == "literal":
         # the geometry's checks, once per scene and body; the warnings said every time
         warnings = remembered(
             _SCENE_WARNINGS, (content_key(env), robot.radius, robot.d_s, sub.d_m, sim.dt),
-            lambda: validate_scene_config(env, robot.radius, robot.d_s, sub.d_m, sim.dt))
+            lambda: validate_scene_config(scaled(env), robot.radius, robot.d_s, sub.d_m,
+                                          sim.dt))
         for warning in warnings:
             print(f"warning: {warning}", file=sys.stderr)
     return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),

@@ -204,6 +204,11 @@ class EnvCfg:
     """A scenario: arena, start and goal (required), static and dynamic obstacles, and
     the scene's own defaults (``round_time_limit_s``: null keeps ``sim``'s).
 
+    ``scale`` multiplies every length of a ``literal`` scene (arena, poses, obstacles,
+    movers' paths and bodies) and nothing else: the robot, its speed, Table I, movers'
+    speeds and every time stay as they are (docs/choices.md: the paper gives no scene
+    dimensions; ``env.scale=0.5`` is the half-size reading).
+
     ``file`` asks for the scene to be read from a YAML file (``env.file=path``);
     :mod:`hcnm_lab.scene_file` does so and records the path in ``source``.
     """
@@ -219,6 +224,7 @@ class EnvCfg:
     obstacles: list[ObstacleCfg] = field(default_factory=list)
     dynamic_obstacles: list[DynamicObstacleCfg] = field(default_factory=list)
     params: dict[str, Any] = field(default_factory=dict)
+    scale: float = 1.0
     file: str | None = None
     source: str = ""
 

@@ -7,6 +7,7 @@ scatters many obstacles from its ``params`` (for the scaled benchmark scene).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,7 @@ from hcnm_lab.engine.world import (
     make_body,
     make_polygon,
 )
+from hcnm_lab.errors import ConfigError, require_positive
 from hcnm_lab.registry import SCENARIOS
 from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, MoverBodyCfg, ObstacleCfg
 
@@ -32,8 +34,47 @@ HELDOUT_SCENES = ("heldout_static_mirror", "heldout_dynamic_mirror", "heldout_mi
 
 
 def build_scene(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
-    """The scene for an env config, through its ``kind``'s builder."""
-    return SCENARIOS.get(cfg.kind).obj(cfg, walls_are_obstacles)
+    """The scene for an env config, through its ``kind``'s builder, at its ``scale``."""
+    return SCENARIOS.get(cfg.kind).obj(scaled(cfg), walls_are_obstacles)
+
+
+def scaled(cfg: EnvCfg) -> EnvCfg:
+    """``cfg`` with every length multiplied by ``cfg.scale`` (and ``scale`` 1): the
+    arena, start and goal, each obstacle's vertices, holes, center, size, radius, points
+    and thickness, each mover's path, start point, radius and body. Angles, the goal
+    tolerance (the robot's arrival, not the scene's), speeds, pauses and delays stay.
+
+    Raises:
+        ConfigError: A scale that is not a positive number, or a scale other than 1 on
+            a scene that is not ``literal`` (its builder places its own geometry).
+    """
+    k = cfg.scale
+    if k == 1.0:
+        return cfg
+    require_positive("env.scale", k)
+    if cfg.kind != "literal":
+        raise ConfigError("env.scale", f"only a literal scene can be scaled; env.kind is "
+                          f"{cfg.kind!r}")
+
+    def pts(v: Any) -> Any:
+        return None if v is None else (float(v) * k if isinstance(v, int | float)
+                                       else [pts(x) for x in v])
+
+    def shape(o: Any) -> Any:
+        return replace(o, **{f: pts(getattr(o, f)) for f in _LENGTHS if hasattr(o, f)})
+
+    movers = [replace(d, path=pts(d.path), radius=pts(d.radius),
+                      start_point=pts(d.start_point),
+                      body=None if d.body is None else shape(d.body))
+              for d in cfg.dynamic_obstacles]
+    return replace(cfg, scale=1.0, arena=pts(cfg.arena),
+                   start=replace(cfg.start, x=cfg.start.x * k, y=cfg.start.y * k),
+                   goal=replace(cfg.goal, x=cfg.goal.x * k, y=cfg.goal.y * k),
+                   obstacles=[shape(o) for o in cfg.obstacles], dynamic_obstacles=movers)
+
+
+#: The fields of an obstacle (or a mover's body) that are lengths or points.
+_LENGTHS = ("vertices", "holes", "center", "size", "radius", "points", "thickness")
 
 
 @SCENARIOS.register("literal")

@@ -40,12 +40,16 @@ class HCNMParams(LearnerCfg):
     additions off); the tuned values live in conf/learner/tuned/hcnm.yaml.
 
     ``eval_policy``: how evaluation rounds choose; ``carry``: what a warm start keeps.
+    ``mover_cooling``: lambda in a scene with a mover (null: ``cooling`` everywhere); the
+    paper raises lambda to 0.95 when the mover is added ("the robot needs to explore
+    more", Sec. 4.2.2), and ``learner.mover_cooling=0.95`` is that reading.
     """
 
     name: str = "hcnm"
     update: Annotated[str, Literal["boltzmann", "linear"]] = "boltzmann"
     kb_t0: Annotated[float, Gt(0)] = 10000.0
     cooling: Annotated[float, Interval(gt=0, le=1)] = 0.9
+    mover_cooling: Annotated[float | None, Interval(gt=0, le=1)] = None
     steps_per_temperature: Annotated[int, Ge(1)] = 1
     t_min: Annotated[float, Gt(0)] = 1e-6
     collision_reheat: Annotated[float, Ge(1)] = 1.0  # 1 turns the reheating off

@@ -12,6 +12,9 @@ condition_on_state: true
 # The annealing schedule (searched together by the tuner: conf/search/hcnm.yaml).
 kb_t0: 10000.0             # K_B T_0 (Sec. 4.2.1)
 cooling: 0.9               # lambda (Sec. 4.2.1; 0.95 when the mover is added, Sec. 4.2.2)
+# lambda in a scene with a mover; null keeps cooling everywhere (today's reading), 0.95 is
+# the paper's "the robot needs to explore more" when the mover is added (docs/choices.md)
+mover_cooling: null
 # T = lambda^n T_0 with n "the total number of iterations" (Sec. 3.2.1): cool at every
 # decision (1, the literal reading); n > 1 is SA Step 5's "n times at each temperature".
 steps_per_temperature: 1
