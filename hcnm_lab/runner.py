@@ -107,7 +107,7 @@ def play_round(w: World, greedy: bool = False) -> RoundResult:
             nxt = perceive()
             delta = learner.learn(dec, out, nxt, out.ticks * dt, out.ticks)
             decisions.append((start, SUBTASKS[obs.subtask], dec.path, delta))
-            if out.arrived or out.timed_out:
+            if out.arrived or out.timed_out or out.ended:
                 return
             obs = nxt
 

@@ -102,7 +102,7 @@ class Block:
     field against its ``Literal`` options, every bounded number against its declared
     bounds (finite, and within them; None passes where a field may be None), then
     :meth:`check` for what relates one field to another. ``key`` names the block in the
-    one-line errors (``sim.recovery: must be 'wait_clear' or 'restore'; got ...``,
+    one-line errors (``sim.recovery: must be one of 'wait_clear', ...; got ...``,
     ``learner.cooling: must be a number in (0, 1]; got 2.0``)."""
 
     key: ClassVar[str] = ""
@@ -238,7 +238,7 @@ class SimCfg(Block):
     key: ClassVar[str] = "sim"
     dt: Annotated[float, Gt(0)] = 0.1
     round_time_limit_s: Annotated[float, Gt(0)] = 300.0
-    recovery: Annotated[str, Literal["wait_clear", "restore"]] = "wait_clear"
+    recovery: Annotated[str, Literal["wait_clear", "restore", "stop", "end"]] = "wait_clear"
     engine: Annotated[str, Literal["events", "ticks"]] = "events"
 
     def check(self) -> None:

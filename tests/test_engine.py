@@ -87,6 +87,41 @@ def test_collision_restores_position_keeps_heading_and_counts():
     assert not outs[0].collided
 
 
+def test_stop_leaves_the_robot_at_its_last_free_pose_and_end_ends_the_round_there():
+    """The same advance into the box: ``stop`` keeps the pose of the tick before contact
+    (x = 1.0 + 12 steps of 0.02 m x cos 10 deg, heading kept) and the behaviours go on;
+    ``end`` leaves it where it touched and ends the round (``Outcome.ended``)."""
+    sc = scene(obstacles=[{"shape": "box", "center": [1.8, 1.0], "size": [0.4, 2.0]}])
+    cmd = Command(math.radians(10), 0.5)
+    stop = engine(sc, recovery="stop")
+    (out,) = run_commands(stop, [cmd])
+    traj = stop.trajectory()
+    free = traj[traj[:, 5] == 0][-1]  # the last tick free of contact
+    assert out.collided and not out.ended and not stop.ended
+    assert (stop.state.x, stop.state.y) == (free[1], free[2])
+    assert stop.state.x == pytest.approx(1.0 + 0.02 * (out.ticks - 2) * math.cos(math.radians(10)))
+    assert stop.state.heading == pytest.approx(math.radians(10))
+    assert traj[-1, 1:3].tolist() == [free[1], free[2]]  # the collision row: where it stays
+    assert not run_commands(stop, [Command(math.radians(90), 0.2)])[0].collided
+    end = engine(sc, recovery="end")
+    (out,) = run_commands(end, [cmd])
+    traj = end.trajectory()
+    assert out.collided and out.ended and end.ended and end.collisions == 1
+    assert end.state.x > free[1] and 1.25 - 0.021 < end.state.x < 1.25 + 0.021  # at contact
+    assert (traj[-1, 1], traj[-1, 5]) == (end.state.x, 1.0)
+
+
+def test_a_round_ends_at_the_first_contact_with_recovery_end(cfg_for):
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.runner import play_round
+
+    w = assemble(cfg=cfg_for("env=mixed", "learner=hcnm", "seed=3", "sim.recovery=end"),
+                 path_ratio=False)[1]
+    rec = play_round(w).records
+    assert rec["round/collisions"] == 1 and rec["round/success"] == 0
+    assert rec["round/sim_time_s"] < 300  # not the time limit: the contact ended it
+
+
 def test_wall_collision():
     eng = engine(scene(start={"x": 0.5, "y": 5, "heading_deg": 180}))
     (out,) = run_commands(eng, [Command(0.0, 0.2)])

@@ -39,6 +39,11 @@ CASES = [[f"env={name}", "learner=hcnm"] for name in SCENES] + [
     [f"env={POLYGON_MOVERS}", "learner=hcnm"],
     [f"env={POLYGON_MOVERS}", "learner=hrlm", "sim.recovery=restore"],
     [f"env={POLYGON_MOVERS}", "robot=fish", "learner=hcnm"],
+    # the recoveries that leave the robot at its last free pose or end the round there
+    ["env=mixed", "learner=hcnm", "sim.recovery=stop"],
+    [f"env={POLYGON_MOVERS}", "learner=hrlm", "sim.recovery=stop"],
+    ["env=mixed", "learner=hcnm", "sim.recovery=end"],
+    ["env=fishpond", "robot=fish", "subtasks=pond", "learner=hcnm", "sim.recovery=end"],
 ]
 
 
@@ -58,7 +63,8 @@ def _rounds(overrides: list[str], engine: str, rounds: int = 2) -> list:
 @pytest.mark.parametrize("overrides", CASES,
                          ids=lambda o: "-".join(Path(v.split("=")[1]).stem for v in o))
 def test_engines_agree(overrides):
-    ticks, events = _rounds(overrides, "ticks"), _rounds(overrides, "events")
+    n = 6 if "sim.recovery=end" in overrides else 2  # rounds cut short at a contact
+    ticks, events = _rounds(overrides, "ticks", n), _rounds(overrides, "events", n)
     for i, ((rt, tt, dt), (re, te, de)) in enumerate(zip(ticks, events, strict=True), 1):
         assert rt.keys() == re.keys()
         for k in rt:  # NaN (no path ratio) compares equal to NaN

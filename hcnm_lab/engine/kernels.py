@@ -302,14 +302,16 @@ def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # p
     start x, y; updated in place. Trajectory rows go to ``traj`` from row ``n`` when
     ``traj`` has rows, marked with ``decision``. ``consts`` holds what stays the same for
     the scene and robot (:data:`CONSTS`: the round's last tick, the turn and advance
-    steps, the goal, its tolerance squared, the inflation squared and 1.0 for
-    ``wait_clear``); ``dyn``, ``bodies`` and ``verts`` are the movers as :func:`touching`
+    steps, the goal, its tolerance squared, the inflation squared, 1.0 for a recovery
+    that waits while a mover overlaps, and where a collision leaves the robot: 0 the
+    behaviour's start, 1 its last free pose, 2 where it touched); ``dyn``, ``bodies`` and ``verts`` are the movers as :func:`touching`
     takes them; ``gi`` and ``gf`` the free region (:meth:`Grid.packed`). Few arguments:
     each costs a call time. Returns (code, tick, rows, timed_out): the outcome
     (``DEFER``: tick ``tick + 1`` needs shapely, nothing of it was played).
     """
     limit, turn_step, adv_step = int(consts[0]), consts[1], consts[2]
     gx, gy, tol2, inflate2, wait_clear = consts[3], consts[4], consts[5], consts[6], consts[7]
+    recover_to = consts[8]
     x, y, hd = st[0], st[1], st[2]
     rem_turn, rem_adv, rem_wait = st[3], st[4], int(st[5])
     path, ticks, waiting = st[6], int(st[7]), int(st[8])
@@ -370,9 +372,14 @@ def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # p
             st[9] += 1.0
             if hit == DYNAMIC:
                 st[10] += 1.0
-            # DiskRobot.recover: back to the behaviour's start (the engine keeps it in
-            # st[11], st[12]), heading kept, motion cleared
-            x, y, hd = st[11], st[12], nh
+            # DiskRobot.recover, heading kept, motion cleared: back to the behaviour's
+            # start (the engine keeps it in st[11], st[12]), or (recover_to 1) where it
+            # was at the last free tick (x, y as they are), or (2) where it touched
+            if recover_to == 0.0:
+                x, y = st[11], st[12]
+            elif recover_to == 2.0:
+                x, y = nx_, ny_
+            hd = nh
             rem_turn = rem_adv = 0.0
             rem_wait = 0
             if rec:
@@ -405,7 +412,8 @@ def run_disk(st, t, n, decision, traj, consts, dyn, bodies, verts, gi, gf):  # p
 
 
 #: What :func:`run_disk`'s ``consts`` holds, in order.
-CONSTS = ("limit", "turn_step", "adv_step", "gx", "gy", "tol2", "inflate2", "wait_clear")
+CONSTS = ("limit", "turn_step", "adv_step", "gx", "gy", "tol2", "inflate2", "wait_clear",
+          "recover_to")
 
 
 def no_movers(n_ticks: int = 1) -> tuple:
@@ -423,7 +431,7 @@ def warm_up_cases():
     dyn = np.zeros((12, 2, 3))
     dyn[:, :, :2] = 1.5
     movers = (dyn, np.array([[0.25, 0.0, 0.0, 1.0], [0.25, 0.0, 4.0, 1.0]]), square, 0.04)
-    consts = np.array([10, 0.1, 0.05, 1.5, 1.5, 0.01, 0.04, 1.0])
+    consts = np.array([10, 0.1, 0.05, 1.5, 1.5, 0.01, 0.04, 1.0, 0.0])
     for dyn, bodies, verts, _ in (no_movers(12), movers):
         st = np.zeros(13)
         st[0] = st[1] = st[11] = st[12] = 0.25

@@ -54,6 +54,7 @@ class Outcome:
         arrived: The robot reached the goal.
         timed_out: The round's time limit cut it short.
         obstacle: ``static`` or ``dynamic`` for a collision, else ``""``.
+        ended: The collision ended the round (``sim.recovery=end``).
     """
 
     ticks: int
@@ -61,6 +62,19 @@ class Outcome:
     arrived: bool = False
     timed_out: bool = False
     obstacle: str = ""
+    ended: bool = False
+
+
+#: ``sim.recovery``: where a collision leaves the robot, and whether the round goes on
+#: (docs/choices.md). ``wait_clear`` and ``restore`` put it back where the behaviour
+#: began; ``stop`` leaves it at its pose of the last tick free of contact; ``end`` ends
+#: the round at the contact, a failed round (the fish's rule in the paper).
+RECOVERIES = ("wait_clear", "restore", "stop", "end")
+#: Where run_disk puts the robot after a collision, by recovery (kernels.CONSTS'
+#: ``recover_to``): the behaviour's start, the last free tick's pose, or where it touched.
+_RECOVER_TO = {"wait_clear": 0.0, "restore": 0.0, "stop": 1.0, "end": 2.0}
+#: The recoveries that wait, in place, while a mover still overlaps the robot.
+_WAITING = ("wait_clear", "stop")
 
 
 class Engine:
@@ -77,7 +91,10 @@ class Engine:
             overlaps it, and the behaviour ends (one collision) once it is free; with
             ``restore`` the behaviour ends at once, so a mover passing over the restored
             position interrupts every following behaviour on its first tick, each
-            counted as a collision (about 60 for one pass at 0.2 m/s).
+            counted as a collision (about 60 for one pass at 0.2 m/s). ``stop`` leaves
+            it at its pose of the last tick free of contact (the heading it had turned
+            to), waiting there as ``wait_clear`` does; ``end`` ends the round at the
+            contact (:data:`RECOVERIES`).
         engine: ``events`` (a behaviour is one scheduled event) or ``ticks`` (the
             per-tick reference); see the module docstring.
     """
@@ -85,8 +102,9 @@ class Engine:
     def __init__(self, scene: Scene, robot: DiskRobot, dt: float = 0.1,
                  round_time_limit_s: float = 300.0, record: bool = True,
                  recovery: str = "wait_clear", engine: str = "events"):
-        if recovery not in ("wait_clear", "restore"):
-            raise ValueError(f"sim.recovery: must be 'wait_clear' or 'restore'; got {recovery!r}")
+        if recovery not in RECOVERIES:
+            raise ValueError(f"sim.recovery: must be one of {', '.join(RECOVERIES)}; "
+                             f"got {recovery!r}")
         if engine not in ENGINES:
             raise ValueError(f"sim.engine: must be one of {', '.join(ENGINES)}; got {engine!r}")
         self.recovery = recovery
@@ -149,6 +167,7 @@ class Engine:
         self.path_length = 0.0
         self.arrived = False
         self.timed_out = False
+        self.ended = False  # a collision ended the round (sim.recovery=end)
         self.decision = -1
         self._cmd_start = (x, y)
         self._cmd_ticks = 0
@@ -252,6 +271,7 @@ class Engine:
                 self._waiting = None
                 return out
             return None
+        last_free = (s.x, s.y)
         done = robot.step(s, t)
         self.path_length += s.moved
         hit = ""
@@ -266,11 +286,15 @@ class Engine:
         if hit:
             self.collisions += 1
             self.collisions_dynamic += hit == "dynamic"
-            robot.recover(s, self._cmd_start)
+            to = _RECOVER_TO[self.recovery]
+            robot.recover(s, self._cmd_start if to == 0.0 else last_free if to == 1.0
+                          else (s.x, s.y))
             self._row(t, True)
             self.timed_out = out_of_time
-            out = Outcome(self._cmd_ticks, collided=True, timed_out=out_of_time, obstacle=hit)
-            if self.recovery == "wait_clear" and not out_of_time \
+            self.ended = self.recovery == "end"
+            out = Outcome(self._cmd_ticks, collided=True, timed_out=out_of_time, obstacle=hit,
+                          ended=self.ended)
+            if self.recovery in _WAITING and not out_of_time \
                     and self.has_dynamic and self._touching_mover(t):
                 self._waiting = out
                 return None
@@ -327,7 +351,7 @@ class Engine:
             gx, gy = self.scene.goal
             self._consts[:] = (self.limit_ticks, robot.turn_step, robot.adv_step, gx, gy,
                                self.scene.goal_tolerance ** 2, self.inflate ** 2,
-                               float(self.recovery == "wait_clear"))
+                               float(self.recovery in _WAITING), _RECOVER_TO[self.recovery])
         return self._kernel_ok
 
     def _play_compiled(self, t: int) -> tuple[Outcome, int]:
@@ -372,7 +396,8 @@ class Engine:
         self.timed_out = timed_out
         if code == kernels.TIMED_OUT:
             return Outcome(n, False, False, True), t
-        return Outcome(n, True, False, timed_out, _OBSTACLE[code]), t
+        self.ended = self.recovery == "end"
+        return Outcome(n, True, False, timed_out, _OBSTACLE[code], self.ended), t
 
     # -- after a round -----------------------------------------------------------------
     def trajectory(self) -> np.ndarray:
