@@ -269,6 +269,10 @@ class SubtasksCfg(Block):
             near", within ``d_very_near_static``), so S1, S2 and the single structure's
             state tell a face one step ahead from one far enough to step toward. Shared
             by every learner (the sensing is).
+        sectors: How Eq. 21 (and Eq. 22, "the same form") grades the three sectors:
+            ``per_sector`` (each N or F by its own distance, the default) or ``min`` (the
+            paper's formula: all three N when the least of them is within the threshold,
+            else all F).
         d_very_near_static: The VN threshold (m) with ``static_levels: 3``; null: half
             the static N threshold (``d_near_static``, else ``d_m``). Ignored at 2.
     """
@@ -283,6 +287,7 @@ class SubtasksCfg(Block):
     d_near_static: Annotated[float | None, Gt(0)] = None
     d_near_dynamic: Annotated[float | None, Gt(0)] = None
     static_levels: Annotated[int, Interval(ge=2, le=3)] = 2
+    sectors: Annotated[str, Literal["per_sector", "min"]] = "per_sector"
     d_very_near_static: Annotated[float | None, Gt(0)] = None
     target_near: Annotated[float, Gt(0)] = 1.0
     theta_ds_deg: Annotated[float, Interval(ge=0, le=180)] = 60.0

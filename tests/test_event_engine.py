@@ -43,6 +43,7 @@ CASES = [[f"env={name}", "learner=hcnm"] for name in SCENES] + [
     ["env=mixed", "learner=hcnm", "sim.recovery=stop"],
     [f"env={POLYGON_MOVERS}", "learner=hrlm", "sim.recovery=stop"],
     ["env=mixed", "learner=hcnm", "sim.recovery=end"],
+    ["env=mixed", "learner=cnm", "subtasks.sectors=min"],  # Eq. 21 by the least sector
     ["env=fishpond", "robot=fish", "subtasks=pond", "learner=hcnm", "sim.recovery=end"],
 ]
 

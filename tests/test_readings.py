@@ -13,7 +13,7 @@ from hcnm_lab.assemble import assemble
 from hcnm_lab.config import typed
 from hcnm_lab.engine.scenarios import build_scene, scaled
 from hcnm_lab.errors import ConfigError
-from hcnm_lab.schema import EnvCfg
+from hcnm_lab.schema import EnvCfg, SubtasksCfg
 
 SCENE = {
     "name": "s", "arena": [10.0, 6.0], "start": {"x": 1.0, "y": 2.0, "heading_deg": 30.0},
@@ -126,3 +126,25 @@ def test_sides_reaching_behind_see_what_is_behind_the_robot():
     assert side.static == (2.0, 2.0, 2.0) and side.dynamic == (2.0, 2.0, 2.0)
     assert behind.static[0] == pytest.approx(0.45) and behind.static[1:] == (2.0, 2.0)
     assert behind.dynamic[2] == pytest.approx(0.3) and behind.dynamic[:2] == (2.0, 2.0)
+
+
+def test_eq21_by_the_least_sector_grades_all_three_alike():
+    """``subtasks.sectors=min``: Eq. 21 as written, N for all three sectors when the least
+    of their distances is within the threshold (static and, Eq. 22, movers), else F;
+    ``per_sector`` (the default) grades each by its own."""
+    from hcnm_lab.sensing.sensor import Readings
+    from hcnm_lab.sensing.states import StateSpace
+
+    def features(sectors: str, static, dynamic) -> tuple:
+        cfg = typed(SubtasksCfg, {"sectors": sectors, "d_near_static": 0.6,
+                                  "d_near_dynamic": 1.2}, "subtasks")
+        f = StateSpace(cfg).features(Readings(static, dynamic, 3.0, 0.0, None))
+        return tuple(f[k] for k in ("s_l", "s_f", "s_r", "d_l", "d_f", "d_r"))
+
+    near_left = ((0.5, 2.0, 2.0), (2.0, 2.0, 1.1))
+    assert features("per_sector", *near_left) == (1, 0, 0, 0, 0, 1)
+    assert features("min", *near_left) == (1, 1, 1, 1, 1, 1)
+    far = ((0.61, 2.0, 0.7), (1.3, 2.0, 2.0))
+    assert features("min", *far) == features("per_sector", *far) == (0, 0, 0, 0, 0, 0)
+    with pytest.raises(ConfigError, match="subtasks.sectors"):
+        typed(SubtasksCfg, {"sectors": "mean"}, "subtasks")

@@ -36,6 +36,9 @@ d_near_dynamic: 1.5
 # 95 -> 50 / 50, 85 -> 100 / 90, 95 -> 95 / 95, 50 -> 20 / 20, 45 -> 25 / 25%. The pond
 # (subtasks=pond) did not gain either (docs/plugins.md).
 static_levels: 2         # 2: F / N (the paper) | 3: F / N / VN
+# Eq. 21 (and 22): each sector graded by its own distance (per_sector), or all three by
+# the least of them as the paper writes it (min); docs/choices.md
+sectors: per_sector
 d_very_near_static: null # m, the VN threshold with static_levels 3 (null: d_near_static / 2)
 target_near: 1.0         # m; d_r_tar is N when <= this
 theta_ds_deg: 60.0       # Eq. 23: danger when |theta_d| >= this

@@ -108,6 +108,7 @@ class StateSpace:
         self.course_clearance = float(cfg.course_clearance)
         self.n_theta = 3 if cfg.theta == "signed" else 2
         self.static_levels = int(cfg.static_levels)
+        self.by_min = cfg.sectors == "min"  # Eq. 21 literally: the least of the three
         self.d_very_near_static = cfg.very_near_static
         #: Feature -> number of values, where not binary (:func:`encode`).
         self.sizes = {"theta": self.n_theta}
@@ -154,7 +155,11 @@ class StateSpace:
         else:
             s_l, s_f, s_r = int(s_l <= ds), int(s_f <= ds), int(s_r <= ds)
         d_l, d_f, d_r = r.dynamic
-        return (s_l, s_f, s_r, int(d_l <= dm), int(d_f <= dm), int(d_r <= dm),
+        d_l, d_f, d_r = int(d_l <= dm), int(d_f <= dm), int(d_r <= dm)
+        if self.by_min:  # graded by min(d_l, d_f, d_r): the nearest sector's grade for all
+            s_l = s_f = s_r = max(s_l, s_f, s_r)
+            d_l = d_f = d_r = max(d_l, d_f, d_r)
+        return (s_l, s_f, s_r, d_l, d_f, d_r,
                 int(self.danger(r)), int(r.d_target <= self.target_near), theta)
 
     def danger(self, r: Readings) -> bool:

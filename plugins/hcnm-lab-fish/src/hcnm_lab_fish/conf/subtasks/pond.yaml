@@ -11,3 +11,4 @@ theta_ds_deg: 60.0
 front_half_deg: 30.0
 side_deg: 90.0
 walls_are_obstacles: true
+sectors: per_sector      # Eq. 21: per sector, or min (the paper's formula); docs/choices.md
