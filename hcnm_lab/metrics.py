@@ -34,6 +34,10 @@ LEADING_P = ROUND + "leading_p/"
 #: Figs. 6 and 9 without a number; 0.9 is this project's reading.
 PATHS_CONVERGED = RUN + "paths_converged_round"
 PATHS_CONVERGED_P = 0.9
+#: How many branches a run's rounds recorded a leading probability for: 0 or missing (a
+#: run stored before the record existed) means its paths were not measured, where NaN in
+#: :data:`PATHS_CONVERGED` means measured and never converged.
+PATHS_BRANCHES = RUN + "paths_branches"
 
 #: Report column -> the summary key it reads (``hcnm_lab.report.runs``).
 REPORT_COLUMNS = {
@@ -42,6 +46,7 @@ REPORT_COLUMNS = {
     "convergence_time_s": "run/convergence_time_s",
     "converged_round_time_s": "run/converged_round_time_s",
     "paths_converged_round": PATHS_CONVERGED,
+    "paths_branches": PATHS_BRANCHES,
     "rounds": "run/rounds",
     "collisions_round1": "run/collisions_round1",
     "eval_success": "eval/success",

@@ -19,6 +19,7 @@ from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.base import Learner
 from hcnm_lab.metrics import (
     LEADING_P,
+    PATHS_BRANCHES,
     PATHS_CONVERGED,
     PATHS_CONVERGED_P,
     evaluation_means,
@@ -180,7 +181,8 @@ def paths_converged(rounds: list[dict[str, float]],
     """``run/paths_converged_round/<branch>``: the first round (from 1) whose
     ``round/leading_p/<branch>`` reaches ``p``, NaN if none; ``run/paths_converged_round``:
     the latest of these (the round by which every branch had), NaN if a branch never did
-    or the rounds hold no branch (runs stored before the record existed)."""
+    or the rounds hold no branch; ``run/paths_branches``: how many branches there were
+    (0: not measured, as in rounds stored before the record existed)."""
     branches = list(dict.fromkeys(k[len(LEADING_P):] for rec in rounds for k in rec
                                   if k.startswith(LEADING_P)))
     first = {}
@@ -190,6 +192,7 @@ def paths_converged(rounds: list[dict[str, float]],
     out = {f"{PATHS_CONVERGED}/{b}": r for b, r in first.items()}
     out[PATHS_CONVERGED] = max(first.values()) if first and not any(
         math.isnan(r) for r in first.values()) else math.nan
+    out[PATHS_BRANCHES] = float(len(first))
     return out
 
 

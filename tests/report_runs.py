@@ -55,7 +55,7 @@ def _row(scene: str, learner: str, seed: int, phase: str, share: float, median: 
         "convergence_time_s": time_s,
         # derived without drawing from rng: the other values stay as they were
         "converged_round_time_s": time_s / rnd if converged else math.nan,
-        "paths_converged_round": rnd,
+        "paths_converged_round": rnd, "paths_branches": 3.0,
         "rounds": rnd if converged else float(MAX_ROUNDS),
         "collisions_round1": float(rng.integers(0, 20)),
         "eval_success": float(converged), "eval_path_ratio": 1.0 + rng.random() / 3

@@ -396,7 +396,7 @@ def test_convergence_three_ways_by_hand():
     (2 + 4) / 2 = 3, q25 1.75, q75 beyond 4, so never; 3 of 4 seeds."""
     rows = [{"scene": "static", "phase": "", "seed": s, "converged_round": r,
              "convergence_time_s": t, "converged_round_time_s": own,
-             "paths_converged_round": pc}
+             "paths_converged_round": pc, "paths_branches": 3.0}
             for s, (r, t, own, pc) in enumerate([
                 (2.0, 20.0, 12.0, 1.0), (3.0, 30.0, 18.0, 4.0),
                 (math.nan, math.nan, math.nan, math.nan), (5.0, 50.0, 9.0, 2.0)])]
@@ -404,14 +404,23 @@ def test_convergence_three_ways_by_hand():
     assert r["round_time_n"] == 3 and r["round_time_mean"] == pytest.approx(13.0)
     assert (r["round_time_lo"], r["round_time_hi"]) == (9.0, 18.0)
     assert (r["paths_round_median"], r["paths_round_q25"]) == (3.0, 1.75)
-    assert math.isinf(r["paths_round_q75"]) and r["paths_converged_n"] == 3
+    assert math.isinf(r["paths_round_q75"])
+    assert (r["paths_converged_n"], r["paths_measured_n"]) == (3, 4)
     md = convergence_markdown(summarize(runs(rows)))
     assert md.startswith("## Convergence, three ways\n")
     assert ("| static | HCNM | 3/4 | 33 [20, 50] (n=3) | 13 [9, 18] (n=3) | 3 [1.75, >10] "
             "| 3/4 |") in md, md
-    # runs stored before the two readings were recorded: no columns, no table
-    old = [{k: v for k, v in x.items()
-            if k not in ("converged_round_time_s", "paths_converged_round")} for x in rows]
+    # a run stored before the records existed (no paths_branches) is not a run whose
+    # paths never converged: it is left out of the paths column, not counted as never
+    mixed = [*rows, {**rows[0], "seed": 9, "converged_round": 6.0, "convergence_time_s": 60.0,
+                     "converged_round_time_s": math.nan, "paths_converged_round": math.nan,
+                     "paths_branches": math.nan}]
+    r = summarize(runs(mixed)).iloc[0]
+    assert (r["paths_measured_n"], r["paths_converged_n"], r["paths_round_median"]) == (4, 3, 3.0)
+    # only such runs: no columns, no table
+    old = [{k: v for k, v in x.items() if k not in (
+        "converged_round_time_s", "paths_converged_round", "paths_branches")} for x in rows]
     r = summarize(runs(old)).iloc[0]
     assert r["round_time_n"] == 0 and math.isnan(r["paths_round_median"])
+    assert r["paths_measured_n"] == 0
     assert convergence_markdown(summarize(runs(old))) == ""

@@ -79,7 +79,7 @@ def test_the_paths_converge_by_the_round_every_branch_first_reached_the_threshol
     assert s["run/paths_converged_round/target"] == 1.0
     assert s["run/paths_converged_round/static"] == 2.0
     assert s["run/paths_converged_round/dynamic"] == 4.0  # a branch first seen in round 3
-    assert s["run/paths_converged_round"] == 4.0
+    assert s["run/paths_converged_round"] == 4.0 and s["run/paths_branches"] == 3.0
     assert s["run/converged_round"] == 3.0  # the two readings need not agree
 
 
@@ -90,5 +90,5 @@ def test_a_branch_that_never_reaches_the_threshold_leaves_the_paths_unconverged(
     assert math.isnan(s["run/paths_converged_round"])
     # rounds stored before the record existed: no branch, nothing converged
     old = summarize([rnd(1, 0, 50.0)], [])
-    assert math.isnan(old["run/paths_converged_round"])
+    assert math.isnan(old["run/paths_converged_round"]) and old["run/paths_branches"] == 0
     assert [k for k in old if k.startswith("run/paths_converged_round/")] == []

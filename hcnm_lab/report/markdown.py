@@ -61,9 +61,8 @@ def convergence_markdown(summary: pd.DataFrame) -> str:
     to the converged round summed over rounds (the report's reading), that round's own
     time, and the round the behaviour paths converged by. Empty if no run recorded
     the last two."""
-    if "paths_round_median" not in summary or (
-            summary["round_time_n"].fillna(0).sum() == 0
-            and summary["paths_round_median"].isna().all()):
+    if "paths_measured_n" not in summary or (summary["paths_measured_n"].sum() == 0
+                                             and summary["round_time_n"].sum() == 0):
         return ""
     lines = ["## Convergence, three ways", "",
              "The paper's convergence time can be read three ways (docs/model.md §6). "
@@ -72,8 +71,9 @@ def convergence_markdown(summary: pd.DataFrame) -> str:
              "claims). *Own*: that round's own time. *Paths*: the first round by which "
              "the leading behaviour path of every sub-task's most visited state has "
              f"reached an Eq. 4 probability of {PATHS_CONVERGED_P:g} (Figs. 6 and 9); "
-             "its median is over all seeds, a seed whose paths never did counting as "
-             "beyond the last round. n: the seeds each figure is over.", "",
+             "its median is over the seeds that measured it (runs stored before the record "
+             "existed did not), a seed whose paths never converged counting as beyond the "
+             "last round. n: the seeds each figure is over.", "",
              "| scene | learner | converged | summed time s, mean [bootstrap 95%] | own "
              "time s, mean [bootstrap 95%] | paths converged by round, median [IQR] | "
              "paths converged |",
@@ -88,7 +88,7 @@ def convergence_markdown(summary: pd.DataFrame) -> str:
                 f"{fmt_ci(r['round_time_mean'], r['round_time_lo'], r['round_time_hi'], 0, r['round_time_n'])} | "
                 f"{fmt_round(r['paths_round_median'], mr)} "
                 f"[{fmt_round(r['paths_round_q25'], mr)}, {fmt_round(r['paths_round_q75'], mr)}] | "
-                f"{r['paths_converged_n']}/{r['runs']} |")
+                f"{r['paths_converged_n']}/{r['paths_measured_n']} |")
     return "\n".join([*lines, ""])
 
 

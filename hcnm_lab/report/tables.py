@@ -60,10 +60,12 @@ def converged_rounds(g: pd.DataFrame) -> np.ndarray:
 
 def paths_converged_rounds(g: pd.DataFrame) -> np.ndarray:
     """The round each run's behaviour paths converged by (docs/model.md §6), +inf for a
-    run whose paths never did; empty for runs stored before the record existed."""
-    if "paths_converged_round" not in g:
+    run whose paths never did; runs that did not measure them (stored before the record
+    existed: no ``paths_branches``) are left out."""
+    if "paths_branches" not in g:
         return np.array([])
-    r = g["paths_converged_round"].to_numpy(dtype=float)
+    measured = g[g["paths_branches"].fillna(0) > 0]
+    r = measured["paths_converged_round"].to_numpy(dtype=float)
     return np.where(np.isnan(r), math.inf, r)
 
 
@@ -101,9 +103,10 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     ``convergence_time_mean`` with bootstrap ``_lo``/``_hi`` over the ``converged_n``
     converged seeds; the other two readings of docs/model.md §6: ``round_time_mean``
     (``_lo``, ``_hi``, ``_n``), the converged round's own time, and
-    ``paths_round_median`` with ``_q25``/``_q75`` (+inf: never) and
-    ``paths_converged_n``, the round the behaviour paths converged by; ``eval_path_ratio_mean`` (``_lo``, ``_hi``, ``_n``: seeds whose
-    evaluation round reached the goal); ``eval_success_rate``;
+    ``paths_round_median`` with ``_q25``/``_q75`` (+inf: never), the round the
+    behaviour paths converged by, in ``paths_converged_n`` of the ``paths_measured_n``
+    seeds that measured it; ``eval_path_ratio_mean`` (``_lo``, ``_hi``, ``_n``: seeds
+    whose evaluation round reached the goal); ``eval_success_rate``;
     ``eval_collisions_median`` (collisions in the evaluation round);
     ``collisions_round1_mean`` (``_lo``, ``_hi``); ``max_rounds``.
     """
@@ -146,7 +149,8 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
         "convergence_time_lo": ct.lo, "convergence_time_hi": ct.hi,
         "round_time_n": rt.n, "round_time_mean": rt.est, "round_time_lo": rt.lo,
         "round_time_hi": rt.hi,
-        "paths_converged_n": int(np.isfinite(paths).sum()), "paths_round_median": pmed,
+        "paths_measured_n": len(paths), "paths_converged_n": int(np.isfinite(paths).sum()),
+        "paths_round_median": pmed,
         "paths_round_q25": pq25, "paths_round_q75": pq75,
         "eval_path_ratio_mean": pr.est, "eval_path_ratio_lo": pr.lo,
         "eval_path_ratio_hi": pr.hi, "eval_path_ratio_n": pr.n,
