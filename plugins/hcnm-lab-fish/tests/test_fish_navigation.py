@@ -94,3 +94,16 @@ def test_cli_writes_the_figure_and_the_numbers(tmp_path, capsys):
     assert data["runs"]["fish"][0]["overrides"][:3] == ["+experiment=fish", "robot=fish", "seed=0"]
     assert (tmp_path / "f.png").exists()
     assert "figure:" in capsys.readouterr().out
+
+
+def test_the_command_runs_the_seeds_it_is_given(tmp_path, capsys):
+    """``--seeds 1 --seed-offset 30000``: one fresh seed per robot, each with its rounds'
+    errors, the figure and the summary."""
+    main(["--seeds", "1", "--seed-offset", "30000", "--out", str(tmp_path / "f.png"),
+          "--json", str(tmp_path / "f.json"), "max_rounds=2", "eval_rounds=1"])
+    data = json.loads((tmp_path / "f.json").read_text())
+    for robot in ("disk", "fish"):
+        (job,) = data["runs"][robot]
+        assert job["overrides"][:3] == ["+experiment=fish", f"robot={robot}", "seed=30000"]
+        assert len(job["nav_error_m"]) == 3
+    assert (tmp_path / "f.png").is_file() and '"disk"' in capsys.readouterr().out

@@ -45,6 +45,8 @@ def test_experiment_preset_is_a_multirun_over_both_robots_and_20_seeds():
     assert dict(cfg.hydra.sweeper.params) == {"robot": "disk,fish", "seed": "range(20)"}
     assert cfg.env.name == "fishpond" and cfg.learner.name == "hcnm"
     assert cfg.experiment.name == "fish"
+    # the paper's rule in the pond: a touch ends the round, for both robots
+    assert cfg.sim.recovery == "end"
     # The particle is the fish without its body: same width, speed and turn rate.
     fish = OmegaConf.load(HERE.parent / "src/hcnm_lab_fish/conf/robot/fish.yaml")
     for key in ("radius", "speed", "turn_rate_deg_s", "d_s"):

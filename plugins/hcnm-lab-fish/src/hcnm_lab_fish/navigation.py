@@ -289,11 +289,14 @@ def summarize(results: dict[str, list[dict]]) -> dict[str, dict[str, float]]:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """``python -m hcnm_lab_fish.navigation [--seeds N] [--out fig18.png] [override ...]``."""
+    """``python -m hcnm_lab_fish.navigation [--seeds N] [--seed-offset K] [--out fig18.png]
+    [override ...]``."""
     ap = argparse.ArgumentParser(prog="python -m hcnm_lab_fish.navigation",
                                  description="Fig. 18: navigation error of the particle "
                                  "robot and the fish over the +experiment=fish jobs.")
-    ap.add_argument("--seeds", type=int, default=20, help="seeds 0..N-1 (default 20)")
+    ap.add_argument("--seeds", type=int, default=20, help="how many seeds (default 20)")
+    ap.add_argument("--seed-offset", type=int, default=0,
+                    help="the first seed (default 0; fresh seeds: 30000)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     ap.add_argument("--out", default="fig18_navigation_error.png", help="figure file")
     ap.add_argument("--json", default=None, help="also write the per-round numbers here")
@@ -302,7 +305,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     from hcnm_lab.errors import UserError
 
     try:
-        results = run_experiment(range(a.seeds), extra=a.overrides, jobs=a.jobs)
+        results = run_experiment(range(a.seed_offset, a.seed_offset + a.seeds),
+                                 extra=a.overrides, jobs=a.jobs)
     except UserError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)

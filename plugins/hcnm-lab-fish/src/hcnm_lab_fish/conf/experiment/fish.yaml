@@ -23,6 +23,13 @@ robot:
 # HCNM as it learns every scene from scratch (its tuned defaults: the paper's lambda 0.9,
 # Sec. 4.2.1). 0.95 is the paper's lambda for going on after the static scene (transfer).
 
+# The paper's rule in the pond (Sec. 4.3): "If the robot fish touches a wall, touches
+# obstacles, or arrives at its destination, the experiment ends": a touch ends the round,
+# for the fish and the particle alike. sim.recovery=wait_clear is the robot's reading
+# (put back where the behaviour began), one override away (docs/choices.md).
+sim:
+  recovery: end
+
 hydra:
   mode: MULTIRUN
   sweeper:
