@@ -379,14 +379,13 @@ def _hydra_line(e: BaseException) -> str | None:
         OverrideParseException,
     )
 
-    from hcnm_lab.files import BoundExceeded, FileRefused, yaml_problem
+    from hcnm_lab.files import FileRefused, is_bound, yaml_problem
 
     if isinstance(e, FileRefused) and not e.key:  # a config file, refused by its size
         return f"{_choice_of(e.name)}{e}"
     if isinstance(e, UserError):
         return str(e)
-    if isinstance(e, BoundExceeded) or (isinstance(e, yaml.MarkedYAMLError)
-                                        and "maximum nesting depth" in str(e.problem)):
+    if is_bound(e):
         mark = e.problem_mark
         return (f"{_choice_of(mark.name)}{mark.name}:{mark.line + 1}:{mark.column + 1}: "
                 f"{yaml_problem(e)}")

@@ -217,11 +217,18 @@ def _at(name: str, e: yaml.YAMLError) -> str:
     return f"{name}:{mark.line + 1}:{mark.column + 1}" if mark else name
 
 
+def is_bound(e: BaseException) -> bool:
+    """Whether ``e`` is a YAML document stopped by a bound: this loader's, or libyaml's own
+    limit on flow nesting (1,000 levels), which a document deeper still meets first."""
+    return isinstance(e, BoundExceeded) or (
+        isinstance(e, yaml.MarkedYAMLError) and "maximum nesting depth" in str(e.problem))
+
+
 def yaml_problem(e: yaml.YAMLError) -> str:
     """What is wrong with a YAML document, on one line; a syntax error says so."""
     if isinstance(e, BoundExceeded):
         return str(e.problem)
-    if "maximum nesting depth" in str(getattr(e, "problem", "")):  # libyaml's own bound
+    if is_bound(e):
         return _too_deep(YAML_BOUND)
     what = getattr(e, "problem", None) or getattr(e, "context", None) or str(e)
     return "YAML syntax error: " + shown(" ".join(str(what).split()), quote=False)
@@ -292,14 +299,16 @@ def _too_deep(bound: Bound) -> str:
 
 
 def _check_depth(data: Any, bound: Bound, key: str, name: str) -> None:
-    todo = [(data, 1)]
-    while todo:
-        node, depth = todo.pop()
-        if isinstance(node, dict | list):
-            if depth > bound.depth:
-                raise FileRefused(key, name, _too_deep(bound))
-            todo.extend((v, depth + 1) for v in (node.values() if isinstance(node, dict)
-                                                 else node))
+    """Level by level, keeping only the containers: a learner state is mostly long lists
+    of numbers, which are looked at once and never queued."""
+    level = [data] if isinstance(data, dict | list) else []
+    depth = 0
+    while level:
+        depth += 1
+        if depth > bound.depth:
+            raise FileRefused(key, name, _too_deep(bound))
+        level = [v for node in level for v in (node.values() if isinstance(node, dict)
+                                               else node) if isinstance(v, dict | list)]
 
 
 # -- the YAML loader --------------------------------------------------------------------

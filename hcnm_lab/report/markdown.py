@@ -39,8 +39,7 @@ def summary_markdown(summary: pd.DataFrame) -> str:
                      "collisions in round 1 |")
         parts.append("|---|---|---|---|---|---|---|---|---|")
         for _, r in s.iterrows():
-            mr = r["max_rounds"] if isinstance(r["max_rounds"], int | np.integer) else None
-            name = label(r["learner"]) + (f" ({r['phase']})" if r.get("phase") else "")
+            mr, name = _max_rounds(r), _learner_name(r)
             succ = fmt_pct_ci(Interval(r["success_rate"], r["success_lo"], r["success_hi"]))
             parts.append(
                 f"| {name} | {r['runs']} | {succ} ({r['successes']}/{r['runs']}) | "
@@ -80,8 +79,7 @@ def convergence_markdown(summary: pd.DataFrame) -> str:
              "|---|---|---|---|---|---|---|"]
     for scene in order(summary["scene"], SCENES):
         for _, r in summary[summary["scene"] == scene].iterrows():
-            mr = r["max_rounds"] if isinstance(r["max_rounds"], int | np.integer) else None
-            name = label(r["learner"]) + (f" ({r['phase']})" if r.get("phase") else "")
+            mr, name = _max_rounds(r), _learner_name(r)
             lines.append(
                 f"| {scene} | {name} | {r['successes']}/{r['runs']} | "
                 f"{fmt_ci(r['convergence_time_mean'], r['convergence_time_lo'], r['convergence_time_hi'], 0, r['converged_n'])} | "
@@ -90,6 +88,16 @@ def convergence_markdown(summary: pd.DataFrame) -> str:
                 f"[{fmt_round(r['paths_round_q25'], mr)}, {fmt_round(r['paths_round_q75'], mr)}] | "
                 f"{r['paths_converged_n']}/{r['paths_measured_n']} |")
     return "\n".join([*lines, ""])
+
+
+def _max_rounds(r: pd.Series) -> int | None:
+    """A summary row's ``max_rounds`` when its runs share one, else None."""
+    return r["max_rounds"] if isinstance(r["max_rounds"], int | np.integer) else None
+
+
+def _learner_name(r: pd.Series) -> str:
+    """A summary row's learner as the tables name it, with its phase if it has one."""
+    return label(r["learner"]) + (f" ({r['phase']})" if r.get("phase") else "")
 
 
 def claims_markdown(results: Sequence[ClaimResult]) -> str:
