@@ -419,8 +419,13 @@ def test_a_fresh_store_the_disk_cannot_take_is_one_line_and_leaves_no_broken_sto
     finishes (before, the part left refused every later run as corrupt)."""
     from hcnm_lab.tracking import store
 
+    from hcnm_lab.compiled import cache_dir
+
     cache = tmp_path / "cache"
-    monkeypatch.setenv("XDG_CACHE_HOME", str(cache))  # this test's cache, read by children
+    # the compiled kernels stay where they are (a fresh numba cache costs each run ~20 s
+    # of compiling); the kept store moves to this test's cache, read by the children
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache_dir().parent))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(cache))
     if made_by == "copy":
         store.open_store(f"sqlite:///{tmp_path / 'first.db'}")  # made by MLflow, and kept
         assert store.schema_cache().is_file()
