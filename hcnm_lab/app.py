@@ -149,6 +149,9 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
     writer = TRACKERS.get(s.tracking.name).obj(s, cfg, job)
     if s.resume:
         done = writer.finished_run()
+        if done is not None and save_state and not _stored_state(s, done["resumed_from"],
+                                                                 save_state):
+            done = None  # the next phase needs this one's learner state: play it again
         if done is not None:
             writer.close()  # nothing was started: this only frees the writer
             print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
@@ -194,6 +197,27 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
                 finally:  # a background writer may learn the run's id only on the way
                     if err is not None:
                         _note_run(err, writer)
+
+
+def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
+    """Put the learner state run ``run_id`` stored (``learner_state.json``) at ``path``,
+    for the phase after a resumed one; False if the run stored none."""
+    import shutil
+    import tempfile
+
+    from hcnm_lab.tracking import store
+
+    try:
+        import mlflow
+
+        with tempfile.TemporaryDirectory() as tmp:
+            got = mlflow.artifacts.download_artifacts(
+                run_id=run_id, artifact_path="learner_state.json", dst_path=tmp,
+                tracking_uri=store.resolve_uri(s.tracking.uri))
+            shutil.copyfile(got, path)
+        return True
+    except Exception:  # noqa: BLE001 (no such artifact, any store error: play the phase)
+        return False
 
 
 def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:

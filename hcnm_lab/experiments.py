@@ -50,8 +50,36 @@ def phase_configs(cfg: DictConfig, job_overrides: list[str]) -> list[tuple[str, 
         ovs = ph.get("overrides") or []
         if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
             raise ConfigError(f"{key}.overrides", "must be a list of 'key=value' strings")
-        out.append((prefix + str(ph["name"]), [*keep, *ovs]))
+        ovs = [*keep, *ovs]
+        out.append((prefix + str(ph["name"]), [*ovs, *reading_overrides(cfg, ovs)]))
     return out
+
+
+def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
+    """The overrides of the reading ``experiment.reading`` names in
+    ``experiment.readings`` (none without one), for the learner ``overrides`` choose
+    (else the config's): a reading lists overrides for every learner under ``all`` and
+    for one learner under its name (``learner.mover_cooling`` exists for HCNM and the
+    single CNM only; HRLM has no lambda)."""
+    exp = cfg.experiment
+    name = exp.get("reading")
+    if name is None:
+        return []
+    readings = OmegaConf.to_container(exp.get("readings") or {}, resolve=True)
+    if name not in readings:
+        raise ConfigError("experiment.reading", f"must be one of {', '.join(readings)}; "
+                          f"got {name!r}")
+    reading = readings[name] or {}
+    chosen = [o.split("=", 1)[1] for o in overrides if o.startswith("learner=")]
+    learner = chosen[-1] if chosen else str(cfg.learner.name)
+    found = []
+    for who in ("all", learner):
+        ovs = reading.get(who) or []
+        if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
+            raise ConfigError(f"experiment.readings.{name}.{who}",
+                              "must be a list of 'key=value' strings")
+        found += ovs
+    return found
 
 
 def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],
@@ -81,6 +109,8 @@ def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],
             OmegaConf.set_struct(pcfg, False)
             pcfg.experiment.phases = []  # a phase is a plain run
             pcfg.experiment.arms = {}
+            if cfg.experiment.get("reading") is not None:  # logged as a param
+                pcfg.experiment.reading = cfg.experiment.reading
             # of the job's experiment: logged under its name when no sweep made the
             # MLflow experiment (a single job, hydra.mode=RUN)
             pcfg.experiment.name = cfg.experiment.get("name")

@@ -395,9 +395,13 @@ class TrackingCfg:
 @dataclass
 class ExperimentCfg:
     """An experiment preset: a name, and for ``transfer`` the phases it runs: ``phases``,
-    or ``arms`` (name -> phases) of which a job runs the one named ``arm``."""
+    or ``arms`` (name -> phases) of which a job runs the one named ``arm``; for
+    ``readings``, the ``readings`` (name -> overrides for ``all`` learners or one) of
+    which every phase takes the one named ``reading`` (:mod:`hcnm_lab.experiments`)."""
 
     name: str | None = None
     phases: list[dict[str, Any]] = field(default_factory=list)
     arms: dict[str, Any] = field(default_factory=dict)
     arm: str | None = None
+    reading: str | None = None
+    readings: dict[str, Any] = field(default_factory=dict)

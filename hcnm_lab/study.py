@@ -12,7 +12,20 @@ whole study in one command.
    heldout --out <dir>``.
 
 Each step is the documented command run as a subprocess, so the study is exactly what a
-user would type; extra overrides (e.g. ``tracking.uri=...``) go to both sweeps.
+user would type; extra overrides (e.g. ``tracking.uri=...``) go to every sweep.
+
+``python -m hcnm_lab.study --readings [--reading NAME ...] [--out DIR] [overrides ...]``:
+the paper's claims under each reading of what the paper leaves open (docs/readings.md):
+
+1. for each reading of conf/experiment/readings.yaml (or each ``--reading``):
+   ``python -m hcnm_lab -m +experiment=readings experiment.reading=<name> resume=true``,
+   100 fresh seeds (70000-70099), into the MLflow experiment ``readings-<name>``;
+2. ``python -m hcnm_lab.report --readings <name> ... --out <dir>``: the grid, claim by
+   reading (``readings.md``, ``readings.csv``, ``readings.png``).
+
+Every sweep resumes (``resume=true``): after a kill, the same command plays only the
+jobs not yet finished. The overrides go to every sweep, so ``hydra/launcher=ray`` runs
+the study on Ray.
 """
 
 from __future__ import annotations
@@ -27,11 +40,18 @@ def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.study")
     p.add_argument("--out", default="report", help="the report's folder")
-    p.add_argument("--seeds", type=int, default=20)
+    p.add_argument("--seeds", type=int, default=None,
+                   help="seeds per cell (default 20; with --readings, 100 fresh ones)")
     p.add_argument("--jobs", type=int, default=2, help="joblib workers")
-    p.add_argument("overrides", nargs="*", help="extra Hydra overrides for both sweeps")
+    p.add_argument("--readings", action="store_true",
+                   help="the claims under each reading of what the paper leaves open")
+    p.add_argument("--reading", action="append", metavar="NAME",
+                   help="with --readings: this reading only (repeat for several)")
+    p.add_argument("overrides", nargs="*", help="extra Hydra overrides for every sweep")
     a = p.parse_args(argv)
-    seeds = f"seed=range({a.seeds})"
+    if a.readings:
+        return _readings(a, p)
+    seeds = f"seed=range({a.seeds or 20})"
     jobs = f"hydra.launcher.n_jobs={a.jobs}"
     uri = [o.split("=", 1)[1] for o in a.overrides if o.startswith("tracking.uri=")]
     steps = [
@@ -45,6 +65,44 @@ def main(argv: list[str] | None = None) -> int:
                     "--experiment", "transfer", "--experiment", "heldout", "--out", a.out,
                     *(["--tracking-uri", uri[0]] if uri else [])]),
     ]
+    return _steps(steps, a.out)
+
+
+#: The readings study's seeds: fresh, used by no other reported number and no tuning.
+READINGS_SEED_OFFSET = 70_000
+
+
+def known_readings() -> list[str]:
+    """The readings conf/experiment/readings.yaml names, in its order."""
+    from hcnm_lab.app import compose
+
+    cfg = compose(["+experiment=readings", "tracking=none"])
+    return list(cfg.experiment.readings)
+
+
+def _readings(a: argparse.Namespace, p: argparse.ArgumentParser) -> int:
+    known = known_readings()
+    chosen = a.reading or known
+    unknown = [r for r in chosen if r not in known]
+    if unknown:
+        p.error(f"--reading {unknown[0]}: no such reading; readings: {', '.join(known)}")
+    n = a.seeds or 100
+    seeds = f"seed=range({READINGS_SEED_OFFSET},{READINGS_SEED_OFFSET + n})"
+    uri = [o.split("=", 1)[1] for o in a.overrides if o.startswith("tracking.uri=")]
+    launcher = [f"hydra.launcher.n_jobs={a.jobs}"] if not any(
+        o.startswith("hydra/launcher=") for o in a.overrides) else []
+    steps = [(f"reading {i} of {len(chosen)}: {r}",
+              [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=readings",
+               f"experiment.reading={r}", seeds, "resume=true", *launcher, *a.overrides])
+             for i, r in enumerate(chosen, 1)]
+    steps.append(("the grid", [sys.executable, "-m", "hcnm_lab.report", "--readings",
+                               *chosen, "--out", a.out,
+                               *(["--tracking-uri", uri[0]] if uri else [])]))
+    return _steps(steps, a.out, "readings.md")
+
+
+def _steps(steps: list[tuple[str, list[str]]], out: str, page: str = "report.md") -> int:
+    """Run each (name, command) in order, timed; stop at the first that fails."""
     t_all = time.perf_counter()
     for name, cmd in steps:
         t0 = time.perf_counter()
@@ -54,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr, flush=True)
         if code != 0:
             return code
-    print(f"study: done in {time.perf_counter() - t_all:.0f} s; open {a.out}/report.md",
+    print(f"study: done in {time.perf_counter() - t_all:.0f} s; open {out}/{page}",
           file=sys.stderr)
     return 0
 

@@ -417,9 +417,8 @@ def test_a_fresh_store_the_disk_cannot_take_is_one_line_and_leaves_no_broken_sto
     either half-way. The run exits 2 in one line before its first tick, and leaves no
     part of a store behind: the same command with room again makes the store anew and
     finishes (before, the part left refused every later run as corrupt)."""
-    from hcnm_lab.tracking import store
-
     from hcnm_lab.compiled import cache_dir
+    from hcnm_lab.tracking import store
 
     cache = tmp_path / "cache"
     # the compiled kernels stay where they are (a fresh numba cache costs each run ~20 s

@@ -430,10 +430,28 @@ def metric_key(key: str) -> str:
 
 def config_hash(container: dict[str, Any]) -> str:
     """A digest of what decides a run's results: the resolved config without
-    ``resume`` and ``tracking`` (where a run is logged does not change it)."""
+    ``resume`` and ``tracking`` (where a run is logged does not change it), with
+    ``learner.init_from`` read as its file's content, not its path (a transfer phase
+    starts from a state file in its own job folder, a new one each sweep: the same state
+    is the same config)."""
     body = {k: v for k, v in container.items() if k not in ("resume", "tracking")}
+    learner = body.get("learner")
+    if isinstance(learner, dict) and isinstance(learner.get("init_from"), str):
+        body["learner"] = {**learner, "init_from": _content(learner["init_from"])}
     text = json.dumps(body, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _content(path: str) -> str:
+    """``sha256:<digest>`` of the file at ``path`` (a learner state, within the JSON
+    bound), else ``path`` itself: a file that cannot be read fails the run when it loads."""
+    from hcnm_lab.files import JSON_BOUND, check_file
+
+    try:
+        data = check_file(path, "learner.init_from", "learner state", JSON_BOUND).read_bytes()
+    except (UserError, OSError):
+        return path
+    return "sha256:" + hashlib.sha256(data).hexdigest()
 
 
 @functools.cache
