@@ -73,6 +73,7 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    from hcnm_lab.compose_cache import compose_reusing
     from hcnm_lab.files import bound_omegaconf_loads
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.scene_file import path_overrides, resolve
@@ -80,11 +81,15 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     bound_omegaconf_loads()  # the config group files read within bounds, like any file
     load_plugins()
     overrides = path_overrides(overrides)  # env=path/to/scene.yaml -> env.file=...
+    def lines(ovs: list[str]) -> DictConfig:
+        return hydra_compose("config", overrides=ovs, return_hydra_config=True)
+
+    # composed once per config-group choice in this process (compose_cache.py)
     if GlobalHydra.instance().is_initialized():
-        cfg = hydra_compose("config", overrides=overrides, return_hydra_config=True)
+        cfg = compose_reusing(lines, overrides, where="app")
     else:
         with initialize_config_dir(CONF_DIR, version_base="1.3"):
-            cfg = hydra_compose("config", overrides=overrides, return_hydra_config=True)
+            cfg = compose_reusing(lines, overrides, where=CONF_DIR)
     return resolve(cfg, overrides)  # env.file read, env.name checked; hydra block dropped
 
 

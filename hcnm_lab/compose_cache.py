@@ -338,3 +338,33 @@ def _reused(loader: ConfigLoaderImpl, kept: Any, config_name: Any, overrides: li
     for o in added:
         cfg.hydra.overrides.hydra.append(o.input_line)
     return cfg
+
+
+#: (where, config-group overrides) -> :func:`compose_reusing`'s composed base.
+_APP_BASES: dict[tuple[Any, ...], _Base] = {}
+
+
+def compose_reusing(compose: Any, overrides: list[str], where: Any = None) -> DictConfig:
+    """``compose(lines)`` (Hydra's ``compose`` API, the hydra block returned) for
+    ``overrides``, composed once per config-group choice in this process: the overrides
+    that name a config group (and every ``hydra.*`` or deleting override) compose a base,
+    kept; a copy of it takes the value overrides the way Hydra applies them after
+    composing. The phases of ``+experiment=transfer`` or ``readings`` compose twice a
+    job (about 0.3 s each here), and the benchmark and tuner compose every run.
+    ``where`` tells apart bases of different search paths. The hydra block's record of
+    the overrides (``hydra.overrides.task``) is the base's: :func:`hcnm_lab.app.compose`
+    drops the block. ``tests/test_compose_cache.py`` holds it to Hydra's composition."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    parser = OverridesParser.create()
+    parsed = parser.parse_overrides(list(overrides))
+    loader = GlobalHydra.instance().config_loader()
+    repo = remembered(_REPOS, ("config", (), where), lambda: (
+        loader._parse_overrides_and_create_caching_repo("config", [])[1]))
+    grouped = [o.is_hydra_override() or o.is_delete() or _is_group(repo, o) for o in parsed]
+    base = [o for o, g in zip(parsed, grouped, strict=True) if g]
+    values = [o for o, g in zip(parsed, grouped, strict=True) if not g]
+    key = (where, tuple(o.input_line for o in base))
+    cfg = remembered(_APP_BASES, key, lambda: _Base(compose(list(key[1])))).copy()
+    ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
+    return cfg

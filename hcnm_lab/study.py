@@ -85,7 +85,9 @@ def _readings(a: argparse.Namespace, p: argparse.ArgumentParser) -> int:
     chosen = a.reading or known
     unknown = [r for r in chosen if r not in known]
     if unknown:
-        p.error(f"--reading {unknown[0]}: no such reading; readings: {', '.join(known)}")
+        print(f"error: --reading {unknown[0]}: no such reading; readings: "
+              f"{', '.join(known)}", file=sys.stderr)
+        return 2
     n = a.seeds or 100
     seeds = f"seed=range({READINGS_SEED_OFFSET},{READINGS_SEED_OFFSET + n})"
     uri = [o.split("=", 1)[1] for o in a.overrides if o.startswith("tracking.uri=")]

@@ -272,7 +272,20 @@ def test_a_worker_that_receives_the_loader_keeps_its_plugins_from_job_to_job(loa
 
 # -- a command line composed once (compose_cache.compose_once_per_command) --------------
 @pytest.fixture
-def hydras(monkeypatch):
+def no_global_hydra():
+    """Hydra not initialized for the test, as a command line starts (the module's
+    ``loaders`` may hold it initialized on this worker); put back after it."""
+    gh = GlobalHydra.instance()
+    held = gh.hydra if gh.is_initialized() else None
+    gh.clear()
+    yield
+    GlobalHydra.instance().clear()
+    if held is not None:
+        GlobalHydra.instance().initialize(held)
+
+
+@pytest.fixture
+def hydras(monkeypatch, no_global_hydra):
     """Hydra's own ``load_configuration``, put back after the test (which wraps it)."""
     hydras = ConfigLoaderImpl.load_configuration
     monkeypatch.setattr(ConfigLoaderImpl, "load_configuration", hydras)
@@ -347,3 +360,59 @@ def test_a_missing_choice_get_mode_skipped_is_refused_by_the_run_as_in_hydra(
     (tmp_path / "db" / "a.yaml").write_text("x: 1\n")
     (tmp_path / "config.yaml").write_text("defaults:\n  - db: ???\n  - _self_\n")
     assert "db" in _refused_as_by_hydra(tmp_path, hydras, [])
+
+
+# -- app.compose: once per config-group choice in a process ------------------------------
+APP_JOBS = [
+    [],
+    ["seed=3", "learner=cnm", "learner.cooling=0.95"],
+    ["learner=cnm", "seed=4", "learner.mover_cooling=0.95", "env=dynamic"],  # same groups
+    ["env=static", "+env.scale=0.6", "subtasks.sectors=min", "sim.recovery=end"],
+    ["~learner/tuned@learner", "learner=hrlm", "learner.eps_decay=0.5"],
+    ["+experiment=readings", "experiment.reading=sides_behind", "experiment.arm=utrap_hrlm"],
+    ["env=tests/scenes/polygon_movers.yaml", "seed=2"],  # a scene by path
+    ["learner=hcnm", "seed=1"],  # a base an earlier job composed, other values
+]
+
+
+def _hydras(overrides: list[str]) -> DictConfig:
+    """What ``app.compose`` gives, composed by Hydra from scratch every time."""
+    from hydra import compose as hydra_compose
+
+    from hcnm_lab.app import CONF_DIR
+    from hcnm_lab.scene_file import path_overrides, resolve
+
+    ovs = path_overrides(overrides)
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        return resolve(hydra_compose("config", overrides=ovs, return_hydra_config=True), ovs)
+
+
+def test_apps_compose_reuses_a_base_and_gives_hydras_config(monkeypatch, no_global_hydra):
+    """Every job twice, in two orders: the config is Hydra's, key for key; a base is
+    composed once per config-group choice, and a job's changes never reach the next."""
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.app import compose
+
+    monkeypatch.chdir(Path(__file__).parents[1])
+    monkeypatch.setattr(compose_cache, "_APP_BASES", {})
+    composed = []
+    real = compose_cache.compose_reusing
+
+    def counting(lines, overrides, where=None):
+        def compose_lines(ovs):
+            composed.append(tuple(ovs))
+            return lines(ovs)
+        return real(compose_lines, overrides, where)
+
+    monkeypatch.setattr(compose_cache, "compose_reusing", counting)
+    for job in [*APP_JOBS, *reversed(APP_JOBS)]:
+        mine = compose(job)
+        assert OmegaConf.to_container(mine) == OmegaConf.to_container(_hydras(job)), job
+        mine.seed = -1  # a job changes its copy
+        mine.learner.name = "changed"
+    # one base per group choice, each composed once for the 16 jobs: (), cnm, cnm and
+    # dynamic (in the job's order), static, the tuned values deleted and hrlm, readings,
+    # hcnm; a scene by path is a value (env.file) on the base ()
+    assert len(composed) == len(set(composed)) == 7
+    assert ("learner=cnm", "env=dynamic") in composed and ("learner=hcnm",) in composed

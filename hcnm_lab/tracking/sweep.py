@@ -163,17 +163,27 @@ class Progress:
         failed = sum(1 for st in self.status.values() if st in ("FAILED", "KILLED"))
         return len(self.status), failed
 
+    def _read(self) -> None:
+        for f in self.sweep_dir.rglob(STATUS_FILE) if self.sweep_dir.is_dir() else ():
+            if f in self.status:
+                continue
+            info = _status(f)
+            if info is None:
+                continue  # being written: read at the next look
+            if info.get("sweep_id") == self.sweep_id:
+                self.status[f] = str(info.get("status", ""))
+
+    def finished(self) -> int:
+        """Jobs whose status file says FINISHED or SKIPPED (read again, nothing shown): a
+        job of several phases is several runs, one job."""
+        with self._lock:
+            self._read()
+            return sum(1 for st in self.status.values() if st in ("FINISHED", "SKIPPED"))
+
     def check(self) -> None:
         """Read the status files not read yet; print a line if more jobs are done."""
         with self._lock:
-            for f in self.sweep_dir.rglob(STATUS_FILE) if self.sweep_dir.is_dir() else ():
-                if f in self.status:
-                    continue
-                info = _status(f)
-                if info is None:
-                    continue  # being written: read at the next look
-                if info.get("sweep_id") == self.sweep_id:
-                    self.status[f] = str(info.get("status", ""))
+            self._read()
             done, failed = self.counts()
             if (done, failed) == self._shown:
                 return
@@ -476,12 +486,16 @@ class SweepCallback(Callback):
             return
         if self.parent_run_id is None:
             return
+        prog = self._progress
         total = self._stop_progress()
         parent, self._parent = self._parent, None
         if parent is None:
             return
         try:
-            done, killed = parent.abandon()
+            done, killed = parent.abandon()  # done: the job runs the store holds FINISHED
+            if prog is not None:  # the jobs, by their status files
+                with contextlib.suppress(OSError):
+                    done = prog.finished()
             print(f"sweep {self.sweep_id}: interrupted after {done} of {total or '?'} jobs "
                   f"finished; parent run {self.parent_run_id} and {killed} unfinished "
                   "job runs ended as KILLED; the same command with resume=true runs the "
