@@ -212,10 +212,11 @@ def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
 
     from hcnm_lab.tracking import store
 
+    quiet = {"MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR": "false"}  # no bar on the job's stderr
     try:
         import mlflow
 
-        with tempfile.TemporaryDirectory() as tmp:
+        with tempfile.TemporaryDirectory() as tmp, _environment(quiet):
             got = mlflow.artifacts.download_artifacts(
                 run_id=run_id, artifact_path="learner_state.json", dst_path=tmp,
                 tracking_uri=store.resolve_uri(s.tracking.uri))
@@ -223,6 +224,21 @@ def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
         return True
     except Exception:  # noqa: BLE001 (no such artifact, any store error: play the phase)
         return False
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str]) -> Any:
+    """``values`` set in ``os.environ`` for the block, then put back as they were."""
+    before = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in before.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:

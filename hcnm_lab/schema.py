@@ -328,8 +328,8 @@ class SubtasksCfg(Block):
             require("subtasks.d_very_near_static", self.d_very_near_static < self.near_static,
                     f"must be below the static N threshold ({self.near_static}); "
                     f"got {self.d_very_near_static}")
-        require("subtasks.side_deg", self.front_half_deg < self.side_deg < 180,
-                "must lie between front_half_deg and 180")
+        require("subtasks.side_deg", self.front_half_deg < self.side_deg <= 180,
+                "must lie between front_half_deg and 180 (180: the sides meet behind)")
         require("subtasks.mover_side_deg", self.mover_side_deg is None
                 or self.front_half_deg < self.mover_side_deg <= 180,
                 "must lie between front_half_deg and 180 (or be null: side_deg)")

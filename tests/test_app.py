@@ -140,6 +140,7 @@ BAD = [
     ("subtasks.theta=round", "subtasks.theta", "signed"),
     ("subtasks.danger=fear", "subtasks.danger", "course"),
     ("subtasks.mover_side_deg=200", "subtasks.mover_side_deg", "180"),
+    ("subtasks.side_deg=200", "subtasks.side_deg", "180"),
     ("env.obstacles.1.vertices=[[0,0],[1,1]]", "env.obstacles[1].vertices", "3"),
     ("env.goal={x:3.1,y:1.35}", "env.goal", "obstacle"),
 ]

@@ -17,6 +17,7 @@ from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
 from hcnm_lab.app import compose
+from hcnm_lab.config import settings_from
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.experiments import phase_configs, reading_overrides
 from hcnm_lab.report import stats
@@ -47,7 +48,9 @@ def test_every_reading_is_one_documented_override_set_of_keys_that_exist():
         for who in ("hcnm", "cnm", "hrlm"):
             ovs = reading_overrides(OmegaConf.merge(cfg, {"experiment": {"reading": name}}),
                                     [f"learner={who}"])
-            compose([f"learner={who}", *ovs])  # raises on a key the learner lacks
+            # composed and checked as a run checks it: a key the learner lacks, or a
+            # value out of its range, fails here, not in every job of the sweep
+            settings_from(compose([f"learner={who}", *ovs]))
 
 
 def test_a_reading_adds_its_overrides_for_all_learners_and_for_its_own():
