@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import difflib
 import errno
+import functools
 import math
 import os
 import re
@@ -214,16 +215,22 @@ def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
 
     quiet = {"MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR": "false"}  # no bar on the job's stderr
     try:
-        import mlflow
-
+        client = _state_client(store.resolve_uri(s.tracking.uri))
         with tempfile.TemporaryDirectory() as tmp, _environment(quiet):
-            got = mlflow.artifacts.download_artifacts(
-                run_id=run_id, artifact_path="learner_state.json", dst_path=tmp,
-                tracking_uri=store.resolve_uri(s.tracking.uri))
+            got = client.download_artifacts(run_id, "learner_state.json", tmp)
             shutil.copyfile(got, path)
         return True
     except Exception:  # noqa: BLE001 (no such artifact, any store error: play the phase)
         return False
+
+
+@functools.cache
+def _state_client(uri: str) -> Any:
+    """One MLflow client per store for this process (opening a store is most of a
+    download's time)."""
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(uri)
 
 
 @contextlib.contextmanager
@@ -358,12 +365,17 @@ def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
     from hydra import compose
     from hydra.core.hydra_config import HydraConfig
 
+    from hcnm_lab.compose_cache import compose_reusing
     from hcnm_lab.experiments import run_phases
     from hcnm_lab.tracking.sweep import overrides_of
 
+    def composed(lines: list[str]) -> DictConfig:
+        return compose(config_name="config", overrides=lines)
+
     overrides = overrides_of(HydraConfig.get().overrides.task)
+    # each phase's config composed once per config-group choice in this worker
     results = run_phases(cfg, job, overrides, run,
-                         lambda ovs: compose(config_name="config", overrides=ovs),
+                         lambda ovs: compose_reusing(composed, ovs, where="phase"),
                          state_dir=job.get("output_dir"))
     return results[-1]
 
