@@ -82,6 +82,7 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     bound_omegaconf_loads()  # the config group files read within bounds, like any file
     load_plugins()
     overrides = path_overrides(overrides)  # env=path/to/scene.yaml -> env.file=...
+
     def lines(ovs: list[str]) -> DictConfig:
         return hydra_compose("config", overrides=ovs, return_hydra_config=True)
 

@@ -416,3 +416,29 @@ def test_apps_compose_reuses_a_base_and_gives_hydras_config(monkeypatch, no_glob
     # hcnm; a scene by path is a value (env.file) on the base ()
     assert len(composed) == len(set(composed)) == 7
     assert ("learner=cnm", "env=dynamic") in composed and ("learner=hcnm",) in composed
+
+
+def test_a_phase_composed_in_a_running_app_reuses_a_base_and_gives_hydras(
+        monkeypatch, no_global_hydra):
+    """A multi-phase job's phases (``app._run_job``): Hydra's ``compose`` inside the
+    running app, without the hydra block, once per group choice, each config Hydra's."""
+    from hydra import compose as hydra_compose
+    from omegaconf import OmegaConf
+
+    monkeypatch.setattr(compose_cache, "_APP_BASES", {})
+    calls = []
+
+    def composed(lines):
+        calls.append(tuple(lines))
+        return hydra_compose(config_name="config", overrides=lines)
+
+    jobs = [["seed=1", "env=static", "learner=hcnm"],
+            ["seed=2", "env=static", "learner=hcnm", "+env.scale=0.6"],
+            ["seed=1", "env=dynamic", "learner=hcnm", "learner.cooling=0.95",
+             "learner.init_from=/tmp/x.json"]]
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        for job in [*jobs, *jobs]:
+            mine = compose_cache.compose_reusing(composed, job, where="phase")
+            hydras = hydra_compose(config_name="config", overrides=job)
+            assert OmegaConf.to_yaml(mine) == OmegaConf.to_yaml(hydras), job
+    assert calls == [("env=static", "learner=hcnm"), ("env=dynamic", "learner=hcnm")]

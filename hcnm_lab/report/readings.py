@@ -175,6 +175,8 @@ def _short(row: pd.Series) -> str:
     cid = row["id"]
 
     def f(v: float) -> str:
+        if math.isnan(v):
+            return "-"
         if math.isinf(v):
             return "never"
         if cid.endswith("_rounds"):
@@ -188,6 +190,10 @@ def _short(row: pd.Series) -> str:
         return f"{v:.0f}"
 
     unit = {"success_hcnm_cnm": " pts", "time_hcnm": " s"}.get(cid, "")
+    if cid.endswith("_rounds") and math.isinf(est) and not math.isinf(lo):
+        return f"beyond {lo - 1:g}\n(never converged)"  # censored at max_rounds
+    if math.isnan(lo) or math.isnan(hi):
+        return f"{f(est)}{unit}\n(no interval)"
     return f"{f(est)}{unit}\n[{f(lo)}, {f(hi)}]"
 
 
@@ -196,8 +202,10 @@ def fig_grid(grid: pd.DataFrame) -> Figure:
     verdict and labelled with the estimate and its 95% interval."""
     readings = list(dict.fromkeys(grid["reading"]))
     ids = list(dict.fromkeys(grid["id"]))
-    fig = Figure(figsize=(1.55 * len(readings) + 3.6, 0.78 * len(ids) + 1.6))
-    ax = fig.add_axes((0.24, 0.04, 0.75, 0.78))
+    height = 0.78 * len(ids) + 1.2
+    fig = Figure(figsize=(1.55 * len(readings) + 3.6, height))
+    top = 1 - 0.95 / height  # room for the title, the legend and the readings' names
+    ax = fig.add_axes((0.2, 0.02, 0.79, top - 0.02))
     ax.set_xlim(0, len(readings))
     ax.set_ylim(len(ids), 0)
     claim_of = dict(zip(grid["id"], grid["claim"], strict=False))
