@@ -87,6 +87,11 @@ def test_progress_counts_the_jobs_of_its_sweep_as_they_end(tmp_path):
     prog.start()
     prog.stop()  # a last look, whatever the thread saw
     assert progress_lines(out.getvalue()) == [(1, 3, 0), (2, 3, 1), (3, 3, 1)]
+    # an interrupted sweep counts its finished jobs by these files, without a line: a job
+    # of two phases (two FINISHED runs in the store) is one job
+    job(3, "KILLED")
+    shown = out.getvalue()
+    assert prog.finished() == 2 and out.getvalue() == shown  # FINISHED and SKIPPED
 
 
 def test_the_sweeps_end_reads_a_job_without_its_status_file_from_mlflow(tmp_path):
