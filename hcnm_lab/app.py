@@ -214,12 +214,10 @@ def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
 
     from hcnm_lab.tracking import store
 
-    quiet = {"MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR": "false"}  # no bar on the job's stderr
     try:
         client = _state_client(store.resolve_uri(s.tracking.uri))
-        with tempfile.TemporaryDirectory() as tmp, _environment(quiet):
-            got = client.download_artifacts(run_id, "learner_state.json", tmp)
-            shutil.copyfile(got, path)
+        with tempfile.TemporaryDirectory() as tmp:
+            shutil.copyfile(store.download(client, run_id, "learner_state.json", tmp), path)
         return True
     except Exception:  # noqa: BLE001 (no such artifact, any store error: play the phase)
         return False
@@ -232,21 +230,6 @@ def _state_client(uri: str) -> Any:
     from mlflow.tracking import MlflowClient
 
     return MlflowClient(uri)
-
-
-@contextlib.contextmanager
-def _environment(values: dict[str, str]) -> Any:
-    """``values`` set in ``os.environ`` for the block, then put back as they were."""
-    before = {k: os.environ.get(k) for k in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for k, v in before.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
 
 
 def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:

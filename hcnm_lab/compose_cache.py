@@ -345,15 +345,16 @@ _APP_BASES: dict[tuple[Any, ...], _Base] = {}
 
 
 def compose_reusing(compose: Any, overrides: list[str], where: Any = None) -> DictConfig:
-    """``compose(lines)`` (Hydra's ``compose`` API, the hydra block returned) for
-    ``overrides``, composed once per config-group choice in this process: the overrides
+    """``compose(lines)`` (Hydra's ``compose`` API) for ``overrides``, composed once per
+    config-group choice in this process: the overrides
     that name a config group (and every ``hydra.*`` or deleting override) compose a base,
     kept; a copy of it takes the value overrides the way Hydra applies them after
     composing. The phases of ``+experiment=transfer`` or ``readings`` compose twice a
     job (about 0.3 s each here), and the benchmark and tuner compose every run.
-    ``where`` tells apart bases of different search paths. The hydra block's record of
-    the overrides (``hydra.overrides.task``) is the base's: :func:`hcnm_lab.app.compose`
-    drops the block. ``tests/test_compose_cache.py`` holds it to Hydra's composition."""
+    ``where`` tells apart bases of different search paths or callers. Where ``compose``
+    returns the hydra block, its record of the overrides (``hydra.overrides.task``) is the
+    base's: :func:`hcnm_lab.app.compose` drops the block, a job's phases never ask for
+    it. ``tests/test_compose_cache.py`` holds both to Hydra's composition."""
     from hydra.core.global_hydra import GlobalHydra
 
     parser = OverridesParser.create()

@@ -75,7 +75,7 @@ def draw_run(client: Any, run: Any, out: Path, uri: str | None = None) -> list[P
 
 def _round_states(client: Any, run_id: str) -> dict[int, dict[str, str]]:
     """``round_states.json`` by step (empty if the run did not store it)."""
-    from hcnm_lab.report.runs import download
+    from hcnm_lab.tracking.store import download
 
     with tempfile.TemporaryDirectory() as tmp:
         try:

@@ -50,10 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("overrides", nargs="*", help="extra Hydra overrides for every sweep")
     a = p.parse_args(argv)
     if a.readings:
-        return _readings(a, p)
+        return _readings(a)
     seeds = f"seed=range({a.seeds or 20})"
     jobs = f"hydra.launcher.n_jobs={a.jobs}"
-    uri = [o.split("=", 1)[1] for o in a.overrides if o.startswith("tracking.uri=")]
     steps = [
         ("paper sweep", [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=paper", seeds,
                          jobs, *a.overrides]),
@@ -63,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                             seeds, jobs, *a.overrides]),
         ("report", [sys.executable, "-m", "hcnm_lab.report", "--experiment", "paper",
                     "--experiment", "transfer", "--experiment", "heldout", "--out", a.out,
-                    *(["--tracking-uri", uri[0]] if uri else [])]),
+                    *_store_args(a.overrides)]),
     ]
     return _steps(steps, a.out)
 
@@ -80,7 +79,14 @@ def known_readings() -> list[str]:
     return list(cfg.experiment.readings)
 
 
-def _readings(a: argparse.Namespace, p: argparse.ArgumentParser) -> int:
+def _store_args(overrides: list[str]) -> list[str]:
+    """The report's ``--tracking-uri`` for the store the sweeps' ``tracking.uri=`` names
+    (none: the report's default, as the sweeps')."""
+    uri = [o.split("=", 1)[1] for o in overrides if o.startswith("tracking.uri=")]
+    return ["--tracking-uri", uri[-1]] if uri else []
+
+
+def _readings(a: argparse.Namespace) -> int:
     known = known_readings()
     chosen = a.reading or known
     unknown = [r for r in chosen if r not in known]
@@ -90,7 +96,6 @@ def _readings(a: argparse.Namespace, p: argparse.ArgumentParser) -> int:
         return 2
     n = a.seeds or 100
     seeds = f"seed=range({READINGS_SEED_OFFSET},{READINGS_SEED_OFFSET + n})"
-    uri = [o.split("=", 1)[1] for o in a.overrides if o.startswith("tracking.uri=")]
     launcher = [f"hydra.launcher.n_jobs={a.jobs}"] if not any(
         o.startswith("hydra/launcher=") for o in a.overrides) else []
     steps = [(f"reading {i} of {len(chosen)}: {r}",
@@ -98,8 +103,7 @@ def _readings(a: argparse.Namespace, p: argparse.ArgumentParser) -> int:
                f"experiment.reading={r}", seeds, "resume=true", *launcher, *a.overrides])
              for i, r in enumerate(chosen, 1)]
     steps.append(("the grid", [sys.executable, "-m", "hcnm_lab.report", "--readings",
-                               *chosen, "--out", a.out,
-                               *(["--tracking-uri", uri[0]] if uri else [])]))
+                               *chosen, "--out", a.out, *_store_args(a.overrides)]))
     return _steps(steps, a.out, "readings.md")
 
 

@@ -38,10 +38,6 @@ from hcnm_lab.report.runs import ReportError, load_runs
 EXPERIMENT_PREFIX = "readings-"
 #: The reading every other is set beside: the project's defaults.
 DEFAULT = "paper"
-#: The phase of the transfer arm whose runs are the static claim's (HCNM from scratch in
-#: the static scene); the arm's dynamic phase is the transfer claim's
-#: (:func:`hcnm_lab.report.tables.transfer_runs`).
-STATIC_PHASE = "both/static"
 #: The claims the grid measures: all but those no run here can measure (the fish's
 #: physical robot).
 GRID_CLAIMS: list[Claim] = [c for c in CLAIMS if c.measure != "not_measured"]
@@ -130,9 +126,9 @@ def readings_grid(readings: Sequence[str], uri: str | None = None,
 
 
 def robust(grid: pd.DataFrame) -> pd.DataFrame:
-    """Per claim: the verdict under each reading that measured it, and whether it is the
-    same under all of them (``robust``) or turns on a reading (``turns_on``: the readings
-    whose verdict differs from the default's)."""
+    """Per claim: its verdict under the default reading (``default``), whether every
+    reading that measured it gives the same (``robust``), and the readings whose verdict
+    differs (``turns_on``)."""
     out = []
     measured = grid[grid["runs"] > 0]
     for cid, g in measured.groupby("id", sort=False):

@@ -28,6 +28,7 @@ from hcnm_lab import metrics
 from hcnm_lab.errors import UserError
 from hcnm_lab.files import read_parquet
 from hcnm_lab.tracking import store
+from hcnm_lab.tracking.store import download
 
 #: Environment variable naming the store when ``--tracking-uri`` is not given.
 ENV_URI = "MLFLOW_TRACKING_URI"
@@ -351,21 +352,6 @@ def unflatten(params: dict[str, str]) -> dict[str, Any]:
         return n
 
     return lists(root)
-
-
-def download(c: Any, run_id: str, path: str, dst: str) -> str:
-    """One artifact into ``dst``, without MLflow's progress bar on stderr (a report
-    prints one line per problem, and its bars would drown them)."""
-    key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
-    old = os.environ.get(key)
-    os.environ[key] = "false"
-    try:
-        return c.download_artifacts(run_id, path, dst)
-    finally:
-        if old is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = old
 
 
 def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:

@@ -428,6 +428,22 @@ def metric_key(key: str) -> str:
     return _BAD_KEY.sub("_", key)
 
 
+def download(c: Any, run_id: str, path: str, dst: str) -> str:
+    """One artifact of run ``run_id`` into ``dst`` through MLflow client ``c``, without
+    MLflow's progress bar on stderr (a report prints one line per problem, a sweep job
+    its own lines, and the bars would drown them)."""
+    key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
+    old = os.environ.get(key)
+    os.environ[key] = "false"
+    try:
+        return c.download_artifacts(run_id, path, dst)
+    finally:
+        if old is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = old
+
+
 def config_hash(container: dict[str, Any]) -> str:
     """A digest of what decides a run's results: the resolved config without
     ``resume`` and ``tracking`` (where a run is logged does not change it), with
