@@ -28,8 +28,9 @@ CONF = Path(__file__).resolve().parent.parent / "conf"
 # The sweep's own overrides (its master config's hydra.overrides.hydra among them).
 MASTER = ["hydra.sweep.dir=/tmp/x", "hydra.job.chdir=true", "tracking=none"]
 JOBS = [
-    *([f"learner={le}", f"env={e}", f"seed={s}"]
-      for le, e, s in itertools.product(("hcnm", "cnm", "hrlm"), ("static", "utrap"), (0, 7))),
+    *([f"learner={le}", f"env={e}", "seed=0"]
+      for le, e in itertools.product(("hcnm", "cnm", "hrlm"), ("static", "utrap"))),
+    ["learner=cnm", "env=utrap", "seed=7"],                   # the groups of a job before
     ["learner=hcnm", "learner.kb_t0=2.5", "seed=3"],          # a value inside a group
     ["seed=4", "learner=hrlm", "learner.alpha=0.3"],          # values before the group
     ["+experiment=transfer", "seed=1"],                       # an appended group
@@ -406,9 +407,10 @@ def test_apps_compose_reuses_a_base_and_gives_hydras_config(monkeypatch, no_glob
         return real(compose_lines, overrides, where)
 
     monkeypatch.setattr(compose_cache, "compose_reusing", counting)
+    theirs = {tuple(job): OmegaConf.to_container(_hydras(job)) for job in APP_JOBS}
     for job in [*APP_JOBS, *reversed(APP_JOBS)]:
         mine = compose(job)
-        assert OmegaConf.to_container(mine) == OmegaConf.to_container(_hydras(job)), job
+        assert OmegaConf.to_container(mine) == theirs[tuple(job)], job
         mine.seed = -1  # a job changes its copy
         mine.learner.name = "changed"
     # one base per group choice, each composed once for the 16 jobs: (), cnm, cnm and

@@ -35,7 +35,7 @@ def _sweep(d: Path, uri: str, experiment: str, *args: str) -> None:
 
 def draw(d: Path, *args: str, process: bool = False) -> subprocess.CompletedProcess:
     """``python -m hcnm_lab.draw ARGS`` in ``d``: as a process (``process=True``: what a
-    user types, once per test), else its ``main`` in this process, its output captured
+    user types, once in this file), else its ``main`` in this process, its output captured
     (the same code on the same store, without importing MLflow again: about 4 s a call)."""
     if process:
         return subprocess.run([sys.executable, "-m", "hcnm_lab.draw", *args], cwd=d,
@@ -75,14 +75,21 @@ def pixels(c: MlflowClient, run: object, name: str) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def stored(tmp_path_factory, store_at):
-    """A store with the same two-job sweep three times: by default (``later``), with
-    ``tracking.figures=true`` (``live``) and with ``tracking.artifacts=false``
+    """A store with the same two-job sweep twice: by default (``later``) and with
+    ``tracking.figures=true`` (``live``); and its two runs with ``tracking.artifacts=false``
     (``bare``)."""
     d = tmp_path_factory.mktemp("draw")
     uri = store_at(d / "mlflow.db")
     _sweep(d, uri, "later")
     _sweep(d, uri, "live", "tracking.figures=true")
-    _sweep(d, uri, "bare", "tracking.artifacts=false")
+    # the same two jobs with tracking.artifacts=false, run here (a third sweep's
+    # processes would import MLflow again, for nothing draw reads)
+    from hcnm_lab.app import compose, run
+
+    for learner in ("hcnm", "cnm"):
+        run(compose([f"learner={learner}", "seed=1", *SHORT, f"tracking.uri={uri}",
+                     "tracking.experiment=bare", "tracking.artifacts=false",
+                     "tracking.background=false", "tracking.progress=false"]))
     return d, uri
 
 
@@ -183,7 +190,7 @@ def test_draw_names_the_runs_it_could_not_draw_and_fails(stored):
     assert p.stdout.startswith("drew the figures of 1 run; 0 had figures, 2 stored no "
                                "trajectory, 1 failed (warnings above)"), p.stdout
 
-    p = draw(d, "--experiment", "nope", "--tracking-uri", uri, process=True)
+    p = draw(d, "--experiment", "nope", "--tracking-uri", uri)
     assert p.returncode == 2
     assert p.stderr.strip() == ("error: no experiment 'nope' in the store; experiments "
                                 "there: Default, bare, later, live")

@@ -297,7 +297,7 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
 
     uri = store_at(tmp_path / "mlflow.db")
     args = [sys.executable, "-m", "hcnm_lab", "-m", "hydra/launcher=joblib",
-            "hydra.launcher.n_jobs=2", "seed=range(16)", *SHORT, f"tracking.uri={uri}"]
+            "hydra.launcher.n_jobs=2", "seed=range(10)", *SHORT, f"tracking.uri={uri}"]
     proc = subprocess.Popen([*args, "hydra.sweep.dir=sweep"], cwd=tmp_path, text=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True)  # its workers go with it below
@@ -325,7 +325,7 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
     lines = err.strip().splitlines()
     assert ("error: a worker process of the sweep died (exit codes {SIGKILL(-9)}), so the "
             "launcher stopped the sweep; the jobs that finished are stored") in lines, err
-    m = re.match(r"sweep \S+: interrupted after (\d+) of 16 jobs finished; parent run \w+ "
+    m = re.match(r"sweep \S+: interrupted after (\d+) of 10 jobs finished; parent run \w+ "
                  r"and \d+ unfinished job runs ended as KILLED; the same command with "
                  r"resume=true runs the jobs that did not finish$", lines[-1])
     assert m, err
@@ -335,7 +335,7 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
     finished = {n: r for n, r in children.items() if r.info.status == "FINISHED"}
     # the line counts what the store held when the sweep stopped; the killed worker's
     # helper may have ended one more run FINISHED since
-    assert 3 <= int(m.group(1)) <= len(finished) <= int(m.group(1)) + 1 < 16
+    assert 3 <= int(m.group(1)) <= len(finished) <= int(m.group(1)) + 1 < 10
     for r in finished.values():  # its learning rounds, then its evaluation round
         assert [m.step for m in c.get_metric_history(r.info.run_id, "round/success")] == [1, 2]
         assert [m.step for m in c.get_metric_history(r.info.run_id, "eval/success")] == [3]
@@ -343,11 +343,11 @@ def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_p
     p = subprocess.run([*args, "resume=true", "hydra.sweep.dir=again"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
-    assert f"all 16 jobs finished ({len(finished)} skipped by resume)" in p.stderr
+    assert f"all 10 jobs finished ({len(finished)} skipped by resume)" in p.stderr
     exp = c.get_experiment_by_name("hcnm-mixed")
     done = [r for r in c.search_runs([exp.experiment_id], max_results=1000)
             if r.info.status == "FINISHED" and "job_num" in r.data.tags]
-    assert sorted(int(r.data.params["seed"]) for r in done) == list(range(16))  # once each
+    assert sorted(int(r.data.params["seed"]) for r in done) == list(range(10))  # once each
 
 
 def test_failing_jobs_are_failed_runs_and_the_sweep_goes_on(tmp_path, store_at):

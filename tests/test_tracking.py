@@ -772,9 +772,9 @@ def test_job_against_a_real_tracking_server(tmp_path, mlflow_server):
     assert "hydra/overrides.yaml" in hydra
     # its figures drawn again from what the server holds: the same pixels
     live = _pixels(c.download_artifacts(r.info.run_id, "figures/paths.png", str(tmp_path)))
-    p = subprocess.run([sys.executable, "-m", "hcnm_lab.draw", "--run", r.info.run_id,
-                        "--force", "--tracking-uri", mlflow_server], cwd=tmp_path,
-                       capture_output=True, text=True, timeout=120)
+    from test_draw import draw  # its main, here (tests/test_draw.py runs its process)
+
+    p = draw(tmp_path, "--run", r.info.run_id, "--force", "--tracking-uri", mlflow_server)
     assert p.returncode == 0 and p.stdout.startswith("drew the figures of 1 run;"), p.stderr
     again = c.download_artifacts(r.info.run_id, "figures/paths.png", str(tmp_path / "again"))
     assert np.array_equal(_pixels(again), live)
