@@ -60,7 +60,9 @@ def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
     ``experiment.readings`` (none without one), for the learner ``overrides`` choose
     (else the config's): a reading lists overrides for every learner under ``all`` and
     for one learner under its name (``learner.mover_cooling`` exists for HCNM and the
-    single CNM only; HRLM has no lambda)."""
+    single CNM only; HRLM has no lambda). A reading with ``retuned: <name>`` adds, after
+    them, the values the tuner chose for that learner under the reading
+    (``conf/learner/retuned/<name>/<learner>.yaml``, :func:`retune_commands`)."""
     exp = cfg.experiment
     name = exp.get("reading")
     if name is None:
@@ -79,7 +81,37 @@ def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
             raise ConfigError(f"experiment.readings.{name}.{who}",
                               "must be a list of 'key=value' strings")
         found += ovs
+    retuned = reading.get("retuned")
+    if retuned is not None:
+        if not isinstance(retuned, str) or not retuned:
+            raise ConfigError(f"experiment.readings.{name}.retuned",
+                              "must name a folder of conf/learner/retuned")
+        found.append(f"+learner/retuned/{retuned}@learner={learner}")
     return found
+
+
+#: The learners a reading's retune tunes again, each with the tuner's one budget.
+RETUNED_LEARNERS = ("hcnm", "hrlm", "cnm")
+
+
+def retune_commands(cfg: DictConfig, name: str) -> list[list[str]]:
+    """The tuner's command line (after ``python -m hcnm_lab.tune``) for each learner of
+    :data:`RETUNED_LEARNERS` under the reading ``name`` of ``cfg.experiment.readings``
+    (composed with ``+experiment=readings``), if it says ``retuned: <folder>``: the
+    reading's overrides for that learner apply to every run of every trial, the journal
+    is ``docs/tuning/readings/<folder>/<learner>.jsonl`` (resumed if there), and the
+    chosen values go to ``conf/learner/retuned/<folder>/<learner>.yaml`` (validated:
+    ``--validate``). Empty for a reading without ``retuned``."""
+    readings = OmegaConf.to_container(cfg.experiment.readings, resolve=True)
+    folder = (readings.get(name) or {}).get("retuned")
+    if folder is None:
+        return []
+    out = []
+    for learner in RETUNED_LEARNERS:
+        ovs = [o for who in ("all", learner) for o in (readings[name].get(who) or [])]
+        out.append([f"learner={learner}", *ovs, f"tune.dir=docs/tuning/readings/{folder}",
+                    f"tune.write=conf/learner/retuned/{folder}", "--validate"])
+    return out
 
 
 def run_phases(cfg: DictConfig, job: dict[str, Any], job_overrides: list[str],

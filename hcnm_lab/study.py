@@ -14,12 +14,18 @@ whole study in one command.
 Each step is the documented command run as a subprocess, so the study is exactly what a
 user would type; extra overrides (e.g. ``tracking.uri=...``) go to every sweep.
 
-``python -m hcnm_lab.study --readings [--reading NAME ...] [--out DIR] [overrides ...]``:
-the paper's claims under each reading of what the paper leaves open (docs/readings.md):
+``python -m hcnm_lab.study --readings [--retuned] [--reading NAME ...] [--out DIR]
+[overrides ...]``: the paper's claims under each reading of what the paper leaves open
+(docs/readings.md), every reading but those with ``retuned`` unless ``--retuned``:
 
 1. for each reading of conf/experiment/readings.yaml (or each ``--reading``):
    ``python -m hcnm_lab -m +experiment=readings experiment.reading=<name> resume=true``,
    100 fresh seeds (70000-70099), into the MLflow experiment ``readings-<name>``;
+   a reading that says ``retuned: <folder>`` (``sectors_min_retuned``, ...) first runs
+   ``python -m hcnm_lab.tune learner=<L> <the reading's overrides> --validate`` for HCNM,
+   HRLM and the single CNM, one budget each (conf/tune/default.yaml; journals in
+   docs/tuning/readings/<folder>, resumed; the chosen values in
+   conf/learner/retuned/<folder>), and its sweep runs those values;
 2. ``python -m hcnm_lab.report --readings <name> ... --out <dir>``: the grid, claim by
    reading (``readings.md``, ``readings.csv``, ``readings.png``).
 
@@ -34,6 +40,7 @@ import argparse
 import subprocess
 import sys
 import time
+from typing import Any
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,6 +54,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="the claims under each reading of what the paper leaves open")
     p.add_argument("--reading", action="append", metavar="NAME",
                    help="with --readings: this reading only (repeat for several)")
+    p.add_argument("--retuned", action="store_true",
+                   help="with --readings: also the readings run with every learner tuned "
+                        "again under them (NAME_retuned; the tuner first, resumed)")
     p.add_argument("overrides", nargs="*", help="extra Hydra overrides for every sweep")
     a = p.parse_args(argv)
     if a.readings:
@@ -71,12 +81,15 @@ def main(argv: list[str] | None = None) -> int:
 READINGS_SEED_OFFSET = 70_000
 
 
-def known_readings() -> list[str]:
-    """The readings conf/experiment/readings.yaml names, in its order."""
+def _readings_cfg() -> Any:
     from hcnm_lab.app import compose
 
-    cfg = compose(["+experiment=readings", "tracking=none"])
-    return list(cfg.experiment.readings)
+    return compose(["+experiment=readings", "tracking=none"])
+
+
+def known_readings() -> list[str]:
+    """The readings conf/experiment/readings.yaml names, in its order."""
+    return list(_readings_cfg().experiment.readings)
 
 
 def _store_args(overrides: list[str]) -> list[str]:
@@ -87,8 +100,13 @@ def _store_args(overrides: list[str]) -> list[str]:
 
 
 def _readings(a: argparse.Namespace) -> int:
-    known = known_readings()
-    chosen = a.reading or known
+    from hcnm_lab.experiments import retune_commands
+
+    cfg = _readings_cfg()
+    known = list(cfg.experiment.readings)
+    readings = cfg.experiment.readings
+    chosen = a.reading or [r for r in known
+                           if a.retuned or (readings[r] or {}).get("retuned") is None]
     unknown = [r for r in chosen if r not in known]
     if unknown:
         print(f"error: --reading {unknown[0]}: no such reading; readings: "
@@ -98,10 +116,17 @@ def _readings(a: argparse.Namespace) -> int:
     seeds = f"seed=range({READINGS_SEED_OFFSET},{READINGS_SEED_OFFSET + n})"
     launcher = [f"hydra.launcher.n_jobs={a.jobs}"] if not any(
         o.startswith("hydra/launcher=") for o in a.overrides) else []
-    steps = [(f"reading {i} of {len(chosen)}: {r}",
-              [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=readings",
-               f"experiment.reading={r}", seeds, "resume=true", *launcher, *a.overrides])
-             for i, r in enumerate(chosen, 1)]
+    # the tuner keeps its trials in the sweeps' store; nothing else of theirs is its
+    tracking = [o for o in a.overrides if o.startswith("tracking.")]
+    steps = []
+    for i, r in enumerate(chosen, 1):
+        for cmd in retune_commands(cfg, r):  # a reading with retuned: its tuner first
+            steps.append((f"reading {i} of {len(chosen)}: {r}: tune {cmd[0]}",
+                          [sys.executable, "-m", "hcnm_lab.tune", *cmd, *tracking]))
+        steps.append((f"reading {i} of {len(chosen)}: {r}",
+                      [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=readings",
+                       f"experiment.reading={r}", seeds, "resume=true", *launcher,
+                       *a.overrides]))
     steps.append(("the grid", [sys.executable, "-m", "hcnm_lab.report", "--readings",
                                *chosen, "--out", a.out, *_store_args(a.overrides)]))
     return _steps(steps, a.out, "readings.md")

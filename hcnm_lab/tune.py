@@ -61,6 +61,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hcnm_lab.errors import ConfigError, UserError, one_line_errors
 from hcnm_lab.files import Bound, check_file
+from hcnm_lab.tune_workers import ENV_WORKER
 
 ROOT = Path(__file__).resolve().parent.parent
 _MISSING = object()
@@ -244,6 +245,8 @@ class Study:
         self.name = learner if self.search == learner else f"{learner}-{self.search}"
         self.path = _path(tune["dir"]) / f"{self.name}.jsonl"
         self.mlflow = None
+        #: This process's number among ``tune.workers`` (None: the tuner itself).
+        self.worker: int | None = None
 
     # -- Optuna ---------------------------------------------------------------------------
     def _storage(self) -> Any:
@@ -268,13 +271,44 @@ class Study:
                   f"while it was written); its {torn} bytes are kept in "
                   f"{_torn_path(self.path)} and the study resumes from the records before it",
                   file=sys.stderr)
-        storage = self._storage()
+        study = self._load_or_create(self._storage())
+        stored = study.user_attrs.get("setup")
+        if stored is None:
+            study.set_user_attr("setup", json.loads(json.dumps(self.setup)))
+            for point in self.enqueue:
+                study.enqueue_trial(point)
+        else:
+            self._check_setup(stored)
+        # Trials a killed session left running are failed and tried again, same values
+        # (no worker runs now: they are started after this, and all end before the next).
+        for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+            study.enqueue_trial(t.params)
+            print(f"tune: trial {t.number} was cut short; trying its values again",
+                  file=sys.stderr)
+        return study
+
+    def join(self) -> Any:
+        """The study as a worker of ``tune.workers`` opens it: the journal the tuner made
+        (set up, its cut-short trials already retried), shared with the other workers."""
+        study = self._load_or_create(self._storage(), create=False)
+        self._check_setup(study.user_attrs.get("setup"))
+        return study
+
+    def _load_or_create(self, storage: Any, create: bool = True) -> Any:
+        import optuna
+
         sp, pp = self.tune["sampler"], self.tune["pruner"]
+        # worker k of tune.workers samples from seed + k: with one seed, every worker
+        # drew the same values (trials 2 and 3, 4 and 5 alike in a first try). Trials
+        # running elsewhere TPE takes as if they scored the worst so far (Optuna 5's
+        # constant liar, on by default), so it does not suggest the same region again.
+        seed = int(sp["seed"]) + (self.worker or 0)
         if sp["name"] == "tpe":
-            sampler = optuna.samplers.TPESampler(seed=int(sp["seed"]), multivariate=True,
+            sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True,
                                                  n_startup_trials=int(sp["startup_trials"]))
         elif sp["name"] == "random":
-            sampler = optuna.samplers.RandomSampler(seed=int(sp["seed"]))
+            sampler = optuna.samplers.RandomSampler(seed=seed)
         else:
             raise ConfigError("tune.sampler.name", f"must be tpe or random; got {sp['name']!r}")
         if pp["name"] == "median":
@@ -284,28 +318,13 @@ class Study:
             pruner = optuna.pruners.NopPruner()
         else:
             raise ConfigError("tune.pruner.name", f"must be median or none; got {pp['name']!r}")
-        if self.name in optuna.get_all_study_names(storage):
+        if self.name in optuna.get_all_study_names(storage) or not create:
             # loaded, not created again: Optuna's create_study(load_if_exists=True) appends
             # a create record to the journal even when it finds the study
-            study = optuna.load_study(study_name=self.name, storage=storage, sampler=sampler,
-                                      pruner=pruner)
-        else:
-            study = optuna.create_study(study_name=self.name, storage=storage,
-                                        sampler=sampler, pruner=pruner, direction="maximize")
-        stored = study.user_attrs.get("setup")
-        if stored is None:
-            study.set_user_attr("setup", json.loads(json.dumps(self.setup)))
-            for point in self.enqueue:
-                study.enqueue_trial(point)
-        else:
-            self._check_setup(stored)
-        # Trials a killed session left running are failed and tried again, same values.
-        for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
-            study.enqueue_trial(t.params)
-            print(f"tune: trial {t.number} was cut short; trying its values again",
-                  file=sys.stderr)
-        return study
+            return optuna.load_study(study_name=self.name, storage=storage, sampler=sampler,
+                                     pruner=pruner)
+        return optuna.create_study(study_name=self.name, storage=storage, sampler=sampler,
+                                   pruner=pruner, direction="maximize")
 
     def load(self) -> Any:
         """The study from its journal, read only (``--show`` writes nothing to it)."""
@@ -347,6 +366,11 @@ class Study:
         """How many trials of the budget are done."""
         return len(self.budget(study))
 
+    def budget_claimed(self, study: Any) -> int:
+        """The trials done and those running (in this worker or another)."""
+        running = study.get_trials(deepcopy=False, states=(_state("RUNNING"),))
+        return self.budget_used(study) + len(running)
+
     def best(self, study: Any) -> Any:
         """The best completed trial within the budget.
 
@@ -384,6 +408,16 @@ class Study:
             c.update_run(run_id, "RUNNING")
         self.mlflow = (c, exp, run_id)
 
+    def attach_mlflow(self, study: Any) -> None:
+        """A worker's trials go under the parent run the tuner made (:meth:`open_mlflow`)."""
+        run_id = study.user_attrs.get("mlflow_parent")
+        if self.uri is None or run_id is None:
+            return
+        from hcnm_lab.tracking.store import open_experiment
+
+        c, exp = open_experiment(self.uri, "tune")
+        self.mlflow = (c, exp, run_id)
+
     @staticmethod
     def _parent_alive(c: Any, run_id: str) -> bool:
         """The parent run is in this store and not deleted (a journal resumed beside
@@ -405,10 +439,12 @@ class Study:
         from mlflow.entities import Metric, Param
 
         c, exp, parent = self.mlflow
-        run = c.create_run(exp, tags={"mlflow.parentRunId": parent, "learner": self.learner,
-                                      "kind": "tune-trial", "state": state,
-                                      "search": self.search,
-                                      "mlflow.runName": f"{self.name}-trial-{number}"})
+        tags = {"mlflow.parentRunId": parent, "learner": self.learner, "kind": "tune-trial",
+                "state": state, "search": self.search,
+                "mlflow.runName": f"{self.name}-trial-{number}"}
+        if os.environ.get(ENV_WORKER) is not None:
+            tags["worker"] = os.environ[ENV_WORKER]
+        run = c.create_run(exp, tags=tags)
         now = int(time.time() * 1000)
         metrics = {"objective": value, "wall_s": wall_s}
         for sc, st in per_scene.items():
@@ -469,7 +505,9 @@ class Study:
         wall = time.perf_counter() - t0
         self.log_trial(trial.number, params, state, value, per_scene, wall)
         shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
-        print(f"tune: {self.name} trial {trial.number} {state.lower()} "
+        worker = os.environ.get(ENV_WORKER)
+        on = "" if worker is None else f" on worker {worker}"
+        print(f"tune: {self.name} trial {trial.number}{on} {state.lower()} "
               f"objective={value:.4f} ({shares}) in {wall:.0f} s; {self.describe_best(study)}",
               file=sys.stderr, flush=True)
 
@@ -678,19 +716,74 @@ def _diff(a: dict[str, Any], b: dict[str, Any]) -> str:
     return "differs in " + ", ".join(keys)
 
 
+def _work(argv: list[str]) -> int:
+    """One worker of ``tune.workers``: trials of the shared study, one after another,
+    until the budget is claimed (by this worker and the others)."""
+    study_, tune, _ = _study(argv)
+    study_.worker = int(os.environ.get(ENV_WORKER, "0"))
+    study = study_.join()
+    study_.attach_mlflow(study)
+    with ProcessPoolExecutor(tune["jobs"]) as pool:
+        while study_.budget_claimed(study) < tune["trials"]:
+            study_.run_trial(study, study.ask(), pool)
+    return 0
+
+
+def launch_workers(study_: Study, argv: list[str], workers: int) -> None:
+    """Run ``workers`` workers (:func:`_work`) at once, as the jobs of one Hydra multirun
+    (``python -m hcnm_lab.tune_workers``) on the launcher the command line names
+    (:data:`LAUNCH_PREFIXES`; joblib by default), each sharing the study through its
+    journal; returns when all have ended.
+
+    Raises:
+        UserError: A worker, or the launch, failed (one line; the journal keeps every
+            trial that finished).
+    """
+    import subprocess
+
+    launch = [a for a in argv if a.startswith(LAUNCH_PREFIXES)]
+    own = [a for a in argv if not a.startswith(LAUNCH_PREFIXES)]
+    quoted = ",".join("'" + a.replace("\\", "\\\\").replace("'", "\\'") + "'" for a in own)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    cmd = [sys.executable, "-m", "hcnm_lab.tune_workers", "-m", f"worker=range({workers})",
+           f"argv=[{quoted}]", f"hydra.sweep.dir={study_.path.parent / 'workers' / stamp}",
+           *launch]
+    where = " ".join(launch) or "hydra/launcher=joblib"
+    print(f"tune: {study_.name}: {workers} workers share the study ({where})",
+          file=sys.stderr, flush=True)
+    code = subprocess.call(cmd)
+    if code != 0:
+        raise UserError(f"tune: {study_.name}: the workers' sweep failed (exit {code}); "
+                        "the journal keeps every trial that finished: run the same command "
+                        "to resume")
+
+
+def _state(name: str) -> Any:
+    import optuna
+
+    return getattr(optuna.trial.TrialState, name)
+
+
 def _path(p: str) -> Path:
     path = Path(p)
     return path if path.is_absolute() else ROOT / path
 
 
+#: Command-line arguments that choose and set the launcher of ``tune.workers``.
+LAUNCH_PREFIXES = ("hydra/launcher=", "hydra.launcher.", "+hydra.launcher.",
+                   "++hydra.launcher.")
+
+
 def parse(argv: list[str]) -> tuple[str, str | None, list[str], list[str]]:
     """(learner, search space name or None, the tuner's overrides, run overrides) from the
-    command line: ``search=<name>``, ``tune.*``, ``search.*`` and ``tracking.*`` (where the
-    trial records go) are the tuner's; the rest apply to every run and are part of the
-    study's setup."""
+    command line: ``search=<name>``, ``tune.*``, ``search.*``, ``tracking.*`` (where the
+    trial records go) and the launcher's (:data:`LAUNCH_PREFIXES`) are the tuner's; the
+    rest apply to every run and are part of the study's setup."""
     learner = search = None
     mine, runs = [], []
     for a in argv:
+        if a.startswith(LAUNCH_PREFIXES):
+            continue  # the workers' launcher (launch_workers), not a run's config
         if a.startswith("learner="):
             learner = a.split("=", 1)[1]
         elif a.startswith("search="):
@@ -716,6 +809,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     show, check = "--show" in argv, "--validate" in argv
     try:
+        if "--worker" in argv:  # one of tune.workers, started by launch_workers
+            return _work([a for a in argv if a != "--worker"])
         return _main([a for a in argv if a not in ("--show", "--validate")], show, check)
     except KeyboardInterrupt:
         print("tune: interrupted; run the same command to resume", file=sys.stderr)
@@ -729,7 +824,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
+def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
+    """The study the command line describes, checked: (study, the ``tune`` block, the
+    search space)."""
     from hydra.errors import HydraException, MissingConfigException
 
     from hcnm_lab.app import compose
@@ -753,7 +850,7 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
     enqueue = [flat_point(p) if isinstance(p, dict) else p
                for p in searched.get("enqueue") or []]
     space = check_space(flat_space(searched.get("space")), enqueue, name, cfg)
-    for k in ("trials", "jobs"):
+    for k in ("trials", "jobs", "workers"):
         if not isinstance(tune[k], int) or tune[k] < 1:
             raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
     study_ = Study(learner, tune, space, enqueue, runs,
@@ -764,6 +861,11 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
         check_configs(study_.scenes, [learner], runs)
     except SystemExit as e:
         raise UserError(str(e)) from None
+    return study_, tune, space
+
+
+def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
+    study_, tune, space = _study(argv)
     if show:
         if not study_.path.is_file():
             raise UserError(f"tune: no study at {study_.path}; run it first")
@@ -779,10 +881,11 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
           f"trial; journal {study_.path}", file=sys.stderr, flush=True)
     status = "FAILED"
     try:
+        if tune["workers"] > 1 and used < tune["trials"]:
+            launch_workers(study_, argv, tune["workers"])
         with ProcessPoolExecutor(tune["jobs"]) as pool:
-            while used < tune["trials"]:
+            while study_.budget_used(study) < tune["trials"]:
                 study_.run_trial(study, study.ask(), pool)
-                used += 1
             if check:
                 study_.validate(study, pool)
         status = "FINISHED"

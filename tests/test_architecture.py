@@ -166,3 +166,43 @@ def test_no_package_imports_one_that_imports_it_back():
 def test_the_cycle_finder_finds_a_cycle():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+LAYOUT = PKG.parent / "docs" / "layout.md"
+
+
+def layout_names(text: str) -> set[str]:
+    """The modules docs/layout.md's tree names, as paths under ``hcnm_lab/``: a file at
+    the package's indent (two spaces) is top-level, one at four spaces belongs to the
+    subpackage named above it (``engine/``), and a subpackage's line names its
+    ``__init__.py`` / ``__main__.py`` as ``engine/__init__.py``."""
+    tree = text.split("```text\n", 1)[1].split("```", 1)[0]
+    out, package = set(), None
+    for line in tree.splitlines():
+        words = [w.strip(";:,") for w in line.split()]
+        indent = len(line) - len(line.lstrip())
+        if not words:
+            continue
+        if indent == 2:  # a top-level module, a subpackage, or a heading
+            package = words[0][:-1] if words[0].endswith("/") else None
+            if package is None and words[0].endswith(".py"):
+                out.add(words[0])
+            elif package is not None:
+                out |= {w for w in words[1:] if w.startswith(package + "/")
+                        and w.endswith(".py")}
+        elif indent == 4 and package is not None and words[0].endswith(".py"):
+            out.add(f"{package}/{words[0]}")
+    return out
+
+
+def test_docs_layout_names_every_module_and_no_module_that_is_gone():
+    on_disk = {p.relative_to(PKG).as_posix() for p in PKG.rglob("*.py")}
+    named = layout_names(LAYOUT.read_text())
+    assert sorted(on_disk - named) == [], "modules docs/layout.md does not name"
+    assert sorted(named - on_disk) == [], "modules docs/layout.md names that do not exist"
+
+
+def test_the_layout_reader_places_a_module_under_its_subpackage():
+    text = ("```text\nhcnm_lab/\n  a.py   top\n  pkg/   pkg/__init__.py\n    b.py   in pkg\n"
+            "                      b.py is only a description here\n  c.py   top\n```\n")
+    assert layout_names(text) == {"a.py", "pkg/__init__.py", "pkg/b.py", "c.py"}

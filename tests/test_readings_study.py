@@ -74,7 +74,49 @@ def test_an_unknown_reading_is_one_line_naming_the_known_ones():
     assert p.returncode == 2
     assert p.stderr.strip().splitlines()[-1].endswith(
         "--reading literal: no such reading; readings: paper, recovery_stop, recovery_end, "
-        "sectors_min, sides_behind, mover_cooling, scale_0.6")
+        "sectors_min, sides_behind, mover_cooling, scale_0.6, recovery_stop_retuned, "
+        "sectors_min_retuned, sides_behind_retuned, scale_0.6_retuned")
+
+
+def test_a_retuned_reading_runs_the_values_tuned_under_it_and_the_study_tunes_first(
+        monkeypatch):
+    """``<reading>_retuned``: the reading's overrides, then each learner's values as the
+    tuner chose them under it; ``--readings --retuned`` runs the tuner for the three
+    learners (the reading's overrides in every trial's runs, one budget each) before
+    that reading's sweep, and ``--readings`` alone leaves the retuned readings out."""
+    from hcnm_lab import study
+    from hcnm_lab.experiments import RETUNED_LEARNERS, retune_commands
+
+    cfg = _readings_cfg("experiment.reading=sides_behind_retuned")
+    assert reading_overrides(cfg, ["learner=hrlm"]) == [
+        "subtasks.side_deg=180", "+learner/retuned/sides_behind@learner=hrlm"]
+    cmds = retune_commands(cfg, "sides_behind_retuned")
+    assert [c[0] for c in cmds] == [f"learner={le}" for le in RETUNED_LEARNERS]
+    assert cmds[0][1:] == ["subtasks.side_deg=180", "tune.dir=docs/tuning/readings/sides_behind",
+                           "tune.write=conf/learner/retuned/sides_behind", "--validate"]
+    assert retune_commands(cfg, "sides_behind") == []
+    bad = OmegaConf.merge(cfg, {"experiment": {"readings": {"sides_behind_retuned": {
+        "retuned": ""}}}})
+    with pytest.raises(ConfigError, match="sides_behind_retuned.retuned: must name a folder"):
+        reading_overrides(bad, ["learner=hcnm"])
+
+    planned = []
+    monkeypatch.setattr(study, "_steps", lambda steps, out, page: planned.extend(steps) or 0)
+    assert study.main(["--readings", "--reading", "sides_behind_retuned",
+                       "tracking.uri=sqlite:///x.db", "hydra/launcher=ray"]) == 0
+    cmds = [c[2:] for _, c in planned]
+    assert [c[:2] for c in cmds[:3]] == [["hcnm_lab.tune", f"learner={le}"]
+                                          for le in RETUNED_LEARNERS]
+    assert cmds[0][-1] == "tracking.uri=sqlite:///x.db"  # the store; not the launcher
+    assert "hydra/launcher=ray" not in cmds[0] and "hydra/launcher=ray" in cmds[3]
+    assert cmds[3][:4] == ["hcnm_lab", "-m", "+experiment=readings",
+                           "experiment.reading=sides_behind_retuned"]
+    planned.clear()
+    study.main(["--readings"])
+    names = [c[5].split("=")[1] for _, c in planned if "experiment.reading=" in " ".join(c)]
+    assert names == ["paper", "recovery_stop", "recovery_end", "sectors_min",
+                     "sides_behind", "mover_cooling", "scale_0.6"]
+    assert not [c for _, c in planned if "hcnm_lab.tune" in c]
 
 
 def test_the_same_learner_state_is_the_same_config_wherever_its_file_is(tmp_path):
@@ -143,6 +185,30 @@ def test_robust_names_the_readings_that_change_a_verdict():
     md = grid_markdown(grid)
     assert md.splitlines()[0] == "| claim | paper | `paper` | `x` | `y` |"
     assert "| A | 1 | m — **holds** | m — **does not hold** | not run — **cannot tell** |" in md
+
+
+def test_a_flip_survives_tuning_when_the_retuned_reading_gives_it_again():
+    from hcnm_lab.report.readings import survives_tuning
+
+    H, N, C = stats.HOLDS, stats.DOES_NOT_HOLD, stats.CANNOT_TELL
+
+    def row(reading, cid, verdict):
+        return {"reading": reading, "id": cid, "claim": cid.upper(), "paper": "", "runs": 5,
+                "verdict": verdict, "measured": "m"}
+
+    grid = pd.DataFrame([
+        row("paper", "a", N), row("x", "a", H), row("x_retuned", "a", H),  # survives
+        row("paper", "b", N), row("x", "b", H), row("x_retuned", "b", N),  # undone
+        row("paper", "c", H), row("x", "c", N), row("x_retuned", "c", C),  # a third
+        row("paper", "d", H), row("x", "d", H), row("x_retuned", "d", N),  # no flip
+        row("paper", "e", H), row("y", "e", N),                            # not retuned
+    ])
+    got = survives_tuning(grid).set_index("id")
+    assert list(got.index) == ["a", "b", "c"]
+    assert got.loc["a", "survives"] == "yes"
+    assert got.loc["b", "survives"] == "no, back to the default's"
+    assert got.loc["c", "survives"] == "no" and got.loc["c", "retuned"] == C
+    assert (got["reading"] == "x").all() and got.loc["a", "default"] == N
 
 
 @pytest.mark.slow

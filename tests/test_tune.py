@@ -7,6 +7,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from hcnm_lab.tune import ROOT, flat_point, flat_space, main, objective, override
+from hcnm_lab.tune_workers import ENV_WORKER
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
 #: runs back: the full suite only, not the fast tier (-m "not slow").
@@ -361,3 +362,78 @@ def test_a_config_error_from_a_worker_process_reaches_the_parent_whole():
     e = pickle.loads(pickle.dumps(ConfigError("learner.eval_policy", "must be 'final'")))
     assert isinstance(e, ConfigError) and e.key == "learner.eval_policy"
     assert str(e) == "learner.eval_policy: must be 'final'"
+
+
+def test_workers_share_one_study_through_its_journal_on_a_launcher(tmp_path, store_at):
+    """``tune.workers=2``: two workers, the jobs of one Hydra multirun (joblib here; Ray
+    and submitit take the same command with their launcher), ask trials of the one
+    journal until the budget is claimed; the tuner then validates and writes as alone.
+    Every trial of the budget is done once, each on a worker it names, under the
+    study's one MLflow parent run, and none is left running."""
+    import subprocess
+    import sys
+
+    import optuna
+    from mlflow.tracking import MlflowClient
+
+    uri = store_at(tmp_path / "mlflow.db")
+    argv = ["learner=hrlm", *[a for a in TINY if not a.startswith("tune.trials")],
+            "tune.trials=4", "tune.workers=2", f"tune.dir={tmp_path / 'j'}",
+            f"tune.write={tmp_path / 'w'}", f"tracking.uri={uri}"]
+    p = subprocess.run([sys.executable, "-m", "hcnm_lab.tune", *argv, "--validate"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "hrlm: 2 workers share the study (hydra/launcher=joblib)" in p.stderr
+    lines = [ln for ln in p.stderr.splitlines() if " on worker " in ln]
+    assert len(lines) == 4 and {ln.split(" on worker ")[1][0] for ln in lines} <= {"0", "1"}
+    storage = optuna.storages.JournalStorage(
+        optuna.storages.journal.JournalFileBackend(str(tmp_path / "j" / "hrlm.jsonl")))
+    study = optuna.load_study(study_name="hrlm", storage=storage)
+    states = [t.state.name for t in study.trials]
+    assert states.count("COMPLETE") == 4 and "RUNNING" not in states, states
+    assert "validation" in study.user_attrs
+    assert (tmp_path / "w" / "hrlm.yaml").is_file()
+    c = MlflowClient(uri)
+    exp = c.get_experiment_by_name("tune")
+    runs = c.search_runs([exp.experiment_id])
+    [parent] = [r for r in runs if r.data.tags.get("kind") == "tune-study"]
+    trials = [r for r in runs if r.data.tags.get("kind") == "tune-trial"]
+    assert sorted(int(r.data.params["trial"]) for r in trials) == [0, 1, 2, 3]
+    assert {r.data.tags["mlflow.parentRunId"] for r in trials} == {parent.info.run_id}
+    assert {r.data.tags["worker"] for r in trials} <= {"0", "1"}
+
+
+def test_a_worker_stops_when_the_budget_is_claimed_by_trials_running_elsewhere(tmp_path):
+    """A worker counts the trials another worker is running: with the budget's last
+    trial running elsewhere, it asks for none."""
+    from hcnm_lab.tune import _study
+
+    study_, tune, _ = _study(["learner=hcnm", *TINY, f"tune.dir={tmp_path}"])
+    study = study_.open()
+    first = study.ask()  # trial 0 (the enqueued point), running "elsewhere"
+    study.tell(first, 0.5)
+    second = study.ask()  # trial 1: running, not done
+    assert study_.budget_used(study) == 1 and study_.budget_claimed(study) == 2
+    assert study_.budget_claimed(study) >= tune["trials"]  # so a worker asks nothing more
+    study.tell(second, 0.4)
+    assert study_.budget_used(study) == study_.budget_claimed(study) == 2
+
+
+def test_each_worker_draws_its_own_values(tmp_path, monkeypatch):
+    """Worker k samples from the sampler's seed + k: two workers asking at once draw two
+    trials, not the same one twice (with one seed they did)."""
+    from hcnm_lab.tune import _study, suggest
+
+    argv = ["learner=hcnm", *TINY, "tune.sampler.startup_trials=10", "tune.trials=6",
+            "tune.workers=2", f"tune.dir={tmp_path}"]
+    first, _, _ = _study(argv)
+    study = first.open()
+    for _ in first.enqueue:  # the starting points, done
+        study.tell(study.ask(), 0.5)
+    asked = []
+    for k in (0, 1):
+        monkeypatch.setenv(ENV_WORKER, str(k))
+        worker, _, _ = _study(argv)
+        worker.worker = k
+        asked.append(suggest(worker.join().ask(), worker.space))
+    assert asked[0] != asked[1], asked

@@ -32,6 +32,14 @@ experiment:
       cnm: [learner.mover_cooling=0.95]             # scene here, no mover
     scale_0.6: {all: [+env.scale=0.6]}              # every length of the scenes x 0.6 (half size
                                                     # leaves static/dynamic no way through)
+    # A reading that flips a verdict, with every learner tuned again under it: the same
+    # overrides, then the values the tuner chose there (retuned: <name> reads
+    # conf/learner/retuned/<name>/<learner>.yaml; python -m hcnm_lab.study --readings
+    # runs the tuner first, one budget per learner: docs/readings.md)
+    recovery_stop_retuned: {all: [sim.recovery=stop], retuned: recovery_stop}
+    sectors_min_retuned: {all: [subtasks.sectors=min], retuned: sectors_min}
+    sides_behind_retuned: {all: [subtasks.side_deg=180], retuned: sides_behind}
+    scale_0.6_retuned: {all: [+env.scale=0.6], retuned: scale_0.6}
   arm: both
   arms:
     both:

@@ -30,5 +30,11 @@ validation:
   top: 3
   seeds: {first: 200000, count: 50}
 jobs: 2                     # worker processes for a trial's runs
+# Trials at once, each on a worker of its own (a job of one Hydra multirun on the launcher
+# the command line names: hydra/launcher=joblib by default, ray or submitit_* on a
+# cluster), sharing the study through its journal. 1: one trial after another, so that TPE
+# sees every earlier trial and the same command gives the same trials; with more, which
+# trials come out depends on which finished first. Locally, workers x jobs <= cores.
+workers: 1
 dir: docs/tuning            # the study's state (an Optuna journal per learner): resumable
 write: conf/learner/tuned   # the best values go to <write>/<learner>.yaml (null: nowhere)

@@ -50,6 +50,9 @@ MEASURE_READINGS = {
     f"{DEFAULT}, rounds = paths 0.9": (
         {"static_rounds", "dynamic_rounds"}, "paths_converged_round", "converged_round"),
 }
+#: ``<reading>`` + this: the same reading with every learner tuned again under it
+#: (conf/experiment/readings.yaml's ``retuned``).
+RETUNED_SUFFIX = "_retuned"
 #: Verdict -> the grid figure's cell colour.
 VERDICT_COLOURS = {stats.HOLDS: "#8fd18f", stats.DOES_NOT_HOLD: "#ef9a8f",
                    stats.CANNOT_TELL: "#dddddd"}
@@ -138,6 +141,28 @@ def robust(grid: pd.DataFrame) -> pd.DataFrame:
         out.append({"id": cid, "claim": g["claim"].iloc[0], "default": base_v,
                     "robust": not differ, "turns_on": ", ".join(differ)})
     return pd.DataFrame(out)
+
+
+def survives_tuning(grid: pd.DataFrame) -> pd.DataFrame:
+    """Per claim and reading whose verdict differs from the default's, where the grid
+    also holds that reading retuned (``<reading>_retuned``): the three verdicts and
+    ``survives``: "yes" when the retuned reading gives the flipped verdict again, "no,
+    back to the default's" when it gives the default's, "no" otherwise (a third
+    verdict, often cannot tell)."""
+    measured = grid[grid["runs"] > 0]
+    verdict = {(r.id, r.reading): r.verdict for r in measured.itertuples()}
+    out = []
+    for r in measured.itertuples():
+        again = verdict.get((r.id, r.reading + RETUNED_SUFFIX))
+        base = verdict.get((r.id, DEFAULT))
+        if again is None or base is None or r.verdict == base:
+            continue
+        said = ("yes" if again == r.verdict else
+                "no, back to the default's" if again == base else "no")
+        out.append({"id": r.id, "claim": r.claim, "reading": r.reading, "default": base,
+                    "reading_verdict": r.verdict, "retuned": again, "survives": said})
+    return pd.DataFrame(out, columns=["id", "claim", "reading", "default",
+                                      "reading_verdict", "retuned", "survives"])
 
 
 def grid_markdown(grid: pd.DataFrame) -> str:
@@ -259,6 +284,17 @@ def write_readings(readings: Sequence[str], out: str | Path, uri: str | None = N
             "change it |", "| --- | --- | --- | --- |"]
     text += [f"| {r.claim} | {r.default} | {'yes' if r.robust else 'no'} | "
              f"{r.turns_on or '-'} |" for r in rb.itertuples()]
+    flips = survives_tuning(grid)
+    if len(flips):
+        text += ["", "## Does a flip survive tuning?", "",
+                 f"Where a reading changes a verdict and the grid also holds it with every "
+                 f"learner tuned again under it (`<reading>{RETUNED_SUFFIX}`: the same "
+                 "tuner, one budget per learner):", "",
+                 "| claim | reading | by default | under the reading | every learner "
+                 "retuned under it | the flip survives |", "| --- | --- | --- | --- | --- "
+                 "| --- |"]
+        text += [f"| {f.claim} | `{f.reading}` | {f.default} | {f.reading_verdict} | "
+                 f"{f.retuned} | {f.survives} |" for f in flips.itertuples()]
     (out / "readings.md").write_text("\n".join(text) + "\n")
     if figure:
         fig_grid(grid).savefig(out / "readings.png", dpi=130)
