@@ -83,9 +83,11 @@ def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
         found += ovs
     retuned = reading.get("retuned")
     if retuned is not None:
-        if not isinstance(retuned, str) or not retuned:
+        # a config group's name in Hydra's override grammar: no dots, no dashes
+        if not isinstance(retuned, str) or not retuned.isidentifier():
             raise ConfigError(f"experiment.readings.{name}.retuned",
-                              "must name a folder of conf/learner/retuned")
+                              "must name a folder of conf/learner/retuned in letters, "
+                              f"digits and underscores (e.g. scale_0_6); got {retuned!r}")
         found.append(f"+learner/retuned/{retuned}@learner={learner}")
     return found
 

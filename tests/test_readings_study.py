@@ -95,10 +95,12 @@ def test_a_retuned_reading_runs_the_values_tuned_under_it_and_the_study_tunes_fi
     assert cmds[0][1:] == ["subtasks.side_deg=180", "tune.dir=docs/tuning/readings/sides_behind",
                            "tune.write=conf/learner/retuned/sides_behind", "--validate"]
     assert retune_commands(cfg, "sides_behind") == []
-    bad = OmegaConf.merge(cfg, {"experiment": {"readings": {"sides_behind_retuned": {
-        "retuned": ""}}}})
-    with pytest.raises(ConfigError, match="sides_behind_retuned.retuned: must name a folder"):
-        reading_overrides(bad, ["learner=hcnm"])
+    for folder in ("", "scale_0.6"):  # a dot is not in Hydra's grammar for a group's name
+        bad = OmegaConf.merge(cfg, {"experiment": {"readings": {"sides_behind_retuned": {
+            "retuned": folder}}}})
+        with pytest.raises(ConfigError,
+                           match="sides_behind_retuned.retuned: must name a folder"):
+            reading_overrides(bad, ["learner=hcnm"])
 
     planned = []
     monkeypatch.setattr(study, "_steps", lambda steps, out, page: planned.extend(steps) or 0)

@@ -39,7 +39,7 @@ experiment:
     recovery_stop_retuned: {all: [sim.recovery=stop], retuned: recovery_stop}
     sectors_min_retuned: {all: [subtasks.sectors=min], retuned: sectors_min}
     sides_behind_retuned: {all: [subtasks.side_deg=180], retuned: sides_behind}
-    scale_0.6_retuned: {all: [+env.scale=0.6], retuned: scale_0.6}
+    scale_0.6_retuned: {all: [+env.scale=0.6], retuned: scale_0_6}
   arm: both
   arms:
     both:
