@@ -81,15 +81,26 @@ def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
             raise ConfigError(f"experiment.readings.{name}.{who}",
                               "must be a list of 'key=value' strings")
         found += ovs
-    retuned = reading.get("retuned")
+    retuned = retuned_folder(name, reading)
     if retuned is not None:
-        # a config group's name in Hydra's override grammar: no dots, no dashes
-        if not isinstance(retuned, str) or not retuned.isidentifier():
-            raise ConfigError(f"experiment.readings.{name}.retuned",
-                              "must name a folder of conf/learner/retuned in letters, "
-                              f"digits and underscores (e.g. scale_0_6); got {retuned!r}")
         found.append(f"+learner/retuned/{retuned}@learner={learner}")
     return found
+
+
+def retuned_folder(name: str, reading: Any) -> str | None:
+    """The folder of conf/learner/retuned that the reading ``name`` takes its values from
+    (its ``retuned``), or None.
+
+    Raises:
+        ConfigError: ``retuned`` is not a name Hydra's override grammar takes for a
+            config group (letters, digits and underscores: no dots).
+    """
+    retuned = (reading or {}).get("retuned")
+    if retuned is not None and (not isinstance(retuned, str) or not retuned.isidentifier()):
+        raise ConfigError(f"experiment.readings.{name}.retuned",
+                          "must name a folder of conf/learner/retuned in letters, digits "
+                          f"and underscores (e.g. scale_0_6); got {retuned!r}")
+    return retuned
 
 
 #: The learners a reading's retune tunes again, each with the tuner's one budget.
@@ -103,9 +114,13 @@ def retune_commands(cfg: DictConfig, name: str) -> list[list[str]]:
     reading's overrides for that learner apply to every run of every trial, the journal
     is ``docs/tuning/readings/<folder>/<learner>.jsonl`` (resumed if there), and the
     chosen values go to ``conf/learner/retuned/<folder>/<learner>.yaml`` (validated:
-    ``--validate``). Empty for a reading without ``retuned``."""
+    ``--validate``). Empty for a reading without ``retuned``.
+
+    Raises:
+        ConfigError: The reading's ``retuned`` is not a folder name (:func:`retuned_folder`).
+    """
     readings = OmegaConf.to_container(cfg.experiment.readings, resolve=True)
-    folder = (readings.get(name) or {}).get("retuned")
+    folder = retuned_folder(name, readings.get(name))
     if folder is None:
         return []
     out = []

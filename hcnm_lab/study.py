@@ -100,6 +100,7 @@ def _store_args(overrides: list[str]) -> list[str]:
 
 
 def _readings(a: argparse.Namespace) -> int:
+    from hcnm_lab.errors import ConfigError
     from hcnm_lab.experiments import retune_commands
 
     cfg = _readings_cfg()
@@ -118,9 +119,14 @@ def _readings(a: argparse.Namespace) -> int:
         o.startswith("hydra/launcher=") for o in a.overrides) else []
     # the tuner keeps its trials in the sweeps' store; nothing else of theirs is its
     tracking = [o for o in a.overrides if o.startswith("tracking.")]
+    try:  # every reading's retune checked before the first step runs
+        retunes = {r: retune_commands(cfg, r) for r in chosen}
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     steps = []
     for i, r in enumerate(chosen, 1):
-        for cmd in retune_commands(cfg, r):  # a reading with retuned: its tuner first
+        for cmd in retunes[r]:  # a reading with retuned: its tuner first
             steps.append((f"reading {i} of {len(chosen)}: {r}: tune {cmd[0]}",
                           [sys.executable, "-m", "hcnm_lab.tune", *cmd, *tracking]))
         steps.append((f"reading {i} of {len(chosen)}: {r}",

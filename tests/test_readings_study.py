@@ -79,7 +79,7 @@ def test_an_unknown_reading_is_one_line_naming_the_known_ones():
 
 
 def test_a_retuned_reading_runs_the_values_tuned_under_it_and_the_study_tunes_first(
-        monkeypatch):
+        monkeypatch, capsys):
     """``<reading>_retuned``: the reading's overrides, then each learner's values as the
     tuner chose them under it; ``--readings --retuned`` runs the tuner for the three
     learners (the reading's overrides in every trial's runs, one budget each) before
@@ -119,6 +119,15 @@ def test_a_retuned_reading_runs_the_values_tuned_under_it_and_the_study_tunes_fi
     assert names == ["paper", "recovery_stop", "recovery_end", "sectors_min",
                      "sides_behind", "mover_cooling", "scale_0.6"]
     assert not [c for _, c in planned if "hcnm_lab.tune" in c]
+    # a folder Hydra cannot parse stops the study in one line before its first step
+    planned.clear()
+    monkeypatch.setattr(study, "_readings_cfg", lambda: bad)
+    assert study.main(["--readings", "--retuned"]) == 2
+    assert planned == []
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "error: experiment.readings.sides_behind_retuned.retuned: must name a folder of "
+        "conf/learner/retuned in letters, digits and underscores (e.g. scale_0_6); got "
+        "'scale_0.6'"]
 
 
 def test_the_same_learner_state_is_the_same_config_wherever_its_file_is(tmp_path):
