@@ -774,6 +774,11 @@ LAUNCH_PREFIXES = ("hydra/launcher=", "hydra.launcher.", "+hydra.launcher.",
                    "++hydra.launcher.")
 
 
+#: Run keys the tuner sets itself -> what to set instead.
+_TUNERS_OWN = {"seed": "tune.seeds", "env": "tune.scenes",
+               "tracking": "tracking.uri for where the trials go, or tracking.name=none"}
+
+
 def parse(argv: list[str]) -> tuple[str, str | None, list[str], list[str]]:
     """(learner, search space name or None, the tuner's overrides, run overrides) from the
     command line: ``search=<name>``, ``tune.*``, ``search.*``, ``tracking.*`` (where the
@@ -790,9 +795,10 @@ def parse(argv: list[str]) -> tuple[str, str | None, list[str], list[str]]:
             search = a.split("=", 1)[1]
         elif a.startswith(("tune.", "search.", "tracking.")):  # the tuner's own settings
             mine.append(a)
-        elif a.startswith(("seed=", "tracking=", "env=")):
-            raise UserError(f"tune: {a.split('=')[0]} is the tuner's to set (tune.seeds, "
-                            "tune.scenes); remove it")
+        elif a.split("=", 1)[0] in _TUNERS_OWN:
+            key = a.split("=", 1)[0]
+            raise UserError(f"tune: {key} is the tuner's to set; remove it (or set "
+                            f"{_TUNERS_OWN[key]})")
         else:
             runs.append(a)
     if not learner:

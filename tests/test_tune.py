@@ -53,7 +53,9 @@ def test_bench_refuses_tuning_seeds():
 @pytest.mark.parametrize(("argv", "says"), [
     (["tune.trials=2"], "say which learner to tune"),
     (["learner=nosuch"], "learner=nosuch"),
-    (["learner=hcnm", "seed=3"], "seed is the tuner's to set"),
+    (["learner=hcnm", "seed=3"], "seed is the tuner's to set; remove it (or set tune.seeds)"),
+    (["learner=hcnm", "tracking=none"], "(or set tracking.uri for where the trials go, or "
+                                        "tracking.name=none)"),
     (["learner=hcnm", "search.space.kb_t0.low=-1"], "search.space.kb_t0"),
 ])
 def test_bad_tuner_input_is_one_line(capsys, argv, says):
