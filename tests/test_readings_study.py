@@ -75,7 +75,7 @@ def test_an_unknown_reading_is_one_line_naming_the_known_ones():
     assert p.stderr.strip().splitlines()[-1].endswith(
         "--reading literal: no such reading; readings: paper, recovery_stop, recovery_end, "
         "sectors_min, sides_behind, mover_cooling, scale_0.6, recovery_stop_retuned, "
-        "sectors_min_retuned, sides_behind_retuned, scale_0.6_retuned")
+        "recovery_end_retuned, sectors_min_retuned, sides_behind_retuned, scale_0.6_retuned")
 
 
 def test_a_retuned_reading_runs_the_values_tuned_under_it_and_the_study_tunes_first(

@@ -37,6 +37,7 @@ experiment:
     # conf/learner/retuned/<name>/<learner>.yaml; python -m hcnm_lab.study --readings
     # runs the tuner first, one budget per learner: docs/readings.md)
     recovery_stop_retuned: {all: [sim.recovery=stop], retuned: recovery_stop}
+    recovery_end_retuned: {all: [sim.recovery=end], retuned: recovery_end}
     sectors_min_retuned: {all: [subtasks.sectors=min], retuned: sectors_min}
     sides_behind_retuned: {all: [subtasks.side_deg=180], retuned: sides_behind}
     scale_0.6_retuned: {all: [+env.scale=0.6], retuned: scale_0_6}
