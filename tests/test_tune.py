@@ -382,7 +382,8 @@ def test_workers_share_one_study_through_its_journal_on_a_launcher(tmp_path, sto
     argv = ["learner=hrlm", *[a for a in TINY if not a.startswith("tune.trials")],
             "tune.trials=4", "tune.workers=2", f"tune.dir={tmp_path / 'j'}",
             f"tune.write={tmp_path / 'w'}", f"tracking.uri={uri}"]
-    p = subprocess.run([sys.executable, "-m", "hcnm_lab.tune", *argv, "--validate"],
+    p = subprocess.run([sys.executable, "-m", "hcnm_lab.tune", *argv, "--validate",
+                        "tune.validation.top=1", "tune.validation.seeds.count=2"],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-3000:]
     assert "hrlm: 2 workers share the study (hydra/launcher=joblib)" in p.stderr
