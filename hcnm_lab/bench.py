@@ -47,8 +47,8 @@ from typing import Any
 import numpy as np
 
 from hcnm_lab.app import compose
+from hcnm_lab.assemble import one_run
 from hcnm_lab.engine.sim import ENGINES
-from hcnm_lab.tracking.writer import NullWriter
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
@@ -197,54 +197,8 @@ def profile(learner: str, scene: str = "mixed", rounds: int = 5, seed: int = 0,
             "cpu_us_per_decision": round(total / decisions * 1e6, 1), "stages_us": us}
 
 
-def one_run(scene: str, learner: str, seed: int, extra: list[str],
-            stop_at_convergence: bool = False) -> dict[str, Any]:
-    """One whole run with ``tracking=none``: what :func:`learning` and the tuner
-    (:mod:`hcnm_lab.tune`) summarise. ``stop_at_convergence`` ends the learning rounds at
-    the converged round and plays no evaluation round (the tuner's objective needs no
-    more, and its runs take half the time)."""
-    from hcnm_lab.assemble import assemble
-    from hcnm_lab.runner import run_rounds
-
-    s, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}", *extra],
-                    path_ratio=not stop_at_convergence)
-    counts = _Collisions()
-    t0 = time.perf_counter()
-    summ = run_rounds(w, s.max_rounds, 0 if stop_at_convergence else s.eval_rounds, counts,
-                      stop_at_convergence=stop_at_convergence)
-    late = [c for i, c in enumerate(counts.learning, 1) if i >= LATE_ROUND]
-    return {"scene": scene, "learner": learner, "seed": seed,
-            "converged_round": summ["run/converged_round"],
-            "convergence_time_s": summ["run/convergence_time_s"],
-            "time_limit_s": s.max_rounds * s.sim.round_time_limit_s,
-            "eval_success": summ.get("eval/success", math.nan),
-            "eval_collisions": summ.get("eval/collisions", math.nan),
-            "eval_path_ratio": summ.get("eval/path_ratio", math.nan),
-            "collisions": sum(counts.learning), "rounds": len(counts.learning),
-            "late_collisions": sum(late), "late_rounds": len(late),
-            "lock_rounds": sum(c > LOCK_COLLISIONS for c in late),
-            "wall_s": time.perf_counter() - t0}
-
-
 def _one_run(args: tuple[str, str, int, list[str]]) -> dict[str, Any]:
     return one_run(*args)
-
-
-#: Learning rounds from this one on count as "late" (learning should have settled).
-LATE_ROUND = 4
-#: A late round with more collisions than this is counted as a lock.
-LOCK_COLLISIONS = 100
-
-
-class _Collisions(NullWriter):
-    """A writer that keeps each learning round's collision count (and logs nothing)."""
-
-    def __init__(self):
-        self.learning: list[float] = []
-
-    def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
-        if "round/collisions" in records:
-            self.learning.append(records["round/collisions"])
 
 
 def _median(values: list[float]) -> float | None:
@@ -309,26 +263,18 @@ def rows_markdown(rows: list[dict[str, Any]]) -> str:
 
 
 def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
-    """Compose and validate every (scene, learner) config once, before any run.
+    """:func:`hcnm_lab.assemble.check_configs`, its error a line of the benchmark's.
 
     Raises:
-        SystemExit: One line naming what is wrong (an unknown scene or learner, a bad
-            override), instead of a worker's traceback for each of the runs.
+        SystemExit: One line naming what is wrong (``bench: env=... learner=...: ...``).
     """
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
-
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.assemble import check_configs as check
     from hcnm_lab.errors import UserError
 
-    for sc in scenes:
-        for le in learners:
-            ov = [f"env={sc}", f"learner={le}", "tracking=none", *extra]
-            try:
-                settings_from(compose(ov))
-            except (UserError, HydraException, OmegaConfBaseException) as e:
-                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-                raise SystemExit(f"bench: env={sc} learner={le}: {first}") from None
+    try:
+        check(scenes, learners, extra)
+    except UserError as e:
+        raise SystemExit(f"bench: {e}") from None
 
 
 def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str],

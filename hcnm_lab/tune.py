@@ -72,7 +72,7 @@ RANGE_KEYS = frozenset({"low", "high", "log", "int"})
 
 
 def objective(rows: list[dict[str, Any]]) -> float:
-    """The study's objective over :func:`hcnm_lab.bench.one_run` rows: mean over scenes
+    """The study's objective over :func:`hcnm_lab.assemble.one_run` rows: mean over scenes
     of the converged share, minus mean(censored convergence time / limit) / (runs + 1),
     a tie-breaker worth less than one run of share (conf/tune/default.yaml)."""
     scenes = sorted({r["scene"] for r in rows})
@@ -474,7 +474,7 @@ class Study:
         """Evaluate one trial scene by scene, reporting after each scene for the pruner."""
         import optuna
 
-        from hcnm_lab.bench import one_run
+        from hcnm_lab.assemble import one_run
 
         t0 = time.perf_counter()
         params = suggest(trial, self.space)
@@ -515,7 +515,7 @@ class Study:
         """Play the best ``validation.top`` complete trials and the enqueued starting
         points again on the validation seeds; store and return {trial: objective and
         per-scene stats} (a study user attribute, so it is kept with the journal)."""
-        from hcnm_lab.bench import one_run
+        from hcnm_lab.assemble import one_run
 
         val = self.tune["validation"]
         first, count = int(val["seeds"]["first"]), int(val["seeds"]["count"])
@@ -836,7 +836,7 @@ def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     from hydra.errors import HydraException, MissingConfigException
 
     from hcnm_lab.app import compose
-    from hcnm_lab.bench import check_configs
+    from hcnm_lab.assemble import check_configs
     from hcnm_lab.seedsets import check_tuning_seeds
     from hcnm_lab.tracking.store import resolve_uri
 
@@ -865,8 +865,8 @@ def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     check_tuning_seeds(study_.seeds)
     try:
         check_configs(study_.scenes, [learner], runs)
-    except SystemExit as e:
-        raise UserError(str(e)) from None
+    except UserError as e:
+        raise UserError(f"tune: {e}") from None
     return study_, tune, space
 
 

@@ -57,6 +57,7 @@ def test_bench_refuses_tuning_seeds():
     (["learner=hcnm", "tracking=none"], "(or set tracking.uri for where the trials go, or "
                                         "tracking.name=none)"),
     (["learner=hcnm", "search.space.kb_t0.low=-1"], "search.space.kb_t0"),
+    (["learner=hcnm", "learner.t_min=abc"], "tune: env=static learner=hcnm: learner.t_min"),
 ])
 def test_bad_tuner_input_is_one_line(capsys, argv, says):
     assert main([*argv, *TINY]) == 2
