@@ -47,9 +47,10 @@ def assemble(overrides: Sequence[str] = (), *, cfg: DictConfig | dict | None = N
 def one_run(scene: str, learner: str, seed: int, extra: list[str],
             stop_at_convergence: bool = False) -> dict[str, Any]:
     """One whole run with ``tracking=none``: what the learning benchmark
-    (:func:`hcnm_lab.bench.learning`) and the tuner (:mod:`hcnm_lab.tune`) summarise. ``stop_at_convergence`` ends the learning rounds at
-    the converged round and plays no evaluation round (the tuner's objective needs no
-    more, and its runs take half the time)."""
+    (:func:`hcnm_lab.bench.learning`) and the tuner (:mod:`hcnm_lab.tune`) summarise.
+    ``stop_at_convergence`` ends the learning rounds at the converged round and plays no
+    evaluation round (the tuner's objective needs no more, and its runs take half the
+    time)."""
     from hcnm_lab.runner import run_rounds
 
     s, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}", *extra],
