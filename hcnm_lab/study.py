@@ -105,9 +105,12 @@ def _readings(a: argparse.Namespace) -> int:
 
     cfg = _readings_cfg()
     known = list(cfg.experiment.readings)
-    readings = cfg.experiment.readings
-    chosen = a.reading or [r for r in known
-                           if a.retuned or (readings[r] or {}).get("retuned") is None]
+    try:  # every reading's retune checked before the first step runs
+        retunes = {r: retune_commands(cfg, r) for r in known}
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    chosen = a.reading or [r for r in known if a.retuned or not retunes[r]]
     unknown = [r for r in chosen if r not in known]
     if unknown:
         print(f"error: --reading {unknown[0]}: no such reading; readings: "
@@ -119,11 +122,6 @@ def _readings(a: argparse.Namespace) -> int:
         o.startswith("hydra/launcher=") for o in a.overrides) else []
     # the tuner keeps its trials in the sweeps' store; nothing else of theirs is its
     tracking = [o for o in a.overrides if o.startswith("tracking.")]
-    try:  # every reading's retune checked before the first step runs
-        retunes = {r: retune_commands(cfg, r) for r in chosen}
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     steps = []
     for i, r in enumerate(chosen, 1):
         for cmd in retunes[r]:  # a reading with retuned: its tuner first

@@ -442,8 +442,8 @@ class Study:
         tags = {"mlflow.parentRunId": parent, "learner": self.learner, "kind": "tune-trial",
                 "state": state, "search": self.search,
                 "mlflow.runName": f"{self.name}-trial-{number}"}
-        if os.environ.get(ENV_WORKER) is not None:
-            tags["worker"] = os.environ[ENV_WORKER]
+        if self.worker is not None:
+            tags["worker"] = str(self.worker)
         run = c.create_run(exp, tags=tags)
         now = int(time.time() * 1000)
         metrics = {"objective": value, "wall_s": wall_s}
@@ -505,8 +505,7 @@ class Study:
         wall = time.perf_counter() - t0
         self.log_trial(trial.number, params, state, value, per_scene, wall)
         shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
-        worker = os.environ.get(ENV_WORKER)
-        on = "" if worker is None else f" on worker {worker}"
+        on = "" if self.worker is None else f" on worker {self.worker}"
         print(f"tune: {self.name} trial {trial.number}{on} {state.lower()} "
               f"objective={value:.4f} ({shares}) in {wall:.0f} s; {self.describe_best(study)}",
               file=sys.stderr, flush=True)

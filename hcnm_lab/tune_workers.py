@@ -12,6 +12,7 @@ the sweep exits non-zero.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -22,8 +23,6 @@ ENV_WORKER = "HCNM_TUNE_WORKER"
 
 
 def _job(cfg: DictConfig) -> int:
-    import os
-
     env = {**os.environ, ENV_WORKER: str(cfg.worker)}
     code = subprocess.call([sys.executable, "-m", "hcnm_lab.tune", *cfg.argv, "--worker"],
                            env=env)
