@@ -39,6 +39,51 @@ PATHS_CONVERGED_P = 0.9
 #: :data:`PATHS_CONVERGED` means measured and never converged.
 PATHS_BRANCHES = RUN + "paths_branches"
 
+# -- the field's measures (docs/metrics.md has each definition and its source) -----------
+#: SPL, success weighted by path length (Anderson et al. 2018, "On Evaluation of Embodied
+#: Navigation Agents"): S * l / max(p, l) for a round, S its reach-the-goal success, l
+#: the shortest collision-free path, p the path driven; so success / max(path_ratio, 1),
+#: 0 for a round that did not reach the goal, NaN where l is not known.
+SPL = ROUND + "spl"
+#: The outcome as CrowdNav and its successors count it, one of three (they sum to 1): a
+#: round is a *success* when it reaches the goal with no collision, a *collision* when it
+#: touched anything at all (whether or not it reached the goal afterwards), else a
+#: *timeout*. This project's own success (``round/success``, reach the goal, collisions
+#: counted apart) is the other view of the same round.
+OUTCOME = ROUND + "outcome/"
+OUTCOMES = ("success", "collision", "timeout")
+#: Near-miss thresholds (m of clearance, body to obstacle surface), robot_sf's values.
+NEAR_MISS_M = (0.25, 0.5)
+#: Simulated seconds to the goal in a round that reached it, NaN otherwise.
+TIME_TO_GOAL = ROUND + "time_to_goal_s"
+
+
+def outcome_key(outcome: str) -> str:
+    """``round/outcome/<outcome>``, one of :data:`OUTCOMES`."""
+    if outcome not in OUTCOMES:
+        raise ValueError(f"unknown outcome {outcome!r}; known: {', '.join(OUTCOMES)}")
+    return OUTCOME + outcome
+
+
+def near_miss_key(d: float) -> str:
+    """``round/near_misses_<cm>cm``: the ticks (0.1 s each) not in collision whose
+    clearance is below ``d`` m."""
+    return f"{ROUND}near_misses_{round(d * 100):d}cm"
+
+
+def outcome_records(reached: bool, collisions: float) -> dict[str, float]:
+    """The three :data:`OUTCOMES` of a round as 0/1 records (exactly one is 1)."""
+    got = "collision" if collisions > 0 else "success" if reached else "timeout"
+    return {outcome_key(o): float(o == got) for o in OUTCOMES}
+
+
+def spl(reached: bool, path_ratio: float) -> float:
+    """A round's SPL (:data:`SPL`) from its success and its path ratio p / l."""
+    if not reached:
+        return 0.0
+    return 1.0 / max(path_ratio, 1.0) if not math.isnan(path_ratio) else math.nan
+
+
 #: Report column -> the summary key it reads (``hcnm_lab.report.runs``).
 REPORT_COLUMNS = {
     "success": "run/success",
@@ -53,6 +98,15 @@ REPORT_COLUMNS = {
     "eval_path_ratio": "eval/path_ratio",
     "eval_collisions": "eval/collisions",
     "eval_sim_time_s": "eval/sim_time_s",
+    "eval_spl": "eval/spl",
+    "eval_outcome_success": "eval/outcome/success",
+    "eval_outcome_collision": "eval/outcome/collision",
+    "eval_outcome_timeout": "eval/outcome/timeout",
+    "eval_near_misses_25cm": "eval/near_misses_25cm",
+    "eval_near_misses_50cm": "eval/near_misses_50cm",
+    "eval_min_clearance_m": "eval/min_clearance_m",
+    "eval_time_to_goal_s": "eval/time_to_goal_s",
+    "eval_path_length_m": "eval/path_length_m",
 }
 
 

@@ -19,12 +19,18 @@ from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.base import Learner
 from hcnm_lab.metrics import (
     LEADING_P,
+    NEAR_MISS_M,
     PATHS_BRANCHES,
     PATHS_CONVERGED,
     PATHS_CONVERGED_P,
+    SPL,
+    TIME_TO_GOAL,
     evaluation_means,
     evaluation_records,
     leading_key,
+    near_miss_key,
+    outcome_records,
+    spl,
 )
 from hcnm_lab.sensing.kernels import play_and_read
 from hcnm_lab.sensing.sensor import Sensor
@@ -115,17 +121,24 @@ def play_round(w: World, greedy: bool = False) -> RoundResult:
     env.run(until=env.process(agent()))
     n = max(len(decisions), 1)
     success = eng.arrived
+    ratio = eng.path_length / w.shortest_path if success else math.nan
+    clear = eng.clearances(max(NEAR_MISS_M))
     rec = {
         "round/success": float(success),
         "round/collisions": float(eng.collisions),
         "round/collisions_dynamic": float(eng.collisions_dynamic),
         "round/sim_time_s": eng.sim_time,
         "round/path_length_m": eng.path_length,
-        "round/path_ratio": eng.path_length / w.shortest_path if success else math.nan,
+        "round/path_ratio": ratio,
         "round/decisions": float(len(decisions)),
-        "round/min_clearance_m": eng.min_clearance(),
+        "round/min_clearance_m": float(clear.min()) if len(clear) else math.nan,
         "round/converged": float(success and eng.collisions == 0),
+        SPL: spl(success, ratio),
+        TIME_TO_GOAL: eng.sim_time if success else math.nan,
+        **outcome_records(success, eng.collisions),
     }
+    for d in NEAR_MISS_M:
+        rec[near_miss_key(d)] = float((clear < d).sum())
     for i, name in enumerate(SUBTASKS):
         rec[f"round/share_{name}"] = shares[i] / n
     rec.update(learner.round_stats())

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from scene_helpers import scene
 
 from hcnm_lab.engine.robots import Command, DiskRobot
@@ -204,3 +205,33 @@ def test_a_polygon_mover_is_hit_at_its_body(rotate, tick, face):
     assert out.collided and out.obstacle == "dynamic" and out.ticks == tick
     # nearest before the hit: the tick before, 0.02 m short; clearance from the body
     assert eng.min_clearance() == pytest.approx(face - (2 + 0.02 * (tick - 1)) - 0.25, abs=1e-9)
+
+
+def test_the_clearances_are_each_ticks_distance_to_the_nearest_thing_exact_below_the_cap():
+    # every tick's clearance measured point by point (a static box, a disk mover, walls
+    # where they count):
+    # the engine's is the same float below the cap and at the least tick, and never more
+    # than the true one; collision ticks are left out
+    sc = scene(obstacles=[{"shape": "box", "center": [3.5, 4.5], "size": [2.0, 0.4]}],
+               dynamic_obstacles=[{"path": [[1, 2], [6, 2]], "radius": 0.3, "speed": 0.3}])
+    rng = np.random.default_rng(4)
+    cmds = [Command(math.radians(float(rng.choice([-30, 0, 30]))), 0.2) for _ in range(300)]
+    eng = engine(sc)
+    run_commands(eng, cmds)
+    tr = eng.trajectory()
+    free = tr[tr[:, 5] == 0]
+    x, y, ticks = free[:, 1], free[:, 2], free[:, 0].astype(int)
+    r = eng.robot.body_radius
+    walls = (np.minimum.reduce([x, y, sc.width - x, sc.height - y]) - r
+             if sc.walls_are_obstacles else np.full(len(x), np.inf))
+    box = shapely.distance(sc.obstacle_union, shapely.points(x, y)) - r
+    mover = np.hypot(eng.dyn_x[ticks, 0] - x, eng.dyn_y[ticks, 0] - y) - 0.3 - r
+    true = np.minimum.reduce([walls, box, mover])
+    assert (tr[:, 5] == 1).any() and (true < 0.25).any()  # the walk comes near and touches
+    for cap in (0.0, 0.25, 0.5):
+        got = eng.clearances(cap)
+        assert len(got) == len(free) and float(got.min()) == float(true.min())
+        below = true < cap
+        np.testing.assert_array_equal(got[below], true[below])
+        assert (got[~below] >= cap - 1e-9).all() and (got <= true + 1e-12).all()
+    assert eng.min_clearance() == float(true.min())

@@ -3,6 +3,8 @@ and back, and what the report reads."""
 
 import math
 
+import pytest
+
 from hcnm_lab import metrics
 
 
@@ -50,3 +52,30 @@ def test_evaluation_means_of_one_round_and_of_every_round():
         == {"eval/success": 1.0, "eval/path_ratio": 1.25}
     three = [{"round/collisions": c} for c in (0.0, 2.0, 7.0)]
     assert metrics.evaluation_means(three) == {"eval/collisions": 3.0}  # (0 + 2 + 7) / 3
+
+
+def test_spl_is_success_over_the_longer_of_the_driven_and_the_shortest_path():
+    # Anderson et al. 2018: S * l / max(p, l), with path_ratio = p / l
+    assert metrics.spl(True, 1.25) == 0.8
+    assert metrics.spl(True, 1.0) == 1.0
+    assert metrics.spl(True, 0.9) == 1.0  # shorter than the planner's path: capped at 1
+    assert metrics.spl(False, math.nan) == 0.0 and metrics.spl(False, 2.0) == 0.0
+    assert math.isnan(metrics.spl(True, math.nan))  # reached, shortest path not known
+
+
+def test_a_round_has_exactly_one_outcome_and_a_touch_is_a_collision_even_at_the_goal():
+    def got(reached, collisions):
+        rec = metrics.outcome_records(reached, collisions)
+        assert sorted(rec) == sorted(metrics.outcome_key(o) for o in metrics.OUTCOMES)
+        assert sum(rec.values()) == 1.0
+        return next(k for k, v in rec.items() if v == 1.0).rsplit("/", 1)[1]
+
+    assert got(True, 0) == "success"
+    assert got(True, 3) == "collision"  # the project's success, the peers' collision
+    assert got(False, 1) == "collision"
+    assert got(False, 0) == "timeout"
+    assert metrics.near_miss_key(0.25) == "round/near_misses_25cm"
+    assert [metrics.near_miss_key(d) for d in metrics.NEAR_MISS_M] == [
+        "round/near_misses_25cm", "round/near_misses_50cm"]
+    with pytest.raises(ValueError, match="known: success, collision, timeout"):
+        metrics.outcome_key("crash")

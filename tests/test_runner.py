@@ -92,3 +92,30 @@ def test_a_branch_that_never_reaches_the_threshold_leaves_the_paths_unconverged(
     old = summarize([rnd(1, 0, 50.0)], [])
     assert math.isnan(old["run/paths_converged_round"]) and old["run/paths_branches"] == 0
     assert [k for k in old if k.startswith("run/paths_converged_round/")] == []
+
+
+def test_a_rounds_field_measures_follow_from_its_trajectory():
+    # a played round: SPL from its path ratio, one outcome, time to goal, and near-miss
+    # counts that are the ticks whose clearance (the engine's, exact below 0.5 m) is
+    # below each threshold
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.metrics import NEAR_MISS_M, near_miss_key, outcome_records, spl
+    from hcnm_lab.runner import play_round
+
+    _, w = assemble(["env=mixed", "seed=3", "tracking=none"])
+    seen = set()
+    for _ in range(4):
+        rec = play_round(w).records
+        reached = rec["round/success"] == 1.0
+        assert rec["round/spl"] == spl(reached, rec["round/path_ratio"])
+        assert {k: rec[k] for k in outcome_records(reached, 0)} == outcome_records(
+            reached, rec["round/collisions"])
+        assert (rec["round/time_to_goal_s"] == rec["round/sim_time_s"]) if reached \
+            else math.isnan(rec["round/time_to_goal_s"])
+        clear = w.engine.clearances(0.5)
+        for d in NEAR_MISS_M:
+            assert rec[near_miss_key(d)] == float((clear < d).sum())
+        assert rec["round/near_misses_25cm"] <= rec["round/near_misses_50cm"]
+        assert rec["round/min_clearance_m"] == w.engine.min_clearance()
+        seen.add(reached)
+    assert True in seen  # at least one round reached the goal (SPL above 0 checked)

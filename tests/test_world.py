@@ -239,17 +239,26 @@ def _walk(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("env", ["static", "mixed", "utrap"])
-def test_the_least_distance_is_the_full_minimum_bit_for_bit(env):
-    # least_distance measures a few points exactly and bounds the rest; whatever it
-    # skips, its answer is the minimum over every point, the same float.
+def test_the_least_distances_are_exact_below_the_cap_and_at_the_minimum(env):
+    # least_distances measures a few points exactly and bounds the rest; whatever it
+    # skips, every value below the cap is the exact float, the others are no more than
+    # the exact ones and at least the cap, and the least is the full minimum.
     from hcnm_lab.assemble import assemble
-    from hcnm_lab.engine.sim import least_distance
+    from hcnm_lab.engine.sim import least_distances
 
     _, w = assemble([f"env={env}"])
     geom = w.engine.scene.obstacle_union
     for seed in range(20):
         x, y = _walk(seed, int(np.random.default_rng(seed).integers(1, 3000)))
-        full = float((shapely.distance(geom, shapely.points(x, y)) - 0.25).min())
-        assert least_distance(geom, x, y, 0.25, math.inf) == full
-        assert least_distance(geom, x, y, 0.25, full + 0.05) == full
-        assert least_distance(geom, x, y, 0.25, full) == math.inf  # nothing below
+        exact = shapely.distance(geom, shapely.points(x, y)) - 0.25
+        full = float(exact.min())
+        for cap in (0.0, 0.25, 0.5):
+            got = least_distances(geom, x, y, 0.25, cap)
+            assert float(got.min()) == full
+            below = exact < cap
+            assert np.array_equal(got[below], exact[below])
+            assert (got[~below] >= cap - 1e-9).all() and (got <= exact + 1e-12).all()
+        # a least value known elsewhere (another obstacle's): with it, the minimum is full
+        for known in (full - 1.0, full, full + 0.05):
+            got = least_distances(geom, x, y, 0.25, 0.0, known)
+            assert min(known, float(got.min())) == min(known, full)

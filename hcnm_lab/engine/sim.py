@@ -407,21 +407,31 @@ class Engine:
 
     def min_clearance(self) -> float:
         """Least clearance of the body over the recorded trajectory (static and movers),
-        excluding the ticks flagged as collisions. Exact for a disk; for a robot of
-        several circles it measures from the centre with :attr:`body_radius`."""
+        excluding the ticks flagged as collisions; NaN without such ticks
+        (:meth:`clearances`)."""
+        c = self.clearances()
+        return float(c.min()) if len(c) else math.nan
+
+    def clearances(self, cap: float = 0.0) -> np.ndarray:
+        """The body's clearance (m) to the nearest static obstacle, wall or mover at each
+        recorded tick not flagged as a collision, in tick order. Exact wherever it is
+        below ``cap`` and at the least tick; elsewhere it may be a lower bound that is
+        itself at least ``cap`` (:func:`least_distances`), which is all that counting the
+        ticks within ``cap`` (the near-misses, :mod:`hcnm_lab.metrics`) or the least
+        clearance need. Exact for a disk; for a robot of several circles it measures
+        from the centre with :attr:`body_radius`."""
         tr = self.trajectory()
         tr = tr[tr[:, 5] == 0]
         if len(tr) == 0:
-            return math.nan
+            return np.empty(0)
         import shapely
 
         x, y = tr[:, 1], tr[:, 2]
         r = self.robot.body_radius
         sc = self.scene
-        best = math.inf
+        c = np.full(len(tr), math.inf)
         if sc.walls_are_obstacles:
-            walls = np.minimum.reduce([x, y, sc.width - x, sc.height - y])
-            best = min(best, float((walls - r).min()))
+            c = np.minimum(c, np.minimum.reduce([x, y, sc.width - x, sc.height - y]) - r)
         if self.has_dynamic:
             ticks = tr[:, 0].astype(int)
             pts = None
@@ -433,33 +443,35 @@ class Engine:
                     pts = shapely.points(x, y) if pts is None else pts
                     dd = shapely.distance(
                         shapely.polygons(d.outline_at(mx, my, self.dyn_head[ticks, j])), pts)
-                best = min(best, float((dd - r).min()))
+                c = np.minimum(c, dd - r)
         if sc.obstacles:
-            best = min(best, least_distance(sc.obstacle_union, x, y, r, best))
-        return best
+            c = np.minimum(c, least_distances(sc.obstacle_union, x, y, r, cap,
+                                              float(c.min())))
+        return c
 
 
-#: Every this many trajectory points, :func:`least_distance` measures exactly.
+#: Every this many trajectory points, :func:`least_distances` measures exactly.
 SAMPLE_EVERY = 16
 
 
-def least_distance(geom, x: np.ndarray, y: np.ndarray, r: float, below: float) -> float:
-    """``min(shapely.distance(geom, points(x, y)) - r)``, the same float, measuring
-    only the points that can matter: every :data:`SAMPLE_EVERY`-th point exactly, then
-    the points whose bound (distance is 1-Lipschitz: a sample's distance minus how far
-    the point is from it) falls below the least value known, ``below`` included. The
-    point of least distance is always measured, so the minimum is the full one; inf
-    when no point comes below ``below``."""
+def least_distances(geom, x: np.ndarray, y: np.ndarray, r: float, cap: float = 0.0,
+                    known: float = math.inf) -> np.ndarray:
+    """``shapely.distance(geom, points(x, y)) - r`` per point, measuring only the points
+    that can matter: every :data:`SAMPLE_EVERY`-th point exactly, then each point whose
+    bound (distance is 1-Lipschitz: its sample's distance minus how far the point is from
+    it) is at most ``cap`` or the least value known (``known``, another obstacle's, or
+    the samples'). Every other point gets its bound, which is above both. So every value
+    below ``cap`` is exact, and the least value is measured whenever it is below
+    ``known``: ``min(known, result.min())`` is the full minimum."""
     import shapely
 
     hx, hy = x[::SAMPLE_EVERY], y[::SAMPLE_EVERY]  # the samples: the head of each block
     exact = shapely.distance(geom, shapely.points(hx, hy)) - r
-    best = min(below, float(exact.min()))
     owner = np.arange(len(x)) // SAMPLE_EVERY  # each point's sample
-    bound = exact[owner] - np.hypot(x - hx[owner], y - hy[owner])
-    near = np.flatnonzero(bound <= best + 1e-9)
+    out = exact[owner] - np.hypot(x - hx[owner], y - hy[owner])  # the bounds
+    out[::SAMPLE_EVERY] = exact
+    near = np.flatnonzero(out <= max(cap, min(known, float(exact.min()))) + 1e-9)
     near = near[near % SAMPLE_EVERY != 0]  # the samples are measured already
     if len(near):
-        best = min(best, float((shapely.distance(geom, shapely.points(x[near], y[near]))
-                                - r).min()))
-    return best if best < below else math.inf
+        out[near] = shapely.distance(geom, shapely.points(x[near], y[near])) - r
+    return out
