@@ -67,11 +67,19 @@ def one_run(scene: str, learner: str, seed: int, extra: list[str],
             "eval_success": summ.get("eval/success", math.nan),
             "eval_collisions": summ.get("eval/collisions", math.nan),
             "eval_path_ratio": summ.get("eval/path_ratio", math.nan),
+            **{k: summ.get(f"eval/{k[5:].replace('outcome_', 'outcome/')}", math.nan)
+               for k in EVAL_MEASURES},
             "collisions": sum(counts.learning), "rounds": len(counts.learning),
             "late_collisions": sum(late), "late_rounds": len(late),
             "lock_rounds": sum(c > LOCK_COLLISIONS for c in late),
             "wall_s": time.perf_counter() - t0}
 
+
+#: The field's measures of the evaluation round a run result carries (its ``eval/*`` mean,
+#: NaN without evaluation rounds): SPL, the three outcomes, near misses, least clearance.
+EVAL_MEASURES = ("eval_spl", "eval_outcome_success", "eval_outcome_collision",
+                 "eval_outcome_timeout", "eval_near_misses_25cm", "eval_near_misses_50cm",
+                 "eval_min_clearance_m")
 
 #: Learning rounds from this one on count as "late" (learning should have settled).
 LATE_ROUND = 4

@@ -18,8 +18,9 @@ are the Python that turns the kernel's numbers into a perception.
 ``python -m hcnm_lab.bench learning [--seeds N] [--scenes ...] [--learners ...] [--json]``:
 full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (the keys:
 :func:`summarise`): converged share, median converged round, mean convergence time,
-evaluation success and median evaluation collisions, collisions per round, and counts
-over learning rounds 4 and later (``late_collisions``; ``lock_rounds``, rounds with more
+evaluation success and median evaluation collisions, the evaluation round's SPL, outcome
+split (success / collision / timeout), near misses and least clearance (means over runs,
+:mod:`hcnm_lab.metrics`), collisions per round, and counts over learning rounds 4 and later (``late_collisions``; ``lock_rounds``, rounds with more
 than 100 collisions, the mark of a lock). Config overrides (every ``key=value`` argument)
 may stand anywhere; every config is composed and validated once before any run. Seeds of the tuning
 range (:mod:`hcnm_lab.seedsets`) are refused: a reported number never rests on them.
@@ -47,8 +48,9 @@ from typing import Any
 import numpy as np
 
 from hcnm_lab.app import compose
-from hcnm_lab.assemble import one_run
+from hcnm_lab.assemble import EVAL_MEASURES, one_run
 from hcnm_lab.engine.sim import ENGINES
+from hcnm_lab.metrics import OUTCOMES
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 LEARNERS = ("hcnm", "cnm", "hrlm")
@@ -219,6 +221,7 @@ def summarise(rs: list[dict[str, Any]]) -> dict[str, Any]:
     return {
         "runs": len(rs),
         "converged_share": round(len(conv) / len(rs), 3) if rs else math.nan,
+        **{k: _mean3([r.get(k, math.nan) for r in rs]) for k in EVAL_MEASURES},
         "median_converged_round": statistics.median(conv) if conv else None,
         "mean_convergence_time_s": round(statistics.fmean(times), 1) if times else None,
         "eval_success": round(statistics.fmean(evals), 3) if evals else None,
@@ -234,6 +237,12 @@ def summarise(rs: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _mean3(values: list[float]) -> float | None:
+    """The mean of the values that are not NaN, to 3 decimals; None if none is."""
+    vals = [v for v in values if not math.isnan(v)]
+    return round(statistics.fmean(vals), 3) if vals else None
+
+
 def _pct(v: float | None) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.0%}"
 
@@ -247,18 +256,27 @@ def rows_markdown(rows: list[dict[str, Any]]) -> str:
     converged share over the rows' scenes (each scene weighing the same)."""
     head = ("| scene | learner | runs | converged | median round | mean convergence time (s) "
             "| eval reached goal | eval collisions, median | collisions per round, rounds "
-            "4+ |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+            "4+ | eval SPL | eval success / collision / timeout |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     lines = [head]
     for r in rows:
+        split = " / ".join(_pct(r.get(f"eval_outcome_{o}")) for o in OUTCOMES)
         lines.append(f"| {r['scene']} | {r['learner']} | {r['runs']} | "
                      f"{_pct(r['converged_share'])} | {_num(r['median_converged_round'])} | "
                      f"{_num(r['mean_convergence_time_s'], '.0f')} | {_pct(r['eval_success'])} | "
                      f"{_num(r['eval_collisions_median'])} | "
-                     f"{_num(r['late_collisions_per_round'])} |")
+                     f"{_num(r['late_collisions_per_round'])} | {_num(r.get('eval_spl'), '.2f')} "
+                     f"| {split} |")
     for le in dict.fromkeys(r["learner"] for r in rows):
-        shares = [r["converged_share"] for r in rows if r["learner"] == le]
-        lines.append(f"| mean of {len(shares)} scenes | {le} | | "
-                     f"{statistics.fmean(shares):.1%} | | | | | |")
+        mine = [r for r in rows if r["learner"] == le]
+
+        def mean(key: str, rs: list = mine) -> float | None:
+            vals = [r[key] for r in rs if r.get(key) is not None]
+            return statistics.fmean(vals) if vals else None
+        split = " / ".join(_pct(mean(f"eval_outcome_{o}")) for o in OUTCOMES)
+        lines.append(f"| mean of {len(mine)} scenes | {le} | | "
+                     f"{mean('converged_share'):.1%} | | | | | | "
+                     f"{_num(mean('eval_spl'), '.2f')} | {split} |")
     return "\n".join(lines)
 
 
