@@ -28,6 +28,31 @@ def test_learning_prints_one_json_object_per_scene_and_learner(capsys):
         assert r["runs"] == 2 and 0.0 <= r["converged_share"] <= 1.0
         # one learning round: none of them is late (rounds 4 and later)
         assert r["late_collisions"] == 0 and r["lock_rounds"] == 0
+        split = [r[f"eval_outcome_{o}"] for o in ("success", "collision", "timeout")]
+        assert sum(split) == pytest.approx(1.0) and 0.0 <= r["eval_spl"] <= 1.0
+        assert r["eval_spl"] <= r["eval_success"] + 1e-12  # SPL counts only arrivals
+
+
+def test_a_rows_field_measures_are_the_means_over_its_runs():
+    from hcnm_lab.bench import rows_markdown, summarise
+
+    base = {"converged_round": 2.0, "convergence_time_s": 10.0, "eval_success": 1.0,
+            "eval_collisions": 0.0, "eval_path_ratio": 1.1, "collisions": 0, "rounds": 2,
+            "late_collisions": 0, "late_rounds": 0, "lock_rounds": 0, "wall_s": 0.1,
+            "eval_near_misses_25cm": 0.0, "eval_near_misses_50cm": 4.0,
+            "eval_min_clearance_m": 0.3}
+    runs = [{**base, "eval_spl": 0.8, "eval_outcome_success": 1.0,
+             "eval_outcome_collision": 0.0, "eval_outcome_timeout": 0.0},
+            {**base, "eval_spl": 0.0, "eval_outcome_success": 0.0,
+             "eval_outcome_collision": 0.0, "eval_outcome_timeout": 1.0},
+            {**base, "eval_spl": float("nan"), "eval_outcome_success": 0.0,
+             "eval_outcome_collision": 1.0, "eval_outcome_timeout": 0.0}]
+    row = summarise(runs)
+    assert row["eval_spl"] == 0.4  # NaN (shortest path unknown) left out
+    assert (row["eval_outcome_success"], row["eval_outcome_collision"],
+            row["eval_outcome_timeout"]) == (0.333, 0.333, 0.333)
+    text = rows_markdown([{"scene": "s", "learner": "l", **row}])
+    assert "| 0.40 | 33% / 33% / 33% |" in text.splitlines()[2]
 
 
 def test_late_collisions_count_rounds_four_and_later(cfg_for):
