@@ -63,6 +63,17 @@ def _row(scene: str, learner: str, seed: int, phase: str, share: float, median: 
         "eval_collisions": float(0 if converged else rng.integers(1, 5)),
         "eval_sim_time_s": 40.0 + 10 * rng.random(),
     }
+    # the field's measures, derived without drawing from rng (the values above stay)
+    ratio = values["eval_path_ratio"]
+    values.update({
+        "eval_spl": 1.0 / max(ratio, 1.0) if converged else 0.0,
+        "eval_outcome_success": float(converged), "eval_outcome_collision":
+        float(not converged), "eval_outcome_timeout": 0.0,
+        "eval_near_misses_25cm": float(seed % 3), "eval_near_misses_50cm": float(seed % 7),
+        "eval_min_clearance_m": 0.05 + 0.01 * (seed % 5),
+        "eval_time_to_goal_s": values["eval_sim_time_s"] if converged else math.nan,
+        "eval_path_length_m": 10.0 * ratio if converged else 12.0,
+    })
     assert set(values) == set(metrics.REPORT_COLUMNS)  # the columns load_runs makes
     return {**row, **values}
 

@@ -105,7 +105,7 @@ def test_the_report_files_hold_the_tables_claims_and_verdicts(sweep):
 
 def test_every_figure_is_a_valid_png(sweep):
     figs = sweep["analysis"].figures
-    expected = {"convergence_time", "success_rate", "converged_rounds"}
+    expected = {"convergence_time", "success_rate", "converged_rounds", "profiles"}
     expected |= {f"{k}_{sc}_{le}" for k in ("paths", "probabilities")
                  for sc in SCENES for le in LEARNERS}
     assert set(figs) == expected, sweep["analysis"].problems
@@ -115,6 +115,25 @@ def test_every_figure_is_a_valid_png(sweep):
         with Image.open(path) as im:
             im.verify()
         assert f"]({path.name})" in md
+
+
+def test_the_report_reads_the_field_measures_the_runs_stored(sweep):
+    # from a real sweep's store: SPL and the outcome split per scene and learner, the
+    # learners over the paper's scenes, and the power line
+    a = sweep["analysis"]
+    s = a.summary
+    assert (s["eval_spl_n"] == s["runs"]).all() and (s["eval_outcome_n"] == s["runs"]).all()
+    split = s[[f"eval_outcome_{o}_rate" for o in ("success", "collision", "timeout")]]
+    np.testing.assert_allclose(split.sum(axis=1), 1.0)
+    runs = a.runs
+    for _, r in s.iterrows():  # the table's mean is the mean over that group's seeds
+        g = runs[(runs["scene"] == r["scene"]) & (runs["learner"] == r["learner"])]
+        assert r["eval_spl_mean"] == pytest.approx(g["eval_spl"].mean(), abs=1e-12)
+    assert set(a.across["set"]) == {"paper scenes"} and len(a.across) == len(LEARNERS) * 2
+    md = (sweep["out"] / "report.md").read_text()
+    for head in ("## The field's measures", "## Across scenes", "## How many seeds"):
+        assert head in md, head
+    assert (sweep["out"] / "across_scenes.csv").is_file()
 
 
 def test_sweep_filter_and_one_line_errors(sweep):

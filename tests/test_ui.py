@@ -185,7 +185,7 @@ def test_the_readme_command_opens_the_learners_compared(tmp_path, store_at):
     for learner in LEARNERS:  # one group each, of the sweep's two seeds
         assert f"Group: {learner} 2" in text, learner
     assert "6 matching runs" in text and "Additional runs" not in text
-    first = text.index(f"{ui.SECTION_NAME} (3)")
+    first = text.index(f"{ui.SECTION_NAME} ({len(ui.CHART_METRICS)})")
     assert first < text.index(" round (")  # the comparison is the first section
     legend = {name: tuple(map(int, rgb)) for *rgb, name in LEGEND.findall(charts)}
     assert sorted(legend) == sorted(LEARNERS), legend

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from hcnm_lab.report.aggregate import across_scenes, improvements
 from hcnm_lab.report.claims import ClaimResult, claims
 from hcnm_lab.report.sections import Section
 from hcnm_lab.report.tables import comparisons, summarize, transfer_comparison
@@ -21,6 +22,10 @@ class Analysis:
     claims: list[ClaimResult]
     comparisons: pd.DataFrame
     transfer: pd.DataFrame = field(default_factory=pd.DataFrame)
+    #: The learners over each set of scenes (:func:`hcnm_lab.report.aggregate.across_scenes`).
+    across: pd.DataFrame = field(default_factory=pd.DataFrame)
+    #: P(X > Y) between each pair (:func:`hcnm_lab.report.aggregate.improvements`).
+    improvements: pd.DataFrame = field(default_factory=pd.DataFrame)
     figures: dict[str, Path] = field(default_factory=dict)
     representatives: pd.DataFrame | None = None
     problems: list[str] = field(default_factory=list)
@@ -30,4 +35,4 @@ class Analysis:
 def analyse(runs: pd.DataFrame) -> Analysis:
     """Summary, claims and comparisons of ``runs`` (no files written)."""
     return Analysis(runs, summarize(runs), claims(runs), comparisons(runs),
-                    transfer_comparison(runs))
+                    transfer_comparison(runs), across_scenes(runs), improvements(runs))

@@ -188,6 +188,24 @@ def transfer_markdown(t: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The report's figures: name -> (title, the one line saying what to look for).
+FIGURE_CAPTIONS = {
+    "convergence_time": ("Convergence time per learner (Figs. 11, 13)",
+                         "Lower is sooner; a learner's diamond below another's, with the "
+                         "intervals apart, converges sooner in that scene (the count says "
+                         "how many seeds converged at all)."),
+    "success_rate": ("Success rate per learner and scene",
+                     "Taller bars converge more often; where the black intervals overlap, "
+                     "the seeds cannot tell the learners apart."),
+    "converged_rounds": ("Converged-round distributions",
+                         "Mass to the left is learning in fewer rounds; the last bin is "
+                         "the seeds that never converged."),
+    "profiles": ("Performance profiles of SPL across scenes",
+                 "A curve above another at every tau is better overall; where the bands "
+                 "overlap, the seeds cannot tell."),
+}
+
+
 def report_markdown(a: Analysis) -> str:
     """``report.md``: provenance, method, claims, summary, comparisons, figures."""
     r = a.runs
@@ -239,16 +257,15 @@ def report_markdown(a: Analysis) -> str:
              comparisons_markdown(a.comparisons),
              transfer_markdown(a.transfer),
              heldout_markdown(a.summary),
+             field_markdown(a.summary),
+             aggregates_markdown(a.across, a.improvements),
+             power_markdown(a.runs, a.summary),
              "## Figures",
              ""]
-    captions = {
-        "convergence_time": "Convergence time per learner (Figs. 11, 13)",
-        "success_rate": "Success rate per learner and scene",
-        "converged_rounds": "Converged-round distributions",
-    }
-    for name, cap in captions.items():
+    for name, (cap, look) in FIGURE_CAPTIONS.items():
         if name in a.figures:
-            lines += [f"### {cap}", "", f"![{cap}]({a.figures[name].name})", ""]
+            lines += [f"### {cap}", "", f"![{cap}]({a.figures[name].name})", "",
+                      f"_{look}_", ""]
     if a.representatives is not None and len(a.representatives):
         lines += ["### Representative seeds", "",
                   "Per scene and learner, the seed whose converged round is closest to the "
@@ -298,3 +315,110 @@ def _few_seeds(summary: pd.DataFrame) -> list[str]:
     return [f"- **Few seeds**: {len(few)} of {len(summary)} groups have fewer than 10 "
             "seeds; with so few the percentile bootstrap is too narrow and the verdicts "
             "below are weak evidence either way."]
+
+
+def _pct(v: float) -> str:
+    return "-" if math.isnan(v) else f"{v:.0%}"
+
+
+def field_markdown(summary: pd.DataFrame) -> str:
+    """The field's measures of the evaluation rounds (docs/metrics.md), one table for
+    every scene; empty if no run stored them."""
+    if "eval_spl_n" not in summary or summary["eval_outcome_n"].sum() == 0:
+        return ""
+    if "phase" in summary:
+        summary = summary[summary["phase"] == ""]
+    lines = ["## The field's measures", "",
+             "The evaluation round (learning off) measured as navigation papers measure it "
+             "(docs/metrics.md). *SPL*: success weighted by path length (Anderson et al. "
+             "2018), reaching the goal counts, 1 = on the shortest path; mean over seeds "
+             "with a bootstrap 95% interval. *Outcome* as CrowdNav counts it: *success* "
+             "reaches the goal without touching anything, *collision* touched something "
+             "(reaching the goal afterwards or not), *timeout* neither; beside it this "
+             "project's own *reached goal* (collisions counted apart). *Near misses*: "
+             "0.1 s ticks with the body within 0.25 m / 0.5 m of an obstacle (robot_sf's "
+             "thresholds), mean per round. *Least clearance*: the median over seeds of the "
+             "round's least clearance (m).", "",
+             "| scene | learner | SPL, mean [bootstrap 95%] | success / collision / timeout "
+             "| reached goal | near misses < 0.25 m / < 0.5 m | least clearance, median (m) |",
+             "|---|---|---|---|---|---|---|"]
+    for scene in order(summary["scene"], SCENES):
+        for _, r in summary[summary["scene"] == scene].iterrows():
+            if r["eval_outcome_n"] == 0:
+                continue
+            split = " / ".join(_pct(r[f"eval_outcome_{o}_rate"])
+                               for o in ("success", "collision", "timeout"))
+            near = " / ".join("-" if math.isnan(r[f"eval_near_misses_{d}_mean"]) else
+                              f"{r[f'eval_near_misses_{d}_mean']:.0f}" for d in ("25cm", "50cm"))
+            clear = r["eval_min_clearance_median"]
+            lines.append(
+                f"| {scene} | {_learner_name(r)} | "
+                f"{fmt_ci(r['eval_spl_mean'], r['eval_spl_lo'], r['eval_spl_hi'], 2, r['eval_spl_n'])} | "
+                f"{split} (n={r['eval_outcome_n']}) | {_pct(r['eval_success_rate'])} | {near} | "
+                f"{'-' if math.isnan(clear) else f'{clear:.2f}'} |")
+    return "\n".join([*lines, ""])
+
+
+def aggregates_markdown(across: pd.DataFrame, improvements: pd.DataFrame) -> str:
+    """The learners over each set of scenes (:mod:`hcnm_lab.report.aggregate`): IQM and
+    mean with stratified bootstrap intervals, and the probability of improvement of each
+    pair; empty without them."""
+    if across.empty:
+        return ""
+    lines = ["## Across scenes", "",
+             "Each learner over the paper's scenes and over the held-out ones, the way "
+             "rliable aggregates (Agarwal et al. 2021): every seed's score in every scene "
+             "pooled. *IQM*: the mean of the middle 50% of those scores; *mean*: the mean "
+             "over scenes of each scene's mean (each scene weighs the same). Intervals are "
+             "stratified bootstrap 95% intervals: a resample draws each scene's seeds from "
+             "that scene's. SPL is the evaluation round's; *converged share* scores a seed "
+             "1 or 0, so its IQM is a clipped rescaling of its mean (the middle half of "
+             "0s and 1s): read the mean. P(X > Y): per scene the probability that a random "
+             "seed of X scores above one of Y (ties half), averaged over the scenes.", "",
+             "| scenes | learner | measure | IQM [95%] | mean [95%] | scenes, seeds |",
+             "|---|---|---|---|---|---|"]
+    for _, r in across.iterrows():
+        lines.append(f"| {r['set']} | {label(r['learner'])} | {r['measure']} | "
+                     f"{fmt_ci(r['iqm'], r['iqm_lo'], r['iqm_hi'], 2)} | "
+                     f"{fmt_ci(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
+                     f"{r['scenes']}, {r['runs']} |")
+    if not improvements.empty:
+        lines += ["", "| scenes | measure | X vs Y | P(X > Y) [95%] | verdict |",
+                  "|---|---|---|---|---|"]
+        for _, r in improvements.iterrows():
+            iv = Interval(r["p"], r["lo"], r["hi"])
+            verdict = stats.verdict_above(Interval(iv.est - 0.5, iv.lo - 0.5, iv.hi - 0.5))
+            lines.append(f"| {r['set']} | {r['measure']} | {label(r['x'])} vs "
+                         f"{label(r['y'])} | {fmt_ci(iv.est, iv.lo, iv.hi, 2)} | "
+                         f"X better: {verdict} |")
+    return "\n".join([*lines, ""])
+
+
+def power_markdown(runs: pd.DataFrame, summary: pd.DataFrame) -> str:
+    """How many seeds: for the seeds per scene and learner, the smallest difference in
+    converged share and in SPL a two-sided test at alpha 0.05 detects with 80% power
+    (Henderson et al. 2018; Colas et al. 2018)."""
+    if "phase" in summary:
+        summary = summary[summary["phase"] == ""]
+    if summary.empty:
+        return ""
+    n = int(summary["runs"].median())
+    p = float(summary["success_rate"].mean())
+    a, pw = stats.POWER_ALPHA, stats.POWER
+    share = stats.detectable_share_difference(n, p)
+    half = stats.detectable_share_difference(n, 0.5)
+    spl = runs["eval_spl"].dropna() if "eval_spl" in runs else pd.Series([], dtype=float)
+    sd = float(np.sqrt(np.mean([g.var(ddof=1) for _, g in
+                                runs.dropna(subset=["eval_spl"]).groupby(["scene", "learner"])
+                                ["eval_spl"] if len(g) > 1]))) if len(spl) > 1 else math.nan
+    spl_diff = stats.detectable_mean_difference(n, sd)
+    text = (f"**How many seeds.** With {n} seeds per scene and learner (the median group), "
+            f"a two-sided test at alpha {a:g} has {pw:.0%} power to detect a difference in "
+            f"converged share of {fmt_pts(share)} points from the groups' mean share of "
+            f"{p:.0%} ({fmt_pts(half)} points from 50%, the hardest case; Cohen's h)")
+    if not math.isnan(spl_diff):
+        text += (f", and a difference in SPL of {spl_diff:.3f} (the spread of a seed's SPL "
+                 f"within a group, pooled: {sd:.3f})")
+    text += (": smaller true differences may be missed, so a \"cannot tell\" in a scene "
+             "is not evidence of no difference (Henderson et al. 2018, Colas et al. 2018).")
+    return "## How many seeds\n\n" + text + "\n"

@@ -18,9 +18,9 @@ from hcnm_lab.report.analysis import Analysis
 from hcnm_lab.report.format import fmt_round
 from hcnm_lab.report.runs import path_history, run_scene, trajectories
 from hcnm_lab.report.tables import (
-    COLORS,
     LEARNERS,
     SCENES,
+    colors_for,
     converged_rounds,
     convergence_times,
     group,
@@ -32,6 +32,11 @@ from hcnm_lab.report.tables import (
     scenes_of,
     study,
 )
+
+#: Small multiples wrap after this many panels (a figure stays readable at 100% zoom).
+PANELS_PER_ROW = 4
+#: The success-rate bars wrap after this many scenes.
+SCENES_PER_ROW = 7
 
 
 def _panels(n: int, width: float = 3.6, height: float = 3.4, ncols: int | None = None
@@ -47,7 +52,8 @@ def fig_convergence_time(runs: pd.DataFrame) -> Figure:
     dot, the mean with its bootstrap 95% interval, and how many seeds converged."""
     runs = study(runs)
     scenes, learners = scenes_of(runs), learners_of(runs)
-    fig, axes = _panels(len(scenes))
+    colors = colors_for(learners)
+    fig, axes = _panels(len(scenes), ncols=PANELS_PER_ROW)
     rng = np.random.default_rng(0)  # jitter only
     for ax, scene in zip(axes, scenes, strict=True):
         top = 0.0
@@ -57,7 +63,7 @@ def fig_convergence_time(runs: pd.DataFrame) -> Figure:
                 continue
             t = convergence_times(g)
             ax.scatter(i + rng.uniform(-0.18, 0.18, len(t)), t, s=12, alpha=0.55,
-                       color=COLORS.get(le, "0.4"), zorder=2)
+                       color=colors[le], zorder=2, label=label(le))
             if len(t):
                 top = max(top, float(t.max()))
             iv = stats.bootstrap(t, "mean")
@@ -76,10 +82,20 @@ def fig_convergence_time(runs: pd.DataFrame) -> Figure:
         ax.set_ylim(bottom=-0.14 * max(top, 1.0), top=1.08 * max(top, 1.0))
         ax.set_title(scene)
         ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylabel("convergence time (simulated s)")
+    for ax in axes[::PANELS_PER_ROW]:
+        ax.set_ylabel("convergence time (simulated s)")
+    _legend(fig, learners, colors)
     fig.suptitle("Convergence time over converged seeds: dots = seeds, "
                  "diamond = mean with bootstrap 95% interval", fontsize=9)
     return fig
+
+
+def _legend(fig: Figure, learners: list[str], colors: dict[str, str]) -> None:
+    """One legend entry per learner, in its colour, above the panels."""
+    from matplotlib.patches import Patch
+
+    fig.legend([Patch(color=colors[le]) for le in learners], [label(le) for le in learners],
+               loc="outside upper center", ncols=len(learners), fontsize=8, frameon=False)
 
 
 def fig_success_rate(summary: pd.DataFrame) -> Figure:
@@ -89,40 +105,46 @@ def fig_success_rate(summary: pd.DataFrame) -> Figure:
         summary = summary[summary["phase"] == ""]
     scenes = order(summary["scene"], SCENES)
     learners = order(summary["learner"], LEARNERS)
-    fig = Figure(figsize=(1.9 * len(scenes) + 2.2, 3.6), layout="constrained")
-    ax = fig.add_subplot()
+    colors = colors_for(learners)
+    rows = [scenes[i:i + SCENES_PER_ROW] for i in range(0, len(scenes), SCENES_PER_ROW)]
+    fig = Figure(figsize=(1.9 * len(rows[0]) + 2.2, 3.6 * len(rows)), layout="constrained")
+    axes = [fig.add_subplot(len(rows), 1, k + 1) for k in range(len(rows))]
     width = 0.8 / max(len(learners), 1)
     paper = {("mixed", "hcnm"): 0.94, ("mixed", "cnm"): 0.80}
     starred = False
-    for j, le in enumerate(learners):
-        for i, scene in enumerate(scenes):
-            r = summary[(summary["scene"] == scene) & (summary["learner"] == le)]
-            if r.empty:
-                continue
-            r = r.iloc[0]
-            x = i + (j - (len(learners) - 1) / 2) * width
-            ax.bar(x, r["success_rate"], width * 0.9, color=COLORS.get(le, "0.5"),
-                   label=label(le))
-            ax.errorbar([x], [r["success_rate"]],
-                        yerr=[[r["success_rate"] - r["success_lo"]],
-                              [r["success_hi"] - r["success_rate"]]],
-                        fmt="none", color="black", capsize=3)
-            ax.text(x, r["success_hi"] + 0.015, f"{r['successes']}/{r['runs']}",
-                    ha="center", va="bottom", fontsize=7)
-            if (scene, le) in paper:
-                ax.plot([x], [paper[(scene, le)]], marker="*", ms=11, color="gold",
-                        mec="black", ls="",
-                        label=None if starred else "paper (mixed: HCNM 94%, single 80%)")
-                starred = True
-    handles, names = ax.get_legend_handles_labels()
+    for ax, row in zip(axes, rows, strict=True):
+        for j, le in enumerate(learners):
+            for i, scene in enumerate(row):
+                r = summary[(summary["scene"] == scene) & (summary["learner"] == le)]
+                if r.empty:
+                    continue
+                r = r.iloc[0]
+                x = i + (j - (len(learners) - 1) / 2) * width
+                ax.bar(x, r["success_rate"], width * 0.9, color=colors[le], label=label(le))
+                ax.errorbar([x], [r["success_rate"]],
+                            yerr=[[r["success_rate"] - r["success_lo"]],
+                                  [r["success_hi"] - r["success_rate"]]],
+                            fmt="none", color="black", capsize=3)
+                ax.text(x, r["success_hi"] + 0.015, f"{r['successes']}/{r['runs']}",
+                        ha="center", va="bottom", fontsize=7)
+                if (scene, le) in paper:
+                    ax.plot([x], [paper[(scene, le)]], marker="*", ms=11, color="gold",
+                            mec="black", ls="",
+                            label=None if starred else "paper (mixed: HCNM 94%, single 80%)")
+                    starred = True
+        ax.set_xticks(range(len(row)), row, fontsize=8 if len(row) > 4 else 10)
+        ax.set_xlim(-0.6, len(rows[0]) - 0.4)
+        ax.set_ylim(0, 1.1)
+        ax.set_ylabel("success rate (converged within max_rounds)", fontsize=8)
+        ax.grid(axis="y", alpha=0.3)
+    handles, names = [], []
+    for ax in axes:
+        h, n = ax.get_legend_handles_labels()
+        handles, names = handles + h, names + n
     seen = dict(zip(names, handles, strict=True))
-    ax.legend(seen.values(), seen.keys(), fontsize=8, loc="upper left",
-              bbox_to_anchor=(1.01, 1.0))
-    ax.set_xticks(range(len(scenes)), scenes)
-    ax.set_ylim(0, 1.1)
-    ax.set_ylabel("success rate (converged within max_rounds)")
-    ax.set_title("Success rate over seeds, Wilson 95% intervals", fontsize=10)
-    ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(seen.values(), seen.keys(), fontsize=8, loc="upper left",
+                   bbox_to_anchor=(1.01, 1.0))
+    axes[0].set_title("Success rate over seeds, Wilson 95% intervals", fontsize=10)
     return fig
 
 
@@ -132,6 +154,7 @@ def fig_converged_rounds(runs: pd.DataFrame) -> Figure:
     runs = study(runs)
     scenes, learners = scenes_of(runs), learners_of(runs)
     mr = max_rounds_of(runs) or 1
+    colors = colors_for(learners)
     fig, axes = _panels(len(scenes), width=min(7.0, max(3.6, 0.2 * (mr + 1) * len(learners))),
                         ncols=2)
     width = 0.8 / max(len(learners), 1)
@@ -143,7 +166,7 @@ def fig_converged_rounds(runs: pd.DataFrame) -> Figure:
             r = converged_rounds(g)
             counts = [(r == k).sum() for k in range(1, mr + 1)] + [np.isinf(r).sum()]
             xs = np.arange(1, mr + 2) + (j - (len(learners) - 1) / 2) * width
-            ax.bar(xs, np.asarray(counts) / len(g), width * 0.9, color=COLORS.get(le, "0.5"),
+            ax.bar(xs, np.asarray(counts) / len(g), width * 0.9, color=colors[le],
                    label=f"{label(le)} (n={len(g)})")
         ax.set_xticks(range(1, mr + 2), [str(k) for k in range(1, mr + 1)] + ["never"],
                       fontsize=7)
@@ -154,6 +177,36 @@ def fig_converged_rounds(runs: pd.DataFrame) -> Figure:
         ax.grid(axis="y", alpha=0.3)
     for ax in axes[::2]:
         ax.set_ylabel("share of seeds")
+    return fig
+
+
+def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
+    """Performance profiles (rliable): per scene set, the share of seeds, pooled over
+    its scenes, whose evaluation SPL is above tau, per learner, with a pointwise
+    stratified bootstrap 95% band. A curve above another is better at every tau."""
+    from hcnm_lab.report.aggregate import profile_band, scene_sets, scores_of
+
+    runs = study(runs)
+    sets, learners = scene_sets(runs), learners_of(runs)
+    colors = colors_for(learners)
+    fig, axes = _panels(len(sets), width=4.4, height=3.6)
+    taus = np.linspace(0.0, 1.0, 101)
+    for ax, (name, scenes) in zip(axes, sets.items(), strict=True):
+        for le in learners:
+            est, lo, hi = profile_band(scores_of(runs, le, scenes, measure), taus)
+            if np.isnan(est).all():
+                continue
+            ax.plot(taus, est, color=colors[le], label=label(le))
+            ax.fill_between(taus, lo, hi, color=colors[le], alpha=0.2, lw=0)
+        ax.set_title(f"{name} ({len(scenes)})", fontsize=10)
+        ax.set_xlabel("SPL tau")
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="lower left")
+    axes[0].set_ylabel("share of seeds with SPL > tau")
+    fig.suptitle("Performance profiles of the evaluation round's SPL, stratified "
+                 "bootstrap 95% bands", fontsize=9)
     return fig
 
 
@@ -201,6 +254,8 @@ def write_figures(a: Analysis, out: Path, uri: str | None = None,
     save("convergence_time", fig_convergence_time(a.runs))
     save("success_rate", fig_success_rate(a.summary))
     save("converged_rounds", fig_converged_rounds(a.runs))
+    if not a.across.empty and (a.across["measure"] == "SPL").any():
+        save("profiles", fig_profiles(a.runs))
     reps = []
     groups = [(sc, le, None) for sc in scenes_of(study(a.runs))
               for le in learners_of(study(a.runs))]

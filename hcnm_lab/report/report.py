@@ -100,7 +100,8 @@ def write_report(experiments: Sequence[str] | str, out: str | Path, uri: str | N
                  sweep: str | None = None, figures: bool = True,
                  log: Callable[[str], None] | None = None) -> Analysis:
     """Read the runs, analyse them and write ``summary.csv``, ``claims.csv``,
-    ``comparisons.csv``, ``runs.csv``, the PNGs and ``report.md`` into ``out``; then
+    ``comparisons.csv``, ``across_scenes.csv``, ``improvements.csv``, ``runs.csv``, the
+    PNGs and ``report.md`` into ``out``; then
     every registered report section (:mod:`hcnm_lab.report.sections`, plugins loaded
     first) appends its own.
 
@@ -122,6 +123,8 @@ def write_report(experiments: Sequence[str] | str, out: str | Path, uri: str | N
         a.summary.to_csv(part / "summary.csv", index=False)
         claims_frame(a.claims).to_csv(part / "claims.csv", index=False)
         a.comparisons.to_csv(part / "comparisons.csv", index=False)
+        a.across.to_csv(part / "across_scenes.csv", index=False)
+        a.improvements.to_csv(part / "improvements.csv", index=False)
         runs.to_csv(part / "runs.csv", index=False)
         if figures:
             write_figures(a, part, runs.attrs.get("uri"), log)

@@ -248,3 +248,38 @@ def newcombe_difference(k1: int, n1: int, k2: int, n2: int, level: float = LEVEL
     lo = d - math.sqrt((a.est - a.lo) ** 2 + (b.hi - b.est) ** 2)
     hi = d + math.sqrt((a.hi - a.est) ** 2 + (b.est - b.lo) ** 2)
     return Interval(d, lo, hi, min(n1, n2))
+
+
+#: The power statement's test: two-sided at this alpha, with this power.
+POWER_ALPHA, POWER = 0.05, 0.80
+
+
+def _z_sum(alpha: float, power: float) -> float:
+    from scipy.stats import norm
+
+    return float(norm.ppf(1 - alpha / 2) + norm.ppf(power))
+
+
+def detectable_share_difference(n: int, p: float, alpha: float = POWER_ALPHA,
+                                power: float = POWER) -> float:
+    """The smallest difference from a share ``p`` that a two-sided test of two shares
+    over ``n`` runs each detects with ``power`` at ``alpha`` (Cohen's h, the arcsine
+    scale: h = (z_{1-alpha/2} + z_power) * sqrt(2 / n)); the nearer of the differences
+    upwards and downwards that stay within [0, 1]. NaN for no runs."""
+    if n <= 0 or math.isnan(p):
+        return math.nan
+    h = _z_sum(alpha, power) * math.sqrt(2 / n)
+    base = math.asin(math.sqrt(p))
+    diffs = [abs(math.sin(base + s * h / 2) ** 2 - p) for s in (1, -1)
+             if 0 <= base + s * h / 2 <= math.pi / 2]
+    return min(diffs) if diffs else math.nan
+
+
+def detectable_mean_difference(n: int, sd: float, alpha: float = POWER_ALPHA,
+                               power: float = POWER) -> float:
+    """The smallest difference of two means over ``n`` runs each, of spread ``sd``,
+    that a two-sided test detects with ``power`` at ``alpha`` (normal approximation:
+    (z_{1-alpha/2} + z_power) * sd * sqrt(2 / n)). NaN for no runs."""
+    if n <= 0 or math.isnan(sd):
+        return math.nan
+    return _z_sum(alpha, power) * sd * math.sqrt(2 / n)

@@ -28,6 +28,18 @@ LABELS = {"hcnm": "HCNM", "cnm": "single CNM", "hrlm": "HRLM"}
 
 
 COLORS = {"hcnm": "tab:blue", "cnm": "tab:orange", "hrlm": "tab:green"}
+#: Colours for the other learners (a plugin's), in turn: matplotlib's tab10 after the three.
+MORE_COLORS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan",
+               "tab:gray")
+
+
+def colors_for(learners: Sequence[str]) -> dict[str, str]:
+    """A distinct colour per learner: the three of the paper their own, the others the
+    next free ones of :data:`MORE_COLORS`, in the order given (then repeating)."""
+    out = {le: COLORS[le] for le in learners if le in COLORS}
+    rest = [le for le in dict.fromkeys(learners) if le not in COLORS]
+    out.update({le: MORE_COLORS[i % len(MORE_COLORS)] for i, le in enumerate(rest)})
+    return out
 
 
 def label(learner: str) -> str:
@@ -108,7 +120,8 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     seeds that measured it; ``eval_path_ratio_mean`` (``_lo``, ``_hi``, ``_n``: seeds
     whose evaluation round reached the goal); ``eval_success_rate``;
     ``eval_collisions_median`` (collisions in the evaluation round);
-    ``collisions_round1_mean`` (``_lo``, ``_hi``); ``max_rounds``.
+    ``collisions_round1_mean`` (``_lo``, ``_hi``); ``max_rounds``; and the field's
+    measures of the evaluation rounds (:func:`field_measures`).
     """
     rows = []
     phases = sorted(dict.fromkeys(runs["phase"]), key=lambda p: (p != "", p))
@@ -159,7 +172,37 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
         "collisions_round1_mean": c1.est, "collisions_round1_lo": c1.lo,
         "collisions_round1_hi": c1.hi,
         "max_rounds": mr[0] if len(mr) == 1 else "/".join(map(str, mr)),
+        **field_measures(g),
     }
+
+
+#: The outcomes a summary row gives the share of (``eval_outcome_<o>_rate``).
+OUTCOMES = ("success", "collision", "timeout")
+
+
+def field_measures(g: pd.DataFrame) -> dict[str, Any]:
+    """The field's measures of a group's evaluation rounds (docs/metrics.md), NaN where
+    its runs did not store them (runs stored before they existed): ``eval_spl_mean``
+    with bootstrap ``_lo``/``_hi`` and ``_n``; ``eval_outcome_<o>_rate`` for success,
+    collision and timeout (the mean over runs of each run's share of evaluation rounds
+    with that outcome) over ``eval_outcome_n`` runs; ``eval_near_misses_25cm_mean`` and
+    ``_50cm_mean`` (ticks within 0.25 / 0.5 m); ``eval_min_clearance_median`` (m)."""
+    def col(name: str) -> pd.Series:
+        return g[name].dropna() if name in g else pd.Series([], dtype=float)
+
+    spl = stats.bootstrap(col("eval_spl"), "mean")
+    out: dict[str, Any] = {"eval_spl_mean": spl.est, "eval_spl_lo": spl.lo,
+                           "eval_spl_hi": spl.hi, "eval_spl_n": spl.n}
+    split = {o: col(f"eval_outcome_{o}") for o in OUTCOMES}
+    for o, v in split.items():
+        out[f"eval_outcome_{o}_rate"] = float(v.mean()) if len(v) else math.nan
+    out["eval_outcome_n"] = len(split["success"])
+    for d in ("25cm", "50cm"):
+        v = col(f"eval_near_misses_{d}")
+        out[f"eval_near_misses_{d}_mean"] = float(v.mean()) if len(v) else math.nan
+    v = col("eval_min_clearance_m")
+    out["eval_min_clearance_median"] = float(v.median()) if len(v) else math.nan
+    return out
 
 
 def compare(a: pd.DataFrame, b: pd.DataFrame) -> dict[str, Interval]:

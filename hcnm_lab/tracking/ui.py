@@ -10,7 +10,8 @@ looks first:
   (MLflow's "shared view", opened with ``viewStateShareKey=hcnm``): runs grouped by
   learner, the learner, scene and seed tags and the summary as the table's columns
   (:data:`TAG_COLUMNS`, :data:`TABLE_COLUMNS`), and first among the charts the per-round
-  success, collisions and simulated time, one line per learner (:data:`CHART_METRICS`).
+  success, SPL, collisions and simulated time, one line per learner
+  (:data:`CHART_METRICS`).
 - **One colour per learner.** MLflow colours a group by a hash of its id,
   ``tag.<key>.<value>`` (``getStableColorForRun`` in its UI, over a palette of 29). Under
   the ``learner`` tag the single CNM's navy is hard to tell from HCNM's blue, so the
@@ -59,9 +60,10 @@ TAG_COLUMNS = ("learner", "scene", "seed")
 #: Summary metrics shown as columns, as stored (``eval/success`` is stored as
 #: ``eval_mean/success``).
 TABLE_COLUMNS = tuple(metrics.stored_key(metrics.REPORT_COLUMNS[c]) for c in (
-    "success", "converged_round", "convergence_time_s", "eval_success", "eval_collisions"))
+    "success", "converged_round", "convergence_time_s", "eval_success", "eval_collisions",
+    "eval_spl"))
 #: Per-round metrics charted first, one line per learner (averaged over its runs).
-CHART_METRICS = ("round/success", "round/collisions", "round/sim_time_s")
+CHART_METRICS = ("round/success", metrics.SPL, "round/collisions", "round/sim_time_s")
 SECTION = "hcnm-comparison"
 SECTION_NAME = "Learners compared, round by round"
 #: MLflow's UI palette, in its order (``RUNS_COLOR_PALETTE``, MLflow 3.18).

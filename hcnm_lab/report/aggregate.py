@@ -1,0 +1,258 @@
+"""Aggregates across scenes, the way rliable computes them (Agarwal et al. 2021, "Deep RL
+at the Edge of the Statistical Precipice"): the interquartile mean (IQM), performance
+profiles and the probability of improvement, each with a stratified bootstrap interval.
+
+A learner's scores are one array per scene (a *task* in rliable's words), one value per
+run (seed). *Stratified*: a bootstrap resample draws each scene's runs from that scene's
+own runs, with replacement, so every resample keeps every scene; the runs of a scene may
+be fewer than another's (rliable asks for a full runs x tasks matrix; with one as full
+as that, the resample is the one rliable draws). The definitions are rliable 1.2.0's
+(``rliable/metrics.py``, ``rliable/library.py``):
+
+- IQM: the 25% trimmed mean of every run's score pooled over the scenes
+  (``scipy.stats.trim_mean(scores, 0.25, axis=None)``);
+- performance profile at tau: the share of runs, pooled over the scenes, whose score is
+  above tau (``score_distributions``);
+- probability of improvement P(X > Y): per scene, the probability that a random run of
+  X scores above a random run of Y (ties half: Mann-Whitney's U over the pairs), then the
+  mean over the scenes; its resample draws X's and Y's runs independently, scene by scene
+  (``StratifiedIndependentBootstrap``).
+
+rliable itself installs with the pinned versions but does not import: its dependency
+``arch`` (``>= 5.3.1, < 8``; 7.2.0 resolved) fails on pandas 3 (``deprecate_kwarg()
+missing 1 required positional argument``). Hence these few functions, tested against
+rliable's numbers on worked examples (tests/test_report_aggregate.py). Percentile
+intervals, seeded numpy, as the rest of :mod:`hcnm_lab.report.stats`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+from scipy.stats import trim_mean
+
+from hcnm_lab.report.stats import LEVEL, N_RESAMPLES, NAN, Interval, _bounds
+from hcnm_lab.report.tables import HELDOUT_PREFIX, SCENES, group, learners_of, scenes_of, study
+
+#: One learner's scores: one array of run scores per scene.
+Scores = Sequence[Sequence[float] | np.ndarray]
+
+
+def _tasks(scores: Scores) -> list[np.ndarray]:
+    """Each scene's scores as a float array, NaN dropped; scenes left empty are left out."""
+    out = [np.asarray(s, dtype=float).ravel() for s in scores]
+    out = [s[~np.isnan(s)] for s in out]
+    return [s for s in out if len(s)]
+
+
+def iqm(scores: Scores) -> float:
+    """The interquartile mean of every run's score pooled over the scenes; NaN if none."""
+    pooled = np.concatenate(_tasks(scores) or [np.empty(0)])
+    return float(trim_mean(pooled, 0.25)) if len(pooled) else math.nan
+
+
+def mean(scores: Scores) -> float:
+    """The mean over the scenes of each scene's mean score (rliable's ``aggregate_mean``;
+    every scene weighs the same)."""
+    tasks = _tasks(scores)
+    return float(np.mean([t.mean() for t in tasks])) if tasks else math.nan
+
+
+def profile(scores: Scores, taus: Sequence[float] | np.ndarray) -> np.ndarray:
+    """The performance profile at each tau: the share of runs, pooled over the scenes,
+    whose score is above tau."""
+    pooled = np.concatenate(_tasks(scores) or [np.empty(0)])
+    taus = np.asarray(taus, dtype=float)
+    if not len(pooled):
+        return np.full(len(taus), math.nan)
+    return (pooled[None, :] > taus[:, None]).mean(axis=1)
+
+
+def _codes(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """``x`` and ``y`` as integer codes of their values' order (equal values share one),
+    and how many codes there are."""
+    values, codes = np.unique(np.concatenate([x, y]), return_inverse=True)
+    return codes[:len(x)], codes[len(x):], len(values)
+
+
+def _superiority(x: np.ndarray, y: np.ndarray) -> float:
+    """P(a random x > a random y), ties half (Mann-Whitney's U over the pairs)."""
+    xc, yc, k = _codes(x, y)
+    return float(_superiorities(xc[None, :], yc[None, :], k)[0])
+
+
+def _superiorities(xc: np.ndarray, yc: np.ndarray, k: int) -> np.ndarray:
+    """:func:`_superiority` of each row of codes ``xc`` (R, n) against the same row of
+    ``yc`` (R, m), ``k`` codes, at once: per row, how many y fall below each x and how
+    many equal it (counts, no floats)."""
+    rows, n = xc.shape
+    m = yc.shape[1]
+    offset = (np.arange(rows) * k)[:, None]
+    hist = np.bincount((yc + offset).ravel(), minlength=rows * k).reshape(rows, k)
+    below = np.cumsum(hist, axis=1) - hist  # per row and code: how many y are below it
+    r = np.arange(rows)[:, None]
+    return (below[r, xc] + 0.5 * hist[r, xc]).sum(axis=1) / (n * m)
+
+
+def prob_improvement(x: Scores, y: Scores) -> float:
+    """P(X > Y): per scene, P(a random run of X scores above one of Y), ties half; the
+    mean over the scenes both have runs in (``x`` and ``y`` list the same scenes)."""
+    pairs = _pairs(x, y)
+    return float(np.mean([_superiority(a, b) for a, b in pairs])) if pairs else math.nan
+
+
+def _pairs(x: Scores, y: Scores) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The scenes both learners have runs in: (x's scores, y's scores) each."""
+    return [(a, b) for a, b in zip(_clean_each(x), _clean_each(y), strict=True)
+            if len(a) and len(b)]
+
+
+def _clean_each(scores: Scores) -> list[np.ndarray]:
+    """Each scene's scores, NaN dropped, keeping the empty scenes in their place."""
+    out = [np.asarray(s, dtype=float).ravel() for s in scores]
+    return [s[~np.isnan(s)] for s in out]
+
+
+def _resample(tasks: list[np.ndarray], rng: np.random.Generator,
+              n_resamples: int) -> list[np.ndarray]:
+    """Per scene, ``n_resamples`` resamples of its runs: (n_resamples, runs) arrays."""
+    return [t[rng.integers(0, len(t), size=(n_resamples, len(t)))] if len(t) else
+            np.empty((n_resamples, 0)) for t in tasks]
+
+
+#: The statistics :func:`interval` computes on every resample at once: (n_resamples, runs)
+#: arrays, one per scene -> (n_resamples,).
+_VECTORIZED: dict[str, Callable[[list[np.ndarray]], np.ndarray]] = {
+    "iqm": lambda b: trim_mean(np.concatenate(b, axis=1), 0.25, axis=1),
+    "mean": lambda b: np.mean([t.mean(axis=1) for t in b], axis=0),
+}
+_POINT = {"iqm": iqm, "mean": mean}
+
+
+def interval(scores: Scores, stat: str = "iqm", level: float = LEVEL,
+             n_resamples: int = N_RESAMPLES, seed: int = 0) -> Interval:
+    """``stat`` (``"iqm"`` or ``"mean"``) of ``scores`` with its stratified percentile
+    bootstrap interval; ``n`` is the number of runs over every scene. NaN bounds with
+    fewer than two runs in every scene."""
+    if stat not in _POINT:
+        raise ValueError(f"unknown statistic {stat!r}; known: {', '.join(_POINT)}")
+    tasks = _tasks(scores)
+    if not tasks:
+        return NAN
+    n = sum(len(t) for t in tasks)
+    est = _POINT[stat](tasks)
+    if all(len(t) < 2 for t in tasks):
+        return Interval(est, math.nan, math.nan, n)
+    boots = _resample(tasks, np.random.default_rng(seed), n_resamples)
+    lo, hi = _bounds(np.asarray(_VECTORIZED[stat](boots), dtype=float), level)
+    return Interval(est, lo, hi, n)
+
+
+def profile_band(scores: Scores, taus: Sequence[float] | np.ndarray, level: float = LEVEL,
+                 n_resamples: int = 2_000, seed: int = 0
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The performance profile at ``taus`` with its pointwise stratified bootstrap band
+    (rliable's default of 2,000 resamples): (profile, lower, upper)."""
+    tasks = _tasks(scores)
+    taus = np.asarray(taus, dtype=float)
+    est = profile(tasks, taus)
+    if not tasks or all(len(t) < 2 for t in tasks):
+        return est, np.full(len(taus), math.nan), np.full(len(taus), math.nan)
+    boots = np.concatenate(_resample(tasks, np.random.default_rng(seed), n_resamples),
+                           axis=1)  # (n_resamples, every run)
+    shares = (boots[:, :, None] > taus[None, None, :]).mean(axis=1)  # (n_resamples, taus)
+    alpha = (1 - level) / 2
+    lo, hi = np.quantile(shares, [alpha, 1 - alpha], axis=0, method="inverted_cdf")
+    return est, lo, hi
+
+
+def prob_improvement_interval(x: Scores, y: Scores, level: float = LEVEL,
+                              n_resamples: int = N_RESAMPLES, seed: int = 0) -> Interval:
+    """:func:`prob_improvement` with its interval: X's and Y's runs resampled
+    independently within each scene. ``n``: the scenes both have runs in."""
+    pairs = _pairs(x, y)
+    if not pairs:
+        return NAN
+    est = prob_improvement(x, y)
+    if all(len(a) < 2 and len(b) < 2 for a, b in pairs):
+        return Interval(est, math.nan, math.nan, len(pairs))
+    rng = np.random.default_rng(seed)
+    per_scene = []
+    for a, b in pairs:
+        ac, bc, k = _codes(a, b)
+        per_scene.append(_superiorities(ac[rng.integers(0, len(a), size=(n_resamples, len(a)))],
+                                        bc[rng.integers(0, len(b), size=(n_resamples, len(b)))],
+                                        k))
+    lo, hi = _bounds(np.mean(per_scene, axis=0), level)
+    return Interval(est, lo, hi, len(pairs))
+
+
+# -- the report's tables: learners over a set of scenes ----------------------------------
+#: The per-run scores the aggregates are of: report column -> what the tables call it.
+MEASURES = {"eval_spl": "SPL", "success": "converged share"}
+#: The scene sets: the paper's four, and the held-out ones (``heldout_*``).
+PAPER_SET, HELDOUT_SET = "paper scenes", "held-out scenes"
+
+
+def scene_sets(runs: pd.DataFrame) -> dict[str, list[str]]:
+    """The scene sets ``runs`` has scenes of, each with its scenes in display order."""
+    scenes = scenes_of(runs)
+    sets = {PAPER_SET: [s for s in scenes if s in SCENES],
+            HELDOUT_SET: [s for s in scenes if s.startswith(HELDOUT_PREFIX)]}
+    return {name: s for name, s in sets.items() if s}
+
+
+def scores_of(runs: pd.DataFrame, learner: str, scenes: Sequence[str],
+              measure: str) -> list[np.ndarray]:
+    """``learner``'s per-run ``measure`` in each of ``scenes`` (NaN left in: dropped by
+    the statistics; a column the runs did not store gives NaN)."""
+    out = []
+    for scene in scenes:
+        g = group(runs, scene, learner)
+        out.append(g[measure].to_numpy(dtype=float) if measure in g
+                   else np.full(len(g), math.nan))
+    return out
+
+
+def across_scenes(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per scene set, learner and measure (:data:`MEASURES`): the IQM and the mean over
+    scenes with stratified bootstrap 95% intervals. Columns: ``set``, ``learner``,
+    ``measure``, ``scenes``, ``runs``, ``iqm``, ``iqm_lo``, ``iqm_hi``, ``mean``,
+    ``mean_lo``, ``mean_hi``. Rows without a single measured run are left out."""
+    runs = study(runs)
+    rows = []
+    for name, scenes in scene_sets(runs).items():
+        for learner in learners_of(runs):
+            for col, measure in MEASURES.items():
+                sc = scores_of(runs, learner, scenes, col)
+                q, m = interval(sc, "iqm"), interval(sc, "mean")
+                if q.n == 0:
+                    continue
+                rows.append({"set": name, "learner": learner, "measure": measure,
+                             "scenes": len(_tasks(sc)), "runs": q.n, "iqm": q.est,
+                             "iqm_lo": q.lo, "iqm_hi": q.hi, "mean": m.est,
+                             "mean_lo": m.lo, "mean_hi": m.hi})
+    return pd.DataFrame(rows)
+
+
+def improvements(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per scene set and measure, P(X > Y) for every pair of learners (X before Y in
+    display order) with its stratified bootstrap 95% interval. Columns: ``set``,
+    ``measure``, ``x``, ``y``, ``scenes``, ``p``, ``lo``, ``hi``."""
+    runs = study(runs)
+    learners = learners_of(runs)
+    rows = []
+    for name, scenes in scene_sets(runs).items():
+        for col, measure in MEASURES.items():
+            for i, x in enumerate(learners):
+                for y in learners[i + 1:]:
+                    iv = prob_improvement_interval(scores_of(runs, x, scenes, col),
+                                                   scores_of(runs, y, scenes, col))
+                    if iv.n == 0:
+                        continue
+                    rows.append({"set": name, "measure": measure, "x": x, "y": y,
+                                 "scenes": iv.n, "p": iv.est, "lo": iv.lo, "hi": iv.hi})
+    return pd.DataFrame(rows)
