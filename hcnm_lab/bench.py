@@ -26,6 +26,9 @@ may stand anywhere; every config is composed and validated once before any run. 
 range (:mod:`hcnm_lab.seedsets`) are refused: a reported number never rests on them.
 Tuning is :mod:`hcnm_lab.tune`.
 
+``--runs-csv PATH`` also writes each run's own result (one CSV row per scene, learner and
+seed), which ``python -m hcnm_lab.report.aggregate PATH`` aggregates across scenes.
+
 ``python -m hcnm_lab.bench tracking [--repeats N] [--uri URI]``: what MLflow logging
 costs a whole 10-round ``mixed`` run, against ``tracking=none``, with the background
 helper and inline (one JSON line per mode: median wall time, overhead).
@@ -280,6 +283,20 @@ def rows_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def write_runs_csv(path: Path, runs: list[dict[str, Any]]) -> None:
+    """Every run's result as one CSV row, written whole (:func:`hcnm_lab.files.write_whole`),
+    with ``success`` (1 if the run converged) and ``phase`` (empty) beside
+    :func:`hcnm_lab.assemble.one_run`'s keys: the columns the report's tables read."""
+    import pandas as pd
+
+    from hcnm_lab.files import write_whole
+
+    frame = pd.DataFrame(runs)
+    frame.insert(3, "success", (~frame["converged_round"].isna()).astype(float))
+    frame.insert(4, "phase", "")
+    write_whole(path, lambda tmp: frame.to_csv(tmp, index=False))
+
+
 def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
     """:func:`hcnm_lab.assemble.check_configs`, its error a line of the benchmark's.
 
@@ -296,8 +313,10 @@ def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> N
 
 
 def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str],
-             jobs: int, seed_offset: int = 0) -> list[dict[str, Any]]:
-    """Run every (scene, learner, seed) and summarise per scene and learner."""
+             jobs: int, seed_offset: int = 0,
+             keep: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:
+    """Run every (scene, learner, seed) and summarise per scene and learner; each run's
+    own result (:func:`hcnm_lab.assemble.one_run`) is appended to ``keep`` if given."""
     check_configs(scenes, learners, extra)
     tasks = [(sc, le, sd, extra) for sc in scenes for le in learners
              for sd in range(seed_offset, seed_offset + seeds)]
@@ -306,6 +325,8 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
             runs = list(ex.map(_one_run, tasks))
     else:
         runs = [_one_run(t) for t in tasks]
+    if keep is not None:
+        keep.extend(runs)
     out = []
     for sc in scenes:
         for le in learners:
@@ -374,6 +395,9 @@ def _learning_main(argv: list[str]) -> None:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--json", action="store_true")
     p.add_argument("--markdown", action="store_true", help="rows as a Markdown table")
+    p.add_argument("--runs-csv", metavar="PATH", help="also write every run's own result "
+                   "to this CSV (one row per scene, learner and seed; python -m "
+                   "hcnm_lab.report.aggregate PATH aggregates it across scenes)")
     p.add_argument("overrides", nargs="*", help="config overrides, e.g. max_rounds=5 "
                    "(anywhere on the line: key=value and ~key are overrides)")
     a = p.parse_args(argv)
@@ -395,7 +419,10 @@ def _learning_main(argv: list[str]) -> None:
     except UserError as e:
         raise SystemExit(str(e)) from None
     t0 = time.perf_counter()
-    rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset)
+    runs: list[dict[str, Any]] = []
+    rows = learning(a.seeds, a.scenes, a.learners, a.overrides, a.jobs, a.seed_offset, runs)
+    if a.runs_csv:
+        write_runs_csv(Path(a.runs_csv), runs)
     if a.markdown:
         print(rows_markdown(rows))
     for r in rows:

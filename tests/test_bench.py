@@ -15,12 +15,21 @@ KEYS = {"scene", "learner", "runs", "converged_share", "median_converged_round",
 SHORT = ["max_rounds=1", "eval_rounds=1", "sim.round_time_limit_s=20"]
 
 
-def test_learning_prints_one_json_object_per_scene_and_learner(capsys):
+def test_learning_prints_one_json_object_per_scene_and_learner(capsys, tmp_path):
     # overrides may stand anywhere: one after --scenes' names, the rest after --
     main(["learning", "--json", "--seeds", "2", "--scenes", "static", "utrap", SHORT[0],
-          "--learners", "hcnm", "hrlm", "--jobs", "1", "--", *SHORT[1:],
-          "~learner/tuned@learner"])
+          "--learners", "hcnm", "hrlm", "--jobs", "1", "--runs-csv",
+          str(tmp_path / "runs.csv"), "--", *SHORT[1:], "~learner/tuned@learner"])
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    # every run in the CSV, and the rows are the means of its runs
+    from hcnm_lab.report.aggregate import read_runs_csv
+
+    runs = read_runs_csv(str(tmp_path / "runs.csv"))
+    assert len(runs) == 8 and sorted(set(runs["seed"])) == [0, 1]
+    for r in rows:
+        mine = runs[(runs["scene"] == r["scene"]) & (runs["learner"] == r["learner"])]
+        assert r["converged_share"] == round(mine["success"].mean(), 3)
+        assert r["eval_spl"] == round(mine["eval_spl"].mean(), 3)
     assert [(r["scene"], r["learner"]) for r in rows] == [
         ("static", "hcnm"), ("static", "hrlm"), ("utrap", "hcnm"), ("utrap", "hrlm")]
     for r in rows:

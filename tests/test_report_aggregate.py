@@ -122,3 +122,28 @@ def test_the_smallest_detectable_differences_are_cohens():
     assert stats.detectable_share_difference(100, 0.9) < stats.detectable_share_difference(
         100, 0.5)
     assert math.isnan(stats.detectable_share_difference(0, 0.5))
+
+
+def test_the_command_aggregates_a_csv_of_runs_and_refuses_a_bad_one_in_one_line(
+        tmp_path, capsys):
+    from report_runs import table_of_runs
+
+    runs = table_of_runs(10)
+    path = tmp_path / "runs.csv"
+    runs.drop(columns=["config"]).to_csv(path, index=False)
+    assert ag.main([str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "## Across scenes" in out and "## How many seeds" in out
+    want = ag.across_scenes(runs)
+    first = want.iloc[0]
+    assert (f"| paper scenes | HCNM | SPL | {first['iqm']:.2f} [{first['iqm_lo']:.2f}, "
+            f"{first['iqm_hi']:.2f}]") in out
+    assert "With 10 seeds per scene and learner" in out
+    (tmp_path / "cols.csv").write_text("a,b\n1,2\n")
+    (tmp_path / "bin.csv").write_bytes(b"scene\0learner\n")
+    for bad, says in (("cols.csv", "no column scene, learner, success"),
+                      ("bin.csv", "is a binary file"), ("gone.csv", "no such CSV of runs"),
+                      ("", "is a directory, not a CSV of runs")):
+        assert ag.main([str(tmp_path / bad)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: ") and says in err[0], err

@@ -34,8 +34,18 @@ import numpy as np
 import pandas as pd
 from scipy.stats import trim_mean
 
+from hcnm_lab.report import stats
+from hcnm_lab.report.format import fmt_ci
 from hcnm_lab.report.stats import LEVEL, N_RESAMPLES, NAN, Interval, _bounds
-from hcnm_lab.report.tables import HELDOUT_PREFIX, SCENES, group, learners_of, scenes_of, study
+from hcnm_lab.report.tables import (
+    HELDOUT_PREFIX,
+    SCENES,
+    group,
+    label,
+    learners_of,
+    scenes_of,
+    study,
+)
 
 #: One learner's scores: one array of run scores per scene.
 Scores = Sequence[Sequence[float] | np.ndarray]
@@ -256,3 +266,135 @@ def improvements(runs: pd.DataFrame) -> pd.DataFrame:
                     rows.append({"set": name, "measure": measure, "x": x, "y": y,
                                  "scenes": iv.n, "p": iv.est, "lo": iv.lo, "hi": iv.hi})
     return pd.DataFrame(rows)
+
+
+# -- as Markdown ----------------------------------------------------------------------
+def aggregates_markdown(across: pd.DataFrame, improvements: pd.DataFrame) -> str:
+    """The learners over each set of scenes (:mod:`hcnm_lab.report.aggregate`): IQM and
+    mean with stratified bootstrap intervals, and the probability of improvement of each
+    pair; empty without them."""
+    if across.empty:
+        return ""
+    lines = ["## Across scenes", "",
+             "Each learner over the paper's scenes and over the held-out ones, the way "
+             "rliable aggregates (Agarwal et al. 2021): every seed's score in every scene "
+             "pooled. *IQM*: the mean of the middle 50% of those scores; *mean*: the mean "
+             "over scenes of each scene's mean (each scene weighs the same). Intervals are "
+             "stratified bootstrap 95% intervals: a resample draws each scene's seeds from "
+             "that scene's. SPL is the evaluation round's; *converged share* scores a seed "
+             "1 or 0, so its IQM is a clipped rescaling of its mean (the middle half of "
+             "0s and 1s): read the mean. P(X > Y): per scene the probability that a random "
+             "seed of X scores above one of Y (ties half), averaged over the scenes.", "",
+             "| scenes | learner | measure | IQM [95%] | mean [95%] | scenes, seeds |",
+             "|---|---|---|---|---|---|"]
+    for _, r in across.iterrows():
+        lines.append(f"| {r['set']} | {label(r['learner'])} | {r['measure']} | "
+                     f"{fmt_ci(r['iqm'], r['iqm_lo'], r['iqm_hi'], 2)} | "
+                     f"{fmt_ci(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
+                     f"{r['scenes']}, {r['runs']} |")
+    if not improvements.empty:
+        lines += ["", "| scenes | measure | X vs Y | P(X > Y) [95%] | verdict |",
+                  "|---|---|---|---|---|"]
+        for _, r in improvements.iterrows():
+            iv = Interval(r["p"], r["lo"], r["hi"])
+            verdict = stats.verdict_above(Interval(iv.est - 0.5, iv.lo - 0.5, iv.hi - 0.5))
+            lines.append(f"| {r['set']} | {r['measure']} | {label(r['x'])} vs "
+                         f"{label(r['y'])} | {fmt_ci(iv.est, iv.lo, iv.hi, 2)} | "
+                         f"X better: {verdict} |")
+    return "\n".join([*lines, ""])
+
+
+def power_markdown(runs: pd.DataFrame) -> str:
+    """How many seeds: for the seeds per scene and learner, the smallest difference in
+    converged share and in SPL a two-sided test at alpha 0.05 detects with 80% power
+    (Henderson et al. 2018; Colas et al. 2018). Over the main comparison's runs (the
+    transfer phases left out); empty without runs."""
+    runs = study(runs)
+    if runs.empty:
+        return ""
+    groups = runs.groupby(["scene", "learner"])
+    n = int(groups.size().median())
+    p = float(groups["success"].mean().mean())
+    a, pw = stats.POWER_ALPHA, stats.POWER
+    share = stats.detectable_share_difference(n, p)
+    half = stats.detectable_share_difference(n, 0.5)
+    spreads = [g.var(ddof=1) for _, g in runs.dropna(subset=["eval_spl"])
+               .groupby(["scene", "learner"])["eval_spl"] if len(g) > 1] \
+        if "eval_spl" in runs else []
+    sd = math.sqrt(float(np.mean(spreads))) if spreads else math.nan
+    spl_diff = stats.detectable_mean_difference(n, sd)
+    def pts(d: float) -> str:
+        return "no difference within 0-100%" if math.isnan(d) else f"{d * 100:.0f} points"
+    text = (f"With {n} seeds per scene and learner (the median group), a two-sided test "
+            f"at alpha {a:g} has {pw:.0%} power to detect a difference in converged share "
+            f"of {pts(share)} from the groups' mean share of {p:.0%} ({pts(half)} from 50%, "
+            f"the hardest case; Cohen's h)")
+    if not math.isnan(spl_diff):
+        text += (f", and a difference in SPL of {spl_diff:.3f} (the spread of a seed's SPL "
+                 f"within a group, pooled: {sd:.3f})")
+    text += (": smaller true differences may be missed, so a \"cannot tell\" in a scene "
+             "is not evidence of no difference (Henderson et al. 2018, Colas et al. 2018).")
+    return "## How many seeds\n\n" + text + "\n"
+
+
+# -- the command line -------------------------------------------------------------------
+#: A CSV of runs handed to :func:`main`: ``bench learning --runs-csv`` writes about 200
+#: bytes a run, so 64 MB is some 300,000 runs.
+RUNS_BOUND = 64 << 20
+#: The columns a CSV of runs must have.
+REQUIRED = ("scene", "learner", "success")
+
+
+def read_runs_csv(path: str) -> pd.DataFrame:
+    """A CSV of runs (``bench learning --runs-csv``), read within :data:`RUNS_BOUND`.
+
+    Raises:
+        UserError: One line naming the file and what is wrong with it.
+    """
+    import io
+
+    from hcnm_lab.errors import UserError
+    from hcnm_lab.files import Bound, read_text
+
+    text = read_text(path, "", "CSV of runs", Bound(bytes=RUNS_BOUND))
+    try:
+        runs = pd.read_csv(io.StringIO(text), dtype={c: str for c in ("scene", "learner",
+                                                                      "phase")})
+    except (ValueError, pd.errors.ParserError) as e:
+        raise UserError(f"{path}: not a CSV of runs ({str(e).splitlines()[0][:120]})") from None
+    missing = [c for c in REQUIRED if c not in runs]
+    if missing:
+        raise UserError(f"{path}: no column {', '.join(missing)}; a CSV of runs has one row "
+                        "per run with scene, learner, success and eval_spl (python -m "
+                        "hcnm_lab.bench learning --runs-csv PATH writes one)")
+    runs["phase"] = runs["phase"].fillna("") if "phase" in runs else ""
+    for col in ("success", "eval_spl"):
+        if col in runs:
+            runs[col] = pd.to_numeric(runs[col], errors="coerce")
+    return runs
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hcnm_lab.report.aggregate RUNS.csv [...]``: the learners across scenes
+    (IQM, mean, P(X > Y), the power line) of the runs in the CSV files, as Markdown."""
+    import argparse
+
+    from hcnm_lab.errors import one_line_errors
+
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.report.aggregate",
+                                description=main.__doc__)
+    p.add_argument("csv", nargs="+", help="CSV files of runs (bench learning --runs-csv)")
+    a = p.parse_args(argv)
+
+    @one_line_errors
+    def run() -> int:
+        runs = pd.concat([read_runs_csv(f) for f in a.csv], ignore_index=True)
+        print(aggregates_markdown(across_scenes(runs), improvements(runs)))
+        print(power_markdown(runs))
+        return 0
+
+    return run()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -12,6 +12,7 @@ import pandas as pd
 
 from hcnm_lab.metrics import PATHS_CONVERGED_P
 from hcnm_lab.report import stats
+from hcnm_lab.report.aggregate import aggregates_markdown, power_markdown
 from hcnm_lab.report.analysis import Analysis
 from hcnm_lab.report.claims import TOLERANCE, ClaimResult
 from hcnm_lab.report.format import fmt_ci, fmt_pct_ci, fmt_pts, fmt_round
@@ -259,7 +260,7 @@ def report_markdown(a: Analysis) -> str:
              heldout_markdown(a.summary),
              field_markdown(a.summary),
              aggregates_markdown(a.across, a.improvements),
-             power_markdown(a.runs, a.summary),
+             power_markdown(a.runs),
              "## Figures",
              ""]
     for name, (cap, look) in FIGURE_CAPTIONS.items():
@@ -357,68 +358,3 @@ def field_markdown(summary: pd.DataFrame) -> str:
                 f"{split} (n={r['eval_outcome_n']}) | {_pct(r['eval_success_rate'])} | {near} | "
                 f"{'-' if math.isnan(clear) else f'{clear:.2f}'} |")
     return "\n".join([*lines, ""])
-
-
-def aggregates_markdown(across: pd.DataFrame, improvements: pd.DataFrame) -> str:
-    """The learners over each set of scenes (:mod:`hcnm_lab.report.aggregate`): IQM and
-    mean with stratified bootstrap intervals, and the probability of improvement of each
-    pair; empty without them."""
-    if across.empty:
-        return ""
-    lines = ["## Across scenes", "",
-             "Each learner over the paper's scenes and over the held-out ones, the way "
-             "rliable aggregates (Agarwal et al. 2021): every seed's score in every scene "
-             "pooled. *IQM*: the mean of the middle 50% of those scores; *mean*: the mean "
-             "over scenes of each scene's mean (each scene weighs the same). Intervals are "
-             "stratified bootstrap 95% intervals: a resample draws each scene's seeds from "
-             "that scene's. SPL is the evaluation round's; *converged share* scores a seed "
-             "1 or 0, so its IQM is a clipped rescaling of its mean (the middle half of "
-             "0s and 1s): read the mean. P(X > Y): per scene the probability that a random "
-             "seed of X scores above one of Y (ties half), averaged over the scenes.", "",
-             "| scenes | learner | measure | IQM [95%] | mean [95%] | scenes, seeds |",
-             "|---|---|---|---|---|---|"]
-    for _, r in across.iterrows():
-        lines.append(f"| {r['set']} | {label(r['learner'])} | {r['measure']} | "
-                     f"{fmt_ci(r['iqm'], r['iqm_lo'], r['iqm_hi'], 2)} | "
-                     f"{fmt_ci(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
-                     f"{r['scenes']}, {r['runs']} |")
-    if not improvements.empty:
-        lines += ["", "| scenes | measure | X vs Y | P(X > Y) [95%] | verdict |",
-                  "|---|---|---|---|---|"]
-        for _, r in improvements.iterrows():
-            iv = Interval(r["p"], r["lo"], r["hi"])
-            verdict = stats.verdict_above(Interval(iv.est - 0.5, iv.lo - 0.5, iv.hi - 0.5))
-            lines.append(f"| {r['set']} | {r['measure']} | {label(r['x'])} vs "
-                         f"{label(r['y'])} | {fmt_ci(iv.est, iv.lo, iv.hi, 2)} | "
-                         f"X better: {verdict} |")
-    return "\n".join([*lines, ""])
-
-
-def power_markdown(runs: pd.DataFrame, summary: pd.DataFrame) -> str:
-    """How many seeds: for the seeds per scene and learner, the smallest difference in
-    converged share and in SPL a two-sided test at alpha 0.05 detects with 80% power
-    (Henderson et al. 2018; Colas et al. 2018)."""
-    if "phase" in summary:
-        summary = summary[summary["phase"] == ""]
-    if summary.empty:
-        return ""
-    n = int(summary["runs"].median())
-    p = float(summary["success_rate"].mean())
-    a, pw = stats.POWER_ALPHA, stats.POWER
-    share = stats.detectable_share_difference(n, p)
-    half = stats.detectable_share_difference(n, 0.5)
-    spl = runs["eval_spl"].dropna() if "eval_spl" in runs else pd.Series([], dtype=float)
-    sd = float(np.sqrt(np.mean([g.var(ddof=1) for _, g in
-                                runs.dropna(subset=["eval_spl"]).groupby(["scene", "learner"])
-                                ["eval_spl"] if len(g) > 1]))) if len(spl) > 1 else math.nan
-    spl_diff = stats.detectable_mean_difference(n, sd)
-    text = (f"**How many seeds.** With {n} seeds per scene and learner (the median group), "
-            f"a two-sided test at alpha {a:g} has {pw:.0%} power to detect a difference in "
-            f"converged share of {fmt_pts(share)} points from the groups' mean share of "
-            f"{p:.0%} ({fmt_pts(half)} points from 50%, the hardest case; Cohen's h)")
-    if not math.isnan(spl_diff):
-        text += (f", and a difference in SPL of {spl_diff:.3f} (the spread of a seed's SPL "
-                 f"within a group, pooled: {sd:.3f})")
-    text += (": smaller true differences may be missed, so a \"cannot tell\" in a scene "
-             "is not evidence of no difference (Henderson et al. 2018, Colas et al. 2018).")
-    return "## How many seeds\n\n" + text + "\n"
