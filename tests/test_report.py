@@ -255,7 +255,8 @@ def test_notebook_runs_headless(sweep, monkeypatch):
                             resources={"metadata": {"path": str(path.parent)}}).execute()
     images = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs
               if "image/png" in o.get("data", {})]
-    assert len(images) == 3 + 2 * len(LEARNERS)  # study figures + one seed per learner
+    # the study's figures, the profiles, and one seed per learner
+    assert len(images) == 3 + 1 + 2 * len(LEARNERS)
 
 
 def test_registered_sections_are_appended_and_a_failing_one_is_a_warning(sweep, tmp_path):

@@ -91,11 +91,11 @@ def fig_convergence_time(runs: pd.DataFrame) -> Figure:
 
 
 def _legend(fig: Figure, learners: list[str], colors: dict[str, str]) -> None:
-    """One legend entry per learner, in its colour, above the panels."""
+    """One legend entry per learner, in its colour, below the panels."""
     from matplotlib.patches import Patch
 
     fig.legend([Patch(color=colors[le]) for le in learners], [label(le) for le in learners],
-               loc="outside upper center", ncols=len(learners), fontsize=8, frameon=False)
+               loc="outside lower center", ncols=len(learners), fontsize=9, frameon=False)
 
 
 def fig_success_rate(summary: pd.DataFrame) -> Figure:

@@ -30,11 +30,13 @@ from pathlib import Path
 import pandas as pd
 
 from hcnm_lab.errors import UserError
+from hcnm_lab.report.aggregate import aggregates_markdown, power_markdown
 from hcnm_lab.report.analysis import Analysis, analyse
 from hcnm_lab.report.claims import CLAIMS, Claim, ClaimResult, claims, claims_frame, evaluate
 from hcnm_lab.report.markdown import (
     claims_markdown,
     comparisons_markdown,
+    field_markdown,
     heldout_markdown,
     report_markdown,
     summary_markdown,
@@ -43,6 +45,7 @@ from hcnm_lab.report.markdown import (
 from hcnm_lab.report.plots import (
     fig_converged_rounds,
     fig_convergence_time,
+    fig_profiles,
     fig_success_rate,
     run_figures,
     write_figures,
@@ -65,7 +68,8 @@ from hcnm_lab.report.tables import (
 
 #: Importable from here, as the notebook and older code use them.
 __all__ = [
-    "CLAIMS", "Analysis", "Claim", "ClaimResult", "analyse", "claims", "claims_frame",
+    "CLAIMS", "Analysis", "Claim", "ClaimResult", "aggregates_markdown", "analyse",
+    "claims", "claims_frame", "field_markdown", "fig_profiles", "power_markdown",
     "claims_markdown", "compare", "comparisons", "comparisons_markdown",
     "convergence_times", "converged_rounds", "evaluate", "fig_converged_rounds",
     "fig_convergence_time", "fig_success_rate", "heldout_markdown", "label",
