@@ -147,3 +147,17 @@ def test_the_command_aggregates_a_csv_of_runs_and_refuses_a_bad_one_in_one_line(
         assert ag.main([str(tmp_path / bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("error: ") and says in err[0], err
+
+
+def test_the_outcome_split_is_the_mean_over_scenes_and_sums_to_one():
+    from report_runs import table_of_runs
+
+    runs = table_of_runs(10)
+    split = ag.outcome_split(runs).set_index(["set", "learner"])
+    np.testing.assert_allclose(split[["success", "collision", "timeout"]].sum(axis=1), 1.0)
+    main = runs[runs["phase"] == ""]
+    per_scene = [main[(main["scene"] == s) & (main["learner"] == "cnm")]
+                 ["eval_outcome_collision"].mean() for s in ("static", "dynamic", "mixed",
+                                                             "utrap")]
+    assert split.loc[(ag.PAPER_SET, "cnm"), "collision"] == pytest.approx(np.mean(per_scene))
+    assert ag.outcome_split(runs.drop(columns="eval_outcome_timeout")).empty

@@ -248,6 +248,29 @@ def across_scenes(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def outcome_split(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per scene set and learner, the evaluation round's outcome split (success,
+    collision, timeout: docs/metrics.md) and this project's reached-goal share, each the
+    mean over the set's scenes of the scene's mean over seeds (every scene weighs the
+    same). Columns: ``set``, ``learner``, ``scenes``, ``success``, ``collision``,
+    ``timeout``, ``reached``; empty if no run stored the outcomes."""
+    runs = study(runs)
+    cols = {"success": "eval_outcome_success", "collision": "eval_outcome_collision",
+            "timeout": "eval_outcome_timeout", "reached": "eval_success"}
+    if any(c not in runs for c in cols.values()):
+        return pd.DataFrame()
+    rows = []
+    for name, scenes in scene_sets(runs).items():
+        for learner in learners_of(runs):
+            row: dict[str, object] = {"set": name, "learner": learner}
+            for key, col in cols.items():
+                row[key] = mean(scores_of(runs, learner, scenes, col))
+            row["scenes"] = len(_tasks(scores_of(runs, learner, scenes, cols["success"])))
+            if row["scenes"]:
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def improvements(runs: pd.DataFrame) -> pd.DataFrame:
     """Per scene set and measure, P(X > Y) for every pair of learners (X before Y in
     display order) with its stratified bootstrap 95% interval. Columns: ``set``,
@@ -269,7 +292,8 @@ def improvements(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 # -- as Markdown ----------------------------------------------------------------------
-def aggregates_markdown(across: pd.DataFrame, improvements: pd.DataFrame) -> str:
+def aggregates_markdown(across: pd.DataFrame, improvements: pd.DataFrame,
+                        outcomes: pd.DataFrame | None = None) -> str:
     """The learners over each set of scenes (:mod:`hcnm_lab.report.aggregate`): IQM and
     mean with stratified bootstrap intervals, and the probability of improvement of each
     pair; empty without them."""
@@ -292,6 +316,15 @@ def aggregates_markdown(across: pd.DataFrame, improvements: pd.DataFrame) -> str
                      f"{fmt_ci(r['iqm'], r['iqm_lo'], r['iqm_hi'], 2)} | "
                      f"{fmt_ci(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
                      f"{r['scenes']}, {r['runs']} |")
+    if outcomes is not None and not outcomes.empty:
+        lines += ["", "The evaluation round's outcome, mean over the scenes: *success* without "
+                  "a collision / *collision* / *timeout*, and this project's *reached goal* "
+                  "(collisions counted apart).", "",
+                  "| scenes | learner | success / collision / timeout | reached goal |",
+                  "|---|---|---|---|"]
+        for _, r in outcomes.iterrows():
+            lines.append(f"| {r['set']} | {label(r['learner'])} | {r['success']:.1%} / "
+                         f"{r['collision']:.1%} / {r['timeout']:.1%} | {r['reached']:.1%} |")
     if not improvements.empty:
         lines += ["", "| scenes | measure | X vs Y | P(X > Y) [95%] | verdict |",
                   "|---|---|---|---|---|"]
@@ -389,7 +422,8 @@ def main(argv: list[str] | None = None) -> int:
     @one_line_errors
     def run() -> int:
         runs = pd.concat([read_runs_csv(f) for f in a.csv], ignore_index=True)
-        print(aggregates_markdown(across_scenes(runs), improvements(runs)))
+        print(aggregates_markdown(across_scenes(runs), improvements(runs),
+                                  outcome_split(runs)))
         print(power_markdown(runs))
         return 0
 

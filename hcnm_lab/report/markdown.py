@@ -12,7 +12,7 @@ import pandas as pd
 
 from hcnm_lab.metrics import PATHS_CONVERGED_P
 from hcnm_lab.report import stats
-from hcnm_lab.report.aggregate import aggregates_markdown, power_markdown
+from hcnm_lab.report.aggregate import aggregates_markdown, outcome_split, power_markdown
 from hcnm_lab.report.analysis import Analysis
 from hcnm_lab.report.claims import TOLERANCE, ClaimResult
 from hcnm_lab.report.format import fmt_ci, fmt_pct_ci, fmt_pts, fmt_round
@@ -259,7 +259,7 @@ def report_markdown(a: Analysis) -> str:
              transfer_markdown(a.transfer),
              heldout_markdown(a.summary),
              field_markdown(a.summary),
-             aggregates_markdown(a.across, a.improvements),
+             aggregates_markdown(a.across, a.improvements, outcome_split(a.runs)),
              power_markdown(a.runs),
              "## Figures",
              ""]
