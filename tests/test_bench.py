@@ -86,7 +86,7 @@ def test_every_override_is_handed_to_the_runs_wherever_it_stands(monkeypatch, ca
 
     got = {}
 
-    def learning(seeds, scenes, learners, extra, jobs, seed_offset):
+    def learning(seeds, scenes, learners, extra, jobs, seed_offset, keep=None):
         got.update(scenes=scenes, learners=learners, extra=extra)
         return []
 

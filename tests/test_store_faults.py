@@ -452,15 +452,17 @@ def test_a_fresh_store_the_disk_cannot_take_is_one_line_and_leaves_no_broken_sto
 @pytest.mark.parametrize("background", ["true", "false"])
 def test_a_store_whose_disk_fills_up_mid_run_ends_it_failed_with_every_stored_round(
         tmp_path, template, background):
-    """The store's file may grow 64 KiB past the migrated store and no more: a long run
-    stores its params and its first rounds, then SQLite cannot grow the file. The run
-    exits 2, its error line last, naming the metrics not stored; rounds 1..k stay."""
+    """The store's file may grow 1 MiB past the migrated store and no more: a long run
+    stores its params and its first rounds (about 22 KiB a round; rounds held back are
+    written 1,000 metrics, some 20 rounds, a call), then SQLite cannot grow the file. The
+    run exits 2, its error line last, naming the metrics not stored; rounds 1..k stay,
+    and the line names the steps from k + 1."""
     db = tmp_path / "mlflow.db"
     shutil.copy(template, db)
     uri = f"sqlite:///{db}"
     p = start(*LONG, f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out",
               f"tracking.background={background}", cwd=tmp_path,
-              file_limit=db.stat().st_size + (64 << 10))
+              file_limit=db.stat().st_size + (1 << 20))
     (code, lines, elapsed), = finish({"run": p}, timeout=120).values()
     assert code == 2, lines
     assert 1 <= len(lines) <= 2, "\n".join(lines)
@@ -472,6 +474,9 @@ def test_a_store_whose_disk_fills_up_mid_run_ends_it_failed_with_every_stored_ro
     [r] = all_runs(uri)
     done = steps(uri, r.info.run_id)
     assert len(done) >= 1 and done == list(range(1, len(done) + 1))
+    said = re.search(r"the metrics of steps? (\d+)", lines[-1])
+    # the first step not stored: the next one, or the last stored if a call split it
+    assert said and len(done) <= int(said.group(1)) <= len(done) + 1, (lines[-1], len(done))
     assert r.info.status in ("FAILED", "RUNNING")  # ending it needs no room: FAILED
     assert r.info.status == "FAILED" or "may be left RUNNING" in "\n".join(lines)
 

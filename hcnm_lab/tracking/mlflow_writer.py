@@ -273,14 +273,17 @@ class MlflowWriter:
         if not self._batch or self._metrics_lost or (self.failed and not force):
             return
         batch, self._batch = self._batch, []
-        steps = sorted({m.step for m in batch})
-        what = f"the metrics of step{'s' if len(steps) > 1 else ''} " + (
-            f"{steps[0]}-{steps[-1]}" if len(steps) > 1 else f"{steps[0]}")
+        last = max(m.step for m in batch)
         try:
-            with self._storing(what):
-                for i in range(0, len(batch), store.MAX_METRICS_PER_BATCH):
-                    self.client.log_batch(self.run_id,
-                                          metrics=batch[i:i + store.MAX_METRICS_PER_BATCH])
+            for i in range(0, len(batch), store.MAX_METRICS_PER_BATCH):
+                chunk = batch[i:i + store.MAX_METRICS_PER_BATCH]
+                # what a failure here leaves unstored: this call's steps and every later
+                # one (the calls before it are stored)
+                first = min(m.step for m in chunk)
+                what = (f"the metrics of steps {first}-{last}" if first < last else
+                        f"the metrics of step {first}")
+                with self._storing(what):
+                    self.client.log_batch(self.run_id, metrics=chunk)
         except StoreError:
             self._metrics_lost = True
             raise
