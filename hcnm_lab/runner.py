@@ -137,8 +137,8 @@ def play_round(w: World, greedy: bool = False) -> RoundResult:
         TIME_TO_GOAL: eng.sim_time if success else math.nan,
         **outcome_records(success, eng.collisions),
     }
-    for d in NEAR_MISS_M:
-        rec[near_miss_key(d)] = float((clear < d).sum())
+    for d in NEAR_MISS_M:  # not measured without a recorded trajectory
+        rec[near_miss_key(d)] = float((clear < d).sum()) if eng.record else math.nan
     for i, name in enumerate(SUBTASKS):
         rec[f"round/share_{name}"] = shares[i] / n
     rec.update(learner.round_stats())

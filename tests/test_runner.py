@@ -119,3 +119,14 @@ def test_a_rounds_field_measures_follow_from_its_trajectory():
         assert rec["round/min_clearance_m"] == w.engine.min_clearance()
         seen.add(reached)
     assert True in seen  # at least one round reached the goal (SPL above 0 checked)
+
+
+def test_without_a_recorded_trajectory_clearance_and_near_misses_are_not_measured():
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.metrics import NEAR_MISS_M, near_miss_key
+    from hcnm_lab.runner import play_round
+
+    _, w = assemble(["env=mixed", "seed=3", "tracking=none"], record=False)
+    rec = play_round(w).records
+    assert math.isnan(rec["round/min_clearance_m"])
+    assert all(math.isnan(rec[near_miss_key(d)]) for d in NEAR_MISS_M)
