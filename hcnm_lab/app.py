@@ -227,6 +227,9 @@ def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
 def _state_client(uri: str) -> Any:
     """One MLflow client per store for this process (opening a store is most of a
     download's time)."""
+    from hcnm_lab.tracking import environment
+
+    environment.apply()
     from mlflow.tracking import MlflowClient
 
     return MlflowClient(uri)

@@ -120,6 +120,9 @@ def store_at(tmp_path_factory):
 
     def make(db: Path) -> str:
         if not made:
+            from hcnm_lab.tracking import environment
+
+            environment.apply()
             from mlflow import MlflowClient
 
             made.append(tmp_path_factory.mktemp("migrated_store") / "mlflow.db")

@@ -28,6 +28,7 @@ from hcnm_lab.app import compose, run
 from hcnm_lab.figures import path_figure, probability_figure
 from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store
+from hcnm_lab.tracking.environment import DEFAULTS, setting
 from hcnm_lab.tracking.mlflow_writer import write_trajectory
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
@@ -182,17 +183,40 @@ def test_resolve_uri_makes_sqlite_paths_absolute(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize(("given", "expected"), [(None, "true"), ("false", "false")])
-def test_mlflow_telemetry_is_off_unless_the_environment_says_otherwise(given, expected):
-    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_DISABLE_TELEMETRY"}
+def test_mlflow_telemetry_is_off_unless_the_environment_says_otherwise(given, expected,
+                                                                       tmp_path):
+    # the first MLflow import of a process that opens a store (here, a client)
+    env = {k: v for k, v in os.environ.items() if k not in DEFAULTS}
     if given is not None:
         env["MLFLOW_DISABLE_TELEMETRY"] = given
-    code = ("import hcnm_lab.tracking, os, mlflow.telemetry.utils as u; "
+    code = ("import os, sys; from hcnm_lab.tracking import store; "
+            "assert 'mlflow' not in sys.modules; store.client(sys.argv[1]); "
+            "import mlflow.telemetry.utils as u; "
             "print(os.environ['MLFLOW_DISABLE_TELEMETRY'], u.is_telemetry_disabled())")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                         text=True, timeout=120, check=True).stdout.split()
+    out = subprocess.run([sys.executable, "-c", code, f"sqlite:///{tmp_path / 'm.db'}"],
+                         env=env, capture_output=True, text=True, timeout=120,
+                         check=True).stdout.split()
     assert out[0] == expected
     if expected == "true":  # (MLflow itself also stays quiet under pytest and CI)
         assert out[1] == "True"
+
+
+def test_importing_the_package_changes_nothing_in_the_environment():
+    # every module of hcnm_lab imported: os.environ as it was (MLflow's settings are put
+    # there where MLflow is about to be used: hcnm_lab/tracking/environment.py)
+    env = {k: v for k, v in os.environ.items() if k not in DEFAULTS}
+    code = ("import os, pkgutil, importlib, hcnm_lab; before = dict(os.environ); "
+            "names = [m.name for m in pkgutil.walk_packages(hcnm_lab.__path__, 'hcnm_lab.') "
+            "if not m.name.endswith('__main__')]; "
+            "[importlib.import_module(n) for n in names]; "
+            "changed = set(os.environ.items()) ^ set(before.items()); "
+            # gymnasium (hcnm_lab.gym's) hides pygame's banner so on import, not ours
+            "print(len(names), sorted(k for k, _ in changed "
+            "if k != 'PYGAME_HIDE_SUPPORT_PROMPT'))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120, check=True).stdout.strip()
+    count, changed = out.split(" ", 1)
+    assert int(count) > 40 and changed == "[]", out
 
 
 def test_every_writer_has_the_whole_protocol():
@@ -713,7 +737,7 @@ def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path, 
     errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and errors == [err.strip().splitlines()[-1]], err[-2000:]
     assert errors[0].startswith(f"error: tracking store {uri}: "), errors[0]
-    retries = os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"]  # hcnm_lab.tracking's default
+    retries = setting("MLFLOW_HTTP_REQUEST_MAX_RETRIES")  # the run's (the project's default)
     assert f"the tracking server did not answer (Connection refused, after {retries} " \
         "retries)" in errors[0], errors[0]
     assert elapsed < within(60), elapsed
@@ -724,8 +748,10 @@ def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path, 
     assert (tmp_path / "out" / "mlflow_artifacts" / r.info.run_id).is_dir()  # kept locally
 
 
-def test_a_request_out_of_retries_is_said_in_a_few_words():
+def test_a_request_out_of_retries_is_said_in_a_few_words(monkeypatch):
     from mlflow.exceptions import MlflowException
+
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "3")  # as a run's process has
 
     e = MlflowException(
         "API request to http://127.0.0.1:5077/api/2.0/mlflow/runs/log-batch failed with "
@@ -733,7 +759,7 @@ def test_a_request_out_of_retries_is_said_in_a_few_words():
         "with url: /api/2.0/mlflow/runs/log-batch (Caused by NewConnectionError(\"HTTP"
         "Connection(host='127.0.0.1', port=5077): Failed to establish a new connection: "
         "[Errno 111] Connection refused\"))")
-    retries = os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"]
+    retries = "3"
     assert store.first_line(e) == ("MlflowException: the tracking server did not answer "
                                    f"(Connection refused, after {retries} retries)")
     assert store.first_line(ValueError("one\ntwo")) == "ValueError: one"

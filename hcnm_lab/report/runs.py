@@ -83,6 +83,9 @@ def load_runs(experiment: str, uri: str | None = None, sweep: str | None = None,
     Raises:
         ReportError: No such store or experiment, or no finished runs in it / in the sweep.
     """
+    from hcnm_lab.tracking import environment
+
+    environment.apply()
     import mlflow
     from mlflow.tracking import MlflowClient
 
@@ -298,6 +301,9 @@ def store_client(uri: str | None = None):
     Raises:
         ReportError: An SQLite store that does not exist (a typo must not create one).
     """
+    from hcnm_lab.tracking import environment
+
+    environment.apply()
     from mlflow.tracking import MlflowClient
 
     uri = resolve_uri(uri)

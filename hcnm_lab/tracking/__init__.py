@@ -10,22 +10,8 @@ tags experiments for MLflow's UI; ``sweep`` is the multirun callback (the parent
 progress, the failure count). Writers see plain data only (records, a
 :class:`~hcnm_lab.layout.RunLayout`, a learner's state dict).
 
-Importing this package turns MLflow's anonymous usage telemetry off unless the
-environment already says otherwise (``MLFLOW_DISABLE_TELEMETRY=false`` keeps it on): a
-sweep of hundreds of jobs on cluster nodes should not call home from each of them. (It
-is not a speed-up: fresh 10-round runs took 4.74 s with it off and 4.75 s with it on,
-measured before the helper process.)
+Importing this package, or any module of it, changes nothing in the environment: MLflow's
+settings for this project's processes (telemetry off, a dead server failing a run in
+seconds) are put there by :func:`hcnm_lab.tracking.environment.apply` where MLflow is
+about to be used.
 """
-
-import os
-
-os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
-# A tracking server that stops answering: MLflow's defaults retry a request 7 times with
-# a backoff factor of 2 and a 120 s timeout, so a run whose server died crawled on for
-# many minutes (one round in about 40 s, seen here) before failing. These fail a run in
-# seconds when the server is gone (about 10 s: retries after 0, 2 and 4 s, each with up
-# to 1 s of jitter) and still ride out a blip; the environment's own values win.
-for _key, _value in (("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "3"),
-                     ("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1"),
-                     ("MLFLOW_HTTP_REQUEST_TIMEOUT", "30")):
-    os.environ.setdefault(_key, _value)

@@ -111,6 +111,9 @@ def _main(argv: list[str]) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     down = Connection(int(argv[0]), writable=False)
     up = Connection(int(argv[1]), readable=False)
+    from hcnm_lab.tracking import environment
+
+    environment.apply()  # (the run's process has, but it may have been started without)
     import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
 
     serve(down, up)

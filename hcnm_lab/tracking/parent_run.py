@@ -195,6 +195,9 @@ def _main() -> None:
     # Ctrl-C and a scheduler's SIGTERM are the sweep's to handle
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    from hcnm_lab.tracking import environment
+
+    environment.apply()
     answer = os.fdopen(os.dup(1), "w")
     os.dup2(2, 1)  # anything else printed goes where stderr goes (nowhere), not in the answers
     _serve(sys.stdin, answer)

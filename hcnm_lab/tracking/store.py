@@ -25,6 +25,7 @@ from urllib.parse import urlparse
 from hcnm_lab import __version__
 from hcnm_lab.errors import StoreError, UserError, os_line
 from hcnm_lab.files import write_whole
+from hcnm_lab.tracking import environment
 
 #: Seconds to wait for a tracking server's ``/health`` before giving up.
 PROBE_TIMEOUT_S = 3.0
@@ -187,6 +188,7 @@ def client(uri: str) -> Any:
     quiet in this process)."""
     import logging
 
+    environment.apply()
     from mlflow.tracking import MlflowClient
 
     for name in QUIET_LOGGERS:
@@ -269,6 +271,7 @@ def _close_connections(path: Path | None) -> None:
     if path is None:
         return
     try:
+        environment.apply()
         from mlflow.store.tracking.sqlalchemy_store import SqlAlchemyStore
 
         engines = dict(SqlAlchemyStore._engine_map)
@@ -298,6 +301,7 @@ def schema_cache() -> Path:
     """Where a fresh SQLite store of this MLflow and SQLAlchemy is kept:
     ``$XDG_CACHE_HOME/hcnm_lab/`` (``~/.cache/hcnm_lab/``), named by both versions, so
     another version makes its own."""
+    environment.apply()
     import mlflow
     import sqlalchemy
 

@@ -297,7 +297,10 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
     # own, so that stop() ends its workers with it
     # Its log (a line per request) goes to an unnamed file, not a pipe nobody reads,
     # which would fill and stall the server.
-    env = {**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
+    # (and this project's MLflow settings, its telemetry off too, where not set)
+    from hcnm_lab.tracking.environment import DEFAULTS
+
+    env = {**DEFAULTS, **os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
     log = tempfile.TemporaryFile("w+")  # noqa: SIM115 (lives as long as the server)
     proc = subprocess.Popen([sys.executable, "-m", "mlflow", "ui", "--backend-store-uri", uri,
                              "--host", host, "--port", str(port), "--workers", "1"],
