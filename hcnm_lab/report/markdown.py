@@ -322,6 +322,21 @@ def _pct(v: float) -> str:
     return "-" if math.isnan(v) else f"{v:.0%}"
 
 
+def _field_row(scene: str, r: pd.Series) -> str:
+    """One row of :func:`field_markdown`."""
+    split = " / ".join(_pct(r[f"eval_outcome_{o}_rate"])
+                       for o in ("success", "collision", "timeout"))
+    near = " / ".join(_num(r[f"eval_near_misses_{d}_mean"], ".0f") for d in ("25cm", "50cm"))
+    spl = fmt_ci(r["eval_spl_mean"], r["eval_spl_lo"], r["eval_spl_hi"], 2, r["eval_spl_n"])
+    return (f"| {scene} | {_learner_name(r)} | {spl} | {split} (n={r['eval_outcome_n']}) | "
+            f"{_pct(r['eval_success_rate'])} | {near} | "
+            f"{_num(r['eval_min_clearance_median'], '.2f')} |")
+
+
+def _num(v: float, spec: str) -> str:
+    return "-" if math.isnan(v) else format(v, spec)
+
+
 def field_markdown(summary: pd.DataFrame) -> str:
     """The field's measures of the evaluation rounds (docs/metrics.md), one table for
     every scene; empty if no run stored them."""
@@ -344,17 +359,6 @@ def field_markdown(summary: pd.DataFrame) -> str:
              "| reached goal | near misses < 0.25 m / < 0.5 m | least clearance, median (m) |",
              "|---|---|---|---|---|---|---|"]
     for scene in order(summary["scene"], SCENES):
-        for _, r in summary[summary["scene"] == scene].iterrows():
-            if r["eval_outcome_n"] == 0:
-                continue
-            split = " / ".join(_pct(r[f"eval_outcome_{o}_rate"])
-                               for o in ("success", "collision", "timeout"))
-            near = " / ".join("-" if math.isnan(r[f"eval_near_misses_{d}_mean"]) else
-                              f"{r[f'eval_near_misses_{d}_mean']:.0f}" for d in ("25cm", "50cm"))
-            clear = r["eval_min_clearance_median"]
-            lines.append(
-                f"| {scene} | {_learner_name(r)} | "
-                f"{fmt_ci(r['eval_spl_mean'], r['eval_spl_lo'], r['eval_spl_hi'], 2, r['eval_spl_n'])} | "
-                f"{split} (n={r['eval_outcome_n']}) | {_pct(r['eval_success_rate'])} | {near} | "
-                f"{'-' if math.isnan(clear) else f'{clear:.2f}'} |")
+        lines += [_field_row(scene, r) for _, r in summary[summary["scene"] == scene].iterrows()
+                  if r["eval_outcome_n"] > 0]
     return "\n".join([*lines, ""])

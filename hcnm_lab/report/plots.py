@@ -109,29 +109,11 @@ def fig_success_rate(summary: pd.DataFrame) -> Figure:
     rows = [scenes[i:i + SCENES_PER_ROW] for i in range(0, len(scenes), SCENES_PER_ROW)]
     fig = Figure(figsize=(1.9 * len(rows[0]) + 2.2, 3.6 * len(rows)), layout="constrained")
     axes = [fig.add_subplot(len(rows), 1, k + 1) for k in range(len(rows))]
-    width = 0.8 / max(len(learners), 1)
-    paper = {("mixed", "hcnm"): 0.94, ("mixed", "cnm"): 0.80}
     starred = False
     for ax, row in zip(axes, rows, strict=True):
         for j, le in enumerate(learners):
-            for i, scene in enumerate(row):
-                r = summary[(summary["scene"] == scene) & (summary["learner"] == le)]
-                if r.empty:
-                    continue
-                r = r.iloc[0]
-                x = i + (j - (len(learners) - 1) / 2) * width
-                ax.bar(x, r["success_rate"], width * 0.9, color=colors[le], label=label(le))
-                ax.errorbar([x], [r["success_rate"]],
-                            yerr=[[r["success_rate"] - r["success_lo"]],
-                                  [r["success_hi"] - r["success_rate"]]],
-                            fmt="none", color="black", capsize=3)
-                ax.text(x, r["success_hi"] + 0.015, f"{r['successes']}/{r['runs']}",
-                        ha="center", va="bottom", fontsize=7)
-                if (scene, le) in paper:
-                    ax.plot([x], [paper[(scene, le)]], marker="*", ms=11, color="gold",
-                            mec="black", ls="",
-                            label=None if starred else "paper (mixed: HCNM 94%, single 80%)")
-                    starred = True
+            starred = _success_bars(ax, summary, row, le, j, len(learners), colors[le],
+                                    starred)
         ax.set_xticks(range(len(row)), row, fontsize=8 if len(row) > 4 else 10)
         ax.set_xlim(-0.6, len(rows[0]) - 0.4)
         ax.set_ylim(0, 1.1)
@@ -146,6 +128,35 @@ def fig_success_rate(summary: pd.DataFrame) -> Figure:
                    bbox_to_anchor=(1.01, 1.0))
     axes[0].set_title("Success rate over seeds, Wilson 95% intervals", fontsize=10)
     return fig
+
+
+#: The paper's success rates (Sec. 4.2.2), starred on the bars.
+PAPER_SUCCESS = {("mixed", "hcnm"): 0.94, ("mixed", "cnm"): 0.80}
+
+
+def _success_bars(ax, summary: pd.DataFrame, row: list[str], le: str, j: int, n: int,
+                  color: str, starred: bool) -> bool:
+    """Learner ``le``'s bars (the ``j``-th of ``n``) over the scenes of ``row``, with
+    their Wilson intervals and the paper's value starred; whether a star is drawn yet."""
+    width = 0.8 / max(n, 1)
+    for i, scene in enumerate(row):
+        r = summary[(summary["scene"] == scene) & (summary["learner"] == le)]
+        if r.empty:
+            continue
+        r = r.iloc[0]
+        x = i + (j - (n - 1) / 2) * width
+        ax.bar(x, r["success_rate"], width * 0.9, color=color, label=label(le))
+        ax.errorbar([x], [r["success_rate"]], yerr=[[r["success_rate"] - r["success_lo"]],
+                                                    [r["success_hi"] - r["success_rate"]]],
+                    fmt="none", color="black", capsize=3)
+        ax.text(x, r["success_hi"] + 0.015, f"{r['successes']}/{r['runs']}", ha="center",
+                va="bottom", fontsize=7)
+        if (scene, le) in PAPER_SUCCESS:
+            ax.plot([x], [PAPER_SUCCESS[(scene, le)]], marker="*", ms=11, color="gold",
+                    mec="black", ls="",
+                    label=None if starred else "paper (mixed: HCNM 94%, single 80%)")
+            starred = True
+    return starred
 
 
 def fig_converged_rounds(runs: pd.DataFrame) -> Figure:

@@ -345,6 +345,22 @@ class MlflowWriter:
             also = "" if e.cause == self.failed else f"; {e.cause}"
         self._write_figures()
         staged = self._staging is not None and any(f.is_file() for f in self._staging.rglob("*"))
+        self._upload_artifacts(staged)
+        ended, status_stored = self._terminate(status)
+        self._clean_staging()
+        self._say_how_it_ended(status)
+        if not self.failed:
+            return
+        kept = f"; artifacts kept in {self._staging}" if staged else ""
+        err = StoreError(self.uri, f"{self.failed}{also}; {ended}{kept}")
+        if status == "FINISHED":
+            raise err
+        if not failed_before or not status_stored:
+            print(f"warning: {err}", file=sys.stderr)
+
+    def _upload_artifacts(self, staged: bool) -> None:
+        """The staging folder's files and Hydra's ``.hydra`` folder, unless the store
+        failed (a failure here is kept in :attr:`failed`)."""
         hydra_dir = Path(self.spec.output_dir) / ".hydra" if self.spec.output_dir else None
         with contextlib.suppress(StoreError):
             if staged and not self.failed:
@@ -354,31 +370,34 @@ class MlflowWriter:
                     and hydra_dir.is_dir()):
                 with self._storing("Hydra's .hydra folder"):
                     self.client.log_artifacts(self.run_id, str(hydra_dir), "hydra")
+
+    def _terminate(self, status: str) -> tuple[str, bool]:
+        """End the run: ``status``, or FAILED if a record was not stored. Returns how it
+        ended, for the error line, and whether the store took the status."""
         final = "FAILED" if self.failed and status == "FINISHED" else status
         try:
             self.client.set_terminated(self.run_id, final)
-            ended, status_stored = f"run {self.run_id} ended {final}", True
+            return f"run {self.run_id} ended {final}", True
         except Exception as e:
             self.failed = self.failed or f"the final status not stored ({store.first_line(e)})"
-            ended, status_stored = f"run {self.run_id} may be left RUNNING", False
-        if self._staging is not None and not self.failed:
-            shutil.rmtree(self._staging, ignore_errors=True)
-            if self.spec.output_dir is not None:
-                with contextlib.suppress(OSError):  # other runs' kept artifacts stay
-                    self._staging.parent.rmdir()
+            return f"run {self.run_id} may be left RUNNING", False
+
+    def _clean_staging(self) -> None:
+        """Remove the staging folder once everything in it is stored."""
+        if self._staging is None or self.failed:
+            return
+        shutil.rmtree(self._staging, ignore_errors=True)
+        if self.spec.output_dir is not None:
+            with contextlib.suppress(OSError):  # other runs' kept artifacts stay
+                self._staging.parent.rmdir()
+
+    def _say_how_it_ended(self, status: str) -> None:
+        """The interrupted line and the figure warnings, on stderr."""
         if status == "KILLED" and not self.failed:
             print(f"interrupted: mlflow run {self.run_id} ended as KILLED; {self.rounds} "
                   "finished rounds kept", file=sys.stderr)
         for p in self.problems:
             print(f"warning: mlflow run {self.run_id} ({self.uri}): {p}", file=sys.stderr)
-        if not self.failed:
-            return
-        kept = f"; artifacts kept in {self._staging}" if staged else ""
-        err = StoreError(self.uri, f"{self.failed}{also}; {ended}{kept}")
-        if status == "FINISHED":
-            raise err
-        if not failed_before or not status_stored:
-            print(f"warning: {err}", file=sys.stderr)
 
     def _write_figures(self) -> None:
         """Into the staging folder: the figures, if drawn, and ``round_states.json``
