@@ -168,6 +168,38 @@ def test_the_parent_run_is_made_by_a_helper_and_the_callback_ships_without_it(tm
     assert "\n" not in str(e.value) and "adir.db" in str(e.value)
 
 
+def test_jobs_run_here_share_their_helper_with_the_parent_run(tmp_path, store_at):
+    """When a sweep's jobs run in the launching process, the parent run is served by the
+    run helper those jobs use, between them: one MLflow import, not two (no parent-run
+    process); a helper that is gone is replaced for the next request."""
+    from hcnm_lab.app import compose, run
+    from hcnm_lab.tracking import background
+    from hcnm_lab.tracking.parent_run import ParentRun
+
+    uri = store_at(tmp_path / "mlflow.db")
+    parent = ParentRun(uri, "here", {"sweep_id": "s3"}, "sweep-s3", jobs_here=True)
+    parent.ready()
+    assert parent.proc is None  # no process of its own
+    lent = background._Helper._idle[-1]  # the run helper it borrowed, given back
+    assert lent.proc.poll() is None
+    made = len(background._Helper._all)
+    run(compose(["max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=20",
+                 f"tracking.uri={uri}", "tracking.experiment=here",
+                 "tracking.progress=false", "tracking.figures=false"]))
+    # the run took that same helper and gave it back: no helper more
+    assert background._Helper._idle[-1] is lent and len(background._Helper._all) == made
+    helpers = [lent]
+    helpers[0].proc.kill()
+    helpers[0].proc.wait()
+    assert parent.children() == []  # a new helper answers (the run above has no parent)
+    parent.end({"sweep/jobs": 1.0}, "FINISHED")
+    c = MlflowClient(uri)
+    r = c.get_run(parent.run_id)
+    assert r.info.status == "FINISHED" and r.data.metrics == {"sweep/jobs": 1.0}
+    exp = c.get_experiment_by_name("here")
+    assert len(c.search_runs([exp.experiment_id])) == 2  # the parent and the run
+
+
 def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     db = tmp_path / "store" / "mlflow.db"
     db.parent.mkdir()

@@ -154,6 +154,13 @@ class _Helper:
                 h.proc.wait()
 
 
+def borrow_helper() -> _Helper:
+    """This process's idle run helper (a new one if none is), taken until it is given
+    back (``give_back()``): for a request of the sweep's parent run
+    (:class:`hcnm_lab.tracking.parent_run.ParentRun`) between the sweep's runs."""
+    return _Helper.take()
+
+
 def prewarm() -> None:
     """Start this process's helper now, for a run it is about to make
     (:meth:`_Helper.prewarm`): called where a run is likely to follow (the app's command

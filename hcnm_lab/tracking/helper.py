@@ -1,7 +1,9 @@
 """The tracking helper process: the server side of :mod:`hcnm_lab.tracking.background`.
 
 ``python -m hcnm_lab.tracking.helper <read fd> <write fd>`` serves the runs of one
-Python process, one after another: each ``open`` makes a new
+Python process, one after another (and, between them, the requests of a sweep's parent
+run whose jobs run in that process: :class:`~hcnm_lab.tracking.parent_run.ParentSession`):
+each ``open`` makes a new
 :class:`~hcnm_lab.tracking.mlflow_writer.MlflowWriter`, whose calls arrive in order
 through the pipe (the writer protocol's methods by name). It tells the run its run id,
 replies, and failures, each as one message; it prints nothing.
@@ -34,6 +36,7 @@ def serve(down: Connection, up: Connection) -> None:
             up.send(msg)
 
     writer: MlflowWriter | None = None
+    parents = _Parents()  # the sweep's parent run, when its jobs run in the run's process
     while True:
         if _flushed_when_due(writer, down, tell):
             continue
@@ -45,19 +48,16 @@ def serve(down: Connection, up: Connection) -> None:
                     writer.close("KILLED")
             return
         try:
-            if op == "open":
+            if op == "parent":  # a request of the sweep's parent run, between runs
+                tell(("parent", parents.answer(args[0])))
+            elif op == "open":
                 writer = None
                 os.chdir(args[0].cwd)  # the run's, which may have moved since the last
                 writer = MlflowWriter(args[0], defer=True)
                 writer.open()
             elif op == "close":
                 w, writer = writer, None
-                try:
-                    if w is not None:
-                        w.close(*args)
-                except Exception as e:
-                    tell(_failure(e, op, None))  # before "closed": the run stops reading
-                tell(("closed",))
+                _close(w, args, tell)
             elif writer is None:
                 continue  # the run could not be opened: only its close matters
             elif op == "finished_run":
@@ -70,6 +70,30 @@ def serve(down: Connection, up: Connection) -> None:
             tell(_failure(e, op, writer))
             if op == "open":
                 writer = None  # the run could not be opened
+
+
+class _Parents:
+    """The requests of a sweep's parent run (:class:`ParentSession`, made on the first)."""
+
+    def __init__(self) -> None:
+        self.session: Any = None
+
+    def answer(self, msg: dict[str, Any]) -> dict[str, Any]:
+        if self.session is None:
+            from hcnm_lab.tracking.parent_run import ParentSession
+
+            self.session = ParentSession()
+        return self.session.handle(msg)
+
+
+def _close(writer: Any, args: list, tell: Any) -> None:
+    """End the run ``writer`` logs (if it was opened), then say ``closed``."""
+    try:
+        if writer is not None:
+            writer.close(*args)
+    except Exception as e:
+        tell(_failure(e, "close", None))  # before "closed": the run stops reading
+    tell(("closed",))
 
 
 def _flushed_when_due(writer: Any, down: Connection, tell: Any) -> bool:

@@ -1,4 +1,5 @@
-"""A sweep's parent MLflow run, made and ended by a helper process.
+"""A sweep's parent MLflow run, made and ended by a helper process (this module's own, or
+the run helper the sweep's jobs use when they run in the launching process).
 
 Before a sweep's jobs are launched, its launching process checks the covering sweeper's
 compositions (about 2.8 s for the paper sweep) and, for ``tracking=mlflow``, creates the
@@ -40,22 +41,39 @@ class ParentRun:
         experiment: The experiment's name (created, with the project's tags, if missing).
         tags: The parent run's tags.
         run_name: Its name.
+        jobs_here: The sweep's jobs run in this process (the basic launcher): the run
+            helper they will use (:mod:`hcnm_lab.tracking.background`, started now if
+            none is idle) serves the parent run too, between the jobs, so MLflow is
+            imported once, not twice. Otherwise a helper of this module's own.
     """
 
-    def __init__(self, uri: str, experiment: str, tags: dict[str, str], run_name: str):
+    def __init__(self, uri: str, experiment: str, tags: dict[str, str], run_name: str,
+                 jobs_here: bool = False):
         self.uri = uri
         self.run_id: str | None = None
         self.experiment_id: str | None = None
-        from hcnm_lab.tracking.background import helper_env
+        self.proc: subprocess.Popen | None = None
+        self._lent: Any = None  # the run helper answering the request in flight
+        if not jobs_here:
+            from hcnm_lab.tracking.background import helper_env
 
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "hcnm_lab.tracking.parent_run"], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=helper_env(),
-            start_new_session=True)
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "hcnm_lab.tracking.parent_run"],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                text=True, env=helper_env(), start_new_session=True)
         self._ask({"op": "start", "uri": uri, "experiment": experiment, "tags": tags,
                    "run_name": run_name})
 
     def _ask(self, msg: dict[str, Any]) -> None:
+        if self.run_id is not None:
+            msg.update(uri=self.uri, experiment_id=self.experiment_id, run_id=self.run_id)
+        if self.proc is None:  # a run helper, borrowed until the answer is read
+            from hcnm_lab.tracking.background import borrow_helper
+
+            self._lent = borrow_helper()
+            with contextlib.suppress(OSError):
+                self._lent.down.send(("parent", msg))
+            return
         try:
             self.proc.stdin.write(json.dumps(msg) + "\n")
             self.proc.stdin.flush()
@@ -63,16 +81,34 @@ class ParentRun:
             pass  # the helper is gone: the answer's absence says so
 
     def _answer(self) -> dict[str, Any]:
-        line = self.proc.stdout.readline()
-        if not line:
-            code = self.proc.wait()
-            raise StoreError(self.uri, "the sweep's tracking helper ended unexpectedly "
-                             f"(exit status {code})")
-        answer = json.loads(line)
+        if self.proc is None:
+            answer = self._lent_answer()
+        else:
+            line = self.proc.stdout.readline()
+            if not line:
+                code = self.proc.wait()
+                raise StoreError(self.uri, "the sweep's tracking helper ended unexpectedly "
+                                 f"(exit status {code})")
+            answer = json.loads(line)
         if "user_error" in answer:
             raise UserError(answer["user_error"])
         if "store_error" in answer:
             raise StoreError(self.uri, answer["store_error"])
+        return answer
+
+    def _lent_answer(self) -> dict[str, Any]:
+        """The borrowed run helper's answer; the helper goes back to the pool."""
+        helper, self._lent = self._lent, None
+        try:
+            kind, answer = helper.up.recv()
+        except (EOFError, OSError):
+            raise StoreError(self.uri, "the sweep's tracking helper ended unexpectedly "
+                             f"(exit status {helper.proc.wait()})") from None
+        if kind != "parent":  # a run's message: the helper is not idle, so not lent again
+            helper.discard()
+            raise StoreError(self.uri, f"the sweep's tracking helper answered {kind!r} to "
+                             "a request of the parent run")
+        helper.give_back()
         return answer
 
     def ready(self) -> None:
@@ -121,7 +157,10 @@ class ParentRun:
             self.close()
 
     def close(self) -> None:
-        """Let the helper exit (it touches nothing more) and wait for it."""
+        """Let the helper exit (it touches nothing more) and wait for it; a borrowed run
+        helper stays with its pool (it ends with this process)."""
+        if self.proc is None:
+            return
         if self.proc.stdin is not None and not self.proc.stdin.closed:
             with contextlib.suppress(OSError):
                 self.proc.stdin.close()
@@ -132,60 +171,90 @@ class ParentRun:
             self.proc.wait()
 
 
+class ParentSession:
+    """The store's side of a parent run: one request at a time (:meth:`handle`), served
+    by this module's helper process or by a run helper (:mod:`hcnm_lab.tracking.helper`)."""
+
+    def __init__(self) -> None:
+        self.c: Any = None
+        self.uri = self.run_id = self.exp = ""
+
+    def _attach(self, msg: dict[str, Any]) -> None:
+        """The run a request after ``start`` is about (each carries its store and ids, so
+        any helper can serve it: a new one, if the first has gone)."""
+        from hcnm_lab.tracking import store
+
+        if self.c is None or self.uri != msg["uri"]:
+            self.c, self.uri = store.open_store(msg["uri"]), msg["uri"]
+        self.exp, self.run_id = msg["experiment_id"], msg["run_id"]
+
+    def _children(self) -> list[Any]:
+        return self.c.search_runs([self.exp], max_results=50000,
+                                  filter_string=f"tags.mlflow.parentRunId = '{self.run_id}'")
+
+    def handle(self, msg: dict[str, Any]) -> dict[str, Any]:
+        """The answer to one request (an error as ``store_error`` or ``user_error``)."""
+        from hcnm_lab.tracking import store
+
+        try:
+            if msg["op"] != "start":
+                self._attach(msg)
+            return getattr(self, "_op_" + msg["op"])(msg)
+        except StoreError as e:
+            return {"store_error": e.cause}
+        except UserError as e:
+            return {"user_error": str(e)}
+        except Exception as e:
+            return {"store_error": store.first_line(e)}
+
+    def _op_start(self, msg: dict[str, Any]) -> dict[str, Any]:
+        from hcnm_lab.tracking import store
+        from hcnm_lab.tracking.ui import experiment_tags
+
+        self.c, self.exp = store.open_experiment(msg["uri"], msg["experiment"], probe=False,
+                                                 tags=experiment_tags())
+        self.uri = msg["uri"]
+        self.run_id = self.c.create_run(self.exp, tags=msg["tags"],
+                                        run_name=msg["run_name"]).info.run_id
+        return {"run_id": self.run_id, "experiment_id": self.exp}
+
+    def _op_children(self, msg: dict[str, Any]) -> dict[str, Any]:
+        return {"children": [
+            {"job_num": r.data.tags.get("job_num"), "status": r.info.status,
+             "run_id": r.info.run_id, "overrides": r.data.tags.get("overrides", ""),
+             "error": r.data.tags.get("error", "")} for r in self._children()]}
+
+    def _op_abandon(self, msg: dict[str, Any]) -> dict[str, Any]:
+        runs = self._children()
+        # jobs whose worker was killed with the sweep never ended their runs; their
+        # finished rounds are stored, so they end as KILLED too
+        running = [r for r in runs if r.info.status == "RUNNING"]
+        for r in running:
+            self.c.set_terminated(r.info.run_id, "KILLED")
+        self.c.set_terminated(self.run_id, "KILLED")
+        return {"finished": sum(r.info.status == "FINISHED" for r in runs),
+                "killed": len(running)}
+
+    def _op_end(self, msg: dict[str, Any]) -> dict[str, Any]:
+        import time
+
+        from mlflow.entities import Metric
+
+        ts = int(time.time() * 1000)
+        self.c.log_batch(self.run_id, metrics=[Metric(k, float(v), ts, 0)
+                                               for k, v in msg["metrics"].items()])
+        if msg["artifact"]:
+            self.c.log_artifact(self.run_id, msg["artifact"])
+        self.c.set_terminated(self.run_id, msg["status"])
+        return {"ok": True}
+
+
 def _serve(requests: Any, answer: Any) -> None:
     """The helper: each request, in order, until its input closes."""
-    import time
-
-    from hcnm_lab.tracking import store
-    from hcnm_lab.tracking.ui import experiment_tags
-
-    c: Any = None
-    run_id = exp = ""
-
-    def children() -> list[Any]:
-        return c.search_runs([exp], filter_string=f"tags.mlflow.parentRunId = '{run_id}'",
-                             max_results=50000)
-
+    session = ParentSession()
     for line in requests:
         msg = json.loads(line)
-        try:
-            if msg["op"] == "start":
-                c, exp = store.open_experiment(msg["uri"], msg["experiment"], probe=False,
-                                               tags=experiment_tags())
-                run_id = c.create_run(exp, tags=msg["tags"], run_name=msg["run_name"]).info.run_id
-                out: dict[str, Any] = {"run_id": run_id, "experiment_id": exp}
-            elif msg["op"] == "children":
-                out = {"children": [
-                    {"job_num": r.data.tags.get("job_num"), "status": r.info.status,
-                     "run_id": r.info.run_id, "overrides": r.data.tags.get("overrides", ""),
-                     "error": r.data.tags.get("error", "")} for r in children()]}
-            elif msg["op"] == "abandon":
-                runs = children()
-                # jobs whose worker was killed with the sweep never ended their runs; their
-                # finished rounds are stored, so they end as KILLED too
-                running = [r for r in runs if r.info.status == "RUNNING"]
-                for r in running:
-                    c.set_terminated(r.info.run_id, "KILLED")
-                c.set_terminated(run_id, "KILLED")
-                out = {"finished": sum(r.info.status == "FINISHED" for r in runs),
-                       "killed": len(running)}
-            else:  # "end"
-                from mlflow.entities import Metric
-
-                ts = int(time.time() * 1000)
-                c.log_batch(run_id, metrics=[Metric(k, float(v), ts, 0)
-                                             for k, v in msg["metrics"].items()])
-                if msg["artifact"]:
-                    c.log_artifact(run_id, msg["artifact"])
-                c.set_terminated(run_id, msg["status"])
-                out = {"ok": True}
-        except StoreError as e:
-            out = {"store_error": e.cause}
-        except UserError as e:
-            out = {"user_error": str(e)}
-        except Exception as e:
-            out = {"store_error": store.first_line(e)}
-        answer.write(json.dumps(out) + "\n")
+        answer.write(json.dumps(session.handle(msg)) + "\n")
         answer.flush()
 
 

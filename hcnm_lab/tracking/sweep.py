@@ -338,15 +338,13 @@ class SweepCallback(Callback):
                 "sweep_dir": str(Path(str(config.hydra.sweep.dir)).resolve()),
                 "jobs": "" if n_jobs is None else str(n_jobs),
             })
-            # made by a helper process while this one checks the jobs' configs
+            # made by a helper process while this one checks the jobs' configs: the
+            # jobs' own helper when they run here (MLflow imported once, not twice)
+            here = bool(t.get("background", True)) and _jobs_run_here(config)
             self._parent = ParentRun(self.uri, name, store.clip_tags(tags),
-                                     f"sweep-{self.sweep_id}")
+                                     f"sweep-{self.sweep_id}", jobs_here=here)
             self._experiment = name
             atexit.register(self._abandon)
-            if t.get("background", True) and _jobs_run_here(config):
-                from hcnm_lab.tracking.background import prewarm
-
-                prewarm()  # the first job's helper imports MLflow meanwhile, too
         if threading.current_thread() is threading.main_thread():
             self._old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         if getattr(_sweeper(config), "calls_before_launch", False):
