@@ -39,7 +39,10 @@ pytestmark = pytest.mark.slow
 # Figures off: these cases are about the store and the disk; drawing a run's two figures
 # cost each run about 2 s (they are tested in test_tracking.py and test_draw.py).
 SHORT = ["max_rounds=2", "sim.round_time_limit_s=30", "tracking.figures=false"]
-LONG = ["max_rounds=1000", "sim.round_time_limit_s=30",  # interrupted long before the end
+# interrupted long before the end: a run that reached its end before the helper, some
+# hundreds of rounds behind, reported a fault raised it at its close instead (1000 rounds
+# were not always enough once rounds carried the field's measures, about 22 KiB each)
+LONG = ["max_rounds=100000", "sim.round_time_limit_s=30",
         "tracking.figures=false"]
 
 
