@@ -18,6 +18,7 @@ from hcnm_lab.app import compose
 from hcnm_lab.build import build_world
 from hcnm_lab.config import Settings, settings_from
 from hcnm_lab.errors import UserError
+from hcnm_lab.metrics import REPORT_COLUMNS
 from hcnm_lab.runner import World
 from hcnm_lab.tracking.writer import NullWriter
 
@@ -67,8 +68,7 @@ def one_run(scene: str, learner: str, seed: int, extra: list[str],
             "eval_success": summ.get("eval/success", math.nan),
             "eval_collisions": summ.get("eval/collisions", math.nan),
             "eval_path_ratio": summ.get("eval/path_ratio", math.nan),
-            **{k: summ.get(f"eval/{k[5:].replace('outcome_', 'outcome/')}", math.nan)
-               for k in EVAL_MEASURES},
+            **{k: summ.get(REPORT_COLUMNS[k], math.nan) for k in EVAL_MEASURES},
             "collisions": sum(counts.learning), "rounds": len(counts.learning),
             "late_collisions": sum(late), "late_rounds": len(late),
             "lock_rounds": sum(c > LOCK_COLLISIONS for c in late),
@@ -76,7 +76,8 @@ def one_run(scene: str, learner: str, seed: int, extra: list[str],
 
 
 #: The field's measures of the evaluation round a run result carries (its ``eval/*`` mean,
-#: NaN without evaluation rounds): SPL, the three outcomes, near misses, least clearance.
+#: NaN without evaluation rounds), named as the report's columns
+#: (:data:`hcnm_lab.metrics.REPORT_COLUMNS`): SPL, the outcomes, near misses, clearance.
 EVAL_MEASURES = ("eval_spl", "eval_outcome_success", "eval_outcome_collision",
                  "eval_outcome_timeout", "eval_near_misses_25cm", "eval_near_misses_50cm",
                  "eval_min_clearance_m")

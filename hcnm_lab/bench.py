@@ -20,8 +20,9 @@ full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (th
 :func:`summarise`): converged share, median converged round, mean convergence time,
 evaluation success and median evaluation collisions, the evaluation round's SPL, outcome
 split (success / collision / timeout), near misses and least clearance (means over runs,
-:mod:`hcnm_lab.metrics`), collisions per round, and counts over learning rounds 4 and later (``late_collisions``; ``lock_rounds``, rounds with more
-than 100 collisions, the mark of a lock). Config overrides (every ``key=value`` argument)
+:mod:`hcnm_lab.metrics`), collisions per round, and counts over learning rounds 4 and
+later (``late_collisions``; ``lock_rounds``, rounds with more than 100 collisions, the
+mark of a lock). Config overrides (every ``key=value`` argument)
 may stand anywhere; every config is composed and validated once before any run. Seeds of the tuning
 range (:mod:`hcnm_lab.seedsets`) are refused: a reported number never rests on them.
 Tuning is :mod:`hcnm_lab.tune`.

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hcnm_lab.metrics import PATHS_CONVERGED_P
+from hcnm_lab.metrics import OUTCOMES, PATHS_CONVERGED_P
 from hcnm_lab.report import stats
 from hcnm_lab.report.aggregate import aggregates_markdown, outcome_split, power_markdown
 from hcnm_lab.report.analysis import Analysis
@@ -324,8 +324,7 @@ def _pct(v: float) -> str:
 
 def _field_row(scene: str, r: pd.Series) -> str:
     """One row of :func:`field_markdown`."""
-    split = " / ".join(_pct(r[f"eval_outcome_{o}_rate"])
-                       for o in ("success", "collision", "timeout"))
+    split = " / ".join(_pct(r[f"eval_outcome_{o}_rate"]) for o in OUTCOMES)
     near = " / ".join(_num(r[f"eval_near_misses_{d}_mean"], ".0f") for d in ("25cm", "50cm"))
     spl = fmt_ci(r["eval_spl_mean"], r["eval_spl_lo"], r["eval_spl_hi"], 2, r["eval_spl_n"])
     return (f"| {scene} | {_learner_name(r)} | {spl} | {split} (n={r['eval_outcome_n']}) | "

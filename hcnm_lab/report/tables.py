@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hcnm_lab.metrics import OUTCOMES
 from hcnm_lab.report import stats
 from hcnm_lab.report.stats import Interval
 
@@ -174,10 +175,6 @@ def _row(scene: str, learner: str, phase: str, g: pd.DataFrame) -> dict[str, Any
         "max_rounds": mr[0] if len(mr) == 1 else "/".join(map(str, mr)),
         **field_measures(g),
     }
-
-
-#: The outcomes a summary row gives the share of (``eval_outcome_<o>_rate``).
-OUTCOMES = ("success", "collision", "timeout")
 
 
 def field_measures(g: pd.DataFrame) -> dict[str, Any]:
