@@ -79,6 +79,8 @@ class _Parents:
         self.session: Any = None
 
     def answer(self, msg: dict[str, Any]) -> dict[str, Any]:
+        if "cwd" in msg:  # the sweep's folder (a run's, since gone, may be the current)
+            os.chdir(msg["cwd"])
         if self.session is None:
             from hcnm_lab.tracking.parent_run import ParentSession
 

@@ -70,6 +70,8 @@ class ParentRun:
         if self.proc is None:  # a run helper, borrowed until the answer is read
             from hcnm_lab.tracking.background import borrow_helper
 
+            msg["cwd"] = os.getcwd()  # the helper works where the last run it served did
+
             self._lent = borrow_helper()
             with contextlib.suppress(OSError):
                 self._lent.down.send(("parent", msg))
