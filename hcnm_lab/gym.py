@@ -61,6 +61,61 @@ def scene_names() -> list[str]:
         return sorted(GlobalHydra.instance().config_loader().get_group_options("env"))
 
 
+class Observer:
+    """What an agent sees of a :class:`~hcnm_lab.sensing.states.Perception` (the module
+    docstring's two observations): :attr:`space`, and the encoding (call it).
+
+    Args:
+        mode: ``discrete`` or ``raw``.
+        space: The state space (its sub-task spaces' sizes make the ``Discrete`` index).
+        body_radius: The robot's radius (m): clearances go down to minus it.
+        sensor_range: Clearances go up to it (m).
+        mover_extent: The largest mover's extent (m): dynamic clearances go down to
+            minus it and the body radius.
+        diagonal: The scene's diagonal (m), the largest target distance; the ``Box``'s
+            bounds are unbounded where an argument is None (the readings are then not
+            clipped).
+    """
+
+    def __init__(self, mode: str, space: Any, body_radius: float | None = None,
+                 sensor_range: float | None = None, mover_extent: float | None = None,
+                 diagonal: float | None = None):
+        from hcnm_lab.sensing.states import SUBTASKS
+
+        if mode not in OBSERVATIONS:
+            raise UserError(f"observation: must be one of {', '.join(OBSERVATIONS)}; "
+                            f"got {mode!r}")
+        self.mode = mode
+        self.names = SUBTASKS
+        sizes = [space.size(name) for name in SUBTASKS]
+        #: Where each sub-task's states begin in the ``Discrete`` index.
+        self.offsets = tuple(int(x) for x in np.cumsum([0, *sizes[:-1]]))
+        if mode == "discrete":
+            self.space = spaces.Discrete(int(sum(sizes)))
+            self.clip = False
+            return
+        inf = math.inf
+        r = inf if body_radius is None else body_radius
+        rng = inf if sensor_range is None else sensor_range
+        big = inf if mover_extent is None else mover_extent
+        diag = inf if diagonal is None else diagonal
+        low = np.array([-r] * 3 + [-(r + big)] * 3 + [0.0, -math.pi, -math.pi, 0.0])
+        high = np.array([rng] * 6 + [diag, math.pi, math.pi, 1.0])
+        self.space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
+                                dtype=np.float32)
+        self.clip = bool(np.isfinite(low).all() and np.isfinite(high).all())
+
+    def __call__(self, p: Any) -> int | np.ndarray:
+        """The observation of perception ``p``."""
+        if self.mode == "discrete":
+            return int(self.offsets[p.subtask] + p.states[self.names[p.subtask]])
+        r = p.readings
+        td = 0.0 if r.theta_d is None else r.theta_d
+        v = np.array([*r.static, *r.dynamic, r.d_target, r.theta, td,
+                      float(r.theta_d is not None)], dtype=np.float32)
+        return np.clip(v, self.space.low, self.space.high) if self.clip else v
+
+
 class NavEnv(gymnasium.Env):
     """One scene of HCNM Lab as a Gymnasium environment (see the module docstring).
 
@@ -84,7 +139,6 @@ class NavEnv(gymnasium.Env):
                  render_mode: str | None = None):
         from hcnm_lab.assemble import assemble
         from hcnm_lab.learning.hierarchy import build_hierarchy
-        from hcnm_lab.sensing.states import SUBTASKS
 
         if observation not in OBSERVATIONS:
             raise UserError(f"observation: must be one of {', '.join(OBSERVATIONS)}; "
@@ -109,18 +163,13 @@ class NavEnv(gymnasium.Env):
         #: The leaf behaviours, indexed by action.
         self.behaviours = list(single.nodes[0].leaves)
         self.action_space = spaces.Discrete(len(self.behaviours))
-        sizes = [self.world.space.size(name) for name in SUBTASKS]
-        self.offsets = tuple(int(x) for x in np.cumsum([0, *sizes[:-1]]))
-        if observation == "discrete":
-            self.observation_space = spaces.Discrete(int(sum(sizes)))
-        else:
-            r, rng = self.engine.robot.body_radius, s.subtasks.sensor_range
-            big = max([d.extent for d in self.engine.scene.dynamic], default=0.0)
-            diag = math.hypot(self.engine.scene.width, self.engine.scene.height)
-            low = np.array([-r] * 3 + [-(r + big)] * 3 + [0.0, -math.pi, -math.pi, 0.0])
-            high = np.array([rng] * 6 + [diag, math.pi, math.pi, 1.0])
-            self.observation_space = spaces.Box(low.astype(np.float32),
-                                                high.astype(np.float32), dtype=np.float32)
+        eng = self.engine
+        big = max([d.extent for d in eng.scene.dynamic], default=0.0)
+        self.observer = Observer(observation, self.world.space, eng.robot.body_radius,
+                                 s.subtasks.sensor_range, big,
+                                 math.hypot(eng.scene.width, eng.scene.height))
+        self.observation_space = self.observer.space
+        self.offsets = self.observer.offsets
         self._sim = None
         self._obs = None
         self._done = True
@@ -180,15 +229,7 @@ class NavEnv(gymnasium.Env):
         return self.engine.trajectory()
 
     def _encode(self, p):
-        from hcnm_lab.sensing.states import SUBTASKS
-
-        if self.observation_mode == "discrete":
-            return int(self.offsets[p.subtask] + p.states[SUBTASKS[p.subtask]])
-        r = p.readings
-        td = 0.0 if r.theta_d is None else r.theta_d
-        v = np.array([*r.static, *r.dynamic, r.d_target, r.theta, td,
-                      float(r.theta_d is not None)], dtype=np.float32)
-        return np.clip(v, self.observation_space.low, self.observation_space.high)
+        return self.observer(p)
 
     def _info(self, p) -> dict[str, Any]:
         from hcnm_lab.sensing.states import SUBTASKS

@@ -10,6 +10,10 @@ from typing import Any, TextIO
 from hcnm_lab.registry import TRACKERS
 from hcnm_lab.tracking.writer import NullWriter
 
+#: The exploration schedule's record, by learner kind: HCNM's and the single CNM's
+#: temperature, HRLM's and DQN's epsilon, an on-policy deep learner's learning rate.
+SCHEDULES = ("learner/temperature", "learner/epsilon", "learner/learning_rate")
+
 
 class ConsoleWriter(NullWriter):
     """Prints a row per round and the run's summary to ``stream`` (stdout by default:
@@ -30,7 +34,7 @@ class ConsoleWriter(NullWriter):
         evaluation = bool(getattr(result, "evaluation", False))
         pre = "eval" if evaluation else "round"
         rec = records
-        sched = rec.get("learner/temperature", rec.get("learner/epsilon", math.nan))
+        sched = next((rec[k] for k in SCHEDULES if k in rec), math.nan)
         print(f"{step:>5} {('eval' if evaluation else 'learn'):>5} "
               f"{int(rec[pre + '/success']):>7} {int(rec[pre + '/collisions']):>10} "
               f"{rec[pre + '/sim_time_s']:>10.1f} {int(rec[pre + '/decisions']):>9} "

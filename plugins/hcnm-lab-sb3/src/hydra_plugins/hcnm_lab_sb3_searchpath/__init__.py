@@ -1,0 +1,1 @@
+"""Hydra discovers this package under the ``hydra_plugins`` namespace package."""
