@@ -33,6 +33,10 @@ seed), which ``python -m hcnm_lab.report.aggregate PATH`` aggregates across scen
 ``python -m hcnm_lab.bench tracking [--repeats N] [--uri URI]``: what MLflow logging
 costs a whole 10-round ``mixed`` run, against ``tracking=none``, with the background
 helper and inline (one JSON line per mode: median wall time, overhead).
+
+``python -m hcnm_lab.bench curves --learners ... --scenes ... --rounds N --out DIR``:
+sample-efficiency curves over a long budget of learning rounds, resumable
+(:mod:`hcnm_lab.report.curves`).
 """
 
 from __future__ import annotations
@@ -374,11 +378,17 @@ def main(argv: list[str] | None = None) -> None:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
     commands = {"learning": _learning_main, "profile": _profile_main,
-                "tracking": _tracking_main}
+                "tracking": _tracking_main, "curves": _curves_main}
     if argv and argv[0] in commands:
         commands[argv[0]](argv[1:])
     else:
         _speed_main(argv)
+
+
+def _curves_main(argv: list[str]) -> None:
+    from hcnm_lab.report.curves import main as curves
+
+    raise SystemExit(curves(argv))
 
 
 def _is_override(arg: str) -> bool:

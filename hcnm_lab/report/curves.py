@@ -1,0 +1,250 @@
+"""Sample-efficiency curves: every learner given a long budget of learning rounds, and
+how often its rounds succeed, round after round.
+
+``python -m hcnm_lab.bench curves --learners hcnm hrlm dqn ppo --scenes mixed
+heldout_clutter --seeds 3 --rounds 200 --out DIR`` plays every (scene, learner, seed) for
+``--rounds`` learning rounds (no evaluation round, no stop at convergence; other
+``key=value`` arguments are overrides for every run) on ``--jobs`` processes, and keeps
+each run's rounds as ``DIR/runs/<scene>__<learner>__<seed>.csv``, written whole when the
+run ends: the same command again plays only the runs not yet on disk. Then it writes
+
+* ``DIR/curves.png``: per scene, the share of converged rounds (reached the goal, no
+  collision) and the SPL of the learning rounds, in windows of ``--window`` rounds,
+  against rounds (log scale): the mean over seeds, and the range of the seeds' own
+  window means shaded;
+* ``DIR/curves.md`` (and printed): per scene and learner, the converged share of rounds
+  1-10 (the paper's budget) and of the last ``--window`` rounds, the first window whose
+  mean converged share reaches one half, and the simulated hours the runs played, so
+  that a budget reads both in rounds and in simulated time.
+
+The rounds are learning rounds: they explore (an evaluation round does not); the curve
+is what a learner achieves while it learns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+#: Per-round records each run's CSV keeps (``round/<name>``).
+COLUMNS = ("success", "converged", "spl", "collisions", "sim_time_s", "decisions")
+#: The paper's budget of learning rounds (docs/model.md §6).
+PAPER_ROUNDS = 10
+
+
+def run_file(out: Path, scene: str, learner: str, seed: int) -> Path:
+    """Where one run's rounds are kept."""
+    return out / "runs" / f"{scene}__{learner}__{seed}.csv"
+
+
+def play(task: tuple[str, str, int, int, list[str], str]) -> str:
+    """One run's learning rounds into its CSV (written whole: a run cut short leaves
+    nothing, and is played again)."""
+    from hcnm_lab.assemble import assemble
+    from hcnm_lab.files import write_whole
+    from hcnm_lab.runner import run_rounds
+
+    scene, learner, seed, rounds, extra, path = task
+    _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
+                     f"max_rounds={rounds}", "eval_rounds=0", *extra], record=False)
+    summary = run_rounds(w, rounds, 0)
+    df = pd.DataFrame([{c: r[f"round/{c}"] for c in COLUMNS} for r in summary["rounds"]])
+    df.insert(0, "round", np.arange(1, len(df) + 1))
+    write_whole(Path(path), lambda tmp: df.to_csv(tmp, index=False))
+    return path
+
+
+def run_all(scenes: list[str], learners: list[str], seeds: list[int], rounds: int,
+            extra: list[str], out: Path, jobs: int) -> pd.DataFrame:
+    """Play the runs not yet in ``out`` (progress on stderr), then read them all."""
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    tasks = [(sc, le, sd, rounds, extra, str(run_file(out, sc, le, sd)))
+             for sc in scenes for le in learners for sd in seeds]
+    todo = [t for t in tasks if not Path(t[-1]).exists()]
+    print(f"curves: {len(tasks) - len(todo)} of {len(tasks)} runs on disk; playing "
+          f"{len(todo)} on {jobs} processes", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    if todo:
+        with ProcessPoolExecutor(max(1, min(jobs, len(todo)))) as ex:
+            for i, path in enumerate(ex.map(play, todo), 1):
+                print(f"curves: {i}/{len(todo)} {Path(path).stem} "
+                      f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+    return read_runs(out, [t[-1] for t in tasks])
+
+
+def read_runs(out: Path, paths: list[str]) -> pd.DataFrame:
+    """The rounds of the runs at ``paths``, with scene, learner and seed columns."""
+    frames = []
+    for p in paths:
+        scene, learner, seed = Path(p).stem.split("__")
+        df = pd.read_csv(p)
+        df.insert(0, "seed", int(seed))
+        df.insert(0, "learner", learner)
+        df.insert(0, "scene", scene)
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def windowed(rounds: pd.DataFrame, measure: str, window: int) -> pd.DataFrame:
+    """Per scene, learner and seed, the mean of ``measure`` in consecutive windows of
+    ``window`` rounds (a window's x is its last round; NaN rounds, such as SPL where the
+    shortest path is unknown, are left out of its mean)."""
+    df = rounds.assign(win=(rounds["round"] - 1) // window)
+    g = df.groupby(["scene", "learner", "seed", "win"])
+    w = g[measure].mean().rename("value").reset_index()
+    w["round"] = g["round"].max().to_numpy()
+    return w
+
+
+def curve_table(rounds: pd.DataFrame, window: int) -> pd.DataFrame:
+    """One row per scene and learner (see the module docstring)."""
+    from hcnm_lab.report.tables import LEARNERS, order
+
+    rows = []
+    conv = windowed(rounds, "converged", window)
+    for scene in dict.fromkeys(rounds["scene"]):
+        for learner in order(rounds.loc[rounds["scene"] == scene, "learner"], LEARNERS):
+            r = rounds[(rounds["scene"] == scene) & (rounds["learner"] == learner)]
+            last = r[r["round"] > r["round"].max() - window]
+            c = conv[(conv["scene"] == scene) & (conv["learner"] == learner)]
+            mean = c.groupby("round")["value"].mean()
+            half = mean[mean >= 0.5]
+            rows.append({
+                "scene": scene, "learner": learner, "seeds": r["seed"].nunique(),
+                "rounds": int(r["round"].max()),
+                f"converged_rounds_1_{PAPER_ROUNDS}": r.loc[r["round"] <= PAPER_ROUNDS,
+                                                            "converged"].mean(),
+                f"converged_last_{window}": last["converged"].mean(),
+                f"spl_last_{window}": last["spl"].mean(),
+                "first_window_half_converged": int(half.index[0]) if len(half) else math.nan,
+                "sim_hours_per_run": r["sim_time_s"].sum() / 3600 / r["seed"].nunique(),
+            })
+    return pd.DataFrame(rows)
+
+
+def table_markdown(table: pd.DataFrame, window: int) -> str:
+    """:func:`curve_table` as Markdown."""
+    def pct(v):
+        return "-" if pd.isna(v) else f"{100 * v:.0f}%"
+
+    def num(v):
+        return "-" if pd.isna(v) else f"{v:.2f}"
+
+    head = (f"| scene | learner | seeds | rounds | converged, rounds 1-{PAPER_ROUNDS} | "
+            f"converged, last {window} | SPL, last {window} | rounds to 50% converged "
+            f"| simulated h per run |")
+    lines = [head, "|" + "---|" * 9]
+    for r in table.to_dict("records"):
+        first = r["first_window_half_converged"]
+        lines.append(
+            f"| {r['scene']} | {r['learner']} | {r['seeds']} | {r['rounds']} | "
+            f"{pct(r[f'converged_rounds_1_{PAPER_ROUNDS}'])} | "
+            f"{pct(r[f'converged_last_{window}'])} | "
+            f"{num(r[f'spl_last_{window}'])} | "
+            f"{'never' if pd.isna(first) else f'<= {int(first)}'} | "
+            f"{r['sim_hours_per_run']:.1f} |")
+    return "\n".join(lines)
+
+
+def fig_curves(rounds: pd.DataFrame, window: int):
+    """Per scene: converged share and SPL against rounds, one line per learner."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hcnm_lab.report.tables import LEARNERS, colors_for, label, order
+
+    scenes = list(dict.fromkeys(rounds["scene"]))
+    learners = order(rounds["learner"], LEARNERS)
+    colors = colors_for(learners)
+    fig, axes = plt.subplots(2, len(scenes), figsize=(4.2 * len(scenes), 6.4),
+                             squeeze=False, sharex=True, sharey="row")
+    for row, (measure, name) in enumerate((("converged", "converged share"),
+                                            ("spl", "SPL"))):
+        w = windowed(rounds, measure, window)
+        for j, scene in enumerate(scenes):
+            ax = axes[row][j]
+            for le in learners:
+                c = w[(w["scene"] == scene) & (w["learner"] == le)]
+                if c.empty:
+                    continue
+                g = c.groupby("round")["value"]
+                x = g.mean().index.to_numpy()
+                ax.plot(x, g.mean().to_numpy(), color=colors[le], label=label(le), lw=1.6)
+                ax.fill_between(x, g.min().to_numpy(), g.max().to_numpy(),
+                                color=colors[le], alpha=0.15, lw=0)
+            ax.axvline(PAPER_ROUNDS, color="0.5", ls=":", lw=1)
+            ax.set_xscale("log")
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(alpha=0.3)
+            if row == 0:
+                ax.set_title(scene)
+            else:
+                ax.set_xlabel(f"learning round (windows of {window})")
+            if j == 0:
+                ax.set_ylabel(name)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(learners), frameon=False)
+    fig.suptitle(f"Sample efficiency: learning rounds, mean over seeds (band: the seeds' "
+                 f"range); dotted: the paper's {PAPER_ROUNDS} rounds", y=0.005, va="bottom",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0.03, 1, 0.94))
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: see the module docstring."""
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench curves",
+                                description=__doc__.split("\n\n")[0])
+    p.add_argument("--learners", nargs="+", default=["hcnm", "cnm", "hrlm"])
+    p.add_argument("--scenes", nargs="+", default=["mixed"])
+    p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--seed-offset", type=int, default=40_000,
+                   help="first seed (fresh seeds: no reported number of the paper's "
+                   "study uses 40000 and up below the tuning seeds)")
+    p.add_argument("--rounds", type=int, default=200)
+    p.add_argument("--window", type=int, default=10)
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--out", required=True, type=Path)
+    p.add_argument("overrides", nargs="*", help="config overrides for every run")
+    a = p.parse_args(argv)
+    from hcnm_lab.bench import _is_override, check_configs
+    from hcnm_lab.errors import UserError
+    from hcnm_lab.seedsets import check_report_seeds
+
+    taken = {x for x in a.scenes + a.learners if _is_override(x)}
+    extra = [x for x in (argv or sys.argv[1:]) if x in taken or x in a.overrides]
+    a.scenes = [x for x in a.scenes if x not in taken]
+    a.learners = [x for x in a.learners if x not in taken]
+    if a.rounds < 1 or a.window < 1 or a.seeds < 1:
+        raise SystemExit("curves: --rounds, --window and --seeds must be at least 1")
+    seeds = list(range(a.seed_offset, a.seed_offset + a.seeds))
+    try:
+        check_report_seeds(seeds, "curves")
+    except UserError as e:
+        raise SystemExit(str(e)) from None
+    check_configs(a.scenes, a.learners, extra)
+    rounds = run_all(a.scenes, a.learners, seeds, a.rounds, extra, a.out, a.jobs)
+    table = curve_table(rounds, a.window)
+    text = table_markdown(table, a.window)
+    (a.out / "curves.md").write_text(text + "\n")
+    table.to_csv(a.out / "curves.csv", index=False)
+    fig = fig_curves(rounds, a.window)
+    fig.savefig(a.out / "curves.png", dpi=110)
+    print(text)
+    print(f"curves: wrote {a.out / 'curves.png'}, curves.md, curves.csv", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
