@@ -37,6 +37,13 @@ helper and inline (one JSON line per mode: median wall time, overhead).
 ``python -m hcnm_lab.bench curves --learners ... --scenes ... --rounds N --out DIR``:
 sample-efficiency curves over a long budget of learning rounds, resumable
 (:mod:`hcnm_lab.report.curves`).
+
+``python -m hcnm_lab.bench gym [--scene S] [--num-envs 16] [--seconds 5] [--irsim PYTHON]``:
+the Gymnasium door's speed with random actions (:func:`gym_speed`): the single env
+(Gymnasium's ``benchmark_step``) and ``gymnasium.make_vec`` of ``--num-envs`` copies, sync
+and async, in steps per second and simulated seconds per second (a step here is one leaf
+behaviour, several 0.1 s ticks); with ``--irsim``, a Python that has ir-sim, the peer's
+own benchmark (docs/peers/irsim) in the same run, one 0.1 s tick a step.
 """
 
 from __future__ import annotations
@@ -61,6 +68,8 @@ from hcnm_lab.engine.sim import ENGINES
 from hcnm_lab.metrics import OUTCOMES
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
+#: The repository (docs/peers/irsim is the peer benchmark).
+ROOT = Path(__file__).resolve().parent.parent
 LEARNERS = ("hcnm", "cnm", "hrlm")
 
 
@@ -378,7 +387,8 @@ def main(argv: list[str] | None = None) -> None:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
     commands = {"learning": _learning_main, "profile": _profile_main,
-                "tracking": _tracking_main, "curves": _curves_main}
+                "tracking": _tracking_main, "curves": _curves_main,
+                "gym": _gym_main}
     if argv and argv[0] in commands:
         commands[argv[0]](argv[1:])
     else:
@@ -389,6 +399,97 @@ def _curves_main(argv: list[str]) -> None:
     from hcnm_lab.report.curves import main as curves
 
     raise SystemExit(curves(argv))
+
+
+def gym_speed(scene: str = "mixed", num_envs: int = 16, seconds: float = 5.0,
+              modes: tuple[str, ...] = ("sync", "async"), seed: int = 0) -> list[dict[str, Any]]:
+    """Steps per second of ``hcnm_lab/Nav-v0`` under random actions, reset at each
+    episode's end: one env, then ``make_vec`` of ``num_envs`` in each of ``modes`` (a
+    vector step counts ``num_envs`` steps). Each row also has the simulated seconds per
+    wall second (the ticks the steps played, times 0.1 s)."""
+    import gymnasium
+
+    import hcnm_lab.gym  # noqa: F401 (registers the id)
+
+    rows = []
+    env = gymnasium.make("hcnm_lab/Nav-v0", scene=scene)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    steps, ticks, t0 = 0, 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        _, _, term, trunc, info = env.step(env.action_space.sample())
+        steps, ticks = steps + 1, ticks + info["ticks"]
+        if term or trunc:
+            env.reset()
+    wall = time.perf_counter() - t0
+    dt = env.unwrapped.engine.dt
+    rows.append({"env": f"{scene}, 1 env", "steps": steps, "seconds": round(wall, 3),
+                 "steps_per_s": round(steps / wall), "sim_s_per_s": round(ticks * dt / wall)})
+    env.close()
+    for mode in modes:
+        vec = gymnasium.make_vec("hcnm_lab/Nav-v0", num_envs=num_envs,
+                                 vectorization_mode=mode, scene=scene)
+        vec.reset(seed=seed)
+        vec.action_space.seed(seed)
+        steps, ticks, t0 = 0, 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            _, _, _, _, info = vec.step(vec.action_space.sample())
+            # an env that ended resets on its next step, which plays no behaviour: count
+            # the envs whose step played one (Gymnasium's mask ``_ticks``)
+            played = info.get("_ticks", np.ones(num_envs, dtype=bool))
+            steps += int(np.sum(played))
+            ticks += int(np.sum(np.where(played, info.get("ticks", 0), 0)))
+        wall = time.perf_counter() - t0
+        vec.close()
+        rows.append({"env": f"{scene}, make_vec {num_envs} {mode}", "steps": steps,
+                     "seconds": round(wall, 3), "steps_per_s": round(steps / wall),
+                     "sim_s_per_s": round(ticks * dt / wall)})
+    return rows
+
+
+def irsim_speed(python: str, steps: int = 3000) -> dict[str, Any]:
+    """ir-sim's own benchmark (docs/peers/irsim/bench.py, lidar scene) run by ``python``."""
+    import re
+    import subprocess
+
+    here = ROOT / "docs" / "peers" / "irsim"
+    proc = subprocess.run([python, "bench.py", str(steps), "scene.yaml"], cwd=here,
+                          capture_output=True, text=True, env={**os.environ,
+                                                               "MPLBACKEND": "Agg"})
+    m = re.search(r"steps_per_s=(\d+)", proc.stdout)
+    if proc.returncode != 0 or m is None:
+        raise SystemExit(f"bench: ir-sim's benchmark failed with {python}: "
+                         f"{(proc.stderr or proc.stdout).strip().splitlines()[-1:]}")
+    return {"env": "ir-sim 2.12, lidar scene (1 tick a step)", "steps": steps,
+            "steps_per_s": int(m.group(1)), "sim_s_per_s": round(int(m.group(1)) * 0.1)}
+
+
+def _gym_main(argv: list[str]) -> None:
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench gym")
+    p.add_argument("--scene", default="mixed")
+    p.add_argument("--num-envs", type=int, default=16)
+    p.add_argument("--seconds", type=float, default=5.0, help="wall seconds per row")
+    p.add_argument("--modes", nargs="*", default=["sync", "async"])
+    p.add_argument("--irsim", metavar="PYTHON", help="a Python with ir-sim installed")
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(argv)
+    rows = gym_speed(a.scene, a.num_envs, a.seconds, tuple(a.modes))
+    if a.irsim:
+        rows.append(irsim_speed(a.irsim))
+        ref = rows[-1]["steps_per_s"]
+        for r in rows[:-1]:
+            r["vs_irsim"] = round(r["steps_per_s"] / ref, 1)
+    single = rows[0]["steps_per_s"]
+    for r in rows[1:]:
+        if "make_vec" in r["env"]:
+            r["vs_single"] = round(r["steps_per_s"] / single, 2)
+    for r in rows:
+        if a.json:
+            print(json.dumps(r))
+        else:
+            extra = "".join(f"  {k}={r[k]}" for k in ("vs_single", "vs_irsim") if k in r)
+            print(f"{r['env']:>42} {r['steps_per_s']:>9,} steps/s "
+                  f"{r['sim_s_per_s']:>9,} sim s/s{extra}")
 
 
 def _is_override(arg: str) -> bool:

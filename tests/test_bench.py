@@ -145,3 +145,75 @@ def test_profile_splits_a_decision_into_its_stages(capsys):
     assert row["decisions"] > 0 and all(v >= 0 for k, v in stages.items() if k != "rest")
     # the stages and the rest add up to the whole (each rounded to 0.1 us)
     assert sum(stages.values()) == pytest.approx(row["cpu_us_per_decision"], abs=1.0)
+
+
+def test_gym_rows_count_played_steps_and_their_simulated_time(capsys):
+    main(["gym", "--json", "--seconds", "0.3", "--num-envs", "2", "--modes", "sync"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["env"] for r in rows] == ["mixed, 1 env", "mixed, make_vec 2 sync"]
+    for r in rows:
+        assert r["steps"] > 0
+        # a step is one leaf behaviour: at least one 0.1 s tick, at most a round's 300 s
+        assert r["steps_per_s"] * 0.1 <= r["sim_s_per_s"] <= r["steps_per_s"] * 300
+    assert rows[1]["vs_single"] == round(rows[1]["steps_per_s"] / rows[0]["steps_per_s"], 2)
+
+
+def test_curves_keep_each_run_on_disk_and_play_only_the_missing(tmp_path, capsys):
+    import pandas as pd
+
+    argv = ["curves", "--learners", "hcnm", "hrlm", "--scenes", "static", "--seeds", "2",
+            "--rounds", "3", "--window", "2", "--jobs", "1", "--out", str(tmp_path),
+            "sim.round_time_limit_s=30"]
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 0
+    runs = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert runs == [f"static__{le}__{sd}.csv" for le in ("hcnm", "hrlm")
+                    for sd in (40000, 40001)]
+    df = pd.read_csv(tmp_path / "runs" / runs[0])
+    assert list(df["round"]) == [1, 2, 3] and (df["sim_time_s"] <= 30).all()
+    assert (tmp_path / "curves.png").stat().st_size > 10_000
+    first = capsys.readouterr()
+    assert "playing 4 on 1 processes" in first.err
+    with pytest.raises(SystemExit):
+        main(argv)
+    again = capsys.readouterr()
+    assert "4 of 4 runs on disk; playing 0" in again.err
+    assert again.out == first.out  # the same table from the same runs
+
+
+def test_curve_windows_and_the_papers_budget_are_counted_from_the_rounds():
+    import pandas as pd
+
+    from hcnm_lab.report.curves import curve_table, windowed
+
+    rows = [{"scene": "s", "learner": "hcnm", "seed": sd, "round": r,
+             "converged": float(r > 10 + sd), "success": 1.0, "spl": 0.5 if r > 10 else 0.0,
+             "collisions": 0.0, "sim_time_s": 360.0, "decisions": 1.0}
+            for sd in (0, 1) for r in range(1, 21)]
+    df = pd.DataFrame(rows)
+    w = windowed(df, "converged", 5)
+    assert list(w[w["seed"] == 1]["value"]) == [0.0, 0.0, 0.8, 1.0]
+    assert list(w[w["seed"] == 1]["round"]) == [5, 10, 15, 20]
+    (t,) = curve_table(df, 5).to_dict("records")
+    assert t["converged_rounds_1_10"] == 0.0 and t["converged_last_5"] == 1.0
+    assert t["spl_last_5"] == 0.5
+    # windows' mean over seeds: round 15's is (1.0 + 0.8) / 2 >= 0.5, round 10's is 0
+    assert t["first_window_half_converged"] == 15
+    assert t["sim_hours_per_run"] == pytest.approx(2.0)
+
+
+def test_widening_windows_cover_every_round_once_and_end_at_the_papers_budget():
+    import pandas as pd
+
+    from hcnm_lab.report.curves import PAPER_ROUNDS, windowed
+
+    df = pd.DataFrame({"scene": "s", "learner": "l", "seed": 0,
+                       "round": range(1, 301), "converged": [float(r) for r in range(1, 301)]})
+    w = windowed(df, "converged", None)
+    ends = list(w["round"])
+    assert ends[:3] == [1, 2, 3] and PAPER_ROUNDS in ends and ends[-1] == 300
+    assert ends == sorted(set(ends))
+    # each window's mean is the mean of its own rounds: (first + last) / 2 here
+    starts = [1] + [e + 1 for e in ends[:-1]]
+    assert list(w["value"]) == [(a + b) / 2 for a, b in zip(starts, ends, strict=True)]

@@ -9,9 +9,9 @@ each run's rounds as ``DIR/runs/<scene>__<learner>__<seed>.csv``, written whole 
 run ends: the same command again plays only the runs not yet on disk. Then it writes
 
 * ``DIR/curves.png``: per scene, the share of converged rounds (reached the goal, no
-  collision) and the SPL of the learning rounds, in windows of ``--window`` rounds,
-  against rounds (log scale): the mean over seeds, and the range of the seeds' own
-  window means shaded;
+  collision) and the SPL of the learning rounds against rounds (log scale, in windows
+  that widen with the round, so the paper's first ten keep their detail): the mean over
+  seeds, and the range of the seeds' own window means shaded;
 * ``DIR/curves.md`` (and printed): per scene and learner, the converged share of rounds
   1-10 (the paper's budget) and of the last ``--window`` rounds, the first window whose
   mean converged share reaches one half, and the simulated hours the runs played, so
@@ -30,7 +30,6 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -94,11 +93,21 @@ def read_runs(out: Path, paths: list[str]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def windowed(rounds: pd.DataFrame, measure: str, window: int) -> pd.DataFrame:
+def windowed(rounds: pd.DataFrame, measure: str, window: int | None) -> pd.DataFrame:
     """Per scene, learner and seed, the mean of ``measure`` in consecutive windows of
-    ``window`` rounds (a window's x is its last round; NaN rounds, such as SPL where the
-    shortest path is unknown, are left out of its mean)."""
-    df = rounds.assign(win=(rounds["round"] - 1) // window)
+    ``window`` rounds, or (``window`` None) in windows that widen with the round, about
+    six a decade (for 300 rounds: 1, 2, 3, 4-5, 6-8, 9-10, 11-12, 13-17, ...: the first
+    rounds, the paper's budget, keep their detail on a log axis). A window's x is its last round; NaN
+    rounds, such as SPL where the shortest path is unknown, are left out of its mean."""
+    if window is None:
+        top = int(rounds["round"].max())
+        edges = np.unique(np.round(np.logspace(0, math.log10(max(top, 2)),
+                                               int(6 * math.log10(max(top, 10))) + 1)))
+        edges = np.unique(np.append(edges.astype(int), [top, PAPER_ROUNDS]))
+        win = np.searchsorted(edges, rounds["round"].to_numpy(), side="left")
+    else:
+        win = (rounds["round"].to_numpy() - 1) // window
+    df = rounds.assign(win=win)
     g = df.groupby(["scene", "learner", "seed", "win"])
     w = g[measure].mean().rename("value").reset_index()
     w["round"] = g["round"].max().to_numpy()
@@ -155,8 +164,9 @@ def table_markdown(table: pd.DataFrame, window: int) -> str:
     return "\n".join(lines)
 
 
-def fig_curves(rounds: pd.DataFrame, window: int):
-    """Per scene: converged share and SPL against rounds, one line per learner."""
+def fig_curves(rounds: pd.DataFrame):
+    """Per scene: converged share and SPL against rounds (windows widening with the
+    round: :func:`windowed`), one line per learner."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -171,7 +181,7 @@ def fig_curves(rounds: pd.DataFrame, window: int):
                              squeeze=False, sharex=True, sharey="row")
     for row, (measure, name) in enumerate((("converged", "converged share"),
                                             ("spl", "SPL"))):
-        w = windowed(rounds, measure, window)
+        w = windowed(rounds, measure, None)
         for j, scene in enumerate(scenes):
             ax = axes[row][j]
             for le in learners:
@@ -190,7 +200,7 @@ def fig_curves(rounds: pd.DataFrame, window: int):
             if row == 0:
                 ax.set_title(scene)
             else:
-                ax.set_xlabel(f"learning round (windows of {window})")
+                ax.set_xlabel("learning round (log; windows widen with it)")
             if j == 0:
                 ax.set_ylabel(name)
     handles, labels = axes[0][0].get_legend_handles_labels()
@@ -218,11 +228,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", required=True, type=Path)
     p.add_argument("overrides", nargs="*", help="config overrides for every run")
     a = p.parse_args(argv)
-    from hcnm_lab.bench import _is_override, check_configs
+    from hcnm_lab.assemble import check_configs
     from hcnm_lab.errors import UserError
     from hcnm_lab.seedsets import check_report_seeds
 
-    taken = {x for x in a.scenes + a.learners if _is_override(x)}
+    taken = {x for x in a.scenes + a.learners if "=" in x or x.startswith("~")}
     extra = [x for x in (argv or sys.argv[1:]) if x in taken or x in a.overrides]
     a.scenes = [x for x in a.scenes if x not in taken]
     a.learners = [x for x in a.learners if x not in taken]
@@ -233,13 +243,16 @@ def main(argv: list[str] | None = None) -> int:
         check_report_seeds(seeds, "curves")
     except UserError as e:
         raise SystemExit(str(e)) from None
-    check_configs(a.scenes, a.learners, extra)
+    try:
+        check_configs(a.scenes, a.learners, extra)
+    except UserError as e:
+        raise SystemExit(f"curves: {e}") from None
     rounds = run_all(a.scenes, a.learners, seeds, a.rounds, extra, a.out, a.jobs)
     table = curve_table(rounds, a.window)
     text = table_markdown(table, a.window)
     (a.out / "curves.md").write_text(text + "\n")
     table.to_csv(a.out / "curves.csv", index=False)
-    fig = fig_curves(rounds, a.window)
+    fig = fig_curves(rounds)
     fig.savefig(a.out / "curves.png", dpi=110)
     print(text)
     print(f"curves: wrote {a.out / 'curves.png'}, curves.md, curves.csv", file=sys.stderr)

@@ -1,7 +1,10 @@
 # DQN (Mnih et al. 2015) from Stable-Baselines3 on the single CNM's action set (every
 # distinct leaf behaviour of Table I): hcnm_lab_sb3/learner.py. hyperparams are SB3's own
 # defaults (the literal reading: no tuning); python -m hcnm_lab.tune learner=dqn
-# search=dqn tunes them with rl-zoo's ranges on the tuning seeds.
+# tunes them with rl-zoo's ranges on the tuning seeds.
+defaults:
+  - _self_
+  - optional tuned@_here_: dqn   # written by the tuner, if it ran (conf/learner/tuned/dqn.yaml)
 name: dqn
 algorithm: DQN
 policy: MlpPolicy

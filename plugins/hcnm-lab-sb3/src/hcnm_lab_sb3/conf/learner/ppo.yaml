@@ -1,7 +1,10 @@
 # PPO (Schulman et al. 2017) from Stable-Baselines3 on the single CNM's action set (every
 # distinct leaf behaviour of Table I): hcnm_lab_sb3/learner.py. hyperparams are SB3's own
 # defaults (the literal reading: no tuning); python -m hcnm_lab.tune learner=ppo
-# search=ppo tunes them with rl-zoo's ranges on the tuning seeds.
+# tunes them with rl-zoo's ranges on the tuning seeds.
+defaults:
+  - _self_
+  - optional tuned@_here_: ppo   # written by the tuner, if it ran (conf/learner/tuned/ppo.yaml)
 name: ppo
 algorithm: PPO
 policy: MlpPolicy
