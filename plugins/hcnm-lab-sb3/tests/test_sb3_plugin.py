@@ -70,3 +70,16 @@ def test_without_the_plugin_the_known_learners_are_listed(run_without_plugin):
     assert proc.returncode == 2
     assert proc.stderr.strip().startswith("error: learner=dqn: unknown option 'dqn' of "
                                           "config group 'learner'; options: cnm, hcnm, hrlm")
+
+
+def test_bench_learning_takes_sb3_learners_as_any_other(capsys):
+    import json
+
+    from hcnm_lab.bench import main
+
+    main(["learning", "--json", "--seeds", "1", "--jobs", "1", "--scenes", "static",
+          "--learners", "hcnm", "ppo", "max_rounds=2", "sim.round_time_limit_s=30"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [(r["scene"], r["learner"], r["runs"]) for r in rows] == [
+        ("static", "hcnm", 1), ("static", "ppo", 1)]
+    assert 0.0 <= rows[1]["converged_share"] <= 1.0 and "eval_spl" in rows[1]
