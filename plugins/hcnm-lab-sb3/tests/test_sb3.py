@@ -116,6 +116,9 @@ def test_state_round_trips_and_warm_starts(compose_cfg, tmp_path):
                     fresh.learner.model.policy.parameters(), strict=True):
         assert np.array_equal(a.detach(), b.detach())
     assert fresh.learner.model.num_timesteps == w.learner.model.num_timesteps
+    # the schedule goes on from there: epsilon as the saved run had it
+    assert fresh.learner.schedule_value() == pytest.approx(w.learner.schedule_value())
+    assert fresh.learner.schedule_value() < 1.0
     other = world(compose_cfg, "learner=ppo")
     with pytest.raises(UserError, match="learner.init_from"):
         other.learner.load(path)

@@ -220,13 +220,16 @@ class Sb3Learner(Learner):
         self._started = True
 
     def _evaluate(self, x: Any) -> int:
-        """An evaluation round's action (``eval_policy``)."""
+        """An evaluation round's action (``eval_policy``): ``final`` is DQN's
+        epsilon-greedy at its final epsilon (drawn from the learner's generator) or a
+        sample of PPO's and A2C's policy; ``selection`` the likeliest action."""
         if self.params.eval_policy == "final" and self.off_policy:
-            eps = float(getattr(self.model, "exploration_rate", 0.0))
-            if self.rng.random() < eps:
+            if self.rng.random() < float(self.model.exploration_rate):
                 return int(self.rng.integers(self.model.action_space.n))
-        action, _ = self.model.predict(x, deterministic=self.params.eval_policy != "final"
-                                       or self.off_policy)
+            sample = False  # else its greedy action
+        else:
+            sample = self.params.eval_policy == "final"
+        action, _ = self.model.predict(x, deterministic=not sample)
         return int(action)
 
     def choose(self, node: int, cond: int) -> int:
@@ -291,7 +294,11 @@ class Sb3Learner(Learner):
     def warm_start(self, scalars: dict[str, float]) -> None:
         """Go on from the saved decisions (the schedules too: SB3's ``num_timesteps``)."""
         super().warm_start(scalars)
-        self.model.num_timesteps = int(scalars.get("num_timesteps", 0))
+        m = self.model
+        m.num_timesteps = int(scalars.get("num_timesteps", 0))
+        m._update_current_progress_remaining(m.num_timesteps, 0)
+        if hasattr(m, "exploration_schedule"):
+            m.exploration_rate = m.exploration_schedule(m._current_progress_remaining)
 
 
 def _schedule_over(model: Any, steps: int) -> None:
@@ -304,5 +311,5 @@ def _schedule_over(model: Any, steps: int) -> None:
     model._update_current_progress_remaining = progress
     progress(model.num_timesteps, steps)
     if hasattr(model, "exploration_schedule"):
-        model.exploration_rate = model.exploration_schedule(1.0)
+        model.exploration_rate = model.exploration_schedule(model._current_progress_remaining)
 
