@@ -168,8 +168,8 @@ def test_curves_keep_each_run_on_disk_and_play_only_the_missing(tmp_path, capsys
         main(argv)
     assert e.value.code == 0
     runs = sorted(p.name for p in (tmp_path / "runs").iterdir())
-    assert runs == [f"static__{le}__{sd}.csv" for le in ("hcnm", "hrlm")
-                    for sd in (40000, 40001)]
+    assert [r.rsplit("__", 1)[0] for r in runs] == [
+        f"static__{le}__{sd}" for le in ("hcnm", "hrlm") for sd in (40000, 40001)]
     df = pd.read_csv(tmp_path / "runs" / runs[0])
     assert list(df["round"]) == [1, 2, 3] and (df["sim_time_s"] <= 30).all()
     assert (tmp_path / "curves.png").stat().st_size > 10_000
@@ -180,6 +180,11 @@ def test_curves_keep_each_run_on_disk_and_play_only_the_missing(tmp_path, capsys
     again = capsys.readouterr()
     assert "4 of 4 runs on disk; playing 0" in again.err
     assert again.out == first.out  # the same table from the same runs
+    # another config (here HRLM's discount) is another run: played anew, not read back
+    with pytest.raises(SystemExit):
+        main([*argv[:2], "hrlm", *argv[4:], "learner.discount=0.5"])
+    assert "0 of 2 runs on disk; playing 2" in capsys.readouterr().err
+    assert len(list((tmp_path / "runs").iterdir())) == 6
 
 
 def test_curve_windows_and_the_papers_budget_are_counted_from_the_rounds():

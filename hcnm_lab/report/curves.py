@@ -5,8 +5,10 @@ how often its rounds succeed, round after round.
 heldout_clutter --seeds 3 --rounds 200 --out DIR`` plays every (scene, learner, seed) for
 ``--rounds`` learning rounds (no evaluation round, no stop at convergence; other
 ``key=value`` arguments are overrides for every run) on ``--jobs`` processes, and keeps
-each run's rounds as ``DIR/runs/<scene>__<learner>__<seed>.csv``, written whole when the
-run ends: the same command again plays only the runs not yet on disk. Then it writes
+each run's rounds as ``DIR/runs/<scene>__<learner>__<seed>__<config digest>.csv``, written
+whole when the run ends: the same command again plays only the runs not yet on disk, and a
+run whose config changed since (a default, a tuned value, an override) is played anew,
+never read from an older file. Then it writes
 
 * ``DIR/curves.png``: per scene, the share of converged rounds (reached the goal, no
   collision) and the SPL of the learning rounds against rounds (log scale, in windows
@@ -40,9 +42,19 @@ COLUMNS = ("success", "converged", "spl", "collisions", "sim_time_s", "decisions
 PAPER_ROUNDS = 10
 
 
-def run_file(out: Path, scene: str, learner: str, seed: int) -> Path:
-    """Where one run's rounds are kept."""
-    return out / "runs" / f"{scene}__{learner}__{seed}.csv"
+def run_file(out: Path, scene: str, learner: str, seed: int, rounds: int,
+             extra: list[str]) -> Path:
+    """Where one run's rounds are kept: named by its scene, learner, seed and the digest
+    of its whole composed config (:func:`hcnm_lab.tracking.store.config_hash`)."""
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.app import compose
+    from hcnm_lab.tracking.store import config_hash
+
+    cfg = compose(["tracking=none", f"env={scene}", f"learner={learner}", f"seed={seed}",
+                   f"max_rounds={rounds}", "eval_rounds=0", *extra])
+    digest = config_hash(OmegaConf.to_container(cfg, resolve=True))[:12]
+    return out / "runs" / f"{scene}__{learner}__{seed}__{digest}.csv"
 
 
 def play(task: tuple[str, str, int, int, list[str], str]) -> str:
@@ -66,7 +78,7 @@ def run_all(scenes: list[str], learners: list[str], seeds: list[int], rounds: in
             extra: list[str], out: Path, jobs: int) -> pd.DataFrame:
     """Play the runs not yet in ``out`` (progress on stderr), then read them all."""
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    tasks = [(sc, le, sd, rounds, extra, str(run_file(out, sc, le, sd)))
+    tasks = [(sc, le, sd, rounds, extra, str(run_file(out, sc, le, sd, rounds, extra)))
              for sc in scenes for le in learners for sd in seeds]
     todo = [t for t in tasks if not Path(t[-1]).exists()]
     print(f"curves: {len(tasks) - len(todo)} of {len(tasks)} runs on disk; playing "
@@ -84,7 +96,7 @@ def read_runs(out: Path, paths: list[str]) -> pd.DataFrame:
     """The rounds of the runs at ``paths``, with scene, learner and seed columns."""
     frames = []
     for p in paths:
-        scene, learner, seed = Path(p).stem.split("__")
+        scene, learner, seed, _ = Path(p).stem.split("__")
         df = pd.read_csv(p)
         df.insert(0, "seed", int(seed))
         df.insert(0, "learner", learner)
