@@ -39,8 +39,8 @@ sample-efficiency curves over a long budget of learning rounds, resumable
 (:mod:`hcnm_lab.report.curves`).
 
 ``python -m hcnm_lab.bench gym [--scene S] [--num-envs 16] [--seconds 5] [--irsim PYTHON]``:
-the Gymnasium door's speed with random actions (:func:`gym_speed`): the single env
-(Gymnasium's ``benchmark_step``) and ``gymnasium.make_vec`` of ``--num-envs`` copies, sync
+the Gymnasium door's speed with random actions (:func:`gym_speed`): the single env (the
+loop of Gymnasium's ``benchmark_step``, counting ticks too) and ``gymnasium.make_vec`` of ``--num-envs`` copies, sync
 and async, in steps per second and simulated seconds per second (a step here is one leaf
 behaviour, several 0.1 s ticks); with ``--irsim``, a Python that has ir-sim, the peer's
 own benchmark (docs/peers/irsim) in the same run, one 0.1 s tick a step.
@@ -460,7 +460,10 @@ def irsim_speed(python: str, steps: int = 3000) -> dict[str, Any]:
     if proc.returncode != 0 or m is None:
         raise SystemExit(f"bench: ir-sim's benchmark failed with {python}: "
                          f"{(proc.stderr or proc.stdout).strip().splitlines()[-1:]}")
-    return {"env": "ir-sim 2.12, lidar scene (1 tick a step)", "steps": steps,
+    version = subprocess.run([python, "-c", "from importlib.metadata import version; "
+                              "print(version('ir-sim'))"], capture_output=True,
+                             text=True).stdout.strip() or "?"
+    return {"env": f"ir-sim {version}, lidar scene (1 tick a step)", "steps": steps,
             "steps_per_s": int(m.group(1)), "sim_s_per_s": round(int(m.group(1)) * 0.1)}
 
 

@@ -89,10 +89,10 @@ def run_all(scenes: list[str], learners: list[str], seeds: list[int], rounds: in
             for i, path in enumerate(ex.map(play, todo), 1):
                 print(f"curves: {i}/{len(todo)} {Path(path).stem} "
                       f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
-    return read_runs(out, [t[-1] for t in tasks])
+    return read_runs([t[-1] for t in tasks])
 
 
-def read_runs(out: Path, paths: list[str]) -> pd.DataFrame:
+def read_runs(paths: list[str]) -> pd.DataFrame:
     """The rounds of the runs at ``paths``, with scene, learner and seed columns."""
     frames = []
     for p in paths:
@@ -109,8 +109,9 @@ def windowed(rounds: pd.DataFrame, measure: str, window: int | None) -> pd.DataF
     """Per scene, learner and seed, the mean of ``measure`` in consecutive windows of
     ``window`` rounds, or (``window`` None) in windows that widen with the round, about
     six a decade (for 300 rounds: 1, 2, 3, 4-5, 6-8, 9-10, 11-12, 13-17, ...: the first
-    rounds, the paper's budget, keep their detail on a log axis). A window's x is its last round; NaN
-    rounds, such as SPL where the shortest path is unknown, are left out of its mean."""
+    rounds, the paper's budget, keep their detail on a log axis). A window's x is its
+    last round; NaN rounds, such as SPL where the shortest path is unknown, are left out
+    of its mean."""
     if window is None:
         top = int(rounds["round"].max())
         edges = np.unique(np.round(np.logspace(0, math.log10(max(top, 2)),
@@ -229,7 +230,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench curves",
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--learners", nargs="+", default=["hcnm", "cnm", "hrlm"])
-    p.add_argument("--scenes", nargs="+", default=["mixed"])
+    p.add_argument("--scenes", nargs="+", default=["mixed"],
+                   help="scene names (options of the env config group)")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--seed-offset", type=int, default=40_000,
                    help="first seed (fresh seeds: no reported number of the paper's "
