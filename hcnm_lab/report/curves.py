@@ -32,6 +32,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -42,31 +43,34 @@ COLUMNS = ("success", "converged", "spl", "collisions", "sim_time_s", "decisions
 PAPER_ROUNDS = 10
 
 
-def run_file(out: Path, scene: str, learner: str, seed: int, rounds: int,
-             extra: list[str]) -> Path:
+def composed(scene: str, learner: str, seed: int, rounds: int, extra: list[str]) -> Any:
+    """One run's composed config (``tracking=none``, no evaluation round)."""
+    from hcnm_lab.app import compose
+
+    return compose(["tracking=none", f"env={scene}", f"learner={learner}", f"seed={seed}",
+                    f"max_rounds={rounds}", "eval_rounds=0", *extra])
+
+
+def run_file(out: Path, scene: str, learner: str, seed: int, cfg: Any) -> Path:
     """Where one run's rounds are kept: named by its scene, learner, seed and the digest
-    of its whole composed config (:func:`hcnm_lab.tracking.store.config_hash`)."""
+    of its whole composed config ``cfg`` (:func:`hcnm_lab.tracking.store.config_hash`)."""
     from omegaconf import OmegaConf
 
-    from hcnm_lab.app import compose
     from hcnm_lab.tracking.store import config_hash
 
-    cfg = compose(["tracking=none", f"env={scene}", f"learner={learner}", f"seed={seed}",
-                   f"max_rounds={rounds}", "eval_rounds=0", *extra])
     digest = config_hash(OmegaConf.to_container(cfg, resolve=True))[:12]
     return out / "runs" / f"{scene}__{learner}__{seed}__{digest}.csv"
 
 
-def play(task: tuple[str, str, int, int, list[str], str]) -> str:
-    """One run's learning rounds into its CSV (written whole: a run cut short leaves
-    nothing, and is played again)."""
+def play(task: tuple[Any, int, str]) -> str:
+    """One run's learning rounds (its composed config, rounds, CSV path) into its CSV
+    (written whole: a run cut short leaves nothing, and is played again)."""
     from hcnm_lab.assemble import assemble
     from hcnm_lab.files import write_whole
     from hcnm_lab.runner import run_rounds
 
-    scene, learner, seed, rounds, extra, path = task
-    _, w = assemble([f"env={scene}", f"learner={learner}", f"seed={seed}",
-                     f"max_rounds={rounds}", "eval_rounds=0", *extra], record=False)
+    cfg, rounds, path = task
+    _, w = assemble(cfg=cfg, record=False)
     summary = run_rounds(w, rounds, 0)
     df = pd.DataFrame([{c: r[f"round/{c}"] for c in COLUMNS} for r in summary["rounds"]])
     df.insert(0, "round", np.arange(1, len(df) + 1))
@@ -78,8 +82,12 @@ def run_all(scenes: list[str], learners: list[str], seeds: list[int], rounds: in
             extra: list[str], out: Path, jobs: int) -> pd.DataFrame:
     """Play the runs not yet in ``out`` (progress on stderr), then read them all."""
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    tasks = [(sc, le, sd, rounds, extra, str(run_file(out, sc, le, sd, rounds, extra)))
-             for sc in scenes for le in learners for sd in seeds]
+    tasks = []
+    for sc in scenes:
+        for le in learners:
+            for sd in seeds:
+                cfg = composed(sc, le, sd, rounds, extra)
+                tasks.append((cfg, rounds, str(run_file(out, sc, le, sd, cfg))))
     todo = [t for t in tasks if not Path(t[-1]).exists()]
     print(f"curves: {len(tasks) - len(todo)} of {len(tasks)} runs on disk; playing "
           f"{len(todo)} on {jobs} processes", file=sys.stderr, flush=True)

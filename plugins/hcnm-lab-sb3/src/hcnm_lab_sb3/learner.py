@@ -248,8 +248,6 @@ class Sb3Learner(Learner):
         truncated = bool(outcome.timed_out and not terminated)
         self.bridge.transition(self.observer(obs_after), delta, terminated, truncated)
         self._first = terminated or truncated
-        for node, cond, k in dec.steps:
-            self.tried[node][cond][k] = 1.0
 
     # -- records -----------------------------------------------------------------------
     def policy(self, node: int, cond: int) -> np.ndarray:
