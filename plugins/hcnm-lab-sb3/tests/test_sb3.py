@@ -148,3 +148,22 @@ def test_bad_configs_say_which_key_in_one_line(compose_cfg, override, message):
         world(compose_cfg, "learner=sb3", override)
     assert str(e.value).startswith(message)
     assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("learner", ["dqn", "ppo"])
+def test_learning_leaves_nothing_in_the_temporary_folder(compose_cfg, tmp_path, monkeypatch,
+                                                         learner):
+    """SB3's default logger makes a directory under the temporary folder on every
+    ``learn()``; a sweep of hundreds of runs would leave hundreds. The learner gives SB3
+    a logger that writes nowhere. (torch keeps one cache folder there, made once, not
+    per run; it is not SB3's.)"""
+    import tempfile
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    w = world(compose_cfg, f"learner={learner}")
+    play_round(w)
+    play_round(w)
+    assert [p.name for p in tmp.iterdir() if p.name.startswith("SB3-")] == []

@@ -164,6 +164,7 @@ class Sb3Learner(Learner):
         import torch
         from gymnasium import spaces
         from hcnm_lab.gym import Observer
+        from stable_baselines3.common.logger import Logger
 
         from hcnm_lab_sb3.bridge import Bridge
 
@@ -182,6 +183,10 @@ class Sb3Learner(Learner):
             raise ConfigError("learner.algorithm",
                               f"{params.algorithm} cannot learn here: "
                               f"{str(e).splitlines()[0]}") from None
+        # SB3 records its diagnostics through a logger that, unless given one, makes a
+        # directory under the system's temporary folder on every learn(); the runner
+        # records rounds itself, so this logger writes nowhere and makes nothing.
+        self.model.set_logger(Logger(folder=None, output_formats=[]))
         self.off_policy = hasattr(self.model, "replay_buffer")
         self.schedule = "epsilon" if hasattr(self.model, "exploration_rate") else "learning_rate"
         _schedule_over(self.model, params.schedule_steps)
