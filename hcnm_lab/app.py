@@ -142,18 +142,21 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         BaseException: Whatever stopped the run; once the store held the run, the
             exception's ``run_id`` attribute names it (:func:`run_id_of`).
     """
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
-    from hcnm_lab.layout import run_layout
-    from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.registry import TRACKERS
-    from hcnm_lab.runner import run_rounds
+    from hcnm_lab.startup import loading
 
-    job = job or {}
-    phase = str(job.get("phase", ""))
-    load_plugins()
-    s = settings_from(cfg)
-    writer = TRACKERS.get(s.tracking.name).obj(s, cfg, job)
+    with loading():  # imports, checks and the writer, without the collector
+        from hcnm_lab.build import build_world
+        from hcnm_lab.config import settings_from
+        from hcnm_lab.layout import run_layout
+        from hcnm_lab.plugins import load_plugins
+        from hcnm_lab.registry import TRACKERS
+        from hcnm_lab.runner import run_rounds
+
+        job = job or {}
+        phase = str(job.get("phase", ""))
+        load_plugins()
+        s = settings_from(cfg)
+        writer = TRACKERS.get(s.tracking.name).obj(s, cfg, job)
     if s.resume:
         done = writer.finished_run()
         if done is not None and save_state and not _stored_state(s, done["resumed_from"],
@@ -171,7 +174,8 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
     with _sigterm_as_interrupt():
         try:
             writer.start()
-            world = build_world(s)
+            with loading():  # the compiled kernels load from their cache
+                world = build_world(s)
             writer.describe(run_layout(world))
             writer.ready()  # the store holds the run before its first tick
             summary = run_rounds(world, s.max_rounds, s.eval_rounds, writer)

@@ -34,6 +34,10 @@ seed), which ``python -m hcnm_lab.report.aggregate PATH`` aggregates across scen
 costs a whole 10-round ``mixed`` run, against ``tracking=none``, with the background
 helper and inline (one JSON line per mode: median wall time, overhead).
 
+``python -m hcnm_lab.bench startup [--repeats N] [--scene S]``: the CPU a short run's
+processes take to start, loading with the collector off (:mod:`hcnm_lab.startup`) and
+with it on (:func:`startup_cost`).
+
 ``python -m hcnm_lab.bench curves --learners ... --scenes ... --rounds N --out DIR``:
 sample-efficiency curves over a long budget of learning rounds, resumable
 (:mod:`hcnm_lab.report.curves`).
@@ -383,12 +387,50 @@ def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
             for m, ts in times.items()]
 
 
+def startup_cost(repeats: int, scene: str = "mixed") -> list[dict[str, Any]]:
+    """CPU and wall time of ``python -m hcnm_lab env=<scene> max_rounds=2`` into a fresh
+    SQLite store: the run's process and its tracking helper, as they start (the collector
+    off while they load, :mod:`hcnm_lab.startup`) and with ``HCNM_STARTUP_GC=on`` (the
+    collector on throughout), taking turns so that drift on the machine hits both alike.
+    One warm-up run each; the median of ``repeats`` is kept.
+
+    Rows: ``mode``, ``runs``, ``median_cpu_s`` (user + system, both processes),
+    ``median_wall_s``."""
+    import resource
+    import subprocess
+
+    def cpu() -> float:
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+
+    modes = {"collector_off_while_loading": {}, "collector_on": {"HCNM_STARTUP_GC": "on"}}
+    got: dict[str, list[tuple[float, float]]] = {m: [] for m in modes}
+    with tempfile.TemporaryDirectory(prefix="hcnm-bench-") as d:
+        for i in range(repeats + 1):
+            for m, env in modes.items():
+                db = Path(d) / f"{m}-{i}.db"
+                c0, t0 = cpu(), time.perf_counter()
+                p = subprocess.run(
+                    [sys.executable, "-m", "hcnm_lab", f"env={scene}", "max_rounds=2",
+                     "tracking.progress=false", f"tracking.uri=sqlite:///{db}",
+                     f"hydra.run.dir={Path(d) / 'out'}"],
+                    cwd=d, env={**os.environ, **env}, capture_output=True, text=True)
+                if p.returncode != 0:
+                    raise RuntimeError(f"the run failed: {p.stderr.strip()[-500:]}")
+                if i:  # the first of each warms the disk's caches
+                    got[m].append((cpu() - c0, time.perf_counter() - t0))
+    return [{"mode": m, "scene": scene, "runs": len(v),
+             "median_cpu_s": round(float(np.median([c for c, _ in v])), 3),
+             "median_wall_s": round(float(np.median([w for _, w in v])), 3)}
+            for m, v in got.items()]
+
+
 def main(argv: list[str] | None = None) -> None:
     """Command line: see the module docstring."""
     argv = sys.argv[1:] if argv is None else argv
     commands = {"learning": _learning_main, "profile": _profile_main,
                 "tracking": _tracking_main, "curves": _curves_main,
-                "gym": _gym_main}
+                "gym": _gym_main, "startup": _startup_main}
     if argv and argv[0] in commands:
         commands[argv[0]](argv[1:])
     else:
@@ -591,6 +633,15 @@ def _tracking_main(argv: list[str]) -> None:
         finally:
             os.chdir(here)
     for r in rows:
+        print(json.dumps(r), flush=True)
+
+
+def _startup_main(argv: list[str]) -> None:
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench startup")
+    p.add_argument("--repeats", type=int, default=10)
+    p.add_argument("--scene", default="mixed")
+    a = p.parse_args(argv)
+    for r in startup_cost(a.repeats, a.scene):
         print(json.dumps(r), flush=True)
 
 

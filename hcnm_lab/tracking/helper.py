@@ -28,6 +28,7 @@ def serve(down: Connection, up: Connection) -> None:
     ``flush_interval_s`` has passed since the last store (at once when it is 0), or
     sooner when the run ends. A failure is told to the run as one line (its traceback
     goes to the run's ``error.txt``), never printed here."""
+    from hcnm_lab.startup import loading
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
 
     def tell(msg: tuple) -> None:
@@ -54,7 +55,8 @@ def serve(down: Connection, up: Connection) -> None:
                 writer = None
                 os.chdir(args[0].cwd)  # the run's, which may have moved since the last
                 writer = MlflowWriter(args[0], defer=True)
-                writer.open()
+                with loading():  # the first opens its store's modules (SQLAlchemy's)
+                    writer.open()
             elif op == "close":
                 w, writer = writer, None
                 _close(w, args, tell)
@@ -140,7 +142,10 @@ def _main(argv: list[str]) -> None:
     from hcnm_lab.tracking import environment
 
     environment.apply()  # (the run's process has, but it may have been started without)
-    import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
+    from hcnm_lab.startup import loading
+
+    with loading():  # the collector off while MLflow loads (hcnm_lab/startup.py)
+        import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
 
     serve(down, up)
     # every run it served is ended and stored: skip the interpreter's teardown of

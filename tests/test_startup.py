@@ -1,0 +1,73 @@
+"""A process's start-up without the cyclic garbage collector (hcnm_lab/startup.py): off
+while a block loads, on again after it (also when it raises), frozen once, and on while
+the rounds play."""
+
+from __future__ import annotations
+
+import gc
+import subprocess
+import sys
+
+import pytest
+
+from hcnm_lab.startup import loading
+
+
+def test_the_collector_is_off_inside_and_on_after_even_when_the_block_raises():
+    assert gc.isenabled()
+    with loading():
+        assert not gc.isenabled()
+        with loading():  # inside another: changes nothing
+            assert not gc.isenabled()
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    with pytest.raises(ValueError), loading():
+        raise ValueError
+    assert gc.isenabled()
+
+
+def test_a_collector_turned_off_by_the_caller_stays_off():
+    gc.disable()
+    try:
+        with loading():
+            pass
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+
+
+def test_the_first_block_freezes_what_it_loaded_and_later_ones_do_not():
+    code = """
+import gc
+from hcnm_lab.startup import loading
+assert gc.get_freeze_count() == 0
+with loading():
+    import json
+frozen = gc.get_freeze_count()
+assert frozen > 0
+with loading():
+    import decimal
+assert gc.get_freeze_count() == frozen and gc.isenabled()
+print("ok")
+"""
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr
+
+
+def test_the_rounds_of_a_run_play_with_the_collector_on(cfg_for, monkeypatch):
+    """Start-up runs without it, the rounds with it: a run of many rounds makes garbage
+    in cycles that only the collector frees."""
+    import hcnm_lab.runner as runner
+    from hcnm_lab.app import run
+
+    seen = []
+    play = runner.run_rounds
+
+    def run_rounds(*args, **kwargs):
+        seen.append(gc.isenabled())
+        return play(*args, **kwargs)
+
+    monkeypatch.setattr(runner, "run_rounds", run_rounds)
+    run(cfg_for("env=static", "max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5"))
+    assert seen == [True] and gc.isenabled()
