@@ -350,25 +350,42 @@ def _record(job: dict[str, Any], label: str, status: str, *args: Any, **kwargs: 
 def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
     """One job: a plain run, or every phase of a multi-phase experiment (transfer); the
     result of the last."""
+    from hcnm_lab.scene_file import resolve
+
+    overrides, choice = job_overrides()
     exp = cfg.get("experiment", {})
     if not (exp.get("phases") or exp.get("arms")):
-        return run(cfg, job)
+        return run(resolve(cfg, overrides, choice), job)
     from hydra import compose
-    from hydra.core.hydra_config import HydraConfig
 
     from hcnm_lab.compose_cache import compose_reusing
     from hcnm_lab.experiments import run_phases
-    from hcnm_lab.tracking.sweep import overrides_of
 
     def composed(lines: list[str]) -> DictConfig:
         return compose(config_name="config", overrides=lines)
 
-    overrides = overrides_of(HydraConfig.get().overrides.task)
-    # each phase's config composed once per config-group choice in this worker
+    # each phase's config composed once per config-group choice in this worker, and
+    # resolved with the overrides it was composed from
     results = run_phases(cfg, job, overrides, run,
-                         lambda ovs: compose_reusing(composed, ovs, where="phase"),
+                         lambda ovs: resolve(compose_reusing(composed, ovs, where="phase"),
+                                             ovs),
                          state_dir=job.get("output_dir"))
     return results[-1]
+
+
+def job_overrides() -> tuple[list[str], str | None]:
+    """The running Hydra job's command-line overrides and ``env`` choice: the app's one
+    read of Hydra's state for a run (:func:`hcnm_lab.scene_file.resolve` takes them as
+    arguments). With an experiment preset the choice is None: its phases compose scenes
+    of their own, which the job's choice does not describe."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from hcnm_lab.tracking.sweep import overrides_of
+
+    hc = HydraConfig.get()
+    choices = hc.runtime.choices
+    return overrides_of(hc.overrides.task), \
+        None if choices.get("experiment") else choices.get("env")
 
 
 #: OmegaConf errors a config value causes (an interpolation that cannot be resolved, a

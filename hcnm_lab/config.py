@@ -12,6 +12,7 @@ import json
 import sys
 import types
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -187,8 +188,16 @@ def parse_behaviour_table(data: Any) -> BehaviourTable:
     return BehaviourTable(str(data.get("name", "custom")), float(stand), trees)
 
 
-def settings_from(cfg: DictConfig | dict) -> Settings:
+def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Settings:
     """Validate a composed config into :class:`Settings` (no simulation happens).
+
+    A function of its arguments only: the same ``cfg`` and ``overrides`` give the same
+    settings inside a Hydra job and outside one.
+
+    Args:
+        cfg: A composed config (:func:`hcnm_lab.app.compose`'s is resolved already).
+        overrides: The overrides ``cfg`` was composed with, if it is not resolved yet
+            (:func:`hcnm_lab.scene_file.resolve`).
 
     Raises:
         ConfigError: The first problem found, as one line naming its key.
@@ -197,7 +206,7 @@ def settings_from(cfg: DictConfig | dict) -> Settings:
         cfg = OmegaConf.create(cfg)
     from hcnm_lab.scene_file import resolve
 
-    resolve(cfg)  # env.file=path read into cfg.env (in place), env.name checked
+    resolve(cfg, overrides)  # env.file=path read into cfg.env (in place), env.name checked
     unknown = set(cfg.keys()) - TOP_KEYS
     if unknown:
         raise ConfigError(sorted(unknown)[0],

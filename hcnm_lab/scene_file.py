@@ -63,10 +63,14 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
             choice: str | None = None) -> DictConfig:
     """Read ``env.file`` into ``cfg.env`` and check or default ``env.name``, in place.
 
+    Its result depends on its arguments only (a Hydra job's overrides are passed in by
+    the app, :func:`hcnm_lab.app.job_overrides`, never read here from Hydra's state), and
+    on a resolved ``cfg`` it changes nothing.
+
     Args:
         cfg: A composed config (its ``hydra`` block, if there, is read and dropped).
-        overrides: The command line's overrides; ``env.*`` ones are applied again on top
-            of the file. Inside a Hydra job, taken from the job when None.
+        overrides: The overrides ``cfg`` was composed with; ``env.*`` ones are applied
+            again on top of the file, and ``sim.round_time_limit_s`` beats the scene's.
         choice: The ``env`` group option the scene was selected by (its file name).
 
     Returns:
@@ -80,8 +84,6 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
         choice = choice or cfg.hydra.runtime.choices.get("env")
         with open_dict(cfg):
             del cfg["hydra"]
-    elif overrides is None:
-        overrides, choice = _job_overrides()
     env = cfg.get("env")
     if not isinstance(env, DictConfig):
         return cfg
@@ -115,21 +117,6 @@ def _check_name(name: Any, expected: str, selected_by: str) -> None:
     if name is not None and str(name) != expected:
         raise ConfigError("env.name", f"{shown(name)} is not the name of {selected_by}; a scene "
                           f"is named by its file: write name: {expected} or leave name out")
-
-
-def _job_overrides() -> tuple[list[str] | None, str | None]:
-    """The running Hydra job's overrides and ``env`` choice (None outside a job).
-
-    With an experiment preset the choice is not returned: its phases compose scenes of
-    their own (``transfer``), which the job's choice does not describe.
-    """
-    from hydra.core.hydra_config import HydraConfig
-
-    if not HydraConfig.initialized():
-        return None, None
-    hc = HydraConfig.get()
-    choices = hc.runtime.choices
-    return list(hc.overrides.task), None if choices.get("experiment") else choices.get("env")
 
 
 def _env_overrides(overrides: Sequence[str]) -> list[tuple[str, Any]]:

@@ -57,6 +57,29 @@ def test_a_command_line_sim_limit_beats_the_scenes(cfg_for, scene_file):
     assert s.sim.round_time_limit_s == 30.0
 
 
+def test_the_same_config_gives_the_same_settings_inside_a_hydra_job(cfg_for, scene_file):
+    """settings_from reads its arguments only: inside a Hydra job whose command line
+    set sim.round_time_limit_s, a config composed without it keeps its scene's limit
+    (before, the job's overrides were read from Hydra's state and dropped it)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.hydra_config import HydraConfig
+
+    from hcnm_lab.app import CONF_DIR
+
+    outside = settings_from(cfg_for(f"env={scene_file}"))
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        job = compose("config", overrides=["sim.round_time_limit_s=30"],
+                      return_hydra_config=True)
+    assert list(job.hydra.overrides.task) == ["sim.round_time_limit_s=30"]
+    HydraConfig.instance().set_config(job)
+    try:
+        inside = settings_from(cfg_for(f"env={scene_file}"))
+    finally:
+        HydraConfig.instance().cfg = None
+    assert inside.sim.round_time_limit_s == outside.sim.round_time_limit_s == 120.0
+    assert inside == outside
+
+
 def test_the_scene_limit_is_validated(cfg_for):
     err = error_of(cfg_for, "env=static", "+env.round_time_limit_s=-5")
     assert str(err) == "env.round_time_limit_s: must be a positive number; got -5.0"
