@@ -1,6 +1,6 @@
 """A process's start-up without the cyclic garbage collector (hcnm_lab/startup.py): off
-while a block loads, on again after it (also when it raises), frozen once, and on while
-the rounds play."""
+while a block loads, on again after it (also when it raises), frozen by an entry point
+only, and on while the rounds play."""
 
 from __future__ import annotations
 
@@ -36,18 +36,19 @@ def test_a_collector_turned_off_by_the_caller_stays_off():
         gc.enable()
 
 
-def test_the_first_block_freezes_what_it_loaded_and_later_ones_do_not():
+def test_only_an_entry_point_freezes_what_it_loaded():
+    """``freeze=True`` (an entry point's imports) moves what is alive out of the
+    collector's reach; a block without it (library code, the caller's heap) does not."""
     code = """
 import gc
 from hcnm_lab.startup import loading
 assert gc.get_freeze_count() == 0
 with loading():
     import json
-frozen = gc.get_freeze_count()
-assert frozen > 0
-with loading():
+assert gc.get_freeze_count() == 0 and gc.isenabled()
+with loading(freeze=True):
     import decimal
-assert gc.get_freeze_count() == frozen and gc.isenabled()
+assert gc.get_freeze_count() > 0 and gc.isenabled()
 print("ok")
 """
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -69,5 +70,7 @@ def test_the_rounds_of_a_run_play_with_the_collector_on(cfg_for, monkeypatch):
         return play(*args, **kwargs)
 
     monkeypatch.setattr(runner, "run_rounds", run_rounds)
+    frozen = gc.get_freeze_count()
     run(cfg_for("env=static", "max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5"))
     assert seen == [True] and gc.isenabled()
+    assert gc.get_freeze_count() == frozen  # a library call leaves the heap as it was

@@ -144,7 +144,7 @@ def _main(argv: list[str]) -> None:
     environment.apply()  # (the run's process has, but it may have been started without)
     from hcnm_lab.startup import loading
 
-    with loading():  # the collector off while MLflow loads (hcnm_lab/startup.py)
+    with loading(freeze=True):  # the collector off while MLflow loads (startup.py)
         import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)
 
     serve(down, up)
