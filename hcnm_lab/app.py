@@ -159,9 +159,11 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         writer = TRACKERS.get(s.tracking.name).obj(s, cfg, job)
     if s.resume:
         done = writer.finished_run()
-        if done is not None and save_state and not _stored_state(s, done["resumed_from"],
-                                                                 save_state):
-            done = None  # the next phase needs this one's learner state: play it again
+        if done is not None and save_state:
+            with loading():  # the state is downloaded by MLflow, loaded here
+                stored = _stored_state(s, done["resumed_from"], save_state)
+            if not stored:
+                done = None  # the next phase needs this one's learner state: play it again
         if done is not None:
             writer.close()  # nothing was started: this only frees the writer
             print(f"resume: skipped; identical config finished in run {done['resumed_from']}",

@@ -232,7 +232,8 @@ def test_a_killed_readings_sweep_resumes_and_its_grid_reads_every_claim(tmp_path
     cmd = [sys.executable, "-m", "hcnm_lab", "-m", "+experiment=readings",
            "experiment.reading=sectors_min", "experiment.arm=both,utrap_hcnm,utrap_hrlm",
            "seed=70000", "max_rounds=2", "sim.round_time_limit_s=40", "eval_rounds=0",
-           "resume=true", f"tracking.uri={uri}", "hydra.sweep.dir=sweep"]
+           "resume=true", f"tracking.uri={uri}", "hydra.sweep.dir=sweep",
+           "hydra/launcher=basic"]  # the jobs in this process (joblib's: tests/test_sweep.py)
     for _ in range(2):
         p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
         assert p.returncode == 0, p.stderr[-3000:]
