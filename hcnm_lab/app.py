@@ -35,15 +35,8 @@ from omegaconf.errors import (
     OmegaConfBaseException,
 )
 
+from hcnm_lab.composition import CONF_DIR, compose
 from hcnm_lab.errors import UserError, shown
-
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-
-# Output folders (conf/config.yaml) end in the launching process's id: runs started in
-# the same second never share one. Cached like Hydra's ${now:}, so a sweep's workers see
-# the launching process's value.
-if not OmegaConf.has_resolver("hcnm_lab.pid"):
-    OmegaConf.register_new_resolver("hcnm_lab.pid", os.getpid, use_cache=True)
 
 #: Config groups ``--help`` leaves out: the tuner's own (``python -m hcnm_lab.tune``).
 TUNER_GROUPS = ("search", "tune")
@@ -62,37 +55,6 @@ def help_groups() -> str:
 
 if not OmegaConf.has_resolver("hcnm_lab.help_groups"):
     OmegaConf.register_new_resolver("hcnm_lab.help_groups", help_groups)
-
-
-def compose(overrides: Sequence[str] = ()) -> DictConfig:
-    """The app's config composed with ``overrides``, plugins loaded, without starting a
-    Hydra job (no output folder): for benchmarks, notebooks, tests and the Gymnasium
-    environment. Inside a running Hydra app, that app's config loader is used. A scene
-    file can be given by path: ``env=path/to/scene.yaml`` or ``env.file=...``
-    (:mod:`hcnm_lab.scene_file`)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from hcnm_lab.compose_cache import compose_reusing
-    from hcnm_lab.files import bound_omegaconf_loads
-    from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.scene_file import path_overrides, resolve
-
-    bound_omegaconf_loads()  # the config group files read within bounds, like any file
-    load_plugins()
-    overrides = path_overrides(overrides)  # env=path/to/scene.yaml -> env.file=...
-
-    def lines(ovs: list[str]) -> DictConfig:
-        return hydra_compose("config", overrides=ovs, return_hydra_config=True)
-
-    # composed once per config-group choice in this process (compose_cache.py)
-    if GlobalHydra.instance().is_initialized():
-        cfg = compose_reusing(lines, overrides, where="app")
-    else:
-        with initialize_config_dir(CONF_DIR, version_base="1.3"):
-            cfg = compose_reusing(lines, overrides, where=CONF_DIR)
-    return resolve(cfg, overrides)  # env.file read, env.name checked; hydra block dropped
 
 
 @dataclass

@@ -14,8 +14,8 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from hcnm_lab.app import compose
 from hcnm_lab.build import build_world
+from hcnm_lab.composition import compose
 from hcnm_lab.config import Settings, settings_from
 from hcnm_lab.errors import UserError
 from hcnm_lab.metrics import REPORT_COLUMNS

@@ -66,8 +66,8 @@ from typing import Any
 
 import numpy as np
 
-from hcnm_lab.app import compose
 from hcnm_lab.assemble import EVAL_MEASURES, one_run
+from hcnm_lab.composition import compose
 from hcnm_lab.engine.sim import ENGINES
 from hcnm_lab.metrics import OUTCOMES
 

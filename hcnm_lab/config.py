@@ -195,7 +195,7 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     settings inside a Hydra job and outside one.
 
     Args:
-        cfg: A composed config (:func:`hcnm_lab.app.compose`'s is resolved already).
+        cfg: A composed config (:func:`hcnm_lab.composition.compose`'s is resolved already).
         overrides: The overrides ``cfg`` was composed with, if it is not resolved yet
             (:func:`hcnm_lab.scene_file.resolve`).
 

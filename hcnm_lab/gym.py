@@ -51,7 +51,7 @@ def scene_names() -> list[str]:
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from hcnm_lab.app import CONF_DIR
+    from hcnm_lab.composition import CONF_DIR
     from hcnm_lab.plugins import load_plugins
 
     load_plugins()

@@ -3,7 +3,7 @@
 ``+env.file=path/to/scene.yaml`` (the ``+`` is Hydra's for a key the config does not
 have yet) reads the scene from that file instead of the ``env`` group, which still
 selects ``conf/env/<name>.yaml`` with ``env=<name>``; other ``env.*`` overrides on the
-command line apply on top of the file. :func:`hcnm_lab.app.compose` (and so the
+command line apply on top of the file. :func:`hcnm_lab.composition.compose` (and so the
 benchmarks) also takes ``env=path/to/scene.yaml`` and ``env.file=...``. A scene's
 ``name`` (its label in MLflow) defaults to its file name, and a ``name`` that differs
 from it is an error.

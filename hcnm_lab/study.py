@@ -82,7 +82,7 @@ READINGS_SEED_OFFSET = 70_000
 
 
 def _readings_cfg() -> Any:
-    from hcnm_lab.app import compose
+    from hcnm_lab.composition import compose
 
     return compose(["+experiment=readings", "tracking=none"])
 

@@ -98,7 +98,7 @@ def compose_cfg():
     ``env_file`` (a path) replaces the env block with that YAML scene."""
     from omegaconf import OmegaConf
 
-    from hcnm_lab.app import compose
+    from hcnm_lab.composition import compose
     from hcnm_lab.scene_file import load_scene
 
     def make(*overrides: str, env_file: str | Path | None = None):

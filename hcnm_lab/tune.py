@@ -834,8 +834,8 @@ def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     search space)."""
     from hydra.errors import HydraException, MissingConfigException
 
-    from hcnm_lab.app import compose
     from hcnm_lab.assemble import check_configs
+    from hcnm_lab.composition import compose
     from hcnm_lab.seedsets import check_tuning_seeds
     from hcnm_lab.tracking.store import resolve_uri
 

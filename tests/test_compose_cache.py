@@ -363,7 +363,7 @@ def test_a_missing_choice_get_mode_skipped_is_refused_by_the_run_as_in_hydra(
     assert "db" in _refused_as_by_hydra(tmp_path, hydras, [])
 
 
-# -- app.compose: once per config-group choice in a process ------------------------------
+# -- composition.compose: once per config-group choice in a process ------------------------------
 APP_JOBS = [
     [],
     ["seed=3", "learner=cnm", "learner.cooling=0.95"],
@@ -377,10 +377,10 @@ APP_JOBS = [
 
 
 def _hydras(overrides: list[str]) -> DictConfig:
-    """What ``app.compose`` gives, composed by Hydra from scratch every time."""
+    """What ``composition.compose`` gives, composed by Hydra from scratch every time."""
     from hydra import compose as hydra_compose
 
-    from hcnm_lab.app import CONF_DIR
+    from hcnm_lab.composition import CONF_DIR
     from hcnm_lab.scene_file import path_overrides, resolve
 
     ovs = path_overrides(overrides)
@@ -393,7 +393,7 @@ def test_apps_compose_reuses_a_base_and_gives_hydras_config(monkeypatch, no_glob
     composed once per config-group choice, and a job's changes never reach the next."""
     from omegaconf import OmegaConf
 
-    from hcnm_lab.app import compose
+    from hcnm_lab.composition import compose
 
     monkeypatch.chdir(Path(__file__).parents[1])
     monkeypatch.setattr(compose_cache, "_APP_BASES", {})

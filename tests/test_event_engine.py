@@ -18,8 +18,8 @@ import shapely
 from scene_helpers import scene
 from shapely import affinity
 
-from hcnm_lab.app import compose
 from hcnm_lab.build import build_world
+from hcnm_lab.composition import compose
 from hcnm_lab.config import settings_from
 from hcnm_lab.engine import kernels
 from hcnm_lab.engine.robots import Command, DiskRobot

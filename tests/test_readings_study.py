@@ -16,7 +16,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
-from hcnm_lab.app import compose
+from hcnm_lab.composition import compose
 from hcnm_lab.config import settings_from
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.experiments import phase_configs, reading_overrides

@@ -64,7 +64,7 @@ def test_the_same_config_gives_the_same_settings_inside_a_hydra_job(cfg_for, sce
     from hydra import compose, initialize_config_dir
     from hydra.core.hydra_config import HydraConfig
 
-    from hcnm_lab.app import CONF_DIR
+    from hcnm_lab.composition import CONF_DIR
 
     outside = settings_from(cfg_for(f"env={scene_file}"))
     with initialize_config_dir(CONF_DIR, version_base="1.3"):

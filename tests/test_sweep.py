@@ -172,7 +172,8 @@ def test_jobs_run_here_share_their_helper_with_the_parent_run(tmp_path, store_at
     """When a sweep's jobs run in the launching process, the parent run is served by the
     run helper those jobs use, between them: one MLflow import, not two (no parent-run
     process); a helper that is gone is replaced for the next request."""
-    from hcnm_lab.app import compose, run
+    from hcnm_lab.app import run
+    from hcnm_lab.composition import compose
     from hcnm_lab.tracking import background
     from hcnm_lab.tracking.parent_run import ParentRun
 

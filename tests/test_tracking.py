@@ -24,7 +24,8 @@ import pytest
 from matplotlib.figure import Figure
 from mlflow.tracking import MlflowClient
 
-from hcnm_lab.app import compose, run
+from hcnm_lab.app import run
+from hcnm_lab.composition import compose
 from hcnm_lab.figures import path_figure, probability_figure
 from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store

@@ -20,7 +20,7 @@ from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
 from hcnm_lab import files
-from hcnm_lab.app import CONF_DIR, compose
+from hcnm_lab.composition import CONF_DIR, compose
 from hcnm_lab.config import settings_from
 from hcnm_lab.errors import SHOWN, ConfigError, UserError
 from hcnm_lab.scene_file import load_scene

@@ -45,7 +45,7 @@ PAPER_ROUNDS = 10
 
 def composed(scene: str, learner: str, seed: int, rounds: int, extra: list[str]) -> Any:
     """One run's composed config (``tracking=none``, no evaluation round)."""
-    from hcnm_lab.app import compose
+    from hcnm_lab.composition import compose
 
     return compose(["tracking=none", f"env={scene}", f"learner={learner}", f"seed={seed}",
                     f"max_rounds={rounds}", "eval_rounds=0", *extra])

@@ -36,7 +36,7 @@ def test_configs_reach_hydra_through_the_search_path_plugin(compose_cfg):
 
 
 def test_experiment_preset_is_a_multirun_over_both_robots_and_20_seeds():
-    from hcnm_lab.app import CONF_DIR
+    from hcnm_lab.composition import CONF_DIR
     from hydra import compose, initialize_config_dir
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
@@ -75,7 +75,7 @@ def test_without_the_plugin_the_cli_lists_the_known_robots(run_without_plugin):
 PROBE = r"""
 import importlib.util, json
 from hydra import compose, initialize_config_dir
-from hcnm_lab.app import CONF_DIR
+from hcnm_lab.composition import CONF_DIR
 from hcnm_lab.config import settings_from
 from hcnm_lab.errors import UserError
 from hcnm_lab.plugins import load_plugins, describe
