@@ -38,12 +38,12 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from hcnm_lab.hydra_internals import ConfigLoaderImpl, get_overrides_dirname
 from hcnm_lab.memo import remembered
 
 #: A base is pickled at most this many times before it is only deep-copied.
@@ -261,7 +261,8 @@ def keep_plugins() -> None:
     while a worker runs, so the ones it found first are put back into each job's state
     instead. Idempotent; the wrapped method is Hydra's, unchanged in every other way."""
     from hydra.core.plugins import Plugins
-    from hydra.core.singleton import Singleton
+
+    from hcnm_lab.hydra_internals import Singleton
 
     hydras = Singleton.set_state
     if getattr(hydras, "keeps_plugins", False):

@@ -242,8 +242,9 @@ def _sweeper(config: DictConfig) -> Any:
 def count_jobs(config: DictConfig) -> int | None:
     """How many jobs the basic sweeper, or one built on it (``hydra/sweeper=covering``),
     will launch (None for other sweepers)."""
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from hcnm_lab.hydra_internals import BasicSweeper
 
     sweeper = _sweeper(config)
     if not (isinstance(sweeper, type) and issubclass(sweeper, BasicSweeper)):
@@ -255,12 +256,10 @@ def count_jobs(config: DictConfig) -> int | None:
     return sum(len(b) for b in batches)
 
 
-#: The launcher that runs a sweep's jobs one after another in the launching process.
-BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
-
-
 def _jobs_run_here(config: DictConfig) -> bool:
     """Whether the sweep's jobs run in this process (the basic launcher)."""
+    from hcnm_lab.hydra_internals import BASIC_LAUNCHER
+
     return OmegaConf.select(config, "hydra.launcher._target_") == BASIC_LAUNCHER
 
 

@@ -25,11 +25,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.config_store import ConfigStore
 from hydra.types import HydraContext
 
 from hcnm_lab.compose_cache import ReusingConfigLoader
+from hcnm_lab.hydra_internals import BasicSweeper, BasicSweeperConf
 from hcnm_lab.tracking.sweep import before_launch
 
 
