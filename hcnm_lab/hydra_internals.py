@@ -20,11 +20,10 @@ from typing import Any
 import hydra
 from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
 from hydra._internal.core_plugins.basic_launcher import BasicLauncher
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.singleton import Singleton
 
-__all__ = ["BASIC_LAUNCHER", "BasicSweeper", "BasicSweeperConf", "ConfigLoaderImpl",
-           "Singleton", "get_overrides_dirname", "changes", "WRITTEN_FOR", "USED"]
+__all__ = ["BASIC_LAUNCHER", "ConfigLoaderImpl", "Singleton", "basic_sweeper",
+           "get_overrides_dirname", "changes", "WRITTEN_FOR", "USED"]
 
 #: The basic launcher's ``_target_`` (its jobs run one after another in the launching
 #: process): what ``hydra/launcher=basic`` puts in ``hydra.launcher._target_``.
@@ -51,11 +50,23 @@ USED: dict[str, tuple[str, ...]] = {
 }
 
 
+def basic_sweeper() -> tuple[type, type]:
+    """Hydra's ``BasicSweeper`` and ``BasicSweeperConf`` as they are now. Asked for at
+    the moment of use, never kept: Hydra's plugin scan executes every module of its core
+    plugins again (``Plugins._scan_all_plugins`` runs ``exec_module`` on a module already
+    imported), so a class kept from before the scan is no longer the one Hydra
+    instantiates (a sweeper built on it failed in ``super().__init__``)."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
+
+    return BasicSweeper, BasicSweeperConf
+
+
 def changes() -> list[str]:
     """What of :data:`USED` this Hydra does not have as written: a missing name, other
     parameters, ``Singleton._instances`` gone, other fields of ``BasicSweeperConf``.
     Empty when all is as the project was written for."""
-    found = {"ConfigLoaderImpl": ConfigLoaderImpl, "BasicSweeper": BasicSweeper,
+    sweeper, sweeper_conf = basic_sweeper()
+    found = {"ConfigLoaderImpl": ConfigLoaderImpl, "BasicSweeper": sweeper,
              "Singleton": Singleton, "get_overrides_dirname": get_overrides_dirname}
     out = []
     for name, params in USED.items():
@@ -70,7 +81,7 @@ def changes() -> list[str]:
             out.append(f"{name} takes {got}, not {params}")
     if not isinstance(getattr(Singleton, "_instances", None), dict):
         out.append("Singleton._instances is no longer a dict")
-    fields = tuple(f.name for f in dataclasses.fields(BasicSweeperConf))
+    fields = tuple(f.name for f in dataclasses.fields(sweeper_conf))
     if fields != ("_target_", "max_batch_size", "params"):
         out.append(f"BasicSweeperConf has the fields {fields}")
     return [f"Hydra {hydra.__version__} (written for {WRITTEN_FOR}): {c}" for c in out]

@@ -244,7 +244,9 @@ def count_jobs(config: DictConfig) -> int | None:
     will launch (None for other sweepers)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from hcnm_lab.hydra_internals import BasicSweeper
+    from hcnm_lab.hydra_internals import basic_sweeper
+
+    BasicSweeper, _ = basic_sweeper()
 
     sweeper = _sweeper(config)
     if not (isinstance(sweeper, type) and issubclass(sweeper, BasicSweeper)):

@@ -29,8 +29,11 @@ from hydra.core.config_store import ConfigStore
 from hydra.types import HydraContext
 
 from hcnm_lab.compose_cache import ReusingConfigLoader
-from hcnm_lab.hydra_internals import BasicSweeper, BasicSweeperConf
+from hcnm_lab.hydra_internals import basic_sweeper
 from hcnm_lab.tracking.sweep import before_launch
+
+# Hydra's, as its plugin scan left them (hcnm_lab.hydra_internals.basic_sweeper)
+BasicSweeper, BasicSweeperConf = basic_sweeper()
 
 
 def covering(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
