@@ -25,7 +25,7 @@ def test_a_changed_internal_is_named(monkeypatch):
         raise AssertionError
 
     monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", load_sweep_config)
-    monkeypatch.delattr(hydra_internals.BasicSweeper, "split_arguments")
+    monkeypatch.delattr(hydra_internals.basic_sweeper()[0], "split_arguments")
     got = changes()
     assert len(got) == 2, got
     assert "ConfigLoaderImpl.load_sweep_config takes ('self', 'master_config', 'overrides')" \
