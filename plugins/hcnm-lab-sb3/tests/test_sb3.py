@@ -60,9 +60,12 @@ def test_dqn_stores_every_transition_with_the_reward_the_runner_recorded(compose
     assert buf.dones[: n1 - 1, 0].sum() == 0.0
     # the observations are the discrete sub-task states of the gym door
     assert buf.observations[:n1 + n2 - 1].max() < w.learner.observer.space.n
-    # epsilon fell with the decisions: SB3's schedule over schedule_steps
+    # epsilon fell with the decisions: SB3's linear schedule over schedule_steps, with the
+    # configured (tuned) fraction and final value
+    hp, steps = w.learner.params.hyperparams, w.learner.params.schedule_steps
+    final, fraction = hp["exploration_final_eps"], hp["exploration_fraction"]
     assert w.learner.schedule_value() == pytest.approx(
-        1.0 - (1.0 - 0.05) * (n1 + n2 - 1) / (0.1 * 100_000))
+        max(final, 1.0 - (1.0 - final) * (n1 + n2 - 1) / (fraction * steps)))
 
 
 def test_evaluation_rounds_neither_train_nor_reach_sb3s_loop(compose_cfg):
