@@ -59,7 +59,7 @@ def load_scene(path: str, key: str = "env.file") -> dict[str, Any]:
     return OmegaConf.to_container(OmegaConf.create(data))
 
 
-def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
+def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
             choice: str | None = None) -> DictConfig:
     """Read ``env.file`` into ``cfg.env`` and check or default ``env.name``, in place.
 
@@ -97,7 +97,7 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
         data["file"] = None
         with open_dict(cfg):
             cfg.env = data
-            for key, value in _env_overrides(overrides or ()):
+            for key, value in _env_overrides(overrides):
                 OmegaConf.update(cfg, key, value, force_add=True)
         _check_name(cfg.env.get("name"), stem, f"the scene file {path.name}")
     elif choice and not env.get("source"):
@@ -107,7 +107,7 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] | None = None,
         _check_name(env.name, choice, f"env={choice} ({choice}.yaml)")
     env = cfg.env
     if env.get("round_time_limit_s") is not None and any(
-            o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides or ()):
+            o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides):
         with open_dict(env):  # a limit given on the command line beats the scene's own
             env.round_time_limit_s = None
     return cfg
