@@ -12,7 +12,6 @@ ends with a one-line count of failed jobs (:mod:`hcnm_lab.tracking.sweep`).
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
 import os
 import signal
@@ -116,22 +115,20 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         phase = str(job.get("phase", ""))
         load_plugins()
         s = settings_from(cfg)
-        writer = TRACKERS.get(s.tracking.name).obj(s, cfg, job)
-    if s.resume:
-        done = writer.finished_run()
-        if done is not None and save_state:
-            with loading():  # the state is downloaded by MLflow, loaded here
-                stored = _stored_state(s, done["resumed_from"], save_state)
-            if not stored:
-                done = None  # the next phase needs this one's learner state: play it again
-        if done is not None:
-            writer.close()  # nothing was started: this only frees the writer
-            print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
-                  file=sys.stderr)
-            summary = {k: v for k, v in done.items() if k != "resumed_from"}
-            return RunResult(summary, run_id=done["resumed_from"],
-                             resumed_from=done["resumed_from"], phase=phase,
-                             where=_where(s, cfg, job, done["resumed_from"]))
+        tracker = TRACKERS.get(s.tracking.name).obj
+    # resume=true asks the store (a tracker that keeps one says how), not a writer
+    finished = getattr(tracker, "finished_run", None) if s.resume else None
+    done = finished(s, cfg, job, None if save_state is None else str(save_state)) \
+        if finished else None
+    if done is not None:
+        print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
+              file=sys.stderr)
+        summary = {k: v for k, v in done.items() if k != "resumed_from"}
+        return RunResult(summary, run_id=done["resumed_from"],
+                         resumed_from=done["resumed_from"], phase=phase,
+                         where=_where(s, cfg, job, done["resumed_from"]))
+    with loading():
+        writer = tracker(s, cfg, job)  # an unreachable store fails here, before any tick
     status, world, err = "FAILED", None, None
     with _sigterm_as_interrupt():
         try:
@@ -170,35 +167,6 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
                 finally:  # a background writer may learn the run's id only on the way
                     if err is not None:
                         _note_run(err, writer)
-
-
-def _stored_state(s: Any, run_id: str, path: str | Path) -> bool:
-    """Put the learner state run ``run_id`` stored (``learner_state.json``) at ``path``,
-    for the phase after a resumed one; False if the run stored none."""
-    import shutil
-    import tempfile
-
-    from hcnm_lab.tracking import store
-
-    try:
-        client = _state_client(store.resolve_uri(s.tracking.uri))
-        with tempfile.TemporaryDirectory() as tmp:
-            shutil.copyfile(store.download(client, run_id, "learner_state.json", tmp), path)
-        return True
-    except Exception:  # noqa: BLE001 (no such artifact, any store error: play the phase)
-        return False
-
-
-@functools.cache
-def _state_client(uri: str) -> Any:
-    """One MLflow client per store for this process (opening a store is most of a
-    download's time)."""
-    from hcnm_lab.tracking import environment
-
-    environment.apply()
-    from mlflow.tracking import MlflowClient
-
-    return MlflowClient(uri)
 
 
 def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:

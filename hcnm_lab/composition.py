@@ -8,6 +8,7 @@ where Hydra's internals are touched) and resolve a scene file the same way
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +22,14 @@ CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 # the launching process's value.
 if not OmegaConf.has_resolver("hcnm_lab.pid"):
     OmegaConf.register_new_resolver("hcnm_lab.pid", os.getpid, use_cache=True)
+
+
+@functools.cache
+def app_defaults() -> DictConfig:
+    """conf/config.yaml as written (its own keys, no group composed): where the defaults
+    of the top-level and ``sim`` keys are written, once, for whatever needs one without
+    composing (a report reading runs that did not log a key)."""
+    return OmegaConf.load(Path(CONF_DIR) / "config.yaml")
 
 
 def compose(overrides: Sequence[str] = ()) -> DictConfig:

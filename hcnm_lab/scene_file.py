@@ -70,7 +70,8 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
     Args:
         cfg: A composed config (its ``hydra`` block, if there, is read and dropped).
         overrides: The overrides ``cfg`` was composed with; ``env.*`` ones are applied
-            again on top of the file, and ``sim.round_time_limit_s`` beats the scene's.
+            again on top of the file, and the scene's round limit is the one
+            :func:`hcnm_lab.config.round_time_limit` gives.
         choice: The ``env`` group option the scene was selected by (its file name).
 
     Returns:
@@ -105,11 +106,13 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
             with open_dict(env):
                 env.name = choice
         _check_name(env.name, choice, f"env={choice} ({choice}.yaml)")
-    env = cfg.env
-    if env.get("round_time_limit_s") is not None and any(
-            o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides):
-        with open_dict(env):  # a limit given on the command line beats the scene's own
-            env.round_time_limit_s = None
+    env, sim = cfg.env, cfg.get("sim") or {}
+    if env.get("round_time_limit_s") is not None and sim.get("round_time_limit_s") is not None:
+        from hcnm_lab.config import round_time_limit
+
+        with open_dict(env):  # the decision kept in cfg: settings_from sees it without overrides
+            env.round_time_limit_s = round_time_limit(sim.round_time_limit_s,
+                                                      env.round_time_limit_s, overrides)
     return cfg
 
 

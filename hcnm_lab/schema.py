@@ -233,13 +233,15 @@ class EnvCfg:
 class SimCfg(Block):
     """The engine clock: ``dt`` seconds per tick, the round's time limit, how a
     collision is recovered (``wait_clear`` or the literal ``restore``), and which engine
-    plays the ticks (``events``, or ``ticks``: the per-tick reference; the same run)."""
+    plays the ticks (``events``, or ``ticks``: the per-tick reference; the same run).
+    Their defaults are written once, in conf/config.yaml's ``sim`` block: here a key
+    missing from it is an error."""
 
     key: ClassVar[str] = "sim"
-    dt: Annotated[float, Gt(0)] = 0.1
-    round_time_limit_s: Annotated[float, Gt(0)] = 300.0
-    recovery: Annotated[str, Literal["wait_clear", "restore", "stop", "end"]] = "wait_clear"
-    engine: Annotated[str, Literal["events", "ticks"]] = "events"
+    dt: Annotated[float, Gt(0)]
+    round_time_limit_s: Annotated[float, Gt(0)]
+    recovery: Annotated[str, Literal["wait_clear", "restore", "stop", "end"]]
+    engine: Annotated[str, Literal["events", "ticks"]]
 
     def check(self) -> None:
         """The round's limit is at least one tick."""

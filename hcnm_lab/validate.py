@@ -140,13 +140,6 @@ def validate_scene_config(
     w, h = _arena(f"{p}.arena", env_cfg.arena)
     arena = shapely.box(0.0, 0.0, w, h)
     _positive(f"{p}.goal_tolerance", env_cfg.goal_tolerance, "metres, e.g. 0.15")
-    if env_cfg.round_time_limit_s is not None:
-        limit = _positive(f"{p}.round_time_limit_s", env_cfg.round_time_limit_s,
-                          "seconds, e.g. 600; null keeps sim.round_time_limit_s")
-        if limit < dt:
-            raise ConfigError(f"{p}.round_time_limit_s",
-                              f"must be at least one tick (sim.dt = {dt:g} s); got {limit:g}")
-
     polys = [
         _obstacle(f"{p}.obstacles[{i}]", o, arena, w, h) for i, o in enumerate(env_cfg.obstacles)
     ]

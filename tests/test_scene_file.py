@@ -57,6 +57,28 @@ def test_a_command_line_sim_limit_beats_the_scenes(cfg_for, scene_file):
     assert s.sim.round_time_limit_s == 30.0
 
 
+def test_the_round_limit_is_decided_by_one_rule():
+    """The command line's sim limit beats the scene's own, which beats sim's."""
+    from hcnm_lab.config import round_time_limit
+
+    assert round_time_limit(300.0, None) == 300.0
+    assert round_time_limit(300.0, 120.0) == 120.0
+    assert round_time_limit(30.0, 120.0, ["env=x", "sim.round_time_limit_s=30"]) == 30.0
+    assert round_time_limit(30.0, 120.0, ["++sim.round_time_limit_s=30"]) == 30.0
+    assert round_time_limit(30.0, 120.0, ["env.round_time_limit_s=120"]) == 120.0
+
+
+@pytest.mark.parametrize(("overrides", "limit"), [((), 120.0),
+                                                  (("sim.round_time_limit_s=30",), 30.0)])
+def test_the_config_a_run_logs_says_the_limit_it_plays(cfg_for, scene_file, overrides, limit):
+    """The resolved config (what MLflow's params are made of) holds the limit the
+    settings play under sim.round_time_limit_s, the key the report reads."""
+    cfg = cfg_for(f"env={scene_file}", *overrides)
+    assert settings_from(cfg).sim.round_time_limit_s == limit
+    assert cfg.sim.round_time_limit_s == limit
+    assert settings_from(cfg).sim.round_time_limit_s == limit  # and again: it is resolved
+
+
 def test_the_same_config_gives_the_same_settings_inside_a_hydra_job(cfg_for, scene_file):
     """settings_from reads its arguments only: inside a Hydra job whose command line
     set sim.round_time_limit_s, a config composed without it keeps its scene's limit

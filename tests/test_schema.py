@@ -2,10 +2,13 @@
 
 import dataclasses
 import math
+from pathlib import Path
 
 import pytest
 from annotated_types import Ge, Gt, Le, Lt
+from omegaconf import OmegaConf
 
+from hcnm_lab.composition import CONF_DIR
 from hcnm_lab.config import TOP_KEYS, Settings
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.plugins import load_plugins
@@ -21,6 +24,15 @@ from hcnm_lab.schema import (
 )
 
 load_plugins()
+#: The values a block has no default for: sim's are written once, in conf/config.yaml.
+BASE = {SimCfg: dict(OmegaConf.load(Path(CONF_DIR) / "config.yaml").sim)}
+
+
+def make(block, **kw):
+    """``block`` built from ``kw`` over :data:`BASE`."""
+    return block(**{**BASE.get(block, {}), **kw})
+
+
 BLOCKS = [SimCfg, SubtasksCfg, OrientationCfg,
           *(LEARNERS.get(n).params for n in LEARNERS.names()),
           *(ROBOTS.get(n).params for n in ROBOTS.names())]
@@ -33,9 +45,9 @@ BOUNDS = [(block, name, rules) for block in BLOCKS for name, rules in bounds(blo
                          ids=[f"{b.__name__}.{n}" for b, n, _ in CHOICES])
 def test_every_choice_takes_its_options_and_names_them_when_wrong(block, name, options):
     for option in options:
-        assert getattr(block(**{name: option}), name) == option
+        assert getattr(make(block, **{name: option}), name) == option
     with pytest.raises(ConfigError) as err:
-        block(**{name: "nope"})
+        make(block, **{name: "nope"})
     assert err.value.key == f"{block.key}.{name}"
     assert all(repr(o) in err.value.message for o in options)
     assert "\n" not in str(err.value)
@@ -57,12 +69,12 @@ def test_the_bounds_are_declared_on_every_block_that_has_numbers():
 @pytest.mark.parametrize(("block", "name", "rules"), BOUNDS,
                          ids=[f"{b.__name__}.{n}" for b, n, _ in BOUNDS])
 def test_every_bounded_number_rejects_what_lies_past_its_bounds_in_one_line(block, name, rules):
-    block()  # the defaults lie inside
+    make(block)  # the defaults lie inside
     for bad in [_outside(r) for r in rules] + [math.inf, math.nan]:
         if bad is None:
             continue
         with pytest.raises(ConfigError) as err:
-            block(**{name: bad})
+            make(block, **{name: bad})
         assert err.value.key == f"{block.key}.{name}", bad
         assert err.value.message.startswith("must be a") and "\n" not in str(err.value)
         assert err.value.message.endswith(f"got {bad!r}")
@@ -82,7 +94,7 @@ def test_every_bounded_number_rejects_what_lies_past_its_bounds_in_one_line(bloc
 ])
 def test_the_bound_says_what_the_value_must_be(block, kw, says):
     with pytest.raises(ConfigError) as err:
-        block(**kw)
+        make(block, **kw)
     assert str(err.value) == says
 
 
@@ -115,5 +127,16 @@ def test_top_level_keys_are_the_settings_fields():
 ])
 def test_a_block_checks_its_own_ranges_when_built(block, kw, key):
     with pytest.raises(ConfigError) as err:
-        block(**kw)
+        make(block, **kw)
     assert err.value.key == key
+
+
+def test_sims_defaults_are_written_once_in_the_apps_config():
+    """The schema has no default of its own for sim's keys (conf/config.yaml's are the
+    ones): a config without one says it is missing, naming it."""
+    assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(SimCfg))
+    from hcnm_lab.config import typed
+
+    with pytest.raises(ConfigError) as err:
+        typed(SimCfg, {"dt": 0.1, "recovery": "wait_clear", "engine": "events"}, "sim")
+    assert str(err.value) == "sim.round_time_limit_s: missing; this key is required"

@@ -13,6 +13,7 @@ import signal
 import socket
 import subprocess
 import sys
+import textwrap
 import time
 import urllib.request
 from pathlib import Path
@@ -570,10 +571,13 @@ def test_rounds_the_helper_holds_back_are_stored_when_the_run_is_killed(tmp_path
     assert {f"trajectories/round_{i:03d}.parquet" for i in range(1, len(steps) + 1)} <= trajs
 
 
-def test_resume_skips_an_identical_finished_run(tmp_path, capsys, store_at):
+@pytest.mark.parametrize("background", ["true", "false"])
+def test_resume_skips_an_identical_finished_run(tmp_path, capsys, store_at, background):
+    """Asked of the store: through the run's helper (background) or here."""
     uri = store_at(tmp_path / "mlflow.db")
     base = ["max_rounds=1", "sim.round_time_limit_s=20", f"tracking.uri={uri}",
-            "tracking.progress=false", "tracking.figures=false"]
+            "tracking.progress=false", "tracking.figures=false",
+            f"tracking.background={background}"]
     first = run(compose_cfg(*base))
     again = run(compose_cfg(*base, "resume=true"))
     c, r = only_run(uri, "hcnm-mixed")
@@ -588,6 +592,27 @@ def test_resume_skips_an_identical_finished_run(tmp_path, capsys, store_at):
     assert "resume: skipped" in capsys.readouterr().err
     run(compose_cfg(*base, "resume=true", "seed=1"))  # another config: runs
     assert len(c.search_runs([r.info.experiment_id])) == 2
+
+
+def test_a_skipped_run_asks_its_helper_and_never_loads_mlflow_itself(tmp_path, store_at):
+    """resume=true with the default background writer: the question, and the learner
+    state a next phase needs, go to the helper, which has MLflow loaded; the run's own
+    process never imports it."""
+    uri = store_at(tmp_path / "mlflow.db")
+    base = ["max_rounds=1", "sim.round_time_limit_s=20", f"tracking.uri={uri}",
+            "tracking.progress=false", "tracking.figures=false"]
+    first = run(compose_cfg(*base))
+    code = textwrap.dedent(f"""
+        import sys
+        from hcnm_lab.app import run
+        from hcnm_lab.composition import compose
+        r = run(compose({[*base, "resume=true"]!r}), save_state="state.json")
+        print(r.resumed_from, open("state.json").read()[:1], "mlflow" in sys.modules)
+    """)
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == [first.run_id, "{", "False"], p.stdout
 
 
 # -- from the command line ----------------------------------------------------------------

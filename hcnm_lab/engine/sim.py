@@ -99,8 +99,8 @@ class Engine:
             per-tick reference); see the module docstring.
     """
 
-    def __init__(self, scene: Scene, robot: DiskRobot, dt: float = 0.1,
-                 round_time_limit_s: float = 300.0, record: bool = True,
+    def __init__(self, scene: Scene, robot: DiskRobot, dt: float,
+                 round_time_limit_s: float, record: bool = True,
                  recovery: str = "wait_clear", engine: str = "events"):
         if recovery not in RECOVERIES:
             raise ValueError(f"sim.recovery: must be one of {', '.join(RECOVERIES)}; "

@@ -282,9 +282,14 @@ def transfer_comparison(runs: pd.DataFrame) -> pd.DataFrame:
     control = last[last["phase"] == f"{CONTROL_ARM}/dynamic"]
     if control.empty:
         return pd.DataFrame()
+    from hcnm_lab.composition import app_defaults
+
+    defaults = app_defaults()  # a run that did not log a key ran conf/config.yaml's
+
     def per_seed(x: pd.DataFrame) -> pd.DataFrame:
-        mr = x["max_rounds"].fillna(10).to_numpy(dtype=float)
-        limit = x["round_time_limit_s"].fillna(300.0).to_numpy(dtype=float)
+        mr = x["max_rounds"].fillna(defaults.max_rounds).to_numpy(dtype=float)
+        limit = x["round_time_limit_s"].fillna(defaults.sim.round_time_limit_s) \
+            .to_numpy(dtype=float)
         r = x["converged_round"].to_numpy(dtype=float)
         t = x["convergence_time_s"].to_numpy(dtype=float)
         return pd.DataFrame({"seed": x["seed"].to_numpy(),

@@ -168,6 +168,37 @@ def prewarm() -> None:
     _Helper.prewarm()
 
 
+def ask(uri: str, op: str, *args: Any) -> Any:
+    """One question for the store (:func:`hcnm_lab.tracking.resume.answer`), answered by
+    this process's idle helper, which has MLflow loaded: a skipped sweep job so never
+    imports it. Waits for the answer (Ctrl-C stays possible meanwhile).
+
+    Raises:
+        StoreError: The helper could not answer (one line), or ended.
+        UserError: The store refused (a deleted experiment).
+    """
+    helper = borrow_helper()
+    try:
+        with _uninterrupted():
+            helper.down.send(("query", op, *args))
+        while not helper.up.poll(0.05):
+            pass
+        with _uninterrupted():
+            kind, *rest = helper.up.recv()
+    except (EOFError, OSError):
+        helper.discard()
+        raise StoreError(uri, "the tracking helper process ended unexpectedly (exit status "
+                         f"{helper.proc.wait()})") from None
+    helper.give_back()
+    if kind == "answer":
+        return rest[0]
+    if kind == "user_error":
+        raise UserError(rest[0])
+    if kind == "store_error":
+        raise StoreError(*rest)
+    raise StoreError(uri, f"the tracking helper answered {kind!r} to a question for the store")
+
+
 class BackgroundWriter:
     """The run's side of a writer in a helper process (see the module docstring).
 
@@ -185,7 +216,6 @@ class BackgroundWriter:
         self._errors: list[UserError] = []
         self._reported = 0  # how many of them were raised or printed already
         self._helper_lost = ""
-        self._reply: list[Any] = []
         self._send("open", spec)
 
     # -- the pipe -------------------------------------------------------------------
@@ -232,8 +262,6 @@ class BackgroundWriter:
         """One message from the helper."""
         if kind == "run_id":
             self.run_id = rest[0]
-        elif kind == "reply":
-            self._reply.append(rest[0])
         elif kind == "closed":
             self._closed = True
         elif kind == "user_error":
@@ -270,13 +298,6 @@ class BackgroundWriter:
             raise new[0]
 
     # -- the writer's interface --------------------------------------------------------
-    def finished_run(self) -> dict[str, Any] | None:
-        """For ``resume=true`` (asks the helper and waits)."""
-        self._send("finished_run")
-        self._pump(lambda: bool(self._reply) or len(self._errors) > self._reported)
-        self._check()
-        return self._reply.pop()
-
     def start(self) -> None:
         """Have the helper create the run (:meth:`ready` waits for it)."""
         self._send("start")

@@ -51,6 +51,10 @@ def serve(down: Connection, up: Connection) -> None:
         try:
             if op == "parent":  # a request of the sweep's parent run, between runs
                 tell(("parent", parents.answer(args[0])))
+            elif op == "query":  # a question for the store (resume=true), between runs
+                from hcnm_lab.tracking.resume import answer
+
+                tell(("answer", answer(*args)))
             elif op == "open":
                 writer = None
                 os.chdir(args[0].cwd)  # the run's, which may have moved since the last
@@ -62,8 +66,6 @@ def serve(down: Connection, up: Connection) -> None:
                 _close(w, args, tell)
             elif writer is None:
                 continue  # the run could not be opened: only its close matters
-            elif op == "finished_run":
-                tell(("reply", writer.finished_run()))
             else:
                 getattr(writer, op)(*args)
                 if op == "start":

@@ -51,7 +51,7 @@ import numpy as np
 from hcnm_lab import metrics
 from hcnm_lab.errors import StoreError, os_line
 from hcnm_lab.registry import TRACKERS
-from hcnm_lab.tracking import store
+from hcnm_lab.tracking import resume, store
 from hcnm_lab.tracking.console import progress_writers
 from hcnm_lab.tracking.spec import RunSpec, run_spec, single_runs_only
 from hcnm_lab.tracking.ui import experiment_tags
@@ -128,24 +128,6 @@ class MlflowWriter:
         else:
             self.client, self.experiment_id = store.open_experiment(
                 self.uri, str(self.spec.experiment), probe=False, tags=experiment_tags())
-
-    def finished_run(self) -> dict[str, Any] | None:
-        """For ``resume=true``: the summary of a FINISHED run with this exact config in
-        the experiment, under a fresh run's keys, and ``resumed_from``; or None."""
-        h = self.spec.tags.get("config_hash")
-        if not h:
-            return None
-        with self._storing("the search for a finished run"):
-            runs = self.client.search_runs(
-                [self.experiment_id],
-                filter_string=f"tags.config_hash = '{h}' and attributes.status = 'FINISHED'",
-                max_results=1, order_by=["attributes.start_time DESC"])
-        if not runs:
-            return None
-        r = runs[0]
-        out: dict[str, Any] = metrics.summary_from_stored(r.data.metrics)
-        out["resumed_from"] = r.info.run_id
-        return out
 
     def start(self) -> None:
         """Create the MLflow run and log the params and the resolved config."""
@@ -471,3 +453,7 @@ def mlflow_writer(settings: Any, cfg: Any = None, job: dict | None = None) -> An
         writer = MlflowWriter(spec)
         writer.open()
     return fan_out([writer, *progress_writers(progress)])
+
+
+#: What ``resume=true`` asks, before any writer is built: the store (tracking/resume.py).
+mlflow_writer.finished_run = resume.finished_run  # type: ignore[attr-defined]

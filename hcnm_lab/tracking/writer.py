@@ -21,19 +21,15 @@ from typing import Any, Protocol, runtime_checkable
 
 @runtime_checkable
 class Writer(Protocol):
-    """Where a run's records go. Calls come in this order: :meth:`finished_run` (with
-    ``resume=true``), :meth:`start`, :meth:`describe`, :meth:`ready`, :meth:`log_round`
-    per round, :meth:`log_summary`, :meth:`log_learner_state`, :meth:`log_error` (on
-    failure), :meth:`close`. Only :meth:`close` is sure to be called."""
+    """Where a run's records go: a writer writes and closes. Calls come in this order:
+    :meth:`start`, :meth:`describe`, :meth:`ready`, :meth:`log_round` per round,
+    :meth:`log_summary`, :meth:`log_learner_state`, :meth:`log_error` (on failure),
+    :meth:`close`. Only :meth:`close` is sure to be called. (What a store already holds,
+    for ``resume=true``, is asked of the store: :mod:`hcnm_lab.tracking.resume`.)"""
 
     #: The store's id of the run once :meth:`start` (or :meth:`ready`) made it; None
     #: when nothing is stored.
     run_id: str | None
-
-    def finished_run(self) -> dict[str, Any] | None:
-        """For ``resume=true``: a FINISHED run with this config, as ``resumed_from``
-        (its id) and its summary under the keys of a fresh run's
-        (:func:`hcnm_lab.metrics.summary_from_stored`); None if there is none."""
 
     def start(self) -> None:
         """Begin the run (create it in the store, log its params)."""
@@ -76,10 +72,6 @@ class NullWriter:
 
     run_id: str | None = None
 
-    def finished_run(self) -> dict[str, Any] | None:
-        """Nothing is stored, so no run is finished."""
-        return None
-
     def start(self) -> None:
         """Nothing to begin."""
 
@@ -119,14 +111,6 @@ class FanOut:
     def run_id(self) -> str | None:
         """The first writer's run id that is set (one run is stored at most once)."""
         return next((w.run_id for w in self.writers if w.run_id), None)
-
-    def finished_run(self) -> dict[str, Any] | None:
-        """The first writer's finished run, if any writer knows one."""
-        for w in self.writers:
-            done = w.finished_run()
-            if done is not None:
-                return done
-        return None
 
     def start(self) -> None:
         """Start each writer's run."""

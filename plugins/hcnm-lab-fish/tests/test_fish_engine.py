@@ -15,6 +15,7 @@ from omegaconf import OmegaConf
 from hcnm_lab_fish.fish import FishCfg, FishRobot
 
 DT = 0.1
+LIMIT = 300.0  # seconds: a round these tests never reach the end of
 
 
 def scene(start, obstacles):
@@ -39,8 +40,8 @@ BOX = [{"shape": "box", "center": [2.0, 2.2], "size": [0.4, 0.1]}]
 def test_the_body_length_collides_where_a_disk_of_its_width_does_not():
     sc = scene((2.0, 2.0, 0.0), BOX)  # facing +x; the box is 0.2 m to the left
     cmd = Command(math.radians(90), 0.0, 0)  # turn left in place: the head swings into it
-    fish = Engine(sc, FishRobot(FishCfg(), DT), DT)
-    disk = Engine(sc, DiskRobot(RobotCfg(radius=0.05, d_s=0.05), DT), DT)
+    fish = Engine(sc, FishRobot(FishCfg(), DT), DT, LIMIT)
+    disk = Engine(sc, DiskRobot(RobotCfg(radius=0.05, d_s=0.05), DT), DT, LIMIT)
     fish.reset(), disk.reset()
     assert not fish.field.collides(2.0, 2.0)  # the centre is clear of the box
     assert run(fish, cmd).collided
@@ -49,7 +50,7 @@ def test_the_body_length_collides_where_a_disk_of_its_width_does_not():
 
 def test_after_a_turning_collision_the_fish_turns_back_to_a_free_pose():
     sc = scene((2.0, 2.0, 0.0), BOX)
-    eng = Engine(sc, FishRobot(FishCfg(), DT), DT)
+    eng = Engine(sc, FishRobot(FishCfg(), DT), DT, LIMIT)
     eng.reset()
     out = run(eng, Command(math.radians(90), 0.0, 0))
     assert out.collided
