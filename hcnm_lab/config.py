@@ -188,24 +188,6 @@ def parse_behaviour_table(data: Any) -> BehaviourTable:
     return BehaviourTable(str(data.get("name", "custom")), float(stand), trees)
 
 
-def round_time_limit(sim: Any, scene: Any, overrides: Sequence[str] = ()) -> Any:
-    """The round's time limit, by the one rule: ``sim.round_time_limit_s`` given on the
-    command line beats the scene's own ``round_time_limit_s``, which beats ``sim``'s
-    (conf/config.yaml).
-
-    Args:
-        sim: ``sim.round_time_limit_s`` as composed.
-        scene: The scene's own limit (``env.round_time_limit_s``), None if it has none.
-        overrides: The command line's overrides.
-
-    Returns:
-        The winning value as given (checked where its key is: :class:`SimCfg`, or
-        :func:`hcnm_lab.validate.validate_blocks` for the scene's).
-    """
-    given = any(o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides)
-    return sim if given or scene is None else scene
-
-
 def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Settings:
     """Validate a composed config into :class:`Settings` (no simulation happens).
 
@@ -222,7 +204,7 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     """
     if not isinstance(cfg, DictConfig):
         cfg = OmegaConf.create(cfg)
-    from hcnm_lab.scene_file import resolve
+    from hcnm_lab.scene_file import resolve, round_time_limit
 
     resolve(cfg, overrides)  # env.file=path read into cfg.env (in place), env.name checked
     unknown = set(cfg.keys()) - TOP_KEYS
@@ -259,8 +241,9 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     # resolve() applied the command line's part of the rule to the scene's limit
     sim.round_time_limit_s = float(round_time_limit(sim.round_time_limit_s,
                                                     env.round_time_limit_s))
-    if isinstance(cfg.get("sim"), DictConfig):  # the record says the limit the run plays
-        cfg.sim.round_time_limit_s = sim.round_time_limit_s
+    if isinstance(cfg.get("sim"), DictConfig) \
+            and cfg.sim.round_time_limit_s != sim.round_time_limit_s:
+        cfg.sim.round_time_limit_s = sim.round_time_limit_s  # the record says what it plays
     if env.kind == "literal":
         # the geometry's checks, once per scene and body; the warnings said every time
         warnings = remembered(

@@ -71,7 +71,7 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
         cfg: A composed config (its ``hydra`` block, if there, is read and dropped).
         overrides: The overrides ``cfg`` was composed with; ``env.*`` ones are applied
             again on top of the file, and the scene's round limit is the one
-            :func:`hcnm_lab.config.round_time_limit` gives.
+            :func:`round_time_limit` gives.
         choice: The ``env`` group option the scene was selected by (its file name).
 
     Returns:
@@ -108,12 +108,29 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
         _check_name(env.name, choice, f"env={choice} ({choice}.yaml)")
     env, sim = cfg.env, cfg.get("sim") or {}
     if env.get("round_time_limit_s") is not None and sim.get("round_time_limit_s") is not None:
-        from hcnm_lab.config import round_time_limit
-
         with open_dict(env):  # the decision kept in cfg: settings_from sees it without overrides
             env.round_time_limit_s = round_time_limit(sim.round_time_limit_s,
                                                       env.round_time_limit_s, overrides)
     return cfg
+
+
+def round_time_limit(sim: Any, scene: Any, overrides: Sequence[str] = ()) -> Any:
+    """The round's time limit, by the one rule: ``sim.round_time_limit_s`` given on the
+    command line beats the scene's own ``round_time_limit_s``, which beats ``sim``'s
+    (conf/config.yaml).
+
+    Args:
+        sim: ``sim.round_time_limit_s`` as composed.
+        scene: The scene's own limit (``env.round_time_limit_s``), None if it has none.
+        overrides: The command line's overrides.
+
+    Returns:
+        The winning value as given (checked where its key is:
+        :class:`~hcnm_lab.schema.SimCfg`, or :func:`hcnm_lab.validate.validate_blocks`
+        for the scene's).
+    """
+    given = any(o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides)
+    return sim if given or scene is None else scene
 
 
 def _check_name(name: Any, expected: str, selected_by: str) -> None:

@@ -59,7 +59,7 @@ def test_a_command_line_sim_limit_beats_the_scenes(cfg_for, scene_file):
 
 def test_the_round_limit_is_decided_by_one_rule():
     """The command line's sim limit beats the scene's own, which beats sim's."""
-    from hcnm_lab.config import round_time_limit
+    from hcnm_lab.scene_file import round_time_limit
 
     assert round_time_limit(300.0, None) == 300.0
     assert round_time_limit(300.0, 120.0) == 120.0

@@ -232,7 +232,7 @@ def test_every_writer_has_the_whole_protocol():
     from hcnm_lab.tracking.writer import FanOut, NullWriter, Writer
 
     calls = [n for n, v in vars(Writer).items() if inspect.isfunction(v) and n[0] != "_"]
-    assert len(calls) == 9
+    assert len(calls) == 8  # a writer writes and closes; resuming asks the store
     for cls in (NullWriter, ConsoleWriter, FanOut, MlflowWriter, BackgroundWriter):
         missing = [n for n in calls if not callable(getattr(cls, n, None))]
         assert not missing, f"{cls.__name__} lacks {missing}"
