@@ -116,17 +116,9 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         load_plugins()
         s = settings_from(cfg)
         tracker = TRACKERS.get(s.tracking.name).obj
-    # resume=true asks the store (a tracker that keeps one says how), not a writer
-    finished = getattr(tracker, "finished_run", None) if s.resume else None
-    done = finished(s, cfg, job, None if save_state is None else str(save_state)) \
-        if finished else None
+    done = _resumed(tracker, s, cfg, job, save_state) if s.resume else None
     if done is not None:
-        print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
-              file=sys.stderr)
-        summary = {k: v for k, v in done.items() if k != "resumed_from"}
-        return RunResult(summary, run_id=done["resumed_from"],
-                         resumed_from=done["resumed_from"], phase=phase,
-                         where=_where(s, cfg, job, done["resumed_from"]))
+        return done
     with loading():
         writer = tracker(s, cfg, job)  # an unreachable store fails here, before any tick
     status, world, err = "FAILED", None, None
@@ -153,12 +145,7 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
             raise
         finally:
             with _signals_held():  # a second Ctrl-C must not cut the final status short
-                if world is not None:
-                    try:
-                        writer.log_learner_state(world.learner.state_dict())
-                    except Exception as e:
-                        print(f"warning: learner state not saved: {type(e).__name__}: {e}",
-                              file=sys.stderr)
+                _log_learner_state(writer, world)
                 try:
                     writer.close(status)  # raises if a FINISHED run's records were not stored
                 except BaseException as e:
@@ -167,6 +154,35 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
                 finally:  # a background writer may learn the run's id only on the way
                     if err is not None:
                         _note_run(err, writer)
+
+
+def _log_learner_state(writer: Any, world: Any) -> None:
+    """The learner's final state to ``writer`` (if a world was built); a state that
+    cannot be given is one warning line, never the run's outcome."""
+    if world is None:
+        return
+    try:
+        writer.log_learner_state(world.learner.state_dict())
+    except Exception as e:
+        print(f"warning: learner state not saved: {type(e).__name__}: {e}", file=sys.stderr)
+
+
+def _resumed(tracker: Any, s: Any, cfg: DictConfig, job: dict[str, Any],
+             save_state: str | Path | None) -> RunResult | None:
+    """``resume=true``: the result of a FINISHED run with this config, asked of the store
+    (a tracker that keeps one says how: its ``finished_run``), never of a writer; None
+    to play the run."""
+    finished = getattr(tracker, "finished_run", None)
+    done = finished(s, cfg, job, None if save_state is None else str(save_state)) \
+        if finished else None
+    if done is None:
+        return None
+    print(f"resume: skipped; identical config finished in run {done['resumed_from']}",
+          file=sys.stderr)
+    summary = {k: v for k, v in done.items() if k != "resumed_from"}
+    return RunResult(summary, run_id=done["resumed_from"], resumed_from=done["resumed_from"],
+                     phase=str(job.get("phase", "")),
+                     where=_where(s, cfg, job, done["resumed_from"]))
 
 
 def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:
@@ -251,16 +267,28 @@ def _task(cfg: DictConfig) -> float:
     except Exception as e:
         if not in_sweep:
             raise
-        where = Path(job["output_dir"]) / "error.txt" if job.get("output_dir") else "the run"
-        print(f"error: {label} failed: {type(e).__name__}: {e} (traceback: {where})",
-              file=sys.stderr)
-        _record(job, label, "FAILED", f"{type(e).__name__}: {e}", traceback.format_exc(),
-                run_id=run_id_of(e))
-        return math.nan
+        return _failed_job(e, job, label)
     _record(job, label, "SKIPPED" if result.resumed_from else "FINISHED", run_id=result.run_id)
-    if not in_sweep and result.where:
-        print(result.where, flush=True)
+    if not in_sweep:
+        _say_where(result)
     return float(result.summary["run/success"])
+
+
+def _say_where(result: RunResult) -> None:
+    """A single run's last line: where it is stored and how to look at it."""
+    if result.where:
+        print(result.where, flush=True)
+
+
+def _failed_job(e: Exception, job: dict[str, Any], label: str) -> float:
+    """A sweep job that raised ``e``: one line naming it and where its traceback is,
+    recorded FAILED; the sweep goes on (NaN for the job's result)."""
+    where = Path(job["output_dir"]) / "error.txt" if job.get("output_dir") else "the run"
+    print(f"error: {label} failed: {type(e).__name__}: {e} (traceback: {where})",
+          file=sys.stderr)
+    _record(job, label, "FAILED", f"{type(e).__name__}: {e}", traceback.format_exc(),
+            run_id=run_id_of(e))
+    return math.nan
 
 
 def _record(job: dict[str, Any], label: str, status: str, *args: Any, **kwargs: Any) -> None:
@@ -348,13 +376,7 @@ def _run_tracks_in_background(argv: Sequence[str]) -> bool:
 def main() -> None:
     """Console entry point (``python -m hcnm_lab`` / ``hcnm-lab``)."""
     if len(sys.argv) > 1 and sys.argv[1] == "plugins":
-        from hcnm_lab.plugins import describe
-
-        try:
-            print(describe())
-        except UserError as e:
-            print(f"error: {e}", file=sys.stderr)
-            sys.exit(2)
+        _plugins()
         return
     import hydra
 
@@ -382,17 +404,37 @@ def main() -> None:
         print("interrupted", file=sys.stderr)
         sys.exit(130)
     except Exception as e:
-        died = None if given == "1" else worker_death_line(e) or os_error_line(e)
-        if died is not None:  # not the input's fault: exit 1, as a sweep with failed jobs
-            print(f"error: {died}", file=sys.stderr)
-            sys.exit(1)
-        line = None if given == "1" else hydra_line(e)
-        if line is None:
+        if given == "1":
             raise
-        print(f"error: {line}", file=sys.stderr)
-        sys.exit(2)
+        _exit_in_one_line(e)
     finally:
         if given is None:
             os.environ.pop("HYDRA_FULL_ERROR", None)
         else:
             os.environ["HYDRA_FULL_ERROR"] = given
+
+
+def _plugins() -> None:
+    """``python -m hcnm_lab plugins``: what each installed plugin registers."""
+    from hcnm_lab.plugins import describe
+
+    try:
+        print(describe())
+    except UserError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)
+
+
+def _exit_in_one_line(e: Exception) -> None:
+    """Say ``e`` in one line and exit: 1 for a worker that died or a file the system
+    refused (not the input's fault, as a sweep with failed jobs), 2 for what Hydra
+    refused in the input; re-raise what neither says."""
+    died = worker_death_line(e) or os_error_line(e)
+    if died is not None:
+        print(f"error: {died}", file=sys.stderr)
+        sys.exit(1)
+    line = hydra_line(e)
+    if line is None:
+        raise e
+    print(f"error: {line}", file=sys.stderr)
+    sys.exit(2)

@@ -168,19 +168,13 @@ class ReusingConfigLoader(ConfigLoaderImpl):
         name = master_config.hydra.job.config_name
         hydra_lines = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
         parser = OverridesParser.create()
-        master = parser.parse_overrides(hydra_lines)
-        env = [o for o in master if _sets_env(o)]
-        base_hydra = [o.input_line for o in master if not _sets_env(o)]
+        env, base_hydra = _env_and_base(parser.parse_overrides(hydra_lines))
         parsed = parser.parse_overrides(list(sweep_overrides))
-        repo = self._repo(name, base_hydra)
-        grouped = [(o.is_hydra_override() and not _sets_env(o)) or _is_group(repo, o)
-                   for o in parsed]
-        own = [o.input_line for o, g in zip(parsed, grouped, strict=True) if g]
-        values = env + [o for o, g in zip(parsed, grouped, strict=True) if not g]
+        own, values = _composed_and_valued(self._repo(name, base_hydra), parsed)
         app = [o for o in parsed if not o.is_hydra_override()]
         hydra = hydra_lines + [o.input_line for o in parsed if o.is_hydra_override()]
         key = (name, (*base_hydra, *own))
-        return key, base_hydra + own, values, app, hydra
+        return key, base_hydra + own, env + values, app, hydra
 
     def _repo(self, name: Any, hydra_lines: list[str]) -> Any:
         """The repository Hydra would compose with (search path as the primary config
@@ -230,6 +224,22 @@ def _pickled(cfg: DictConfig) -> bytes | None:
         return pickle.dumps(cfg, pickle.HIGHEST_PROTOCOL)
     except Exception:
         return None
+
+
+def _env_and_base(master: list[Override]) -> tuple[list[Override], list[str]]:
+    """The master's hydra overrides that set ``hydra.job.env_set`` (applied as values),
+    and the lines of the others (composed into the base)."""
+    return ([o for o in master if _sets_env(o)],
+            [o.input_line for o in master if not _sets_env(o)])
+
+
+def _composed_and_valued(repo: Any, parsed: list[Override]) -> tuple[list[str], list[Override]]:
+    """A job's override lines its base is composed with (group choices and hydra
+    overrides but ``env_set``), and the value overrides applied to its copy, in order."""
+    grouped = [(o.is_hydra_override() and not _sets_env(o)) or _is_group(repo, o)
+               for o in parsed]
+    return ([o.input_line for o, g in zip(parsed, grouped, strict=True) if g],
+            [o for o, g in zip(parsed, grouped, strict=True) if not g])
 
 
 def _sets_env(o: Override) -> bool:

@@ -128,20 +128,29 @@ def _typed_parts(schema: type, data: Any, key: str) -> None:
     except (NameError, TypeError):  # a plugin's annotations that do not resolve here
         return
     for f in dataclasses.fields(schema):
-        if f.name not in data or (isinstance(data, DictConfig)
-                                   and OmegaConf.is_missing(data, f.name)):
-            continue
-        value = data[f.name]
-        if value is None or isinstance(value, str):
-            continue
-        hint = _block_of(hints[f.name])
-        if dataclasses.is_dataclass(hint):
-            typed(hint, value, f"{key}.{f.name}")
-        elif typing.get_origin(hint) is list and isinstance(value, list | ListConfig):
-            (item,) = typing.get_args(hint) or (None,)
-            if dataclasses.is_dataclass(item):
-                for i, entry in enumerate(value):
-                    typed(item, entry, f"{key}.{f.name}[{i}]")
+        value = _given(data, f.name)
+        if value is not None:
+            _typed_part(_block_of(hints[f.name]), value, f"{key}.{f.name}")
+
+
+def _given(data: Any, name: str) -> Any:
+    """``data``'s value for ``name`` if it holds one a block could be built from (not
+    missing, None or text: those the whole merge reports)."""
+    if name not in data or (isinstance(data, DictConfig) and OmegaConf.is_missing(data, name)):
+        return None
+    value = data[name]
+    return None if isinstance(value, str) else value
+
+
+def _typed_part(hint: Any, value: Any, path: str) -> None:
+    """Build ``value`` as the block ``hint`` names, or each entry of a list of blocks."""
+    if dataclasses.is_dataclass(hint):
+        typed(hint, value, path)
+    elif typing.get_origin(hint) is list and isinstance(value, list | ListConfig):
+        (item,) = typing.get_args(hint) or (None,)
+        if dataclasses.is_dataclass(item):
+            for i, entry in enumerate(value):
+                typed(item, entry, f"{path}[{i}]")
 
 
 def _block_of(hint: Any) -> Any:
@@ -204,19 +213,10 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     """
     if not isinstance(cfg, DictConfig):
         cfg = OmegaConf.create(cfg)
-    from hcnm_lab.scene_file import resolve, round_time_limit
+    from hcnm_lab.scene_file import resolve
 
     resolve(cfg, overrides)  # env.file=path read into cfg.env (in place), env.name checked
-    unknown = set(cfg.keys()) - TOP_KEYS
-    if unknown:
-        raise ConfigError(sorted(unknown)[0],
-                          f"unknown top-level key; known: {', '.join(sorted(TOP_KEYS))}")
-    for k in ("seed", "max_rounds", "eval_rounds"):
-        v = cfg.get(k)
-        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise ConfigError(k, f"must be a whole number >= 0; got {shown(v)}")
-    if cfg.max_rounds < 1:
-        raise ConfigError("max_rounds", f"must be at least 1; got {cfg.max_rounds}")
+    _check_top_level(cfg)
     sim = typed(SimCfg, cfg.get("sim"), "sim")
     orient = typed(OrientationCfg, cfg.get("orientation"), "orientation")
     env = typed(EnvCfg, cfg.get("env"), "env")
@@ -232,8 +232,33 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
         raise ConfigError("tracking.name", TRACKERS.unknown_message(tracking.name))
     behaviours = parse_behaviour_table(cfg.get("behaviours"))
     experiment = typed(ExperimentCfg, cfg.get("experiment"), "experiment")
+    _check_scene(cfg, sim, env, sub, robot)
+    return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),
+                    bool(cfg.get("resume", False)), sim, orient, env, sub, behaviours, robot,
+                    learner, tracking, experiment)
 
+
+def _check_top_level(cfg: DictConfig) -> None:
+    """No unknown top-level key; ``seed``, ``max_rounds`` and ``eval_rounds`` whole."""
+    unknown = set(cfg.keys()) - TOP_KEYS
+    if unknown:
+        raise ConfigError(sorted(unknown)[0],
+                          f"unknown top-level key; known: {', '.join(sorted(TOP_KEYS))}")
+    for k in ("seed", "max_rounds", "eval_rounds"):
+        v = cfg.get(k)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise ConfigError(k, f"must be a whole number >= 0; got {shown(v)}")
+    if cfg.max_rounds < 1:
+        raise ConfigError("max_rounds", f"must be at least 1; got {cfg.max_rounds}")
+
+
+def _check_scene(cfg: DictConfig, sim: SimCfg, env: EnvCfg, sub: SubtasksCfg,
+                 robot: Any) -> None:
+    """The checks across blocks, the round's limit by its one rule (written back to
+    ``cfg``, so the record says what the run plays), and a literal scene's geometry
+    (checked once per scene and body; its warnings said every time)."""
     from hcnm_lab.engine.scenarios import scaled
+    from hcnm_lab.scene_file import round_time_limit
     from hcnm_lab.validate import validate_blocks, validate_scene_config
 
     validate_blocks(sim, env, sub, robot)
@@ -243,18 +268,14 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
                                                     env.round_time_limit_s))
     if isinstance(cfg.get("sim"), DictConfig) \
             and cfg.sim.round_time_limit_s != sim.round_time_limit_s:
-        cfg.sim.round_time_limit_s = sim.round_time_limit_s  # the record says what it plays
-    if env.kind == "literal":
-        # the geometry's checks, once per scene and body; the warnings said every time
-        warnings = remembered(
-            _SCENE_WARNINGS, (content_key(env), robot.radius, robot.d_s, sub.d_m, sim.dt),
-            lambda: validate_scene_config(scaled(env), robot.radius, robot.d_s, sub.d_m,
-                                          sim.dt))
-        for warning in warnings:
-            print(f"warning: {warning}", file=sys.stderr)
-    return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),
-                    bool(cfg.get("resume", False)), sim, orient, env, sub, behaviours, robot,
-                    learner, tracking, experiment)
+        cfg.sim.round_time_limit_s = sim.round_time_limit_s
+    if env.kind != "literal":
+        return
+    warnings = remembered(
+        _SCENE_WARNINGS, (content_key(env), robot.radius, robot.d_s, sub.d_m, sim.dt),
+        lambda: validate_scene_config(scaled(env), robot.radius, robot.d_s, sub.d_m, sim.dt))
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
 
 
 def seeds(seed: int) -> dict[str, np.random.Generator]:

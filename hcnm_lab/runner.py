@@ -198,15 +198,18 @@ def paths_converged(rounds: list[dict[str, float]],
     (0: not measured, as in rounds stored before the record existed)."""
     branches = list(dict.fromkeys(k[len(LEADING_P):] for rec in rounds for k in rec
                                   if k.startswith(LEADING_P)))
-    first = {}
-    for b in branches:
-        first[b] = next((float(i) for i, rec in enumerate(rounds, 1)
-                         if rec.get(LEADING_P + b, math.nan) >= p), math.nan)
+    first = {b: _first_round_reaching(rounds, LEADING_P + b, p) for b in branches}
     out = {f"{PATHS_CONVERGED}/{b}": r for b, r in first.items()}
     out[PATHS_CONVERGED] = max(first.values()) if first and not any(
         math.isnan(r) for r in first.values()) else math.nan
     out[PATHS_BRANCHES] = float(len(first))
     return out
+
+
+def _first_round_reaching(rounds: list[dict[str, float]], key: str, p: float) -> float:
+    """The first round (from 1) whose ``key`` is at least ``p``; NaN if none."""
+    return next((float(i) for i, rec in enumerate(rounds, 1)
+                 if rec.get(key, math.nan) >= p), math.nan)
 
 
 def run_rounds(w: World, max_rounds: int, eval_rounds: int, writer: Writer | None = None,

@@ -89,29 +89,40 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
     if not isinstance(env, DictConfig):
         return cfg
     if env.get("file"):
-        path = Path(str(env.file)).expanduser()
-        data = load_scene(str(path))
-        stem = path.stem
-        _check_name(data.get("name"), stem, f"the scene file {path.name}")
-        data.setdefault("name", stem)
-        data["source"] = str(path.resolve())
-        data["file"] = None
-        with open_dict(cfg):
-            cfg.env = data
-            for key, value in _env_overrides(overrides):
-                OmegaConf.update(cfg, key, value, force_add=True)
-        _check_name(cfg.env.get("name"), stem, f"the scene file {path.name}")
+        _read_file(cfg, Path(str(env.file)).expanduser(), overrides)
     elif choice and not env.get("source"):
         if env.get("name") is None:
             with open_dict(env):
                 env.name = choice
         _check_name(env.name, choice, f"env={choice} ({choice}.yaml)")
+    _decide_scene_limit(cfg, overrides)
+    return cfg
+
+
+def _decide_scene_limit(cfg: DictConfig, overrides: Sequence[str]) -> None:
+    """A scene's own round limit replaced by :func:`round_time_limit`'s choice, so that
+    :func:`hcnm_lab.config.settings_from` sees the decision without the overrides."""
     env, sim = cfg.env, cfg.get("sim") or {}
     if env.get("round_time_limit_s") is not None and sim.get("round_time_limit_s") is not None:
-        with open_dict(env):  # the decision kept in cfg: settings_from sees it without overrides
+        with open_dict(env):
             env.round_time_limit_s = round_time_limit(sim.round_time_limit_s,
                                                       env.round_time_limit_s, overrides)
-    return cfg
+
+
+def _read_file(cfg: DictConfig, path: Path, overrides: Sequence[str]) -> None:
+    """``cfg.env`` replaced by the scene file at ``path`` (named by its file), the
+    command line's ``env.*`` overrides applied again on top."""
+    data = load_scene(str(path))
+    stem = path.stem
+    _check_name(data.get("name"), stem, f"the scene file {path.name}")
+    data.setdefault("name", stem)
+    data["source"] = str(path.resolve())
+    data["file"] = None
+    with open_dict(cfg):
+        cfg.env = data
+        for key, value in _env_overrides(overrides):
+            OmegaConf.update(cfg, key, value, force_add=True)
+    _check_name(cfg.env.get("name"), stem, f"the scene file {path.name}")
 
 
 def round_time_limit(sim: Any, scene: Any, overrides: Sequence[str] = ()) -> Any:
