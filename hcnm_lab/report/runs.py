@@ -92,30 +92,15 @@ def load_runs(experiment: str, uri: str | None = None, sweep: str | None = None,
     uri = resolve_uri(uri)
     _check_store(uri)
     client = MlflowClient(tracking_uri=uri)
-    exp = client.get_experiment_by_name(experiment)
-    if exp is None:
-        names = sorted(e.name for e in client.search_experiments())
-        known = ", ".join(names) if names else "none"
-        raise ReportError(f"no experiment {experiment!r} at {uri}; experiments there: {known}")
+    exp_id = _experiment_id(client, experiment, uri)
     with _tracking_uri(uri):
-        df = mlflow.search_runs(experiment_ids=[exp.experiment_id], output_format="pandas")
-    if "tags.sweep_parent" in df:
-        df = df[df["tags.sweep_parent"].fillna("") != "true"]
-    # child runs only: a job that failed before its run existed has no learner tag
-    df = df[df["tags.learner"].notna()] if "tags.learner" in df else df.iloc[0:0]
+        df = mlflow.search_runs(experiment_ids=[exp_id], output_format="pandas")
+    df = _child_runs(df)
     sweeps = sorted(df["tags.sweep_id"].dropna().unique()) if "tags.sweep_id" in df else []
     if sweep is not None:
-        df = df[df.get("tags.sweep_id", pd.Series(index=df.index, dtype=object)) == sweep]
-        if df.empty:
-            known = ", ".join(sweeps) if sweeps else "none"
-            raise ReportError(f"sweep {sweep!r} has no runs in experiment {experiment!r}; "
-                              f"sweeps there: {known}")
+        df = _of_sweep(df, sweep, sweeps, experiment)
     n_found = len(df)
-    done = df[df["status"] == "FINISHED"] if n_found else df
-    if done.empty:
-        what = f"sweep {sweep!r} of experiment {experiment!r}" if sweep else \
-            f"experiment {experiment!r}"
-        raise ReportError(f"{what} has no finished runs ({n_found} runs in other states)")
+    done = _finished(df, experiment, sweep)
     out = pd.DataFrame({
         "run_id": done["run_id"].to_numpy(),
         "status": done["status"].to_numpy(),
@@ -127,30 +112,103 @@ def load_runs(experiment: str, uri: str | None = None, sweep: str | None = None,
         "phase": _column(done, "tags.phase", ""),
     })
     for col, keys in METRICS.items():
-        vals = np.full(len(done), math.nan)
-        for k in reversed(keys):  # the first key wins where present
-            if f"metrics.{k}" in done:
-                v = pd.to_numeric(done[f"metrics.{k}"], errors="coerce").to_numpy(dtype=float)
-                vals = np.where(np.isnan(v), vals, v)
-        out[col] = vals
+        out[col] = _metric_values(done, keys)
     for col, key in PARAMS.items():
-        raw = [None if v in (None, "null", "None", "") else v
-               for v in _column(done, f"params.{key}", None)]
-        out[col] = raw if col in TEXT_PARAMS else \
-            pd.to_numeric(pd.Series(raw, dtype=object), errors="coerce").to_numpy(dtype=float)
+        out[col] = _param_values(done, col, key)
     out["git_commit"] = _column(done, "tags.git_commit", "")
     out["git_dirty"] = _column(done, "tags.git_dirty", "")
-    pcols = [c for c in done.columns if c.startswith("params.")]
-    out["config"] = [{k: _setting(k, v) for k, v in canonical(
-                          {k: v for k, v in zip((c[len("params."):] for c in pcols), row,
-                                                strict=True) if isinstance(v, str)}).items()
-                      if not _ignored(k)} for row in done[pcols].itertuples(index=False)]
+    out["config"] = _configs(done)
     out["condition"] = [_digest(c) for c in out["config"]]
-    out.attrs.update(uri=uri, experiment=experiment, experiment_id=exp.experiment_id,
+    out.attrs.update(uri=uri, experiment=experiment, experiment_id=exp_id,
                      sweeps=sweeps if sweep is None else [sweep], n_found=n_found,
                      n_not_finished=n_found - len(done), n_duplicates=0, n_other_config=0,
                      problems=[])
     return consistent(out) if latest_only else out
+
+
+def _experiment_id(client: Any, experiment: str, uri: str) -> str:
+    """The id of ``experiment`` in the store at ``uri``.
+
+    Raises:
+        ReportError: No such experiment (the message names those there).
+    """
+    exp = client.get_experiment_by_name(experiment)
+    if exp is None:
+        names = sorted(e.name for e in client.search_experiments())
+        known = ", ".join(names) if names else "none"
+        raise ReportError(f"no experiment {experiment!r} at {uri}; experiments there: {known}")
+    return exp.experiment_id
+
+
+def _child_runs(df: pd.DataFrame) -> pd.DataFrame:
+    """The searched runs that are a job's own: no sweep's parent run, and only runs with
+    a learner tag (a job that failed before its run existed has none)."""
+    if "tags.sweep_parent" in df:
+        df = df[df["tags.sweep_parent"].fillna("") != "true"]
+    return df[df["tags.learner"].notna()] if "tags.learner" in df else df.iloc[0:0]
+
+
+def _of_sweep(df: pd.DataFrame, sweep: str, sweeps: list[str], experiment: str
+              ) -> pd.DataFrame:
+    """The runs of sweep ``sweep``.
+
+    Raises:
+        ReportError: The sweep has no runs (the message names the ``sweeps`` there).
+    """
+    df = df[df.get("tags.sweep_id", pd.Series(index=df.index, dtype=object)) == sweep]
+    if df.empty:
+        known = ", ".join(sweeps) if sweeps else "none"
+        raise ReportError(f"sweep {sweep!r} has no runs in experiment {experiment!r}; "
+                          f"sweeps there: {known}")
+    return df
+
+
+def _finished(df: pd.DataFrame, experiment: str, sweep: str | None) -> pd.DataFrame:
+    """The runs of ``df`` that finished.
+
+    Raises:
+        ReportError: None did (the message counts the runs in other states).
+    """
+    done = df[df["status"] == "FINISHED"] if len(df) else df
+    if done.empty:
+        what = f"sweep {sweep!r} of experiment {experiment!r}" if sweep else \
+            f"experiment {experiment!r}"
+        raise ReportError(f"{what} has no finished runs ({len(df)} runs in other states)")
+    return done
+
+
+def _metric_values(done: pd.DataFrame, keys: list[str]) -> np.ndarray:
+    """One :data:`METRICS` column: per run, the first of ``keys`` it logged, else NaN."""
+    vals = np.full(len(done), math.nan)
+    for k in reversed(keys):  # the first key wins where present
+        if f"metrics.{k}" in done:
+            v = pd.to_numeric(done[f"metrics.{k}"], errors="coerce").to_numpy(dtype=float)
+            vals = np.where(np.isnan(v), vals, v)
+    return vals
+
+
+def _param_values(done: pd.DataFrame, col: str, key: str) -> list[Any] | np.ndarray:
+    """One :data:`PARAMS` column: the text as logged (None where unset) for the
+    :data:`TEXT_PARAMS`, else numbers (NaN where unset or not a number)."""
+    raw = [None if v in (None, "null", "None", "") else v
+           for v in _column(done, f"params.{key}", None)]
+    return raw if col in TEXT_PARAMS else \
+        pd.to_numeric(pd.Series(raw, dtype=object), errors="coerce").to_numpy(dtype=float)
+
+
+def _configs(done: pd.DataFrame) -> list[dict[str, str]]:
+    """Per run, :func:`_config` of its logged params."""
+    pcols = [c for c in done.columns if c.startswith("params.")]
+    names = [c[len("params."):] for c in pcols]
+    return [_config(dict(zip(names, row, strict=True)))
+            for row in done[pcols].itertuples(index=False)]
+
+
+def _config(params: dict[str, Any]) -> dict[str, str]:
+    """A run's params that decide its results: the logged ones in :func:`canonical` form,
+    without the :func:`_ignored` ones, a per-run file as ``<file>``."""
+    logged = {k: v for k, v in params.items() if isinstance(v, str)}
+    return {k: _setting(k, v) for k, v in canonical(logged).items() if not _ignored(k)}
 
 
 #: Params that do not change what a run measures (where it is logged, what it is called).
@@ -215,7 +273,25 @@ def consistent(runs: pd.DataFrame) -> pd.DataFrame:
     if "robot" not in runs:  # frames made before the column existed
         runs = runs.assign(robot="")
     runs["robot"] = runs["robot"].fillna("")
-    keep, n_other = [], 0
+    out, n_other, left_out = _newest_config(runs)
+    problems += left_out
+    before = len(out)
+    out = out.drop_duplicates(["scene", "learner", "seed", "phase", "robot"], keep="first")
+    n_dup = before - len(out)
+    problems += _split_settings(_shared_values(out))
+    _name_per_robot(out)
+    out = out.sort_values(["scene", "learner", "phase", "seed"]).reset_index(drop=True)
+    attrs.update(n_duplicates=attrs.get("n_duplicates", 0) + n_dup,
+                 n_other_config=attrs.get("n_other_config", 0) + n_other, problems=problems)
+    out.attrs = attrs
+    return out
+
+
+def _newest_config(runs: pd.DataFrame) -> tuple[pd.DataFrame, int, list[str]]:
+    """Per group, the runs of its newest run's configuration (``runs`` newest first);
+    how many runs of other configurations were left out, and a line per group that had
+    some."""
+    keep, n_other, problems = [], 0, []
     for key, g in runs.groupby(GROUP, sort=False):
         newest = g.iloc[0]
         same = g[g["condition"] == newest["condition"]]
@@ -227,40 +303,58 @@ def consistent(runs: pd.DataFrame) -> pd.DataFrame:
                 f"configuration left out (sweeps {', '.join(sorted(set(other['sweep_id'])))}; "
                 f"newest differs in {_differing(newest['config'], other.iloc[0]['config'])})")
         keep.append(same)
-    out = pd.concat(keep) if keep else runs.iloc[0:0]
-    before = len(out)
-    out = out.drop_duplicates(["scene", "learner", "seed", "phase", "robot"], keep="first")
-    n_dup = before - len(out)
-    shared: dict[str, dict[str, list[str]]] = {}
-    for key, g in out.groupby(GROUP, sort=False):
-        cfg = g.iloc[0]["config"]
-        for k, v in cfg.items():
+    return (pd.concat(keep) if keep else runs.iloc[0:0]), n_other, problems
+
+
+def _shared_values(runs: pd.DataFrame) -> dict[tuple[str, str], dict[str, list[str]]]:
+    """The shared settings of each group's configuration: (setting, :func:`_sharers`)
+    -> value -> the groups that have it."""
+    shared: dict[tuple[str, str], dict[str, list[str]]] = {}
+    for key, g in runs.groupby(GROUP, sort=False):
+        for k, v in g.iloc[0]["config"].items():
             if k in SHARED_PARAMS or k.startswith(SHARED_PREFIXES):
-                # robot.* need only be shared by the groups of one robot, a learner's
-                # own settings by the groups of one learner
-                sk = ((k, f"robot {key[-1]}") if k.startswith("robot.") else
-                      (k, f"learner {key[1]}") if k in PER_LEARNER_PARAMS else (k, ""))
-                shared.setdefault(sk, {}).setdefault(v, []).append(
+                shared.setdefault(_sharers(k, key), {}).setdefault(v, []).append(
                     "/".join(x for x in key if x))
+    return shared
+
+
+def _sharers(setting: str, key: tuple[str, ...]) -> tuple[str, str]:
+    """(``setting``, the groups that must share it: "" for all of them), for the group
+    ``key`` (scene, learner, phase, robot)."""
+    # robot.* need only be shared by the groups of one robot, a learner's own settings
+    # by the groups of one learner
+    if setting.startswith("robot."):
+        return setting, f"robot {key[-1]}"
+    if setting in PER_LEARNER_PARAMS:
+        return setting, f"learner {key[1]}"
+    return setting, ""
+
+
+def _split_settings(shared: dict[tuple[str, str], dict[str, list[str]]]) -> list[str]:
+    """A line per shared setting whose groups differ (the first eight, then how many
+    more)."""
     split = {k + (f" ({within})" if within else ""): v for (k, within), v in shared.items()
              if len(v) > 1}
-    for k, by_value in sorted(split.items())[:8]:
-        parts = "; ".join(f"{v} in {', '.join(sorted(gs)[:4])}"
-                          + (f" (+{len(gs) - 4})" if len(gs) > 4 else "")
-                          for v, gs in by_value.items())
-        problems.append(f"groups differ in the shared setting {k}: {parts}")
+    problems = [f"groups differ in the shared setting {k}: {_values_and_groups(by_value)}"
+                for k, by_value in sorted(split.items())[:8]]
     if len(split) > 8:
         problems.append(f"... and {len(split) - 8} more shared settings differ between groups")
-    # a scene run with several robots (+experiment=fish) is reported per robot:
-    # "fishpond (disk)" and "fishpond (fish)" are two rows, never one pooled row
-    robots = out.groupby("scene")["robot"].nunique()
-    multi = out["scene"].isin(robots[robots > 1].index) & (out["robot"] != "")
-    out.loc[multi, "scene"] = out.loc[multi, "scene"] + " (" + out.loc[multi, "robot"] + ")"
-    out = out.sort_values(["scene", "learner", "phase", "seed"]).reset_index(drop=True)
-    attrs.update(n_duplicates=attrs.get("n_duplicates", 0) + n_dup,
-                 n_other_config=attrs.get("n_other_config", 0) + n_other, problems=problems)
-    out.attrs = attrs
-    return out
+    return problems
+
+
+def _values_and_groups(by_value: dict[str, list[str]]) -> str:
+    """Each value of a setting and the groups that have it (the first four named)."""
+    return "; ".join(f"{v} in {', '.join(sorted(gs)[:4])}"
+                     + (f" (+{len(gs) - 4})" if len(gs) > 4 else "")
+                     for v, gs in by_value.items())
+
+
+def _name_per_robot(runs: pd.DataFrame) -> None:
+    """A scene run with several robots (+experiment=fish) is reported per robot:
+    "fishpond (disk)" and "fishpond (fish)" are two rows, never one pooled row."""
+    robots = runs.groupby("scene")["robot"].nunique()
+    multi = runs["scene"].isin(robots[robots > 1].index) & (runs["robot"] != "")
+    runs.loc[multi, "scene"] = runs.loc[multi, "scene"] + " (" + runs.loc[multi, "robot"] + ")"
 
 
 @contextmanager
@@ -416,8 +510,21 @@ def trajectories(run_id: str, uri: str | None = None,
             none of ``steps``.
     """
     c = store_client(uri)
+    found = _trajectory_files(c, run_id)
+    if steps is not None:
+        found = [t for t in found if t[0] in set(steps)]
+    if not found:
+        which = "" if steps is None else f" for round {', '.join(map(str, steps))}"
+        raise ReportError(f"run {run_id} has no trajectory artifact{which} "
+                          "(was it logged with tracking.artifacts=false?)")
+    return _read_traces(c, run_id, sorted(found), whole=steps is None)
+
+
+def _trajectory_files(client: Any, run_id: str) -> list[tuple[int, bool, str]]:
+    """(step, evaluation, artifact path) of each trajectory artifact the run lists (none
+    if it lists none)."""
     try:
-        files = [f.path for f in c.list_artifacts(run_id, "trajectories")]
+        files = [f.path for f in client.list_artifacts(run_id, "trajectories")]
     except Exception:
         files = []
     found = []
@@ -426,18 +533,20 @@ def trajectories(run_id: str, uri: str | None = None,
         kind, _, num = name.partition("_")
         if kind in ("round", "eval") and num.isdigit():
             found.append((int(num), kind == "eval", f))
-    if steps is not None:
-        found = [t for t in found if t[0] in set(steps)]
-    if not found:
-        which = "" if steps is None else f" for round {', '.join(map(str, steps))}"
-        raise ReportError(f"run {run_id} has no trajectory artifact{which} "
-                          "(was it logged with tracking.artifacts=false?)")
+    return found
+
+
+def _read_traces(client: Any, run_id: str, found: list[tuple[int, bool, str]],
+                 whole: bool) -> list[RoundTrace]:
+    """The ``found`` trajectory artifacts read, in their order: with ``whole``, the
+    folder downloaded in one call (MLflow's cost is per call, not per byte), else each
+    file on its own."""
     out = []
     with tempfile.TemporaryDirectory() as tmp:
-        if steps is None:  # the folder in one call: MLflow's cost is per call, not per byte
-            folder = Path(download(c, run_id, "trajectories", tmp))
-        for step, ev, f in sorted(found):
-            local = folder / Path(f).name if steps is None else download(c, run_id, f, tmp)
+        if whole:
+            folder = Path(download(client, run_id, "trajectories", tmp))
+        for step, ev, f in found:
+            local = folder / Path(f).name if whole else download(client, run_id, f, tmp)
             table = read_parquet(local, f"run {run_id}", name=f)  # a store may be handed on
             out.append(RoundTrace(step, ev, table))
     return out
@@ -458,12 +567,7 @@ def path_history(run_id: str, uri: str | None = None,
     c = store_client(uri)
     run = c.get_run(run_id)
     max_rounds = _parse(run.data.params.get("max_rounds", "nan"))
-    if paths is None:
-        keys = {k: k[len("paths/"):].partition("/")[::2] for k in run.data.metrics
-                if k.startswith("paths/")}
-    else:
-        keys = {store.metric_key(metrics.path_key(sub, p)): (sub, p)
-                for sub, names in paths.items() for p in names}
+    keys = _path_keys(run.data.metrics, paths)
     by_step: dict[int, dict[str, dict[str, float]]] = {}
     for key, (sub, path) in keys.items():
         if key not in run.data.metrics:
@@ -474,6 +578,18 @@ def path_history(run_id: str, uri: str | None = None,
             by_step.setdefault(int(m.step), {}).setdefault(sub, {})[path] = float(m.value)
     steps = sorted(by_step)
     return steps, [by_step[s] for s in steps]
+
+
+def _path_keys(logged: dict[str, float], paths: dict[str, list[str]] | None
+               ) -> dict[str, tuple[str, str]]:
+    """Metric key -> (sub-task, behaviour path) of the paths :func:`path_history` reads:
+    those of ``paths`` under the keys the writer stored them as, or (None) every
+    ``paths/*`` metric of the ``logged`` ones, named as stored."""
+    if paths is None:
+        return {k: k[len("paths/"):].partition("/")[::2] for k in logged
+                if k.startswith("paths/")}
+    return {store.metric_key(metrics.path_key(sub, p)): (sub, p)
+            for sub, names in paths.items() for p in names}
 
 
 def round_metrics(run_id: str, uri: str | None = None,
