@@ -209,19 +209,8 @@ FIGURE_CAPTIONS = {
 
 def report_markdown(a: Analysis) -> str:
     """``report.md``: provenance, method, claims, summary, comparisons, figures."""
-    r = a.runs
-    at = r.attrs
-    lines = [f"# HCNM Lab: the comparison ({', '.join(at.get('experiments', [at.get('experiment', '')]))})",
-             "",
-             f"- Store: `{at.get('uri', '')}`; sweeps: {', '.join(at.get('sweeps') or []) or 'none tagged'}",
-             f"- Runs used: {len(r)} finished (one per scene, learner and seed); "
-             f"not finished and left out: {at.get('n_not_finished', 0)}; runs of another "
-             f"configuration left out: {at.get('n_other_config', 0)}; older duplicates of "
-             f"a seed left out: {at.get('n_duplicates', 0)}",
-             f"- Code: {_commits(r)}",
-             f"- Seeds per group: {', '.join(sorted({str(n) for n in a.summary['runs']}))}; "
-             f"max_rounds: {', '.join(sorted({str(v) for v in a.summary['max_rounds']}))}",
-             *_few_seeds(a.summary),
+    at = a.runs.attrs
+    lines = [*_provenance(a),
              "",
              "## How to read this",
              "",
@@ -263,35 +252,8 @@ def report_markdown(a: Analysis) -> str:
              power_markdown(a.runs),
              "## Figures",
              ""]
-    for name, (cap, look) in FIGURE_CAPTIONS.items():
-        if name in a.figures:
-            lines += [f"### {cap}", "", f"![{cap}]({a.figures[name].name})", "",
-                      f"_{look}_", ""]
-    if a.representatives is not None and len(a.representatives):
-        lines += ["### Representative seeds", "",
-                  "Per scene and learner, the seed whose converged round is closest to the "
-                  "group's median (then its convergence time, then the lowest seed): its "
-                  "paths over the scene (every round; evaluation in black; collisions as "
-                  "red crosses, drawn where the robot was put back) and the Eq. 4 "
-                  "behaviour-path probabilities of each sub-task's most visited state by "
-                  "round (Figs. 5, 6, 8, 9). The state is the most visited one of the run "
-                  "up to that round (it is written above each panel), so it seldom "
-                  "changes; when it does, a jump is a change of state, not of learning. "
-                  "HRLM has no operant probabilities: its curves are the "
-                  "epsilon-greedy action probabilities of its Q-table, which jump between 0 "
-                  "and 1 whenever the greedy action changes.", ""]
-        for _, rep in a.representatives.iterrows():
-            key = rep["key"]
-            mr = max_rounds_of(group(r, rep["scene"], rep["learner"]))
-            cr = fmt_round(math.inf if math.isnan(rep["converged_round"])
-                           else rep["converged_round"], mr)
-            ph = f" (transfer phase {rep['phase']})" if rep["phase"] else ""
-            lines.append(f"- {rep['scene']}{ph}, {label(rep['learner'])}: seed {rep['seed']} "
-                         f"(converged round {cr}), run `{rep['run_id']}`")
-            for kind in ("paths", "probabilities"):
-                if f"{kind}_{key}" in a.figures:
-                    lines.append(f"  ![{kind} {key}]({kind}_{key}.png)")
-        lines.append("")
+    lines += _figures_section(a)
+    lines += _representatives_section(a)
     problems = list(at.get("problems", [])) + a.problems
     if problems:
         lines[lines.index("## How to read this"):lines.index("## How to read this")] = [
@@ -299,6 +261,73 @@ def report_markdown(a: Analysis) -> str:
             "Read these first: the runs below do not all come from one configuration.", "",
             *[f"- {p}" for p in problems], ""]
     return "\n".join(lines)
+
+
+def _provenance(a: Analysis) -> list[str]:
+    """The report's title and where its runs come from: store, sweeps, runs used and
+    left out, code, seeds and rounds per group (and a warning if they are few)."""
+    r = a.runs
+    at = r.attrs
+    return [f"# HCNM Lab: the comparison ({', '.join(at.get('experiments', [at.get('experiment', '')]))})",
+            "",
+            f"- Store: `{at.get('uri', '')}`; sweeps: {', '.join(at.get('sweeps') or []) or 'none tagged'}",
+            f"- Runs used: {len(r)} finished (one per scene, learner and seed); "
+            f"not finished and left out: {at.get('n_not_finished', 0)}; runs of another "
+            f"configuration left out: {at.get('n_other_config', 0)}; older duplicates of "
+            f"a seed left out: {at.get('n_duplicates', 0)}",
+            f"- Code: {_commits(r)}",
+            f"- Seeds per group: {', '.join(sorted({str(n) for n in a.summary['runs']}))}; "
+            f"max_rounds: {', '.join(sorted({str(v) for v in a.summary['max_rounds']}))}",
+            *_few_seeds(a.summary)]
+
+
+def _figures_section(a: Analysis) -> list[str]:
+    """Each of the :data:`FIGURE_CAPTIONS` figures that was drawn, with its caption."""
+    lines: list[str] = []
+    for name, (cap, look) in FIGURE_CAPTIONS.items():
+        if name in a.figures:
+            lines += [f"### {cap}", "", f"![{cap}]({a.figures[name].name})", "",
+                      f"_{look}_", ""]
+    return lines
+
+
+def _representatives_section(a: Analysis) -> list[str]:
+    """The representative seeds, how to read their figures, and each seed's line and
+    figures; empty without representatives."""
+    if a.representatives is None or not len(a.representatives):
+        return []
+    lines = ["### Representative seeds", "",
+             "Per scene and learner, the seed whose converged round is closest to the "
+             "group's median (then its convergence time, then the lowest seed): its "
+             "paths over the scene (every round; evaluation in black; collisions as "
+             "red crosses, drawn where the robot was put back) and the Eq. 4 "
+             "behaviour-path probabilities of each sub-task's most visited state by "
+             "round (Figs. 5, 6, 8, 9). The state is the most visited one of the run "
+             "up to that round (it is written above each panel), so it seldom "
+             "changes; when it does, a jump is a change of state, not of learning. "
+             "HRLM has no operant probabilities: its curves are the "
+             "epsilon-greedy action probabilities of its Q-table, which jump between 0 "
+             "and 1 whenever the greedy action changes.", ""]
+    for _, rep in a.representatives.iterrows():
+        lines += _representative_lines(a, rep)
+    lines.append("")
+    return lines
+
+
+def _representative_lines(a: Analysis, rep: pd.Series) -> list[str]:
+    """One representative seed: its scene, learner, seed and converged round, then its
+    path and probability figures (those drawn)."""
+    key = rep["key"]
+    mr = max_rounds_of(group(a.runs, rep["scene"], rep["learner"]))
+    cr = fmt_round(math.inf if math.isnan(rep["converged_round"])
+                   else rep["converged_round"], mr)
+    ph = f" (transfer phase {rep['phase']})" if rep["phase"] else ""
+    lines = [f"- {rep['scene']}{ph}, {label(rep['learner'])}: seed {rep['seed']} "
+             f"(converged round {cr}), run `{rep['run_id']}`"]
+    for kind in ("paths", "probabilities"):
+        if f"{kind}_{key}" in a.figures:
+            lines.append(f"  ![{kind} {key}]({kind}_{key}.png)")
+    return lines
 
 
 def _commits(runs: pd.DataFrame) -> str:

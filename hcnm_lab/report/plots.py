@@ -6,7 +6,7 @@ figures (drawn with :mod:`hcnm_lab.figures`). Every figure is a plain
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -268,19 +268,7 @@ def write_figures(a: Analysis, out: Path, uri: str | None = None,
     if not a.across.empty and (a.across["measure"] == "SPL").any():
         save("profiles", fig_profiles(a.runs))
     reps = []
-    groups = [(sc, le, None) for sc in scenes_of(study(a.runs))
-              for le in learners_of(study(a.runs))]
-    transfer = a.runs[a.runs["phase"] != ""] if (a.runs["phase"] == "").any() else \
-        a.runs.iloc[0:0]
-    groups += [(sc, le, ph) for sc, le, ph in transfer[["scene", "learner", "phase"]]
-               .drop_duplicates().itertuples(index=False)]
-    for scene, le, phase in groups:
-        g = group(study(a.runs), scene, le) if phase is None else \
-            group(a.runs, scene, le, phase)
-        if g.empty:
-            continue
-        run = representative(g)
-        key = f"{scene}_{le}" + (f"_{phase.replace('/', '-')}" if phase else "")
+    for key, scene, le, phase, run in _representatives(a.runs):
         reps.append({"key": key, "scene": scene, "learner": le, "phase": phase or "",
                      "seed": int(run["seed"]), "run_id": run["run_id"],
                      "converged_round": run["converged_round"]})
@@ -297,3 +285,29 @@ def write_figures(a: Analysis, out: Path, uri: str | None = None,
     a.representatives = pd.DataFrame(reps)
     a.figures = made
     return made
+
+
+def _representatives(runs: pd.DataFrame
+                     ) -> Iterator[tuple[str, str, str, str | None, pd.Series]]:
+    """Per group of :func:`_representative_groups` that has runs: the name its figures
+    take (``<scene>_<learner>[_<phase>]``), its scene, learner and phase, and its
+    :func:`~hcnm_lab.report.tables.representative` run."""
+    for scene, le, phase in _representative_groups(runs):
+        g = group(study(runs), scene, le) if phase is None else \
+            group(runs, scene, le, phase)
+        if g.empty:
+            continue
+        run = representative(g)
+        key = f"{scene}_{le}" + (f"_{phase.replace('/', '-')}" if phase else "")
+        yield key, scene, le, phase, run
+
+
+def _representative_groups(runs: pd.DataFrame) -> list[tuple[str, str, str | None]]:
+    """(scene, learner, phase) of every group that gets a representative seed: the main
+    comparison's (phase None), then each transfer phase's when the runs have both."""
+    groups = [(sc, le, None) for sc in scenes_of(study(runs))
+              for le in learners_of(study(runs))]
+    transfer = runs[runs["phase"] != ""] if (runs["phase"] == "").any() else runs.iloc[0:0]
+    groups += [(sc, le, ph) for sc, le, ph in transfer[["scene", "learner", "phase"]]
+               .drop_duplicates().itertuples(index=False)]
+    return groups
