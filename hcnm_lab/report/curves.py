@@ -235,6 +235,16 @@ def fig_curves(rounds: pd.DataFrame):
 
 def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
+    a = _parser().parse_args(argv)
+    extra = _overrides(a, argv)
+    seeds = _checked(a, extra)
+    rounds = run_all(a.scenes, a.learners, seeds, a.rounds, extra, a.out, a.jobs)
+    _write(rounds, a.window, a.out)
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The command line's arguments."""
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench curves",
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--learners", nargs="+", default=["hcnm", "cnm", "hrlm"])
@@ -249,15 +259,34 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--out", required=True, type=Path)
     p.add_argument("overrides", nargs="*", help="config overrides for every run")
-    a = p.parse_args(argv)
+    return p
+
+
+def _overrides(a: argparse.Namespace, argv: list[str] | None) -> list[str]:
+    """The overrides for every run, in command-line order, those that argparse took
+    into ``--scenes`` or ``--learners`` (``key=value``, ``~key``) moved out of them."""
+    taken = {x for x in a.scenes + a.learners if "=" in x or x.startswith("~")}
+    extra = [x for x in (argv or sys.argv[1:]) if x in taken or x in a.overrides]
+    a.scenes, a.learners = _without(a.scenes, taken), _without(a.learners, taken)
+    return extra
+
+
+def _without(names: list[str], taken: set[str]) -> list[str]:
+    """``names``, in order, without the overrides in ``taken``."""
+    return [x for x in names if x not in taken]
+
+
+def _checked(a: argparse.Namespace, extra: list[str]) -> list[int]:
+    """The seeds to play, once the counts, the seeds and the configs are checked.
+
+    Raises:
+        SystemExit: A count below 1, a seed a report uses, or a config that does not
+            compose (one line each).
+    """
     from hcnm_lab.assemble import check_configs
     from hcnm_lab.errors import UserError
     from hcnm_lab.seedsets import check_report_seeds
 
-    taken = {x for x in a.scenes + a.learners if "=" in x or x.startswith("~")}
-    extra = [x for x in (argv or sys.argv[1:]) if x in taken or x in a.overrides]
-    a.scenes = [x for x in a.scenes if x not in taken]
-    a.learners = [x for x in a.learners if x not in taken]
     if a.rounds < 1 or a.window < 1 or a.seeds < 1:
         raise SystemExit("curves: --rounds, --window and --seeds must be at least 1")
     seeds = list(range(a.seed_offset, a.seed_offset + a.seeds))
@@ -269,16 +298,19 @@ def main(argv: list[str] | None = None) -> int:
         check_configs(a.scenes, a.learners, extra)
     except UserError as e:
         raise SystemExit(f"curves: {e}") from None
-    rounds = run_all(a.scenes, a.learners, seeds, a.rounds, extra, a.out, a.jobs)
-    table = curve_table(rounds, a.window)
-    text = table_markdown(table, a.window)
-    (a.out / "curves.md").write_text(text + "\n")
-    table.to_csv(a.out / "curves.csv", index=False)
+    return seeds
+
+
+def _write(rounds: pd.DataFrame, window: int, out: Path) -> None:
+    """``curves.md`` (also printed), ``curves.csv`` and ``curves.png`` into ``out``."""
+    table = curve_table(rounds, window)
+    text = table_markdown(table, window)
+    (out / "curves.md").write_text(text + "\n")
+    table.to_csv(out / "curves.csv", index=False)
     fig = fig_curves(rounds)
-    fig.savefig(a.out / "curves.png", dpi=110)
+    fig.savefig(out / "curves.png", dpi=110)
     print(text)
-    print(f"curves: wrote {a.out / 'curves.png'}, curves.md, curves.csv", file=sys.stderr)
-    return 0
+    print(f"curves: wrote {out / 'curves.png'}, curves.md, curves.csv", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -187,35 +187,47 @@ def grid_markdown(grid: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+#: How the grid figure writes the numbers of a claim, by claim id: (scale, format spec);
+#: a claim of rounds (``*_rounds``) as ``g``, any other as whole numbers.
+CELL_NUMBERS = {"success_hcnm_cnm": (100, "+.0f"), "time_hcnm_hrlm": (1, ".2f"),
+                "time_hcnm_cnm": (1, ".2f"), "time_reduction": (1, ".0%")}
+#: The unit after a cell's estimate, by claim id (points, seconds).
+CELL_UNITS = {"success_hcnm_cnm": " pts", "time_hcnm": " s"}
+
+
 def _short(row: pd.Series) -> str:
     """A cell's number for the figure: the estimate and its interval, as the claim
     counts (rounds, a share, points, seconds)."""
     est, lo, hi = row["est"], row["lo"], row["hi"]
-    if row.get("runs", 0) == 0 or est is None or (isinstance(est, float) and math.isnan(est)):
-        return "not run" if row.get("runs", 0) == 0 else "-"
-    cid = row["id"]
+    if row.get("runs", 0) == 0:
+        return "not run"
+    if est is None or (isinstance(est, float) and math.isnan(est)):
+        return "-"
+    return _estimate_text(row["id"], est, lo, hi)
 
-    def f(v: float) -> str:
-        if math.isnan(v):
-            return "-"
-        if math.isinf(v):
-            return "never"
-        if cid.endswith("_rounds"):
-            return f"{v:g}"
-        if cid == "success_hcnm_cnm":
-            return f"{v * 100:+.0f}"
-        if cid in ("time_hcnm_hrlm", "time_hcnm_cnm"):
-            return f"{v:.2f}"
-        if cid == "time_reduction":
-            return f"{v:.0%}"
-        return f"{v:.0f}"
 
-    unit = {"success_hcnm_cnm": " pts", "time_hcnm": " s"}.get(cid, "")
+def _estimate_text(cid: str, est: float, lo: float, hi: float) -> str:
+    """Claim ``cid``'s estimate with its unit, over its interval (or what stands in for
+    one: a censored estimate of rounds, no interval)."""
+    unit = CELL_UNITS.get(cid, "")
     if cid.endswith("_rounds") and math.isinf(est) and not math.isinf(lo):
         return f"beyond {lo - 1:g}\n(never converged)"  # censored at max_rounds
     if math.isnan(lo) or math.isnan(hi):
-        return f"{f(est)}{unit}\n(no interval)"
-    return f"{f(est)}{unit}\n[{f(lo)}, {f(hi)}]"
+        return f"{_cell_number(cid, est)}{unit}\n(no interval)"
+    return f"{_cell_number(cid, est)}{unit}\n[{_cell_number(cid, lo)}, {_cell_number(cid, hi)}]"
+
+
+def _cell_number(cid: str, v: float) -> str:
+    """One number of claim ``cid``'s cell, written as the claim counts it
+    (:data:`CELL_NUMBERS`); ``-`` if there is none, ``never`` if infinite."""
+    if math.isnan(v):
+        return "-"
+    if math.isinf(v):
+        return "never"
+    if cid.endswith("_rounds"):
+        return f"{v:g}"
+    scale, spec = CELL_NUMBERS.get(cid, (1, ".0f"))
+    return format(v * scale, spec)
 
 
 def fig_grid(grid: pd.DataFrame) -> Figure:
