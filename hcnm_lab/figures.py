@@ -137,30 +137,17 @@ def _path_axes(scene: Any, labels: Sequence[str], evaluation: Sequence[bool], *,
     fig = Figure(figsize=(size + LEGEND_WIDTH_IN, size * aspect + 0.6))
     ax = fig.add_subplot()
     draw_scene(ax, scene)
-    cmap = colormaps["viridis"]
-    learn = [i for i, e in enumerate(evaluation) if not e]
+    styles = _round_styles(evaluation)
     rounds = []
-    k = 0  # learning rounds so far
     for i, name in enumerate(labels):
-        if evaluation[i]:
-            color, lw, z = "black", 1.8, 4
-        else:
-            color, lw, z = cmap(0.15 + 0.75 * k / max(len(learn) - 1, 1)), 1.0, 3
-            k += 1
+        color, lw, z = styles[i]
         (line,) = ax.plot([], [], color=color, lw=lw, zorder=z, label=name)
         (hits,) = ax.plot([], [], ls="", marker="x", color=COLLISION_COLOR, ms=4, mew=1.0,
                           zorder=6)
         rounds.append((line, hits))
     if title:
         ax.set_title(title)
-    handles, names = ax.get_legend_handles_labels()
-    if len(names) > 14 and learn:  # many rounds: keep first, last and the markers readable
-        keep = [j for j, nm in enumerate(names)
-                if not nm.startswith("round ") or nm in (labels[learn[0]], labels[learn[-1]])]
-        handles, names = [handles[j] for j in keep], [names[j] for j in keep]
-    if collision_entry:
-        handles.append(Line2D([], [], ls="", marker="x", color=COLLISION_COLOR, ms=4, mew=1.0))
-        names.append("collision")
+    handles, names = _legend_entries(ax, labels, evaluation, collision_entry)
     # beside the arena, not over it: nothing of the scene or the paths is hidden
     ax.legend(handles, names, loc="upper left", bbox_to_anchor=(1.02, 1.0),
               borderaxespad=0.0, fontsize=7)
@@ -169,6 +156,43 @@ def _path_axes(scene: Any, labels: Sequence[str], evaluation: Sequence[bool], *,
     fig.subplots_adjust(left=0.6 / width, right=(size - 0.15) / width, bottom=0.09,
                         top=0.93 if title else 0.97)
     return fig, rounds
+
+
+def _round_styles(evaluation: Sequence[bool]) -> list[tuple[Any, float, int]]:
+    """(colour, line width, zorder) of each round's path: learning rounds from light
+    (early) to dark (late), evaluation rounds black and over them."""
+    cmap = colormaps["viridis"]
+    n_learn = sum(not e for e in evaluation)
+    styles = []
+    k = 0  # learning rounds so far
+    for e in evaluation:
+        if e:
+            styles.append(("black", 1.8, 4))
+        else:
+            styles.append((cmap(0.15 + 0.75 * k / max(n_learn - 1, 1)), 1.0, 3))
+            k += 1
+    return styles
+
+
+def _legend_entries(ax: Any, labels: Sequence[str], evaluation: Sequence[bool],
+                    collision_entry: bool) -> tuple[list[Any], list[str]]:
+    """The path figure's legend: every entry of ``ax``, but of many rounds only the
+    first and the last learning round, and the collision marker if asked."""
+    handles, names = ax.get_legend_handles_labels()
+    learn = [i for i, e in enumerate(evaluation) if not e]
+    if len(names) > 14 and learn:  # many rounds: keep first, last and the markers readable
+        handles, names = _thinned(handles, names, (labels[learn[0]], labels[learn[-1]]))
+    if collision_entry:
+        handles.append(Line2D([], [], ls="", marker="x", color=COLLISION_COLOR, ms=4, mew=1.0))
+        names.append("collision")
+    return handles, names
+
+
+def _thinned(handles: list[Any], names: list[str], kept: tuple[str, str]
+             ) -> tuple[list[Any], list[str]]:
+    """The legend entries without those of rounds (``round <n>``) other than ``kept``."""
+    keep = [j for j, nm in enumerate(names) if not nm.startswith("round ") or nm in kept]
+    return [handles[j] for j in keep], [names[j] for j in keep]
 
 
 def path_figure(scene: Any, trajectories: Sequence[Any], *,
@@ -354,21 +378,31 @@ class RunFigures:
             self._xs.append(int(step))
             self._probs.append(dict(probs))
             self._states.append(dict(states or {}))
-        # still the announced rounds, with no unannounced path?
-        self._planned = (self._planned and i < len(self.steps) and self._added[i] == self.steps[i]
-                         and all(set(ps) <= set(self.paths.get(sub, ()))
-                                 for sub, ps in (probs or {}).items()))
+        self._planned = self._planned and self._as_announced(i, probs)
         if not self._planned:
             return
         d = self._d
         _set_round(d.rounds[i], *xyh)
         d.layers[0].final(d.rounds[i])
         if not evaluation and step == self._learning[-1]:  # the last learning round
-            # the panel titles show the last states: drawn once, now that they are known
-            if _set_heads(d.heads, self._states):
-                d.layers[1].retext()
-            _set_lines(d.lines, self._probs, self._xs)
-            d.layers[1].final(list(d.lines.values()))
+            self._draw_probabilities()
+
+    def _as_announced(self, i: int, probs: Mapping[str, Mapping[str, float]] | None
+                      ) -> bool:
+        """Whether the ``i``-th round added is the ``i``-th announced, with no
+        unannounced path among its ``probs``."""
+        return (i < len(self.steps) and self._added[i] == self.steps[i]
+                and all(set(ps) <= set(self.paths.get(sub, ()))
+                        for sub, ps in (probs or {}).items()))
+
+    def _draw_probabilities(self) -> None:
+        """The probability figure's data, once the last learning round is in."""
+        d = self._d
+        # the panel titles show the last states: drawn once, now that they are known
+        if _set_heads(d.heads, self._states):
+            d.layers[1].retext()
+        _set_lines(d.lines, self._probs, self._xs)
+        d.layers[1].final(list(d.lines.values()))
 
     def save(self, out: str | Path) -> list[Path]:
         """Write ``paths.png`` and ``path_probabilities.png`` to folder ``out``."""
@@ -501,9 +535,7 @@ class _Layer:
         path.write_bytes(self.png.result())
 
     def _advance(self) -> None:
-        k = self.drawn
-        while k < len(self.held) and id(self.held[k]) not in self.pending:
-            k += 1
+        k = self._drawable()
         complete = k == len(self.held) and not self.pending
         if self.stale and (k > self.drawn or complete):
             self._draw_texts()
@@ -516,6 +548,14 @@ class _Layer:
             # may still be going
             pixels = Image.fromarray(np.array(self.canvas.buffer_rgba()))
             self.png = _encoder().submit(_png, pixels)
+
+    def _drawable(self) -> int:
+        """How many of the held-back artists can be drawn: those before the first that
+        may still change."""
+        k = self.drawn
+        while k < len(self.held) and id(self.held[k]) not in self.pending:
+            k += 1
+        return k
 
 
 @functools.cache
@@ -538,12 +578,17 @@ def _held_back(fig: Figure, data: Sequence[Any], renderer: Any) -> list[Any]:
     held: list[Any] = []
     for ax in fig.axes:
         mine = [a for a in data if a.axes is ax]
-        if not mine:
-            continue
-        z = min(a.get_zorder() for a in mine)
-        box = ax.get_window_extent(renderer)
-        held += [a for a in ax.get_children()
-                 if a.get_zorder() >= z and a is not ax.patch and a not in held
-                 and not isinstance(a, Axis | Spine)
-                 and (a in mine or a.get_window_extent(renderer).overlaps(box))]
+        if mine:
+            held += [a for a in _over_data(ax, mine, renderer) if a not in held]
     return sorted(held, key=lambda a: a.get_zorder())  # stable, like Axes.draw
+
+
+def _over_data(ax: Any, mine: Sequence[Any], renderer: Any) -> list[Any]:
+    """The artists of ``ax`` a staged draw holds back for its data ``mine``: the data,
+    and the others at or above the data's lowest ``zorder`` that overlap the axes
+    (neither the axes' background nor its spines and axis)."""
+    z = min(a.get_zorder() for a in mine)
+    box = ax.get_window_extent(renderer)
+    return [a for a in ax.get_children()
+            if a.get_zorder() >= z and a is not ax.patch and not isinstance(a, Axis | Spine)
+            and (a in mine or a.get_window_extent(renderer).overlaps(box))]
