@@ -98,6 +98,16 @@ def runs_to_draw(client: Any, experiments: list[str], sweep: str | None,
     Raises:
         UserError: An experiment or a run that the store does not hold.
     """
+    return _named_runs(client, run_ids) + _runs_of(
+        client, _experiment_ids(client, experiments), sweep)
+
+
+def _named_runs(client: Any, run_ids: list[str]) -> list[Any]:
+    """The runs ``run_ids``, in order.
+
+    Raises:
+        ReportError: A run that the store does not hold.
+    """
     from hcnm_lab.report.runs import ReportError
 
     found = []
@@ -106,6 +116,18 @@ def runs_to_draw(client: Any, experiments: list[str], sweep: str | None,
             found.append(client.get_run(rid))
         except Exception as e:
             raise ReportError(f"no run {rid!r} in the store ({type(e).__name__})") from e
+    return found
+
+
+def _experiment_ids(client: Any, experiments: list[str]) -> list[str]:
+    """The ids of the named experiments, in order.
+
+    Raises:
+        ReportError: An experiment that the store does not hold (the message names
+            those there).
+    """
+    from hcnm_lab.report.runs import ReportError
+
     ids = []
     for name in experiments:
         exp = client.get_experiment_by_name(name)
@@ -113,6 +135,13 @@ def runs_to_draw(client: Any, experiments: list[str], sweep: str | None,
             known = ", ".join(sorted(e.name for e in client.search_experiments())) or "none"
             raise ReportError(f"no experiment {name!r} in the store; experiments there: {known}")
         ids.append(exp.experiment_id)
+    return ids
+
+
+def _runs_of(client: Any, ids: list[str], sweep: str | None) -> list[Any]:
+    """Every run of the experiments ``ids`` (of ``sweep`` if given), page by page, oldest
+    first, without the sweeps' parent runs."""
+    found = []
     token = None
     while ids:
         page = client.search_runs(ids, filter_string=f"tags.sweep_id = '{sweep}'" if sweep
@@ -151,25 +180,9 @@ def _draw_and_log(client: Any, run: Any, force: bool, uri: str | None) -> str:
 @one_line_errors
 def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
-    p = argparse.ArgumentParser(
-        prog="python -m hcnm_lab.draw",
-        description="Draw the figures of stored runs (a sweep's runs store none by "
-                    "default) and log them to each run.")
-    p.add_argument("--experiment", action="append", default=[],
-                   help="MLflow experiment name (repeat for several)")
-    p.add_argument("--sweep", help="with --experiment: only the runs of this sweep id")
-    p.add_argument("--run", action="append", default=[], help="MLflow run id (repeat)")
-    p.add_argument("--tracking-uri", help="MLflow store; default $MLFLOW_TRACKING_URI, "
-                   "else sqlite:///<cwd>/mlflow.db")
-    p.add_argument("--force", action="store_true",
-                   help="draw runs that have figures again")
+    p = _parser()
     a = p.parse_args(argv)
-    if not a.experiment and not a.run:
-        p.error("name the runs: --experiment NAME and/or --run RUN_ID")
-    if a.sweep and not a.experiment:
-        p.error("--sweep needs --experiment")
-    if a.sweep and not re.fullmatch(r"[\w.-]+", a.sweep):
-        p.error(f"--sweep: not a sweep id: {a.sweep!r} (e.g. 20261217-120045-875014)")
+    _check_arguments(p, a)
 
     from hcnm_lab.report.runs import store_client
 
@@ -182,12 +195,46 @@ def main(argv: list[str] | None = None) -> int:
         if i % 20 == 0 or i == len(runs):
             print(f"draw: {i} of {len(runs)} runs looked at, {count['drawn']} drawn "
                   f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    print(_summary(count, t0))
+    return 1 if count["failed"] else 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The command line's arguments."""
+    p = argparse.ArgumentParser(
+        prog="python -m hcnm_lab.draw",
+        description="Draw the figures of stored runs (a sweep's runs store none by "
+                    "default) and log them to each run.")
+    p.add_argument("--experiment", action="append", default=[],
+                   help="MLflow experiment name (repeat for several)")
+    p.add_argument("--sweep", help="with --experiment: only the runs of this sweep id")
+    p.add_argument("--run", action="append", default=[], help="MLflow run id (repeat)")
+    p.add_argument("--tracking-uri", help="MLflow store; default $MLFLOW_TRACKING_URI, "
+                   "else sqlite:///<cwd>/mlflow.db")
+    p.add_argument("--force", action="store_true",
+                   help="draw runs that have figures again")
+    return p
+
+
+def _check_arguments(p: argparse.ArgumentParser, a: argparse.Namespace) -> None:
+    """Refuse (``p.error``) a command line that names no runs, or a sweep without an
+    experiment or that is no sweep id."""
+    if not a.experiment and not a.run:
+        p.error("name the runs: --experiment NAME and/or --run RUN_ID")
+    if a.sweep and not a.experiment:
+        p.error("--sweep needs --experiment")
+    if a.sweep and not re.fullmatch(r"[\w.-]+", a.sweep):
+        p.error(f"--sweep: not a sweep id: {a.sweep!r} (e.g. 20261217-120045-875014)")
+
+
+def _summary(count: dict[str, int], t0: float) -> str:
+    """The closing line: how many runs were drawn, had figures, stored no trajectory or
+    failed, and the time since ``t0``."""
     drawn, had, failed = count["drawn"], count["had figures"], count["failed"]
-    print(f"drew the figures of {drawn} run{'s' * (drawn != 1)}; {had} had figures"
-          f"{' (--force draws them again)' if had else ''}, {count['no trajectory']} "
-          "stored no trajectory" + (f", {failed} failed (warnings above)" if failed else "")
-          + f" ({time.perf_counter() - t0:.1f} s)")
-    return 1 if failed else 0
+    return (f"drew the figures of {drawn} run{'s' * (drawn != 1)}; {had} had figures"
+            f"{' (--force draws them again)' if had else ''}, {count['no trajectory']} "
+            "stored no trajectory" + (f", {failed} failed (warnings above)" if failed else "")
+            + f" ({time.perf_counter() - t0:.1f} s)")
 
 
 if __name__ == "__main__":

@@ -44,24 +44,17 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
-    from hcnm_lab.figures import COLLISION_COLOR, body_patch, draw_scene, place_body
-    from hcnm_lab.report.runs import ReportError, run_config, run_scene, trajectories
+    from hcnm_lab.figures import COLLISION_COLOR, draw_scene, place_body
+    from hcnm_lab.report.runs import run_scene, trajectories
 
-    try:
-        cfg = run_config(run_id, uri)
-    except UserError:  # the run's stored config refused (hcnm_lab.files)
-        raise
-    except Exception as e:
-        raise ReportError(f"run {run_id}: not found in the store "
-                          f"({type(e).__name__}: {str(e).splitlines()[0]})") from None
+    cfg = _stored_config(run_id, uri)
     scene = run_scene(run_id, uri, cfg)
     trace = trajectories(run_id, uri, steps=[step])[0]
     tr = trace.table
-    dt = float((cfg.get("sim") or {}).get("dt", 0.1))
-    radius = float((cfg.get("robot") or {}).get("radius", 0.25))
+    dt = float(_setting(cfg, "sim", "dt", 0.1))
+    radius = float(_setting(cfg, "robot", "radius", 0.25))
     x, y = tr["x"].to_numpy(float), tr["y"].to_numpy(float)
     head = tr["heading"].to_numpy(float)
     t = tr["time_s"].to_numpy(float)
@@ -86,23 +79,12 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     robot = Circle((x[0], y[0]), radius, facecolor="tab:blue", alpha=0.6, zorder=5)
     ax.add_patch(robot)
     nose, = ax.plot([], [], color="black", lw=1.5, zorder=6)
-    movers = []
-    for j, d in enumerate(scene.dynamic):
-        c = body_patch(d.outline_at(*pos[0, j], heads[0, j]), pos[0, j], d.radius,
-                       facecolor="tab:orange", edgecolor="black", zorder=5)
-        ax.add_patch(c)
-        movers.append(c)
-    present = [s for s in ("static", "dynamic", "target") if s in set(subs)]
-    handles = [Line2D([], [], color=SUBTASK_COLORS[s], lw=2, label=f"sub-task: {s}")
-               for s in present]
-    handles.append(Line2D([], [], ls="", marker="x", color=COLLISION_COLOR, label="collision"))
-    if movers:
-        handles.append(Line2D([], [], ls="", marker="o", ms=8, color="tab:orange", mec="black",
-                              label="dynamic obstacle (now)"))
-    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.85)
+    movers = _movers(ax, scene, pos, heads)
+    ax.legend(handles=_legend_handles(subs, bool(movers)), loc="upper left", fontsize=7,
+              framealpha=0.85)
     kind = "evaluation round" if trace.evaluation else "round"
-    learner = (cfg.get("learner") or {}).get("name", "?")
-    env = (cfg.get("env") or {}).get("name", "?")
+    learner = _setting(cfg, "learner", "name", "?")
+    env = _setting(cfg, "env", "name", "?")
     title = ax.set_title("", fontsize=9)
     fig.tight_layout()
     rows = frame_ticks(len(tr), max_frames)
@@ -129,6 +111,59 @@ def animate(run_id: str, step: int, out: str | Path, uri: str | None = None,
     anim = FuncAnimation(fig, draw, frames=len(rows), blit=False)
     anim.save(str(out), writer=PillowWriter(fps=fps), dpi=80)
     return out
+
+
+def _stored_config(run_id: str, uri: str | None) -> dict[str, Any]:
+    """The run's resolved config (:func:`hcnm_lab.report.runs.run_config`).
+
+    Raises:
+        ReportError: The run is not in the store.
+        UserError: The run's stored config was refused (:mod:`hcnm_lab.files`).
+    """
+    from hcnm_lab.report.runs import ReportError, run_config
+
+    try:
+        return run_config(run_id, uri)
+    except UserError:  # the run's stored config refused (hcnm_lab.files)
+        raise
+    except Exception as e:
+        raise ReportError(f"run {run_id}: not found in the store "
+                          f"({type(e).__name__}: {str(e).splitlines()[0]})") from None
+
+
+def _setting(cfg: dict[str, Any], group: str, key: str, default: Any) -> Any:
+    """``cfg[group][key]``, or ``default`` where the config has no such group or key."""
+    return (cfg.get(group) or {}).get(key, default)
+
+
+def _movers(ax: Any, scene: Any, pos: np.ndarray, heads: np.ndarray) -> list[Any]:
+    """Each mover's body on ``ax``, where it is at the round's first tick."""
+    from hcnm_lab.figures import body_patch
+
+    movers = []
+    for j, d in enumerate(scene.dynamic):
+        c = body_patch(d.outline_at(*pos[0, j], heads[0, j]), pos[0, j], d.radius,
+                       facecolor="tab:orange", edgecolor="black", zorder=5)
+        ax.add_patch(c)
+        movers.append(c)
+    return movers
+
+
+def _legend_handles(subs: np.ndarray, movers: bool) -> list[Any]:
+    """The legend: the trail's colour for each sub-task that was in charge, the
+    collision mark, and the movers' body if there are ``movers``."""
+    from matplotlib.lines import Line2D
+
+    from hcnm_lab.figures import COLLISION_COLOR
+
+    present = [s for s in ("static", "dynamic", "target") if s in set(subs)]
+    handles = [Line2D([], [], color=SUBTASK_COLORS[s], lw=2, label=f"sub-task: {s}")
+               for s in present]
+    handles.append(Line2D([], [], ls="", marker="x", color=COLLISION_COLOR, label="collision"))
+    if movers:
+        handles.append(Line2D([], [], ls="", marker="o", ms=8, color="tab:orange", mec="black",
+                              label="dynamic obstacle (now)"))
+    return handles
 
 
 @one_line_errors
