@@ -14,6 +14,7 @@ import errno
 import re
 import sys
 from pathlib import Path
+from typing import Any
 
 from omegaconf import OmegaConf
 from omegaconf.errors import (
@@ -74,7 +75,49 @@ def worker_death_line(e: BaseException) -> str | None:
 def hydra_line(e: BaseException) -> str | None:
     """One line for an error Hydra raised while reading the command line or the config
     files, or None for any other error (raised as it is)."""
+    from hcnm_lab.files import FileRefused
+
+    if isinstance(e, FileRefused) and not e.key:  # a config file, refused by its size
+        return f"{_choice_of(e.name)}{e}"
+    if isinstance(e, UserError):
+        return str(e)
+    line = _config_text_line(e)
+    return line if line is not None else _hydra_error_line(e)
+
+
+def _config_text_line(e: BaseException) -> str | None:
+    """One line for a config file whose text cannot be read: YAML past a bound or that
+    does not parse, or bytes that are not UTF-8; else None."""
     import yaml
+
+    from hcnm_lab.files import is_bound, yaml_problem
+
+    if is_bound(e):
+        mark = e.problem_mark
+        return (f"{_choice_of(mark.name)}{mark.name}:{mark.line + 1}:{mark.column + 1}: "
+                f"{yaml_problem(e)}")
+    if isinstance(e, yaml.MarkedYAMLError):
+        return _syntax_line(e)
+    if isinstance(e, yaml.YAMLError):
+        return f"YAML error in a config file: {_joined(str(e))}"
+    if isinstance(e, UnicodeDecodeError) and (name := _file_in(e)):
+        return f"{name}: not UTF-8 text ({e.reason}: byte {e.object[e.start]:#x} at {e.start})"
+    return None
+
+
+def _syntax_line(e: Any) -> str:
+    """A YAML syntax error as ``file:line:column: YAML syntax error: ...``, with where
+    its context began."""
+    mark, ctx = e.problem_mark or e.context_mark, e.context_mark
+    where = f"{mark.name}:{mark.line + 1}:{mark.column + 1}" if mark else "a config file"
+    since = (f" ({e.context} at line {ctx.line + 1}, column {ctx.column + 1})"
+             if e.context and ctx else "")
+    return f"{where}: YAML syntax error: {shown(e.problem or e.context, quote=False)}{since}"
+
+
+def _hydra_error_line(e: BaseException) -> str | None:
+    """One line for an error of Hydra's own: an override its grammar rejects, an unknown
+    option of a config group, a key the config does not have; else None."""
     from hydra.errors import (
         ConfigCompositionException,
         HydraException,
@@ -82,37 +125,10 @@ def hydra_line(e: BaseException) -> str | None:
         OverrideParseException,
     )
 
-    from hcnm_lab.files import FileRefused, is_bound, yaml_problem
-
-    if isinstance(e, FileRefused) and not e.key:  # a config file, refused by its size
-        return f"{_choice_of(e.name)}{e}"
-    if isinstance(e, UserError):
-        return str(e)
-    if is_bound(e):
-        mark = e.problem_mark
-        return (f"{_choice_of(mark.name)}{mark.name}:{mark.line + 1}:{mark.column + 1}: "
-                f"{yaml_problem(e)}")
-    if isinstance(e, yaml.MarkedYAMLError):
-        mark, ctx = e.problem_mark or e.context_mark, e.context_mark
-        where = f"{mark.name}:{mark.line + 1}:{mark.column + 1}" if mark else "a config file"
-        since = (f" ({e.context} at line {ctx.line + 1}, column {ctx.column + 1})"
-                 if e.context and ctx else "")
-        return f"{where}: YAML syntax error: {shown(e.problem or e.context, quote=False)}{since}"
-    if isinstance(e, yaml.YAMLError):
-        return f"YAML error in a config file: {_joined(str(e))}"
-    if isinstance(e, UnicodeDecodeError) and (name := _file_in(e)):
-        return f"{name}: not UTF-8 text ({e.reason}: byte {e.object[e.start]:#x} at {e.start})"
     if isinstance(e, OverrideParseException):
         return _parse_line(e.override, e.message)
     if isinstance(e, MissingConfigException) and e.options and e.missing_cfg_file:
-        group, _, name = str(e.missing_cfg_file).rpartition("/")
-        close = difflib.get_close_matches(name, e.options, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        broken = _broken_hydra_plugin() if group.startswith("hydra/") else None
-        cause = f"; perhaps it is the Hydra plugin that failed to import: {broken}" \
-            if broken else ""
-        return (f"{group}={name}: unknown option {name!r} of config group {group!r}{hint}; "
-                f"options: {', '.join(e.options)}{cause}")
+        return _unknown_option_line(e)
     if isinstance(e, ConfigCompositionException) and isinstance(e.__cause__,
                                                                  OmegaConfBaseException):
         return _override_line(e)
@@ -120,6 +136,19 @@ def hydra_line(e: BaseException) -> str | None:
         text = str(e).split("\nConfig search path:")[0].split("\nSee https://hydra.cc")[0]
         return _joined(text)
     return None
+
+
+def _unknown_option_line(e: Any) -> str:
+    """``group=name`` names no option of the group: say so, with a close match, the
+    options, and the Hydra plugin that failed to import if the group is Hydra's."""
+    group, _, name = str(e.missing_cfg_file).rpartition("/")
+    close = difflib.get_close_matches(name, e.options, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    broken = _broken_hydra_plugin() if group.startswith("hydra/") else None
+    cause = f"; perhaps it is the Hydra plugin that failed to import: {broken}" \
+        if broken else ""
+    return (f"{group}={name}: unknown option {name!r} of config group {group!r}{hint}; "
+            f"options: {', '.join(e.options)}{cause}")
 
 
 def _choice_of(path: str) -> str:
