@@ -75,20 +75,36 @@ def _in_bounds(value: Any, rules: tuple[BaseMetadata, ...]) -> bool:
     return True
 
 
+#: The constraints that make each end of a bound, the strict one first: (type, its
+#: attribute, the bracket it is written with).
+_LOWER_ENDS = ((Gt, "gt", "("), (Ge, "ge", "["))
+_UPPER_ENDS = ((Lt, "lt", ")"), (Le, "le", "]"))
+#: The comparison a bound with one end is written with, by its bracket.
+_SIGNS = {"(": ">", "[": ">=", ")": "<", "]": "<="}
+
+
+def _end(rules: tuple[BaseMetadata, ...], ends: tuple[tuple[type, str, str], ...]
+         ) -> tuple[str, str] | None:
+    """(value, bracket) of the first of ``rules`` of the first kind of ``ends`` that has
+    one (:data:`_LOWER_ENDS`, :data:`_UPPER_ENDS`), or None."""
+    for kind, attr, bracket in ends:
+        for r in rules:
+            if isinstance(r, kind):
+                return f"{getattr(r, attr):g}", bracket
+    return None
+
+
 def _bounds_text(rules: tuple[BaseMetadata, ...]) -> str:
     """``a positive number``, ``a number >= 1``, ``a number in (0, 1]``, ``a finite
     number``: what the one-line error says a value must be."""
-    lo = next(((f"{r.gt:g}", "(") for r in rules if isinstance(r, Gt)), None) \
-        or next(((f"{r.ge:g}", "[") for r in rules if isinstance(r, Ge)), None)
-    hi = next(((f"{r.lt:g}", ")") for r in rules if isinstance(r, Lt)), None) \
-        or next(((f"{r.le:g}", "]") for r in rules if isinstance(r, Le)), None)
+    lo, hi = _end(rules, _LOWER_ENDS), _end(rules, _UPPER_ENDS)
     if lo and hi:
         return f"a number in {lo[1]}{lo[0]}, {hi[0]}{hi[1]}"
     if lo == ("0", "("):
         return "a positive number"
     if lo or hi:
-        (v, b), sign = (lo, {"(": ">", "[": ">="}) if lo else (hi, {")": "<", "]": "<="})
-        return f"a number {sign[b]} {v}"
+        v, b = lo or hi
+        return f"a number {_SIGNS[b]} {v}"
     return "a finite number"
 
 
