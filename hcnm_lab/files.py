@@ -337,41 +337,52 @@ class _BoundedComposer(Composer):
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(AliasEvent):
-            mark = self.peek_event().start_mark
-            node = super().compose_node(parent, index)
-            if id(node) not in self._sizes:
-                raise BoundExceeded("an alias names a node that holds the alias (a loop)",
-                                    mark)
-            return node
+            return self._compose_alias(parent, index)
         event = self.peek_event()
         if isinstance(event, ScalarEvent):  # a leaf: nests nothing
-            node = super().compose_node(parent, index)
-            self._sizes[id(node)] = 1
-            self._nodes.append(node)
-            return node
+            return self._counted(super().compose_node(parent, index), 1)
         mark = event.start_mark
+        node = self._compose_nested(parent, index, mark)
+        size = 1 + sum(self._sizes[id(c)] for c in _children(node))
+        if size > self.bound.nodes:
+            raise BoundExceeded(f"expands to more than {self.bound.nodes:,} nodes with its "
+                                "aliases (the bound on its size); write the repeated parts "
+                                "out or repeat them fewer times", mark)
+        return self._counted(node, size)
+
+    def _compose_alias(self, parent: Any, index: Any) -> Any:
+        """The node an alias names, which must be finished (not one that holds it)."""
+        mark = self.peek_event().start_mark
+        node = super().compose_node(parent, index)
+        if id(node) not in self._sizes:
+            raise BoundExceeded("an alias names a node that holds the alias (a loop)", mark)
+        return node
+
+    def _compose_nested(self, parent: Any, index: Any, mark: Any) -> Any:
+        """A mapping or a list, one level deeper, within the bound on nesting."""
         self._depth += 1
         if self._depth > self.bound.depth:
             raise BoundExceeded(f"nests deeper than {self.bound.depth} levels (the bound on "
                                 "its nesting)", mark)
         try:
-            node = super().compose_node(parent, index)
+            return super().compose_node(parent, index)
         finally:
             self._depth -= 1
-        if isinstance(node, SequenceNode):
-            children = node.value
-        elif isinstance(node, MappingNode):
-            children = [n for pair in node.value for n in pair]
-        else:
-            children = ()
-        size = 1 + sum(self._sizes[id(c)] for c in children)
-        if size > self.bound.nodes:
-            raise BoundExceeded(f"expands to more than {self.bound.nodes:,} nodes with its "
-                                "aliases (the bound on its size); write the repeated parts "
-                                "out or repeat them fewer times", mark)
+
+    def _counted(self, node: Any, size: int) -> Any:
+        """``node``, its size with aliases expanded kept."""
         self._sizes[id(node)] = size
         self._nodes.append(node)  # kept alive: an id is a node's only while it lives
         return node
+
+
+def _children(node: Any) -> Any:
+    """The nodes a composed node holds: a list's items, a mapping's keys and values."""
+    if isinstance(node, SequenceNode):
+        return node.value
+    if isinstance(node, MappingNode):
+        return [n for pair in node.value for n in pair]
+    return ()
 
 
 class _Named(io.StringIO):
