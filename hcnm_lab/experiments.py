@@ -29,30 +29,40 @@ def phase_configs(cfg: DictConfig, job_overrides: list[str]) -> list[tuple[str, 
     A phase's overrides come after the job's own, so ``seed=3`` or ``learner=hrlm`` on
     the command line hold for every phase while the phase picks its scene.
     """
-    exp = cfg.experiment
-    prefix = ""
-    if exp.get("arms"):
-        arms = OmegaConf.to_container(exp.arms, resolve=True)
-        if exp.get("arm") not in arms:
-            raise ConfigError("experiment.arm", f"must be one of {', '.join(arms)}; "
-                              f"got {exp.get('arm')!r}")
-        phases, prefix = arms[exp.arm], f"{exp.arm}/"
-        if not isinstance(phases, list):
-            raise ConfigError(f"experiment.arms.{exp.arm}", "must be a list of phases")
-    else:
-        phases = OmegaConf.to_container(exp.phases, resolve=True) or []
+    phases, prefix = _phases(cfg.experiment)
     out = []
     keep = [o for o in job_overrides if not o.lstrip("+~").startswith("experiment")]
     for i, ph in enumerate(phases):
         key = f"experiment.phases[{i}]"
         if not isinstance(ph, dict) or "name" not in ph:
             raise ConfigError(key, "each phase needs a name and a list of overrides")
-        ovs = ph.get("overrides") or []
-        if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
-            raise ConfigError(f"{key}.overrides", "must be a list of 'key=value' strings")
-        ovs = [*keep, *ovs]
+        ovs = [*keep, *_override_list(f"{key}.overrides", ph.get("overrides"))]
         out.append((prefix + str(ph["name"]), [*ovs, *reading_overrides(cfg, ovs)]))
     return out
+
+
+def _phases(exp: DictConfig) -> tuple[Any, str]:
+    """The phases ``exp`` runs (with ``arms``, those of the arm ``experiment.arm``) and
+    the prefix of their tags (``<arm>/``, else "")."""
+    if not exp.get("arms"):
+        return OmegaConf.to_container(exp.phases, resolve=True) or [], ""
+    arms = OmegaConf.to_container(exp.arms, resolve=True)
+    if exp.get("arm") not in arms:
+        raise ConfigError("experiment.arm", f"must be one of {', '.join(arms)}; "
+                          f"got {exp.get('arm')!r}")
+    phases = arms[exp.arm]
+    if not isinstance(phases, list):
+        raise ConfigError(f"experiment.arms.{exp.arm}", "must be a list of phases")
+    return phases, f"{exp.arm}/"
+
+
+def _override_list(key: str, ovs: Any) -> list[str]:
+    """``ovs`` (none if empty), checked to be a list of override strings; ``key`` names
+    it in the error."""
+    ovs = ovs or []
+    if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
+        raise ConfigError(key, "must be a list of 'key=value' strings")
+    return ovs
 
 
 def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
@@ -72,19 +82,20 @@ def reading_overrides(cfg: DictConfig, overrides: list[str]) -> list[str]:
         raise ConfigError("experiment.reading", f"must be one of {', '.join(readings)}; "
                           f"got {name!r}")
     reading = readings[name] or {}
-    chosen = [o.split("=", 1)[1] for o in overrides if o.startswith("learner=")]
-    learner = chosen[-1] if chosen else str(cfg.learner.name)
+    learner = _learner_chosen(cfg, overrides)
     found = []
     for who in ("all", learner):
-        ovs = reading.get(who) or []
-        if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
-            raise ConfigError(f"experiment.readings.{name}.{who}",
-                              "must be a list of 'key=value' strings")
-        found += ovs
+        found += _override_list(f"experiment.readings.{name}.{who}", reading.get(who))
     retuned = retuned_folder(name, reading)
     if retuned is not None:
         found.append(f"+learner/retuned/{retuned}@learner={learner}")
     return found
+
+
+def _learner_chosen(cfg: DictConfig, overrides: list[str]) -> str:
+    """The learner ``overrides`` choose (the last ``learner=``), else the config's."""
+    chosen = [o.split("=", 1)[1] for o in overrides if o.startswith("learner=")]
+    return chosen[-1] if chosen else str(cfg.learner.name)
 
 
 def retuned_folder(name: str, reading: Any) -> str | None:
