@@ -116,6 +116,13 @@ def _readings(a: argparse.Namespace) -> int:
         print(f"error: --reading {unknown[0]}: no such reading; readings: "
               f"{', '.join(known)}", file=sys.stderr)
         return 2
+    return _steps(_readings_steps(a, chosen, retunes), a.out, "readings.md")
+
+
+def _readings_steps(a: argparse.Namespace, chosen: list[str],
+                    retunes: dict[str, list[list[str]]]) -> list[tuple[str, list[str]]]:
+    """The readings study's steps: for each reading of ``chosen``, its tuner's runs (a
+    reading with ``retuned``) then its sweep, on the fresh seeds; then the grid."""
     n = a.seeds or 100
     seeds = f"seed=range({READINGS_SEED_OFFSET},{READINGS_SEED_OFFSET + n})"
     launcher = [f"hydra.launcher.n_jobs={a.jobs}"] if not any(
@@ -133,7 +140,7 @@ def _readings(a: argparse.Namespace) -> int:
                        *a.overrides]))
     steps.append(("the grid", [sys.executable, "-m", "hcnm_lab.report", "--readings",
                                *chosen, "--out", a.out, *_store_args(a.overrides)]))
-    return _steps(steps, a.out, "readings.md")
+    return steps
 
 
 def _steps(steps: list[tuple[str, list[str]]], out: str, page: str = "report.md") -> int:
