@@ -235,27 +235,46 @@ def summarise(rs: list[dict[str, Any]]) -> dict[str, Any]:
     (over the runs that converged), the evaluation round's success share and median
     collisions and path ratio, mean collisions per learning round over all rounds and
     over rounds 4 and later (None when no run had a round 4), and the lock count."""
-    conv = [r["converged_round"] for r in rs if not math.isnan(r["converged_round"])]
-    times = [r["convergence_time_s"] for r in rs if not math.isnan(r["converged_round"])]
-    evals = [r["eval_success"] for r in rs if not math.isnan(r["eval_success"])]
-    rounds, late_rounds = sum(r["rounds"] for r in rs), sum(r["late_rounds"] for r in rs)
+    converged = [r for r in rs if not math.isnan(r["converged_round"])]
     return {
         "runs": len(rs),
-        "converged_share": round(len(conv) / len(rs), 3) if rs else math.nan,
+        "converged_share": round(len(converged) / len(rs), 3) if rs else math.nan,
         **{k: _mean3([r.get(k, math.nan) for r in rs]) for k in EVAL_MEASURES},
-        "median_converged_round": statistics.median(conv) if conv else None,
-        "mean_convergence_time_s": round(statistics.fmean(times), 1) if times else None,
-        "eval_success": round(statistics.fmean(evals), 3) if evals else None,
+        **_convergence(converged),
+        "eval_success": _mean3([r["eval_success"] for r in rs]),
         "eval_collisions_median": _median([r["eval_collisions"] for r in rs]),
         "eval_path_ratio_median": _median([r["eval_path_ratio"] for r in rs]),
+        **_collisions(rs),
+        "mean_wall_s": _rounded_mean([r["wall_s"] for r in rs], 2),
+    }
+
+
+def _convergence(converged: list[dict[str, Any]]) -> dict[str, Any]:
+    """The median converged round and the mean convergence time of the runs that
+    converged (None if none did)."""
+    rounds = [r["converged_round"] for r in converged]
+    return {"median_converged_round": statistics.median(rounds) if rounds else None,
+            "mean_convergence_time_s": _rounded_mean([r["convergence_time_s"]
+                                                      for r in converged], 1)}
+
+
+def _collisions(rs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Collisions per learning round over all rounds and over rounds 4 and later (None
+    over no rounds), and the late collisions and lock rounds of all the runs."""
+    rounds, late_rounds = sum(r["rounds"] for r in rs), sum(r["late_rounds"] for r in rs)
+    return {
         "collisions_per_round": (round(sum(r["collisions"] for r in rs) / rounds, 2)
                                  if rounds else None),
         "late_collisions_per_round": (round(sum(r["late_collisions"] for r in rs)
                                             / late_rounds, 2) if late_rounds else None),
         "late_collisions": int(sum(r["late_collisions"] for r in rs)),
         "lock_rounds": int(sum(r["lock_rounds"] for r in rs)),
-        "mean_wall_s": round(statistics.fmean(r["wall_s"] for r in rs), 2) if rs else None,
     }
+
+
+def _rounded_mean(values: list[float], digits: int) -> float | None:
+    """The mean of ``values`` to ``digits`` decimals; None if there are none."""
+    return round(statistics.fmean(values), digits) if values else None
 
 
 def _mean3(values: list[float]) -> float | None:
@@ -338,11 +357,7 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
     check_configs(scenes, learners, extra)
     tasks = [(sc, le, sd, extra) for sc in scenes for le in learners
              for sd in range(seed_offset, seed_offset + seeds)]
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as ex:
-            runs = list(ex.map(_one_run, tasks))
-    else:
-        runs = [_one_run(t) for t in tasks]
+    runs = _run_all(tasks, jobs)
     if keep is not None:
         keep.extend(runs)
     out = []
@@ -351,6 +366,15 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
             rs = [r for r in runs if r["scene"] == sc and r["learner"] == le]
             out.append({"scene": sc, "learner": le, **summarise(rs)})
     return out
+
+
+def _run_all(tasks: list[tuple[str, str, int, list[str]]], jobs: int) -> list[dict[str, Any]]:
+    """Every task's :func:`one_run` result, in order: on ``jobs`` processes, or in this
+    one for a single job."""
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as ex:
+            return list(ex.map(_one_run, tasks))
+    return [_one_run(t) for t in tasks]
 
 
 def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
@@ -558,12 +582,7 @@ def _learning_main(argv: list[str]) -> None:
     p.add_argument("overrides", nargs="*", help="config overrides, e.g. max_rounds=5 "
                    "(anywhere on the line: key=value and ~key are overrides)")
     a = p.parse_args(argv)
-    # ``--scenes static x=1`` reads the override as a scene: what --scenes and --learners
-    # took that is an override (key=value, ~key) is one, in the order given.
-    taken = {x for x in a.scenes + a.learners if _is_override(x)}
-    a.overrides = [x for x in argv if x in taken or x in a.overrides]
-    a.scenes = [x for x in a.scenes if x not in taken]
-    a.learners = [x for x in a.learners if x not in taken]
+    _take_overrides(a, argv)
     for name in ("scenes", "learners"):
         if not getattr(a, name):
             raise SystemExit(f"bench: --{name} names no {name[:-1]}; "
@@ -582,20 +601,31 @@ def _learning_main(argv: list[str]) -> None:
         write_runs_csv(Path(a.runs_csv), runs)
     if a.markdown:
         print(rows_markdown(rows))
-    for r in rows:
-        if a.markdown:
-            continue
-        if a.json:
-            print(json.dumps(r))
-        else:
-            print(f"{r['scene']:>8} {r['learner']:>5} runs={r['runs']} "
-                  f"converged={r['converged_share']:.0%} "
-                  f"median_round={r['median_converged_round']} "
-                  f"mean_time_s={r['mean_convergence_time_s']} "
-                  f"eval_success={r['eval_success']} "
-                  f"eval_collisions_median={r['eval_collisions_median']}")
+    else:
+        for r in rows:
+            print(json.dumps(r) if a.json else _learning_line(r))
     print(f"# {len(rows)} rows in {time.perf_counter() - t0:.1f} s wall, "
           f"{a.jobs} jobs", file=sys.stderr)
+
+
+def _take_overrides(a: argparse.Namespace, argv: list[str]) -> None:
+    """Move what ``--scenes`` and ``--learners`` took that is an override (key=value,
+    ~key) to the overrides, in the order given: ``--scenes static x=1`` reads the
+    override as a scene."""
+    taken = {x for x in a.scenes + a.learners if _is_override(x)}
+    a.overrides = [x for x in argv if x in taken or x in a.overrides]
+    a.scenes = [x for x in a.scenes if x not in taken]
+    a.learners = [x for x in a.learners if x not in taken]
+
+
+def _learning_line(r: dict[str, Any]) -> str:
+    """One :func:`learning` row as a line of text."""
+    return (f"{r['scene']:>8} {r['learner']:>5} runs={r['runs']} "
+            f"converged={r['converged_share']:.0%} "
+            f"median_round={r['median_converged_round']} "
+            f"mean_time_s={r['mean_convergence_time_s']} "
+            f"eval_success={r['eval_success']} "
+            f"eval_collisions_median={r['eval_collisions_median']}")
 
 
 def _profile_main(argv: list[str]) -> None:
