@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from numbers import Real
 from typing import Any
@@ -206,9 +206,14 @@ def _point(key: str, x: Any, y: Any) -> shapely.Point:
 
 
 def _arena(key: str, arena: Any) -> tuple[float, float]:
-    w, h = _pair(key, arena, "[width, height] in metres")
+    return _size(key, arena)
+
+
+def _size(key: str, v: Any) -> tuple[float, float]:
+    """``[width, height]``, both positive metres."""
+    w, h = _pair(key, v, "[width, height] in metres")
     if w <= 0 or h <= 0:
-        raise ConfigError(key, f"width and height must be positive metres; got {shown(arena)}")
+        raise ConfigError(key, f"width and height must be positive metres; got {shown(v)}")
     return w, h
 
 
@@ -235,16 +240,29 @@ def _shape(key: str, o: Any, table: dict[str, Shape], schema: type, common: str
     if spec is None:
         raise ConfigError(f"{key}.shape",
                           f"unknown shape {o.shape!r}; known: {', '.join(sorted(table))}")
+    _takes_only(key, o, spec, schema, common)
+    required = {k: _kind(f"{key}.{k}", kind, getattr(o, k)) for k, kind in spec.keys.items()}
+    given = {k: _kind(f"{key}.{k}", kind, getattr(o, k))
+             for k, (kind, _) in spec.optional.items() if getattr(o, k) is not None}
+    return _built(key, o.shape, spec, required, given)
+
+
+def _takes_only(key: str, o: Any, spec: Shape, schema: type, common: str) -> None:
+    """No field of ``schema`` set in ``o`` (not None, not its default) that its shape
+    does not take."""
     takes = [*spec.keys, *spec.optional]
     for f in dataclasses.fields(schema):
         v = getattr(o, f.name)
         if f.name not in ("shape", common, *takes) and v is not None and v != f.default:
             raise ConfigError(f"{key}.{f.name}",
                               f"a {o.shape} takes no {f.name}; its keys: {', '.join(takes)}")
-    required = {k: _kind(f"{key}.{k}", kind, getattr(o, k)) for k, kind in spec.keys.items()}
-    given = {k: _kind(f"{key}.{k}", kind, getattr(o, k))
-             for k, (kind, _) in spec.optional.items() if getattr(o, k) is not None}
-    # Invalid with the required keys alone: they are at fault; else the optional ones.
+
+
+def _built(key: str, shape: str, spec: Shape, required: dict[str, Any],
+           given: dict[str, Any]) -> shapely.Polygon:
+    """The polygon ``spec`` builds from the checked keys, which must be valid with the
+    ``required`` keys alone (else they are at fault) and with the optional ones
+    ``given`` too (else the first of those is)."""
     for keys, blame in ((required, next(iter(spec.keys))),
                         ({**required, **given}, next(iter(given), None))):
         if blame is None:
@@ -254,7 +272,7 @@ def _shape(key: str, o: Any, table: dict[str, Shape], schema: type, common: str
             why = "zero area" if poly.is_valid else explain_validity(poly)
             raise ConfigError(
                 f"{key}.{blame}",
-                f"not a valid {o.shape} ({why}); {spec.doc}, without crossings or repeats",
+                f"not a valid {shape} ({why}); {spec.doc}, without crossings or repeats",
             )
     return poly
 
@@ -263,29 +281,44 @@ def _kind(key: str, kind: str, v: Any) -> Any:
     """``v`` checked as a value of a shape key kind (:data:`world.KEY_KINDS`)."""
     if v is None:
         raise ConfigError(key, f"missing; it must be {KEY_KINDS[kind]}")
-    if kind == "point":
-        return _pair(key, v)
-    if kind == "size":
-        size = _pair(key, v, "[width, height] in metres")
-        if size[0] <= 0 or size[1] <= 0:
-            raise ConfigError(key, f"width and height must be positive metres; got {shown(v)}")
-        return size
-    if kind == "positive":
-        return _positive(key, v, "metres")
-    if kind == "degrees":
-        if not _is_number(v):
-            raise ConfigError(key, f"must be a number of degrees; got {v!r}")
-        return float(v)
-    if kind == "rings":
-        if not _is_list(v):
-            raise ConfigError(key, f"must be {KEY_KINDS[kind]}; got {shown(v)}")
-        return [_kind(f"{key}[{j}]", "ring", r) for j, r in enumerate(v)]
+    check = _KIND_CHECKS.get(kind)
+    return check(key, v) if check else _points(key, kind, v)
+
+
+def _metres(key: str, v: Any) -> float:
+    """A positive number of metres."""
+    return _positive(key, v, "metres")
+
+
+def _degrees(key: str, v: Any) -> float:
+    """A number of degrees."""
+    if not _is_number(v):
+        raise ConfigError(key, f"must be a number of degrees; got {v!r}")
+    return float(v)
+
+
+def _rings(key: str, v: Any) -> list[list[tuple[float, float]]]:
+    """A list of rings (:func:`_points` each)."""
+    if not _is_list(v):
+        raise ConfigError(key, f"must be {KEY_KINDS['rings']}; got {shown(v)}")
+    return [_kind(f"{key}[{j}]", "ring", r) for j, r in enumerate(v)]
+
+
+def _points(key: str, kind: str, v: Any) -> list[tuple[float, float]]:
+    """A list of [x, y]: at least 3 vertices for a ``ring``, 2 points for a ``line``."""
     least = 3 if kind == "ring" else 2
     if not _is_list(v) or len(v) < least:
         n = len(v) if _is_list(v) else 0
         what = "vertices" if kind == "ring" else "points"
         raise ConfigError(key, f"needs at least {least} [x, y] {what}; got {n}")
     return [_pair(f"{key}[{j}]", c) for j, c in enumerate(v)]
+
+
+#: The check of each shape key kind (:data:`world.KEY_KINDS`) that is not a list of
+#: points (:func:`_points`).
+_KIND_CHECKS: dict[str, Callable[[str, Any], Any]] = {
+    "point": _pair, "size": _size, "positive": _metres, "degrees": _degrees, "rings": _rings,
+}
 
 
 def _is_list(v: Any) -> bool:
@@ -342,14 +375,7 @@ def _mover(
     """Check one dynamic obstacle: path, body (radius or polygon), speeds, timing and
     mode; that its body keeps inside the arena and out of static obstacles, starts clear
     of the robot, and does not stand on the goal."""
-    path = d.path
-    if not _is_list(path) or len(path) < 1:
-        raise ConfigError(
-            f"{key}.path",
-            "needs at least one [x, y] waypoint (one waypoint: "
-            f"it stands still); got {shown(path)}",
-        )
-    pts = np.array([_pair(f"{key}.path[{j}]", v) for j, v in enumerate(path)])
+    pts = _waypoints(key, d.path)
     _mover_body(key, d)
     _positive(
         f"{key}.speed", d.speed, "metres per second, e.g. 0.2; a one-point path stands still"
@@ -362,13 +388,7 @@ def _mover(
     label = f"mover {d.name!r}" if d.name else "the mover"
     core, pad = body.place()
     sweep = _area(core, pad)
-    if not arena.covers(sweep):
-        raise ConfigError(
-            f"{key}.path",
-            (f"the disk (radius {pad:g} m)" if pad else "its body")
-            + " leaves the arena along this path; keep it "
-            + (f"at least {pad:g} m inside the walls" if pad else "inside the walls"),
-        )
+    _sweep_in_arena(key, sweep, pad, arena)
     if near := _too_near_start(body, start, inflate):
         gap, pad0 = near
         raise ConfigError(f"{key}.path", f"{'starts' if pad0 else 'its body starts'} "
@@ -384,6 +404,36 @@ def _mover(
             f"than {_terms(pad)} = {pad + inflate:g} m; "
             "lower it or sim.dt",
         )
+    _sweep_clear_of(key, label, sweep, pad, polys, env_cfg)
+    return _mover_and_goal(key, label, core, pad, len(pts) == 1, goal, inflate)
+
+
+def _waypoints(key: str, path: Any) -> np.ndarray:
+    """A mover's ``path``: at least one [x, y] waypoint, as an array."""
+    if not _is_list(path) or len(path) < 1:
+        raise ConfigError(
+            f"{key}.path",
+            "needs at least one [x, y] waypoint (one waypoint: "
+            f"it stands still); got {shown(path)}",
+        )
+    return np.array([_pair(f"{key}.path[{j}]", v) for j, v in enumerate(path)])
+
+
+def _sweep_in_arena(key: str, sweep: shapely.Geometry, pad: float,
+                    arena: shapely.Polygon) -> None:
+    """A mover's sweep (its place along the whole path) keeps inside the arena."""
+    if not arena.covers(sweep):
+        raise ConfigError(
+            f"{key}.path",
+            (f"the disk (radius {pad:g} m)" if pad else "its body")
+            + " leaves the arena along this path; keep it "
+            + (f"at least {pad:g} m inside the walls" if pad else "inside the walls"),
+        )
+
+
+def _sweep_clear_of(key: str, label: str, sweep: shapely.Geometry, pad: float,
+                    polys: list[shapely.Polygon], env_cfg: EnvCfg) -> None:
+    """A mover's sweep runs through no static obstacle."""
     for i, poly in enumerate(polys):
         overlap = shapely.intersection(sweep, poly)
         if overlap.area > 1e-9:
@@ -395,7 +445,6 @@ def _mover(
                 f"{c.y:.3g}); keep " + (f"its path at least {pad:g} m clear of it" if pad
                                         else "its body clear of it"),
             )
-    return _mover_and_goal(key, label, core, pad, len(pts) == 1, goal, inflate)
 
 
 def _too_near_start(mover: Any, start: Any, inflate: float) -> tuple[float, float] | None:
@@ -454,22 +503,33 @@ def _mover_and_goal(key: str, label: str, core: shapely.Geometry, pad: float, pa
 def _mover_timing(key: str, d: Any, n_points: int) -> None:
     """A mover's timing keys: ``speeds`` (one per segment), ``pauses`` (one per
     waypoint), ``delay_s`` and ``phase``."""
-    n_seg = n_points - 1 + (d.mode == "loop" and n_points > 1)
     if d.speeds is not None:
-        _numbers(f"{key}.speeds", d.speeds, n_seg, "one speed per path segment"
-                 + (" (loop: the closing segment last)" if d.mode == "loop" else ""))
-        for j, v in enumerate(d.speeds):
-            _positive(f"{key}.speeds[{j}]", v, "metres per second")
+        _speeds(key, d, n_points)
     if d.pauses is not None:
-        _numbers(f"{key}.pauses", d.pauses, n_points, "one pause in seconds per waypoint")
-        for j, v in enumerate(d.pauses):
-            if v < 0:
-                raise ConfigError(f"{key}.pauses[{j}]", f"must be >= 0 seconds; got {v!r}")
+        _pauses(key, d.pauses, n_points)
     if not _is_number(d.delay_s) or d.delay_s < 0:
         raise ConfigError(f"{key}.delay_s", f"must be a number of seconds >= 0; got {d.delay_s!r}")
     if not _is_number(d.phase) or not 0 <= d.phase < 1:
         raise ConfigError(f"{key}.phase",
                           f"must be a fraction of the cycle in [0, 1); got {d.phase!r}")
+
+
+def _speeds(key: str, d: Any, n_points: int) -> None:
+    """A mover's ``speeds``: one positive speed per path segment (a loop's closing
+    segment last)."""
+    n_seg = n_points - 1 + (d.mode == "loop" and n_points > 1)
+    _numbers(f"{key}.speeds", d.speeds, n_seg, "one speed per path segment"
+             + (" (loop: the closing segment last)" if d.mode == "loop" else ""))
+    for j, v in enumerate(d.speeds):
+        _positive(f"{key}.speeds[{j}]", v, "metres per second")
+
+
+def _pauses(key: str, pauses: Any, n_points: int) -> None:
+    """A mover's ``pauses``: one pause of >= 0 seconds per waypoint."""
+    _numbers(f"{key}.pauses", pauses, n_points, "one pause in seconds per waypoint")
+    for j, v in enumerate(pauses):
+        if v < 0:
+            raise ConfigError(f"{key}.pauses[{j}]", f"must be >= 0 seconds; got {v!r}")
 
 
 def _mover_start_point(key: str, d: Any, line: shapely.Geometry) -> None:
@@ -511,10 +571,24 @@ def _movers_on_the_way(
 ) -> list[SceneWarning]:
     """Error for parked movers that cut the start from the goal for all time; warning
     for movers whose sweep cuts every path (passable only between their passes)."""
+    _parked_out_of_the_way(p, env_cfg, scene, movers, inflate)
+    return _sweeps_on_the_way(p, env_cfg, scene, movers, inflate)
+
+
+def _cutting(scene: Scene, regions: dict[int, shapely.Geometry], inflate: float
+             ) -> list[int]:
+    """The movers of ``regions`` (which together cut the start from the goal) whose
+    region alone cuts it, else all of them."""
+    return [i for i in regions if _blocks(scene, [regions[i]], inflate)] or list(regions)
+
+
+def _parked_out_of_the_way(p: str, env_cfg: EnvCfg, scene: Scene,
+                           movers: list[DynamicObstacle], inflate: float) -> None:
+    """The parked movers (one waypoint) do not cut the start from the goal."""
     parked = [i for i, m in enumerate(movers) if len(m.waypoints) == 1]
     bodies = {i: _area(*movers[i].place(), quad_segs=16) for i in parked}
     if parked and _blocks(scene, list(bodies.values()), inflate):
-        alone = [i for i in parked if _blocks(scene, [bodies[i]], inflate)] or parked
+        alone = _cutting(scene, bodies, inflate)
         i = alone[0]
         names = ", ".join(_mover_name(env_cfg, k) for k in alone)
         x, y = movers[i].waypoints[0]
@@ -523,6 +597,12 @@ def _movers_on_the_way(
             f"parked {names} at ({x:g}, {y:g}) cuts every path from start to goal for a disk "
             f"of radius r + d_s = {inflate:g} m; give it a path or move it",
         )
+
+
+def _sweeps_on_the_way(p: str, env_cfg: EnvCfg, scene: Scene,
+                       movers: list[DynamicObstacle], inflate: float) -> list[SceneWarning]:
+    """A warning if the sweeps of the moving movers cut every path (passable only
+    between their passes)."""
     ends = shapely.MultiPoint([scene.start[:2], scene.goal])
     places = {i: m.place() for i, m in enumerate(movers) if len(m.waypoints) > 1}
     # one sweeping start or goal cuts every path trivially: it has its own warning
@@ -532,13 +612,26 @@ def _movers_on_the_way(
     sweeps = {i: _area(*places[i]) for i in moving}
     if not _blocks(scene, list(sweeps.values()), inflate):
         return []
-    alone = [i for i in moving if _blocks(scene, [sweeps[i]], inflate)] or moving
+    alone = _cutting(scene, sweeps, inflate)
     names = ", ".join(_mover_name(env_cfg, k) for k in alone)
     return [SceneWarning(
         f"{p}.dynamic_obstacles[{alone[0]}]",
         f"every path from start to goal crosses the sweep of {names}: the robot can pass "
         "only between its passes",
     )]
+
+
+def _way(scene: Scene, inflate: float) -> shapely.Geometry:
+    """The way to the goal: the straight start-goal line and the shortest path (where
+    the visibility graph is not too large), as one geometry."""
+    way = [shapely.LineString([scene.start[:2], scene.goal])]
+    try:
+        path = shortest_path(scene, inflate)
+    except GraphTooLargeError:
+        path = None
+    if path is not None and len(path) > 1:
+        way.append(shapely.LineString(path))
+    return shapely.union_all(way)
 
 
 def _mover_name(env_cfg: EnvCfg, i: int) -> str:
@@ -567,14 +660,7 @@ def _narrow_gaps(
              "north wall": shapely.LineString([(0, h), (w, h)])}
     parts = [(_obstacle_name(env_cfg, i), g) for i, g in enumerate(polys)]
     parts += list(walls.items())
-    way = [shapely.LineString([scene.start[:2], scene.goal])]
-    try:
-        path = shortest_path(scene, inflate)
-    except GraphTooLargeError:
-        path = None
-    if path is not None and len(path) > 1:
-        way.append(shapely.LineString(path))
-    way = shapely.union_all(way)
+    way = _way(scene, inflate)
     tree = shapely.STRtree([g for _, g in parts])
     out = []
     pairs = tree.query([g for _, g in parts], predicate="dwithin", distance=width)
