@@ -195,22 +195,28 @@ def check_space(space: Any, enqueue: Any, name: str, cfg: Any = None) -> dict[st
     if not isinstance(space, dict) or not space:
         raise ConfigError("search.space", f"{where} must map learner keys to ranges")
     for key, spec in space.items():
-        full = config_key(key)
-        if cfg is not None and OmegaConf.select(cfg, full, default=_MISSING) is _MISSING:
-            raise ConfigError(f"search.space.{key}", f"{full} is not a config key ({where})")
-        if not isinstance(spec, dict) or not {"low", "high"} <= set(spec):
-            raise ConfigError(f"search.space.{key}", "needs low and high (and log, int)")
-        extra = set(spec) - RANGE_KEYS
-        if extra:
-            raise ConfigError(f"search.space.{key}.{sorted(extra)[0]}",
-                              "unknown; known: low, high, log, int")
-        if not spec["low"] < spec["high"] or (spec.get("log") and spec["low"] <= 0):
-            raise ConfigError(f"search.space.{key}",
-                              f"need 0 < low < high for log, low < high otherwise; got {spec}")
+        _check_range(key, spec, where, cfg)
     for i, point in enumerate(enqueue or []):
         if set(point) != set(space):
             raise ConfigError(f"search.enqueue[{i}]", f"must set exactly {sorted(space)}")
     return space
+
+
+def _check_range(key: str, spec: Any, where: str, cfg: Any) -> None:
+    """One key of the space: a key of ``cfg`` (if given), and a range of low < high (0 <
+    low for log) with no keys but :data:`RANGE_KEYS`."""
+    full = config_key(key)
+    if cfg is not None and OmegaConf.select(cfg, full, default=_MISSING) is _MISSING:
+        raise ConfigError(f"search.space.{key}", f"{full} is not a config key ({where})")
+    if not isinstance(spec, dict) or not {"low", "high"} <= set(spec):
+        raise ConfigError(f"search.space.{key}", "needs low and high (and log, int)")
+    extra = set(spec) - RANGE_KEYS
+    if extra:
+        raise ConfigError(f"search.space.{key}.{sorted(extra)[0]}",
+                          "unknown; known: low, high, log, int")
+    if not spec["low"] < spec["high"] or (spec.get("log") and spec["low"] <= 0):
+        raise ConfigError(f"search.space.{key}",
+                          f"need 0 < low < high for log, low < high otherwise; got {spec}")
 
 
 class Study:
@@ -474,11 +480,31 @@ class Study:
         """Evaluate one trial scene by scene, reporting after each scene for the pruner."""
         import optuna
 
-        from hcnm_lab.assemble import one_run
-
         t0 = time.perf_counter()
         params = suggest(trial, self.space)
         ovs = [*self.overrides, *(override(k, v) for k, v in params.items())]
+        state, rows, per_scene = self._play(trial, ovs, pool)
+        value = objective(rows) if rows else math.nan
+        trial.set_user_attr("scenes", per_scene)
+        if state == "COMPLETE":
+            study.tell(trial, value)
+        else:
+            study.tell(trial, state=getattr(optuna.trial.TrialState, state))
+        wall = time.perf_counter() - t0
+        self.log_trial(trial.number, params, state, value, per_scene, wall)
+        shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
+        on = "" if self.worker is None else f" on worker {self.worker}"
+        print(f"tune: {self.name} trial {trial.number}{on} {state.lower()} "
+              f"objective={value:.4f} ({shares}) in {wall:.0f} s; {self.describe_best(study)}",
+              file=sys.stderr, flush=True)
+
+    def _play(self, trial: Any, ovs: list[str], pool: ProcessPoolExecutor
+              ) -> tuple[str, list[dict[str, Any]], dict[str, dict[str, float]]]:
+        """Play a trial's runs with overrides ``ovs`` scene by scene, reporting the
+        objective after each for the pruner: (its state, the runs' rows so far, the
+        per-scene stats). A value the learner cannot take fails the trial."""
+        from hcnm_lab.assemble import one_run
+
         rows: list[dict[str, Any]] = []
         per_scene: dict[str, dict[str, float]] = {}
         state = "COMPLETE"
@@ -496,57 +522,55 @@ class Study:
         except UserError as e:  # a value the learner cannot take: this trial fails
             state = "FAIL"
             trial.set_user_attr("error", str(e))
-        value = objective(rows) if rows else math.nan
-        trial.set_user_attr("scenes", per_scene)
-        if state == "COMPLETE":
-            study.tell(trial, value)
-        else:
-            study.tell(trial, state=getattr(optuna.trial.TrialState, state))
-        wall = time.perf_counter() - t0
-        self.log_trial(trial.number, params, state, value, per_scene, wall)
-        shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per_scene.items())
-        on = "" if self.worker is None else f" on worker {self.worker}"
-        print(f"tune: {self.name} trial {trial.number}{on} {state.lower()} "
-              f"objective={value:.4f} ({shares}) in {wall:.0f} s; {self.describe_best(study)}",
-              file=sys.stderr, flush=True)
+        return state, rows, per_scene
 
     def validate(self, study: Any, pool: ProcessPoolExecutor) -> dict[str, Any]:
         """Play the best ``validation.top`` complete trials and the enqueued starting
         points again on the validation seeds; store and return {trial: objective and
         per-scene stats} (a study user attribute, so it is kept with the journal)."""
-        from hcnm_lab.assemble import one_run
+        from hcnm_lab.seedsets import check_tuning_seeds
 
         val = self.tune["validation"]
         first, count = int(val["seeds"]["first"]), int(val["seeds"]["count"])
         seeds = list(range(first, first + count))
-        from hcnm_lab.seedsets import check_tuning_seeds
-
         check_tuning_seeds(seeds, "tune.validation")
         if set(seeds) & set(self.seeds):
             raise ConfigError("tune.validation.seeds", "must not overlap tune.seeds")
-        done = [t for t in self.budget(study) if t.state.name == "COMPLETE"]
-        done.sort(key=lambda t: (-t.value, t.number))
-        starts = [t for t in done if t.number < len(self.enqueue)]
-        picked = list({t.number: t for t in [*done[: int(val["top"])], *starts]}.values())
         out = dict(study.user_attrs.get("validation", {}))
-        for t in picked:
+        for t in self._to_validate(study, int(val["top"])):
             key = str(t.number)
             if key in out and out[key].get("seeds") == [first, count]:
                 continue
             t0 = time.perf_counter()
-            ovs = [*self.overrides, *(override(k, v) for k, v in t.params.items())]
-            futs = [pool.submit(one_run, sc, self.learner, sd, ovs, True)
-                    for sc in self.scenes for sd in seeds]
-            rows = [f.result() for f in futs]
-            per = {sc: scene_stats([r for r in rows if r["scene"] == sc])
-                   for sc in self.scenes}
-            out[key] = {"objective": objective(rows), "scenes": per, "seeds": [first, count]}
+            value, per = self._replayed(t, seeds, pool)
+            out[key] = {"objective": value, "scenes": per, "seeds": [first, count]}
             study.set_user_attr("validation", out)
             shares = " ".join(f"{sc} {st['converged_share']:.2f}" for sc, st in per.items())
             print(f"tune: {self.name} validation of trial {t.number} (study objective "
                   f"{t.value:.4f}): {out[key]['objective']:.4f} ({shares}) in "
                   f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
         return out
+
+    def _to_validate(self, study: Any, top: int) -> list[Any]:
+        """The best ``top`` complete trials of the budget, then the enqueued starting
+        points among the complete ones, each once."""
+        done = [t for t in self.budget(study) if t.state.name == "COMPLETE"]
+        done.sort(key=lambda t: (-t.value, t.number))
+        starts = [t for t in done if t.number < len(self.enqueue)]
+        return list({t.number: t for t in [*done[:top], *starts]}.values())
+
+    def _replayed(self, trial: Any, seeds: list[int], pool: ProcessPoolExecutor
+                  ) -> tuple[float, dict[str, dict[str, float]]]:
+        """A finished trial's values played again in every scene on ``seeds``: the
+        objective and the per-scene stats."""
+        from hcnm_lab.assemble import one_run
+
+        ovs = [*self.overrides, *(override(k, v) for k, v in trial.params.items())]
+        futs = [pool.submit(one_run, sc, self.learner, sd, ovs, True)
+                for sc in self.scenes for sd in seeds]
+        rows = [f.result() for f in futs]
+        per = {sc: scene_stats([r for r in rows if r["scene"] == sc]) for sc in self.scenes}
+        return objective(rows), per
 
     def chosen(self, study: Any) -> tuple[Any, str, dict[str, Any]]:
         """The trial to write, with how it was chosen and its per-scene stats.
@@ -697,17 +721,22 @@ def trials_markdown(study: Any, space: dict[str, Any], budget: set[int],
     scenes = list(dict.fromkeys(sc for t in trials for sc in t.user_attrs.get("scenes", {})))
     head = ["trial", *space, *scenes, "objective", "validation", "state"]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
-    for t in trials[:top]:
-        sc = t.user_attrs.get("scenes", {})
-        vals = [f"{t.params[k]:.4g}" if isinstance(t.params.get(k), float)
-                else str(t.params.get(k, "")) for k in space]
-        shares = [f"{sc[s]['converged_share']:.2f}" if s in sc else "" for s in scenes]
-        obj = f"{t.value:.4f}" if t.value is not None else ""
-        v = validation.get(str(t.number))
-        state = t.state.name.lower() + ("" if t.number in budget else ", past the budget")
-        lines.append("| " + " | ".join([str(t.number), *vals, *shares, obj,
-                                        f"{v['objective']:.4f}" if v else "", state]) + " |")
+    lines += [_trial_row(t, space, scenes, budget, validation) for t in trials[:top]]
     return "\n".join(lines)
+
+
+def _trial_row(t: Any, space: dict[str, Any], scenes: list[str], budget: set[int],
+               validation: dict[str, Any]) -> str:
+    """One trial's row of :func:`trials_markdown`."""
+    sc = t.user_attrs.get("scenes", {})
+    vals = [f"{t.params[k]:.4g}" if isinstance(t.params.get(k), float)
+            else str(t.params.get(k, "")) for k in space]
+    shares = [f"{sc[s]['converged_share']:.2f}" if s in sc else "" for s in scenes]
+    obj = f"{t.value:.4f}" if t.value is not None else ""
+    v = validation.get(str(t.number))
+    state = t.state.name.lower() + ("" if t.number in budget else ", past the budget")
+    return "| " + " | ".join([str(t.number), *vals, *shares, obj,
+                              f"{v['objective']:.4f}" if v else "", state]) + " |"
 
 
 def _diff(a: dict[str, Any], b: dict[str, Any]) -> str:
@@ -812,11 +841,8 @@ def main(argv: list[str] | None = None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__)
         return 0
-    show, check = "--show" in argv, "--validate" in argv
     try:
-        if "--worker" in argv:  # one of tune.workers, started by launch_workers
-            return _work([a for a in argv if a != "--worker"])
-        return _main([a for a in argv if a not in ("--show", "--validate")], show, check)
+        return _command(argv)
     except KeyboardInterrupt:
         print("tune: interrupted; run the same command to resume", file=sys.stderr)
         return 130
@@ -829,35 +855,31 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def _command(argv: list[str]) -> int:
+    """What the command line asks: one worker of ``tune.workers`` (``--worker``), else
+    the study (``--show``: its table only; ``--validate``: validated at the end)."""
+    show, check = "--show" in argv, "--validate" in argv
+    if "--worker" in argv:  # one of tune.workers, started by launch_workers
+        return _work([a for a in argv if a != "--worker"])
+    return _main([a for a in argv if a not in ("--show", "--validate")], show, check)
+
+
 def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     """The study the command line describes, checked: (study, the ``tune`` block, the
     search space)."""
-    from hydra.errors import HydraException, MissingConfigException
-
     from hcnm_lab.assemble import check_configs
-    from hcnm_lab.composition import compose
     from hcnm_lab.seedsets import check_tuning_seeds
     from hcnm_lab.tracking.store import resolve_uri
 
     learner, search, mine, runs = parse(argv)
     name = search or learner
-    try:
-        cfg: DictConfig = compose([f"learner={learner}", "+tune=default",
-                                   f"+search={name}", *mine, *runs])
-    except MissingConfigException as e:
-        what = f"search={search}" if search else f"learner={learner}"
-        raise UserError(f"tune: no search space for {what} ({str(e).splitlines()[0]}); "
-                        f"declare one in conf/search/{name}.yaml") from None
-    except HydraException as e:
-        raise UserError(f"tune: {str(e).strip().splitlines()[0]}") from None
+    cfg = _study_config(learner, search, mine, runs)
     tune = OmegaConf.to_container(cfg.tune, resolve=True)
     searched = OmegaConf.to_container(cfg.search, resolve=True)
     enqueue = [flat_point(p) if isinstance(p, dict) else p
                for p in searched.get("enqueue") or []]
     space = check_space(flat_space(searched.get("space")), enqueue, name, cfg)
-    for k in ("trials", "jobs", "workers"):
-        if not isinstance(tune[k], int) or tune[k] < 1:
-            raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
+    _check_counts(tune)
     study_ = Study(learner, tune, space, enqueue, runs,
                    None if cfg.tracking.name == "none" else resolve_uri(cfg.tracking.uri),
                    search, searched.get("write"), base_digest(cfg, space))
@@ -869,14 +891,47 @@ def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     return study_, tune, space
 
 
+def _study_config(learner: str, search: str | None, mine: list[str], runs: list[str]
+                  ) -> DictConfig:
+    """The composed config of the study: the learner's, with the tuner's ``tune`` block
+    and the search space; one line for a search space that is not there, or for what
+    else Hydra cannot compose."""
+    from hydra.errors import HydraException, MissingConfigException
+
+    from hcnm_lab.composition import compose
+
+    name = search or learner
+    try:
+        return compose([f"learner={learner}", "+tune=default", f"+search={name}", *mine,
+                        *runs])
+    except MissingConfigException as e:
+        what = f"search={search}" if search else f"learner={learner}"
+        raise UserError(f"tune: no search space for {what} ({str(e).splitlines()[0]}); "
+                        f"declare one in conf/search/{name}.yaml") from None
+    except HydraException as e:
+        raise UserError(f"tune: {str(e).strip().splitlines()[0]}") from None
+
+
+def _check_counts(tune: dict[str, Any]) -> None:
+    """``tune.trials``, ``tune.jobs`` and ``tune.workers``: whole numbers >= 1."""
+    for k in ("trials", "jobs", "workers"):
+        if not isinstance(tune[k], int) or tune[k] < 1:
+            raise ConfigError(f"tune.{k}", f"must be a whole number >= 1; got {tune[k]!r}")
+
+
+def _show(study_: Study, space: dict[str, Any]) -> None:
+    """Print the study's trials as a Markdown table (``--show``)."""
+    if not study_.path.is_file():
+        raise UserError(f"tune: no study at {study_.path}; run it first")
+    study = study_.load()
+    print(trials_markdown(study, space, {t.number for t in study_.budget(study)},
+                          study.user_attrs.get("validation", {})))
+
+
 def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
     study_, tune, space = _study(argv)
     if show:
-        if not study_.path.is_file():
-            raise UserError(f"tune: no study at {study_.path}; run it first")
-        study = study_.load()
-        print(trials_markdown(study, space, {t.number for t in study_.budget(study)},
-                              study.user_attrs.get("validation", {})))
+        _show(study_, space)
         return 0
     study = study_.open()
     study_.open_mlflow(study)
@@ -899,13 +954,21 @@ def _main(argv: list[str], show: bool = False, check: bool = False) -> int:
         raise
     finally:
         study_.close_mlflow(study, status)
-        path = study_.write_best(study) if tune.get("write") else None
-        if path:
-            print(f"tune: best values so far in {path}", file=sys.stderr)
-        elif not learner_keys_only(space):
-            print(study_.describe_chosen(study), file=sys.stderr)
+        _write_chosen(study_, study, tune, space)
     print(f"tune: {study_.name}: done; {study_.describe_best(study)}", file=sys.stderr)
     return 0
+
+
+
+def _write_chosen(study_: Study, study: Any, tune: dict[str, Any], space: dict[str, Any]
+                  ) -> None:
+    """Write the best values so far where ``tune.write`` says and say where; a study that
+    writes none and tunes more than the learner's keys prints the chosen trial."""
+    path = study_.write_best(study) if tune.get("write") else None
+    if path:
+        print(f"tune: best values so far in {path}", file=sys.stderr)
+    elif not learner_keys_only(space):
+        print(study_.describe_chosen(study), file=sys.stderr)
 
 
 if __name__ == "__main__":
