@@ -24,7 +24,7 @@ from hcnm_lab.errors import ConfigError, require_positive, shown
 from hcnm_lab.files import load_json
 from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
 from hcnm_lab.memo import content_key, remembered
-from hcnm_lab.registry import LEARNERS, ROBOTS, SUBTASK_RULES, TRACKERS, Registry
+from hcnm_lab.registry import LEARNERS, ROBOTS, SCENARIOS, SUBTASK_RULES, TRACKERS, Registry
 from hcnm_lab.schema import (
     EnvCfg,
     ExperimentCfg,
@@ -220,6 +220,7 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     sim = typed(SimCfg, cfg.get("sim"), "sim")
     orient = typed(OrientationCfg, cfg.get("orientation"), "orientation")
     env = typed(EnvCfg, cfg.get("env"), "env")
+    _check_kind_params(env)
     sub = typed(SubtasksCfg, cfg.get("subtasks"), "subtasks")
     if sub.rules not in SUBTASK_RULES:
         raise ConfigError("subtasks.rules", SUBTASK_RULES.unknown_message(sub.rules))
@@ -236,6 +237,15 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     return Settings(int(cfg.seed), int(cfg.max_rounds), int(cfg.eval_rounds),
                     bool(cfg.get("resume", False)), sim, orient, env, sub, behaviours, robot,
                     learner, tracking, experiment)
+
+
+def _check_kind_params(env: EnvCfg) -> None:
+    """``env.params`` against the block its scenario kind declares (a ``random_field``'s
+    counts and sizes, bounded), if it declares one."""
+    import hcnm_lab.engine.scenarios  # noqa: F401  (registers the built-in kinds)
+
+    if env.kind in SCENARIOS and SCENARIOS.get(env.kind).params is not None:
+        typed(SCENARIOS.get(env.kind).params, env.params, "env.params")
 
 
 def _check_top_level(cfg: DictConfig) -> None:

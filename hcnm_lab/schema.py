@@ -216,6 +216,21 @@ class DynamicObstacleCfg:
 
 
 @dataclass
+class RandomFieldCfg(Block):
+    """``env.params`` of a ``random_field`` scene (``conf/env/scaled.yaml``): how many
+    random boxes and circles (``n_static``) and movers (``n_dynamic``) of about ``size``
+    metres are scattered, none within ``keep_clear`` metres of the start or the goal, from
+    ``seed``. Bounded: a scene someone hands the program cannot ask for millions."""
+
+    key: ClassVar[str] = "env.params"
+    seed: Annotated[int, Ge(0)] = 0
+    n_static: Annotated[int, Ge(0), Le(100_000)] = 1000
+    n_dynamic: Annotated[int, Ge(0), Le(1_000)] = 20
+    size: Annotated[float, Gt(0), Le(1_000)] = 0.3
+    keep_clear: Annotated[float, Ge(0), Le(1_000)] = 1.0
+
+
+@dataclass
 class EnvCfg:
     """A scenario: arena, start and goal (required), static and dynamic obstacles, and
     the scene's own defaults (``round_time_limit_s``: null keeps ``sim``'s).

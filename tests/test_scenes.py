@@ -65,6 +65,40 @@ def test_benchmark_scene_builds_at_scale():
     validate_scene_config(env, R, D_S, D_M, DT)
 
 
+@pytest.mark.parametrize(("override", "says"), [
+    ("env.params.n_static=[1,2]", "env.params.n_static: Value '[1, 2]' of type 'ListConfig' "
+                                  "could not be converted to Integer"),
+    ("env.params.n_static=abc", "env.params.n_static: Value 'abc' of type 'str' could not "
+                                "be converted to Integer"),
+    ("env.params.n_static=10000000", "env.params.n_static: must be a number in [0, 100000]; "
+                                     "got 10000000"),
+    ("env.params.n_dynamic=-1", "env.params.n_dynamic: must be a number in [0, 1000]; got -1"),
+    ("env.params.size=nan", "env.params.size: must be a number in (0, 1000]; got nan"),
+    ("+env.params.n_statc=3", "env.params.n_statc: unknown key; known keys: seed, n_static, "
+                              "n_dynamic, size, keep_clear"),
+])
+def test_a_random_fields_params_are_checked_in_one_line(cfg_for, override, says):
+    """A generated scene's counts and sizes are typed and bounded before anything is
+    built (a scene someone hands the program cannot ask for ten million obstacles)."""
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.errors import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        settings_from(cfg_for("env=scaled", override))
+    assert str(err.value) == says
+
+
+def test_a_random_field_with_no_room_says_so_instead_of_looping(cfg_for):
+    from hcnm_lab.build import build_world
+    from hcnm_lab.config import settings_from
+    from hcnm_lab.errors import ConfigError
+
+    s = settings_from(cfg_for("env=scaled", "env.params.keep_clear=100"))
+    with pytest.raises(ConfigError, match=r"^env.params: placed 0 of n_static = 1000 "
+                                          r"obstacles more than keep_clear = 100 m"):
+        build_world(s)
+
+
 def test_a_logged_mover_without_radius_or_body_is_the_former_default_disk():
     """A run logged when radius had a default (0.25 m) is rebuilt as it ran (the report,
     the animation); a scene given now needs one of the two (test_validate)."""

@@ -16,6 +16,7 @@ from hcnm_lab.registry import LEARNERS, ROBOTS
 from hcnm_lab.schema import (
     LearnerCfg,
     OrientationCfg,
+    RandomFieldCfg,
     RobotCfg,
     SimCfg,
     SubtasksCfg,
@@ -33,7 +34,7 @@ def make(block, **kw):
     return block(**{**BASE.get(block, {}), **kw})
 
 
-BLOCKS = [SimCfg, SubtasksCfg, OrientationCfg,
+BLOCKS = [SimCfg, SubtasksCfg, OrientationCfg, RandomFieldCfg,
           *(LEARNERS.get(n).params for n in LEARNERS.names()),
           *(ROBOTS.get(n).params for n in ROBOTS.names())]
 CHOICES = [(block, name, options) for block in BLOCKS

@@ -23,7 +23,7 @@ from hcnm_lab.engine.world import (
 )
 from hcnm_lab.errors import ConfigError, require_positive
 from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, MoverBodyCfg, ObstacleCfg
+from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, MoverBodyCfg, ObstacleCfg, RandomFieldCfg
 
 #: Held-out scenes (conf/env/heldout_*.yaml, ``env=<name>``): the paper's family, never
 #: used for tuning; for measuring how learners generalise.
@@ -124,21 +124,36 @@ def mover(d: DynamicObstacleCfg) -> DynamicObstacle:
         rotate=True if b is None else bool(b.rotate))
 
 
-@SCENARIOS.register("random_field")
+#: Random positions tried per obstacle a ``random_field`` places, before it says the
+#: arena has no room for them clear of the start and the goal.
+TRIES_PER_OBSTACLE = 100
+
+
+@SCENARIOS.register("random_field", params=RandomFieldCfg)
 def random_field(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
     """The literal geometry plus ``params.n_static`` random boxes and circles and
     ``params.n_dynamic`` movers, kept clear of start and goal (seeded by
-    ``params.seed``)."""
+    ``params.seed``; :class:`~hcnm_lab.schema.RandomFieldCfg`).
+
+    Raises:
+        ConfigError: The obstacles do not fit clear of the start and the goal
+            (``TRIES_PER_OBSTACLE`` random positions each).
+    """
     base = literal(cfg, walls_are_obstacles)
-    p = dict(cfg.params)
-    rng = np.random.default_rng(int(p.get("seed", 0)))
-    n_static, n_dyn = int(p.get("n_static", 1000)), int(p.get("n_dynamic", 20))
-    size = float(p.get("size", 0.3))
-    keep_clear = float(p.get("keep_clear", 1.0))
+    p = RandomFieldCfg(**dict(cfg.params))
+    rng = np.random.default_rng(p.seed)
+    n_static, n_dyn, size, keep_clear = p.n_static, p.n_dynamic, float(p.size), p.keep_clear
     w, h = base.width, base.height
     anchors = [shapely.Point(base.start[:2]), shapely.Point(base.goal)]
     polys = list(base.obstacles)
+    tries = TRIES_PER_OBSTACLE * n_static
     while len(polys) < n_static + len(base.obstacles):
+        if tries == 0:
+            raise ConfigError("env.params", f"placed {len(polys) - len(base.obstacles)} of "
+                              f"n_static = {n_static} obstacles more than keep_clear = "
+                              f"{keep_clear:g} m from the start and the goal; fewer, or a "
+                              "smaller keep_clear")
+        tries -= 1
         cx, cy = rng.uniform(size, w - size), rng.uniform(size, h - size)
         if any(a.distance(shapely.Point(cx, cy)) < keep_clear for a in anchors):
             continue
