@@ -194,31 +194,45 @@ class MlflowWriter:
         evaluation = bool(getattr(result, "evaluation", False))
         probs = getattr(result, "path_probs", None) or {}
         if not evaluation:  # a greedy round learns nothing: its P is the last round's
-            if probs:
-                self._states[step] = dict(getattr(result, "states", None) or {})
-            for sub, ps in probs.items():
-                self._batch += [Metric(store.metric_key(metrics.path_key(sub, p)), float(q),
-                                       ts, step) for p, q in ps.items()]
+            self._add_path_probs(step, probs, result, ts)
         self.rounds += 1
         self._last_step = step
         traj = getattr(result, "trajectory", None)
         if traj is not None and len(traj) > 0 and self.spec.artifacts:
-            tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
-            name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
-            with self._storing(f"the trajectory of round {step}"):
-                path = self.staging / "trajectories" / name
-                write_trajectory(path, tr, list(getattr(result, "decisions", [])),
-                                 self.spec.dt)
-            self._uploads.append((step, path))
-            if self._figures is not None:
-                try:
-                    self._figures.add(step, evaluation, tr, probs,
-                                      getattr(result, "states", None))
-                except Exception as e:
-                    self.problems.append(f"figures: {type(e).__name__}: {e}")
-                    self._figures = None
+            self._stage_trajectory(step, evaluation, traj, probs, result)
         if not self.defer:
             self.flush()
+
+    def _add_path_probs(self, step: int, probs: dict[str, dict[str, float]], result: Any,
+                        ts: int) -> None:
+        """A learning round's path probabilities into the batch, and its states (for
+        ``round_states.json``) when it has any."""
+        from mlflow.entities import Metric
+
+        if probs:
+            self._states[step] = dict(getattr(result, "states", None) or {})
+        for sub, ps in probs.items():
+            self._batch += [Metric(store.metric_key(metrics.path_key(sub, p)), float(q),
+                                   ts, step) for p, q in ps.items()]
+
+    def _stage_trajectory(self, step: int, evaluation: bool, traj: Any,
+                          probs: dict[str, dict[str, float]], result: Any) -> None:
+        """The round's trajectory to Parquet in the staging folder, queued for upload,
+        and drawn into the figures."""
+        tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
+        name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
+        with self._storing(f"the trajectory of round {step}"):
+            path = self.staging / "trajectories" / name
+            write_trajectory(path, tr, list(getattr(result, "decisions", [])),
+                             self.spec.dt)
+        self._uploads.append((step, path))
+        if self._figures is not None:
+            try:
+                self._figures.add(step, evaluation, tr, probs,
+                                  getattr(result, "states", None))
+            except Exception as e:
+                self.problems.append(f"figures: {type(e).__name__}: {e}")
+                self._figures = None
 
     @property
     def pending(self) -> bool:
@@ -320,11 +334,7 @@ class MlflowWriter:
         if self.run_id is None:
             return
         failed_before = self.failed
-        also = ""  # what the last flush could not store, besides the first failure
-        try:
-            self.flush(force=True)
-        except StoreError as e:
-            also = "" if e.cause == self.failed else f"; {e.cause}"
+        also = self._flush_last()
         self._write_figures()
         staged = self._staging is not None and any(f.is_file() for f in self._staging.rglob("*"))
         self._upload_artifacts(staged)
@@ -339,6 +349,15 @@ class MlflowWriter:
             raise err
         if not failed_before or not status_stored:
             print(f"warning: {err}", file=sys.stderr)
+
+    def _flush_last(self) -> str:
+        """The last flush, forced: what it could not store besides the first failure
+        (``"; <cause>"``), or ``""``."""
+        try:
+            self.flush(force=True)
+        except StoreError as e:
+            return "" if e.cause == self.failed else f"; {e.cause}"
+        return ""
 
     def _upload_artifacts(self, staged: bool) -> None:
         """The staging folder's files and Hydra's ``.hydra`` folder, unless the store
