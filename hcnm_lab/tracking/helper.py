@@ -28,8 +28,7 @@ def serve(down: Connection, up: Connection) -> None:
     ``flush_interval_s`` has passed since the last store (at once when it is 0), or
     sooner when the run ends. A failure is told to the run as one line (its traceback
     goes to the run's ``error.txt``), never printed here."""
-    from hcnm_lab.startup import loading
-    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter  # before the first message
 
     def tell(msg: tuple) -> None:
         # the run's process may be gone (killed): what it sent is still served
@@ -44,36 +43,52 @@ def serve(down: Connection, up: Connection) -> None:
         try:
             op, *args = down.recv()
         except (EOFError, OSError):  # the run's process is gone
-            if writer is not None and writer.run_id is not None:
-                with contextlib.suppress(Exception):
-                    writer.close("KILLED")
+            _end_killed(writer)
             return
-        try:
-            if op == "parent":  # a request of the sweep's parent run, between runs
-                tell(("parent", parents.answer(args[0])))
-            elif op == "query":  # a question for the store (resume=true), between runs
-                from hcnm_lab.tracking.resume import answer
+        writer = _serve_one(op, args, writer, parents, tell)
 
-                tell(("answer", answer(*args)))
-            elif op == "open":
-                writer = None
-                os.chdir(args[0].cwd)  # the run's, which may have moved since the last
-                writer = MlflowWriter(args[0], defer=True)
-                with loading():  # the first opens its store's modules (SQLAlchemy's)
-                    writer.open()
-            elif op == "close":
-                w, writer = writer, None
-                _close(w, args, tell)
-            elif writer is None:
-                continue  # the run could not be opened: only its close matters
-            else:
-                getattr(writer, op)(*args)
-                if op == "start":
-                    tell(("run_id", writer.run_id))
-        except Exception as e:
-            tell(_failure(e, op, writer))
-            if op == "open":
-                writer = None  # the run could not be opened
+
+def _serve_one(op: str, args: list, writer: Any, parents: _Parents, tell: Any) -> Any:
+    """Serve the message ``op(*args)``; the writer of the run being served after it
+    (None while none is open)."""
+    from hcnm_lab.startup import loading
+    from hcnm_lab.tracking.mlflow_writer import MlflowWriter
+
+    try:
+        if op == "parent":  # a request of the sweep's parent run, between runs
+            tell(("parent", parents.answer(args[0])))
+        elif op == "query":  # a question for the store (resume=true), between runs
+            from hcnm_lab.tracking.resume import answer
+
+            tell(("answer", answer(*args)))
+        elif op == "open":
+            writer = None
+            os.chdir(args[0].cwd)  # the run's, which may have moved since the last
+            writer = MlflowWriter(args[0], defer=True)
+            with loading():  # the first opens its store's modules (SQLAlchemy's)
+                writer.open()
+        elif op == "close":
+            w, writer = writer, None
+            _close(w, args, tell)
+        elif writer is None:
+            pass  # the run could not be opened: only its close matters
+        else:
+            getattr(writer, op)(*args)
+            if op == "start":
+                tell(("run_id", writer.run_id))
+    except Exception as e:
+        tell(_failure(e, op, writer))
+        if op == "open":
+            writer = None  # the run could not be opened
+    return writer
+
+
+def _end_killed(writer: Any) -> None:
+    """End the run ``writer`` logs as KILLED, if it was started: the run's process is
+    gone, and what it sent is stored."""
+    if writer is not None and writer.run_id is not None:
+        with contextlib.suppress(Exception):
+            writer.close("KILLED")
 
 
 class _Parents:
