@@ -222,28 +222,10 @@ def find_target(c: Any, experiment: str | None = None, run_id: str | None = None
     Raises:
         UserError: No such run, sweep or experiment, or an empty store (one line).
     """
-    from mlflow.exceptions import MlflowException
-
     exps = {e.experiment_id: e.name for e in c.search_experiments()}
     if run_id:
-        try:
-            r = c.get_run(run_id)
-        except MlflowException:
-            raise UserError(f"--run {run_id}: no such run in this store") from None
-        eid = r.info.experiment_id
-        if r.data.tags.get("sweep_parent") == "true":
-            return Target(eid, exps.get(eid, eid), parent_run_id=run_id,
-                          sweep_id=r.data.tags.get("sweep_id"))
-        return Target(eid, exps.get(eid, eid), run_id=run_id)
-    if experiment:
-        match = [k for k, v in exps.items() if v == experiment]
-        if not match:
-            known = ", ".join(sorted(exps.values())) or "none"
-            raise UserError(f"--experiment {experiment!r}: no such experiment; there are: "
-                            f"{known}")
-        ids = match
-    else:
-        ids = list(exps)
+        return _run_target(c, exps, run_id)
+    ids = _experiment_ids(exps, experiment)
     parent = _latest_sweep(c, ids, sweep_id) if ids else None
     if sweep_id and parent is None:
         raise UserError(f"--sweep {sweep_id}: no such sweep in this store")
@@ -253,6 +235,38 @@ def find_target(c: Any, experiment: str | None = None, run_id: str | None = None
                       sweep_id=parent.data.tags.get("sweep_id"))
     if experiment:
         return Target(ids[0], experiment)
+    return _latest_run_target(c, exps, ids)
+
+
+def _run_target(c: Any, exps: dict[str, str], run_id: str) -> Target:
+    """``run_id``'s run, or its sweep's runs if it is a sweep's parent run."""
+    from mlflow.exceptions import MlflowException
+
+    try:
+        r = c.get_run(run_id)
+    except MlflowException:
+        raise UserError(f"--run {run_id}: no such run in this store") from None
+    eid = r.info.experiment_id
+    if r.data.tags.get("sweep_parent") == "true":
+        return Target(eid, exps.get(eid, eid), parent_run_id=run_id,
+                      sweep_id=r.data.tags.get("sweep_id"))
+    return Target(eid, exps.get(eid, eid), run_id=run_id)
+
+
+def _experiment_ids(exps: dict[str, str], experiment: str | None) -> list[str]:
+    """The ids of the experiments to look in: ``experiment``'s, or, given none, all."""
+    if not experiment:
+        return list(exps)
+    match = [k for k, v in exps.items() if v == experiment]
+    if not match:
+        known = ", ".join(sorted(exps.values())) or "none"
+        raise UserError(f"--experiment {experiment!r}: no such experiment; there are: "
+                        f"{known}")
+    return match
+
+
+def _latest_run_target(c: Any, exps: dict[str, str], ids: list[str]) -> Target:
+    """The experiment of the newest run in the experiments ``ids``."""
     runs = c.search_runs(ids, max_results=1, order_by=["attributes.start_time DESC"]) \
         if ids else []
     if not runs:
