@@ -381,12 +381,7 @@ class SweepCallback(Callback):
         self._progress.start()
 
     def _finish(self, config: DictConfig) -> int:
-        if self._progress is not None:
-            self._progress.stop()
-            self._progress = None
-        if self._old_term is not None:
-            signal.signal(signal.SIGTERM, self._old_term)
-            self._old_term = None
+        self._stop_watching()
         sweep_dir = Path(str(config.hydra.sweep.dir))
         n_expected = count_jobs(config)
         jobs = self._collect(sweep_dir, n_expected)
@@ -395,34 +390,52 @@ class SweepCallback(Callback):
               for s in ("FINISHED", "SKIPPED", "FAILED", "KILLED")}
         failed = by["FAILED"] + by["KILLED"]
         missing = total - len(jobs)
-        bad = failed or missing
-        listing = sweep_dir / FAILED_LIST
-        bad_listing = listing if bad else None  # the parent run's artifact, once written
-        if bad:
-            rows = [f"{j['job_num']}\t{j['status']}\t{j.get('run_id', '')}\t{j['overrides']}"
-                    f"\t{j.get('error', '')}" for j in sorted(failed, key=_num)]
-            extra = f", {missing} did not report" if missing else ""
-            try:
-                listing.write_text("job\tstatus\trun_id\toverrides\terror\n"
-                                   + "\n".join(rows) + "\n")
-                where = f"see {listing}"
-            except OSError as e:  # a full disk: the parent run is still ended below
-                where = os_line(e, f"{listing.name} not written")
-                bad_listing = None
-            line = f"sweep {self.sweep_id}: {len(failed)} of {total} jobs failed{extra}; {where}"
+        if failed or missing:
+            line, bad_listing = self._list_failed(sweep_dir, failed, missing, total)
         else:
+            bad_listing = None
             skipped = f" ({len(by['SKIPPED'])} skipped by resume)" if by["SKIPPED"] else ""
             line = f"sweep {self.sweep_id}: all {total} jobs finished{skipped}"
         print(line, file=sys.stderr, flush=True)
         if self.parent_run_id is not None:
             parent = self.parent_run_id
             self._end_parent(total, by, missing, bad_listing)
-            from hcnm_lab.tracking.ui import where_line
-
-            print(where_line(f"sweep {self.sweep_id} (parent run {parent})",
-                             self._experiment or "", self.uri or "", sweep_id=self.sweep_id),
-                  flush=True)
+            self._say_where(parent)
         return len(failed) + missing
+
+    def _stop_watching(self) -> None:
+        """Stop the progress lines (with a last look) and give SIGTERM back its handler."""
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
+        if self._old_term is not None:
+            signal.signal(signal.SIGTERM, self._old_term)
+            self._old_term = None
+
+    def _list_failed(self, sweep_dir: Path, failed: list[dict[str, str]], missing: int,
+                     total: int) -> tuple[str, Path | None]:
+        """Write :data:`FAILED_LIST`; the line that counts the failed jobs, and the list
+        for the parent run (None if it could not be written)."""
+        listing = sweep_dir / FAILED_LIST
+        rows = [f"{j['job_num']}\t{j['status']}\t{j.get('run_id', '')}\t{j['overrides']}"
+                f"\t{j.get('error', '')}" for j in sorted(failed, key=_num)]
+        extra = f", {missing} did not report" if missing else ""
+        try:
+            listing.write_text("job\tstatus\trun_id\toverrides\terror\n"
+                               + "\n".join(rows) + "\n")
+            where, written = f"see {listing}", listing
+        except OSError as e:  # a full disk: the parent run is still ended below
+            where, written = os_line(e, f"{listing.name} not written"), None
+        return (f"sweep {self.sweep_id}: {len(failed)} of {total} jobs failed{extra}; "
+                f"{where}"), written
+
+    def _say_where(self, parent: str) -> None:
+        """The line that says where the sweep's runs are (its parent run ``parent``)."""
+        from hcnm_lab.tracking.ui import where_line
+
+        print(where_line(f"sweep {self.sweep_id} (parent run {parent})",
+                         self._experiment or "", self.uri or "", sweep_id=self.sweep_id),
+              flush=True)
 
     def _collect(self, sweep_dir: Path,
                  expected: int | None = None) -> dict[str, dict[str, str]]:
@@ -430,6 +443,15 @@ class SweepCallback(Callback):
         file is not here (a cluster node without the shared folder). MLflow is not asked
         when every one of the ``expected`` jobs has its file: its search reads every
         child run whole (2 s for the paper sweep's 240)."""
+        jobs = self._reported(sweep_dir)
+        if expected is not None and all(str(n) in jobs for n in range(expected)):
+            return jobs
+        if self._parent is not None:
+            self._add_unreported(jobs)
+        return jobs
+
+    def _reported(self, sweep_dir: Path) -> dict[str, dict[str, str]]:
+        """Job number -> outcome, from this sweep's status files in ``sweep_dir``."""
         jobs: dict[str, dict[str, str]] = {}
         for f in sweep_dir.rglob(STATUS_FILE):
             info = _status(f)
@@ -437,20 +459,21 @@ class SweepCallback(Callback):
                 continue
             if info.get("sweep_id") == self.sweep_id:
                 jobs[str(info.get("job_num"))] = info
-        if expected is not None and all(str(n) in jobs for n in range(expected)):
-            return jobs
-        if self._parent is not None:
-            try:
-                children = self._parent.children()
-            except UserError:
-                children = []
-            for r in children:
-                num = r["job_num"]
-                if num is not None and num not in jobs:
-                    status = {"RUNNING": "FAILED", "SCHEDULED": "FAILED"}.get(
-                        r["status"], r["status"])
-                    jobs[num] = {**r, "status": status}
         return jobs
+
+    def _add_unreported(self, jobs: dict[str, dict[str, str]]) -> None:
+        """Add to ``jobs`` the outcomes the store holds of jobs without a status file (a
+        run left RUNNING or SCHEDULED failed)."""
+        try:
+            children = self._parent.children()
+        except UserError:
+            children = []
+        for r in children:
+            num = r["job_num"]
+            if num is not None and num not in jobs:
+                status = {"RUNNING": "FAILED", "SCHEDULED": "FAILED"}.get(
+                    r["status"], r["status"])
+                jobs[num] = {**r, "status": status}
 
     def _end_parent(self, total: int, by: dict[str, list], missing: int,
                     listing: Path | None) -> None:
