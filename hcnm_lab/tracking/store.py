@@ -226,30 +226,11 @@ def open_store(uri: str) -> Any:
         if _file_id(path) == known[1]:
             return known[0]
         _close_connections(path)  # deleted or replaced since: not the file opened then
-    fresh = None  # the SQLite file this call makes, until MLflow has opened it
     try:
         with creation_lock(uri):
             path = sqlite_path(uri)
-            keep = None  # where to keep the store MLflow is about to make, if it makes one
-            if path is not None and (not path.exists() or path.stat().st_size == 0):
-                fresh = path
-                kept = schema_cache()
-                if kept.is_file():
-                    try:  # whole or not at all: a full disk can stop a copy half-way
-                        write_whole(path, lambda tmp: shutil.copyfile(kept, tmp))
-                    except OSError as e:  # shutil names its source: say which file it was
-                        e.filename = str(path)
-                        raise StoreError(uri, os_line(e, "the fresh store not made")) from None
-                else:
-                    keep = kept
-            try:
-                c = client(uri)  # MLflow creates and migrates the store here
-                c.search_experiments(max_results=1)  # (or on first use, in other versions)
-            except BaseException:
-                if fresh is not None:
-                    with contextlib.suppress(OSError):
-                        fresh.unlink()
-                raise
+            fresh, keep = _start_fresh(uri, path)
+            c = _opened_client(uri, fresh)
             if keep is not None:
                 _keep_schema(path, keep)
     except StoreError:
@@ -257,6 +238,41 @@ def open_store(uri: str) -> Any:
     except Exception as e:
         raise StoreError(uri, first_line(e)) from None
     _OPENED[uri] = (c, _file_id(path))
+    return c
+
+
+def _start_fresh(uri: str, path: Path | None) -> tuple[Path | None, Path | None]:
+    """Start the SQLite file ``path`` as a copy of the kept schema if it is to be made
+    (missing or empty). Returns the fresh file (None if the store exists, or is a
+    server's), and where to keep the store MLflow is about to make (None: no need).
+
+    Raises:
+        StoreError: The copy was not made (a full disk; one line naming the file).
+    """
+    if path is None or (path.exists() and path.stat().st_size != 0):
+        return None, None
+    kept = schema_cache()
+    if not kept.is_file():
+        return path, kept
+    try:  # whole or not at all: a full disk can stop a copy half-way
+        write_whole(path, lambda tmp: shutil.copyfile(kept, tmp))
+    except OSError as e:  # shutil names its source: say which file it was
+        e.filename = str(path)
+        raise StoreError(uri, os_line(e, "the fresh store not made")) from None
+    return path, None
+
+
+def _opened_client(uri: str, fresh: Path | None) -> Any:
+    """A client whose store MLflow has opened (created and migrated, if new); the
+    ``fresh`` file, if it does not open, is removed."""
+    try:
+        c = client(uri)  # MLflow creates and migrates the store here
+        c.search_experiments(max_results=1)  # (or on first use, in other versions)
+    except BaseException:
+        if fresh is not None:
+            with contextlib.suppress(OSError):
+                fresh.unlink()
+        raise
     return c
 
 
