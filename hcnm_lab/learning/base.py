@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -285,6 +286,22 @@ class Learner:
                 f"as a run saves it (learner_state.json: an object with 'learner', "
                 f"'signature', 'scalars' and 'arrays', from learner={self.name})")
 
+        self._check_state_owner(data, source, bad)
+        mine, saved = self.arrays(), data.get("arrays")
+        scalars = data.get("scalars", {})
+        if not isinstance(saved, dict) or set(saved) != set(mine):
+            raise bad(f"has arrays {shown(sorted(saved) if isinstance(saved, dict) else saved)}"
+                      f", not {sorted(mine)}")
+        if not isinstance(scalars, dict):
+            raise bad("has 'scalars' that are not an object")
+        loaded = _checked_arrays(mine, saved, bad)
+        for (key, i), arr in loaded.items():
+            mine[key][i][...] = arr
+        self.warm_start(scalars)
+
+    def _check_state_owner(self, data: Any, source: str,
+                           bad: Callable[[str], UserError]) -> None:
+        """Raise unless ``data`` is an object saved by this learner for this hierarchy."""
         if not isinstance(data, dict):
             kind = {list: "an array", str: "a string", type(None): "null"}.get(
                 type(data), "a number")
@@ -295,30 +312,6 @@ class Learner:
                 f"another hierarchy; it must come from learner={self.name} with the same "
                 "behaviours and subtasks"
             )
-        mine, saved = self.arrays(), data.get("arrays")
-        scalars = data.get("scalars", {})
-        if not isinstance(saved, dict) or set(saved) != set(mine):
-            raise bad(f"has arrays {shown(sorted(saved) if isinstance(saved, dict) else saved)}"
-                      f", not {sorted(mine)}")
-        if not isinstance(scalars, dict):
-            raise bad("has 'scalars' that are not an object")
-        loaded = {}
-        for key, dsts in mine.items():
-            srcs = saved[key]
-            if not isinstance(srcs, list) or len(srcs) != len(dsts):
-                n = len(srcs) if isinstance(srcs, list) else type(srcs).__name__
-                raise bad(f"has {n} {shown(key)} arrays, not {len(dsts)} (one per node)")
-            for i, (dst, src) in enumerate(zip(dsts, srcs, strict=True)):
-                try:
-                    arr = np.asarray(src, dtype=float)
-                except (TypeError, ValueError):
-                    raise bad(f"has a {key}[{i}] that is not an array of numbers") from None
-                if arr.shape != dst.shape:
-                    raise bad(f"has {key}[{i}] of shape {arr.shape}, not {dst.shape}")
-                loaded[key, i] = arr
-        for (key, i), arr in loaded.items():
-            mine[key][i][...] = arr
-        self.warm_start(scalars)
 
     def save(self, path: str | Path) -> Path:
         """Write :meth:`state_dict` as JSON, whole or not at all: through a temporary
@@ -347,3 +340,24 @@ class Learner:
         path = Path(path)
         data = load_json(path, "learner.init_from", "learner state")
         self.load_state_dict(data, repr(str(path)))
+
+
+def _checked_arrays(mine: dict[str, list[np.ndarray]], saved: dict[str, Any],
+                    bad: Callable[[str], UserError]) -> dict[tuple[str, int], np.ndarray]:
+    """The ``saved`` arrays as float arrays, (key, node) -> array, each checked against
+    the learner's own (``mine``: as many, of the same shapes); nothing is changed."""
+    loaded = {}
+    for key, dsts in mine.items():
+        srcs = saved[key]
+        if not isinstance(srcs, list) or len(srcs) != len(dsts):
+            n = len(srcs) if isinstance(srcs, list) else type(srcs).__name__
+            raise bad(f"has {n} {shown(key)} arrays, not {len(dsts)} (one per node)")
+        for i, (dst, src) in enumerate(zip(dsts, srcs, strict=True)):
+            try:
+                arr = np.asarray(src, dtype=float)
+            except (TypeError, ValueError):
+                raise bad(f"has a {key}[{i}] that is not an array of numbers") from None
+            if arr.shape != dst.shape:
+                raise bad(f"has {key}[{i}] of shape {arr.shape}, not {dst.shape}")
+            loaded[key, i] = arr
+    return loaded

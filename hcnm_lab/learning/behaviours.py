@@ -76,25 +76,8 @@ def parse_behaviours(items: Any, key: str) -> list[Behaviour]:
     out = []
     for i, it in enumerate(items):
         k = f"{key}[{i}]"
-        if not isinstance(it, dict):
-            raise ConfigError(k, "must be a mapping with name, turn_deg, advance_mm")
-        unknown = set(it) - BEHAVIOUR_KEYS
-        if unknown:
-            raise ConfigError(f"{k}.{sorted(unknown)[0]}",
-                              f"unknown key; known: {', '.join(sorted(BEHAVIOUR_KEYS))}")
-        if "name" not in it:
-            raise ConfigError(k, "needs a name")
-        for num in ("turn_deg", "advance_mm"):
-            v = it.get(num, 0.0)
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ConfigError(f"{k}.{num}", f"must be a number; got {v!r}")
-        if it.get("advance_mm", 0.0) < 0:
-            raise ConfigError(f"{k}.advance_mm", "must be >= 0")
-        b = Behaviour(str(it["name"]), float(it.get("turn_deg", 0.0)),
-                      float(it.get("advance_mm", 0.0)), bool(it.get("stand_still", False)))
-        if not b.stand_still and b.turn_deg == 0 and b.advance_mm == 0 and not it.get("children"):
-            raise ConfigError(k, "a leaf must turn, advance or stand_still")
-        if it.get("children"):
+        b = _behaviour(it, k)
+        if it.get("children"):  # one frame per level: a deep tree recurses only here
             b.children = parse_behaviours(list(it["children"]), f"{k}.children")
         out.append(b)
     names = [b.name for b in out]
@@ -102,3 +85,33 @@ def parse_behaviours(items: Any, key: str) -> list[Behaviour]:
     if dup:
         raise ConfigError(key, f"duplicate behaviour name {sorted(dup)[0]!r}")
     return out
+
+
+def _behaviour(it: Any, k: str) -> Behaviour:
+    """The behaviour the config data at ``k`` describes, without its children (a leaf
+    must turn, advance or stand still)."""
+    _check_behaviour(it, k)
+    b = Behaviour(str(it["name"]), float(it.get("turn_deg", 0.0)),
+                  float(it.get("advance_mm", 0.0)), bool(it.get("stand_still", False)))
+    if not b.stand_still and b.turn_deg == 0 and b.advance_mm == 0 and not it.get("children"):
+        raise ConfigError(k, "a leaf must turn, advance or stand_still")
+    return b
+
+
+def _check_behaviour(it: Any, k: str) -> None:
+    """Raise unless ``it`` is a mapping of known keys with a name, and numbers for
+    ``turn_deg`` and ``advance_mm`` (this one >= 0)."""
+    if not isinstance(it, dict):
+        raise ConfigError(k, "must be a mapping with name, turn_deg, advance_mm")
+    unknown = set(it) - BEHAVIOUR_KEYS
+    if unknown:
+        raise ConfigError(f"{k}.{sorted(unknown)[0]}",
+                          f"unknown key; known: {', '.join(sorted(BEHAVIOUR_KEYS))}")
+    if "name" not in it:
+        raise ConfigError(k, "needs a name")
+    for num in ("turn_deg", "advance_mm"):
+        v = it.get(num, 0.0)
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise ConfigError(f"{k}.{num}", f"must be a number; got {v!r}")
+    if it.get("advance_mm", 0.0) < 0:
+        raise ConfigError(f"{k}.advance_mm", "must be >= 0")
