@@ -231,6 +231,16 @@ def test_unknown_behaviour_key(cfg_for):
         settings_from(cfg)
 
 
+@pytest.mark.parametrize("children", ["5", "true", "abc"])
+def test_behaviour_children_that_are_not_a_list_are_one_line(cfg_for, children):
+    """(A number or a flag here was a TypeError traceback.)"""
+    cfg = cfg_for(f"behaviours.subtasks.static.0.children={children}")
+    with pytest.raises(ConfigError) as err:
+        settings_from(cfg)
+    assert str(err.value) == ("behaviours.subtasks.static[0].children: must be a non-empty "
+                              "list of behaviours")
+
+
 def test_run_returns_the_summary(cfg_for):
     r = run(cfg_for("env=utrap", *QUICK))
     assert r.summary["run/rounds"] == 1 and len(r.rounds) == 1

@@ -78,13 +78,23 @@ def parse_behaviours(items: Any, key: str) -> list[Behaviour]:
         k = f"{key}[{i}]"
         b = _behaviour(it, k)
         if it.get("children"):  # one frame per level: a deep tree recurses only here
-            b.children = parse_behaviours(list(it["children"]), f"{k}.children")
+            b.children = parse_behaviours(_listed(it["children"], f"{k}.children"),
+                                          f"{k}.children")
         out.append(b)
     names = [b.name for b in out]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise ConfigError(key, f"duplicate behaviour name {sorted(dup)[0]!r}")
     return out
+
+
+def _listed(children: Any, k: str) -> list[Any]:
+    """``children`` as a list (a config's list is not one), or a one-line error: a
+    number, text or mapping is not a list of behaviours."""
+    if isinstance(children, str) or hasattr(children, "keys") \
+            or not hasattr(children, "__iter__"):
+        raise ConfigError(k, "must be a non-empty list of behaviours")
+    return list(children)
 
 
 def _behaviour(it: Any, k: str) -> Behaviour:
