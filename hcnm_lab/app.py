@@ -81,8 +81,8 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         save_state: str | Path | None = None) -> RunResult:
     """One run: validate ``cfg``, build the world, play the rounds, log them.
 
-    The writer is built first, so an unreachable tracking store fails before any
-    simulation. Whatever happens afterwards the run is ended in the store: FINISHED,
+    The store is reached before any simulation (by ``resume=true``'s question, then by
+    building the writer), so an unreachable one fails first. Whatever happens afterwards the run is ended in the store: FINISHED,
     FAILED (with the traceback) or KILLED (Ctrl-C or SIGTERM; finished rounds are kept).
 
     Args:
@@ -116,7 +116,7 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         load_plugins()
         s = settings_from(cfg)
         tracker = TRACKERS.get(s.tracking.name).obj
-    done = _resumed(tracker, s, cfg, job, save_state) if s.resume else None
+    done = _resumed(tracker, s, cfg, job, save_state, phase) if s.resume else None
     if done is not None:
         return done
     with loading():
@@ -168,7 +168,7 @@ def _log_learner_state(writer: Any, world: Any) -> None:
 
 
 def _resumed(tracker: Any, s: Any, cfg: DictConfig, job: dict[str, Any],
-             save_state: str | Path | None) -> RunResult | None:
+             save_state: str | Path | None, phase: str) -> RunResult | None:
     """``resume=true``: the result of a FINISHED run with this config, asked of the store
     (a tracker that keeps one says how: its ``finished_run``), never of a writer; None
     to play the run."""
@@ -181,8 +181,7 @@ def _resumed(tracker: Any, s: Any, cfg: DictConfig, job: dict[str, Any],
           file=sys.stderr)
     summary = {k: v for k, v in done.items() if k != "resumed_from"}
     return RunResult(summary, run_id=done["resumed_from"], resumed_from=done["resumed_from"],
-                     phase=str(job.get("phase", "")),
-                     where=_where(s, cfg, job, done["resumed_from"]))
+                     phase=phase, where=_where(s, cfg, job, done["resumed_from"]))
 
 
 def _where(s: Any, cfg: DictConfig, job: dict[str, Any], run_id: str | None) -> str | None:

@@ -244,8 +244,9 @@ def _check_kind_params(env: EnvCfg) -> None:
     counts and sizes, bounded), if it declares one."""
     import hcnm_lab.engine.scenarios  # noqa: F401  (registers the built-in kinds)
 
-    if env.kind in SCENARIOS and SCENARIOS.get(env.kind).params is not None:
-        typed(SCENARIOS.get(env.kind).params, env.params, "env.params")
+    params = SCENARIOS.get(env.kind).params if env.kind in SCENARIOS else None
+    if params is not None:
+        typed(params, env.params, "env.params")
 
 
 def _check_top_level(cfg: DictConfig) -> None:
