@@ -25,7 +25,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hcnm_lab.composition import CONF_DIR
+from hcnm_lab.config.composition import CONF_DIR
 from hcnm_lab.errors import UserError
 from hcnm_lab.foreign_errors import (
     CONFIG_VALUE_ERRORS,
@@ -90,7 +90,7 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         job: Tags and routing for the run (see :func:`hcnm_lab.tracking.sweep.job_context`);
             read, never written.
         save_state: Write the learner's final state there (a phase hands its learner on
-            to the next, :mod:`hcnm_lab.experiments`).
+            to the next, :mod:`hcnm_lab.config.experiments`).
 
     Returns:
         The run's :class:`RunResult`; with ``resume=true`` and an identical finished run
@@ -104,8 +104,8 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
     from hcnm_lab.startup import loading
 
     with loading():  # imports, checks and the writer, without the collector
-        from hcnm_lab.build import build_world
-        from hcnm_lab.config import settings_from
+        from hcnm_lab.config.build import build_world
+        from hcnm_lab.config.settings import settings_from
         from hcnm_lab.layout import run_layout
         from hcnm_lab.plugins import load_plugins
         from hcnm_lab.registry import TRACKERS
@@ -307,7 +307,7 @@ def _record(job: dict[str, Any], label: str, status: str, *args: Any, **kwargs: 
 def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
     """One job: a plain run, or every phase of a multi-phase experiment (transfer); the
     result of the last."""
-    from hcnm_lab.scene_file import resolve
+    from hcnm_lab.config.scene_file import resolve
 
     overrides, choice = job_overrides()
     exp = cfg.get("experiment", {})
@@ -315,8 +315,8 @@ def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
         return run(resolve(cfg, overrides, choice), job)
     from hydra import compose
 
-    from hcnm_lab.compose_cache import compose_reusing
-    from hcnm_lab.experiments import run_phases
+    from hcnm_lab.config.compose_cache import compose_reusing
+    from hcnm_lab.config.experiments import run_phases
 
     def composed(lines: list[str]) -> DictConfig:
         return compose(config_name="config", overrides=lines)
@@ -332,7 +332,7 @@ def _run_job(cfg: DictConfig, job: dict[str, Any]) -> RunResult:
 
 def job_overrides() -> tuple[list[str], str | None]:
     """The running Hydra job's command-line overrides and ``env`` choice: the app's one
-    read of Hydra's state for a run (:func:`hcnm_lab.scene_file.resolve` takes them as
+    read of Hydra's state for a run (:func:`hcnm_lab.config.scene_file.resolve` takes them as
     arguments). With an experiment preset the choice is None: its phases compose scenes
     of their own, which the job's choice does not describe."""
     from hydra.core.hydra_config import HydraConfig
@@ -379,7 +379,7 @@ def main() -> None:
         return
     import hydra
 
-    from hcnm_lab.scene_file import path_overrides
+    from hcnm_lab.config.scene_file import path_overrides
 
     sys.argv[1:] = path_overrides(sys.argv[1:])  # env=path/to/scene.yaml: a scene file
     # Hydra prints its own errors as a trimmed traceback unless HYDRA_FULL_ERROR=1, in
@@ -388,7 +388,7 @@ def main() -> None:
     # are this app's helpers and workers, whose errors are handled in _task.)
     given = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
-    from hcnm_lab.compose_cache import compose_once_per_command
+    from hcnm_lab.config.compose_cache import compose_once_per_command
     from hcnm_lab.files import bound_omegaconf_loads
 
     bound_omegaconf_loads()  # Hydra reads the config group files within bounds

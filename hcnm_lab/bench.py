@@ -66,8 +66,8 @@ from typing import Any
 
 import numpy as np
 
-from hcnm_lab.assemble import EVAL_MEASURES, one_run
-from hcnm_lab.composition import compose
+from hcnm_lab.config.assemble import EVAL_MEASURES, one_run
+from hcnm_lab.config.composition import compose
 from hcnm_lab.engine.sim import ENGINES
 from hcnm_lab.metrics import OUTCOMES
 
@@ -83,7 +83,7 @@ def engine_speed(scene: str, ticks: int, seed: int = 0, engine: str = "events",
     the fastest of ``repeats`` passes over the same rounds (a pass of 100,000 ticks
     lasts a fifth of a second, short enough for a busy moment of the machine to slow
     it by a fifth), as :func:`learner_speed` keeps its fastest."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.sensing.kernels import warm_up
 
@@ -136,7 +136,7 @@ def learner_speed(learner: str, scene: str = "mixed", rounds: int = 5, seeds: in
     it compiles the scene's free-region grid), the fastest of ``repeats`` passes over the
     same rounds. A learner that converges plays short rounds, so one seed's rounds last
     a few tens of milliseconds: too short to time alone on a shared machine."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
@@ -179,7 +179,7 @@ def profile(learner: str, scene: str = "mixed", rounds: int = 5, seed: int = 0,
     decision in each of :data:`STAGES` and in the rest (the round loop, records), from
     process CPU time (so another job on the machine does not inflate it; the timers
     themselves add about 0.5 us per stage)."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.engine.kernels import warm_up as warm_up_engine
     from hcnm_lab.runner import play_round
     from hcnm_lab.sensing.kernels import warm_up
@@ -323,7 +323,7 @@ def rows_markdown(rows: list[dict[str, Any]]) -> str:
 def write_runs_csv(path: Path, runs: list[dict[str, Any]]) -> None:
     """Every run's result as one CSV row, written whole (:func:`hcnm_lab.files.write_whole`),
     with ``success`` (1 if the run converged) and ``phase`` (empty) beside
-    :func:`hcnm_lab.assemble.one_run`'s keys: the columns the report's tables read."""
+    :func:`hcnm_lab.config.assemble.one_run`'s keys: the columns the report's tables read."""
     import pandas as pd
 
     from hcnm_lab.files import write_whole
@@ -335,12 +335,12 @@ def write_runs_csv(path: Path, runs: list[dict[str, Any]]) -> None:
 
 
 def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> None:
-    """:func:`hcnm_lab.assemble.check_configs`, its error a line of the benchmark's.
+    """:func:`hcnm_lab.config.assemble.check_configs`, its error a line of the benchmark's.
 
     Raises:
         SystemExit: One line naming what is wrong (``bench: env=... learner=...: ...``).
     """
-    from hcnm_lab.assemble import check_configs as check
+    from hcnm_lab.config.assemble import check_configs as check
     from hcnm_lab.errors import UserError
 
     try:
@@ -353,7 +353,7 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
              jobs: int, seed_offset: int = 0,
              keep: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:
     """Run every (scene, learner, seed) and summarise per scene and learner; each run's
-    own result (:func:`hcnm_lab.assemble.one_run`) is appended to ``keep`` if given."""
+    own result (:func:`hcnm_lab.config.assemble.one_run`) is appended to ``keep`` if given."""
     check_configs(scenes, learners, extra)
     tasks = [(sc, le, sd, extra) for sc in scenes for le in learners
              for sd in range(seed_offset, seed_offset + seeds)]

@@ -46,7 +46,7 @@ def draw_run(client: Any, run: Any, out: Path, uri: str | None = None) -> list[P
     Raises:
         ReportError: The run stored no trajectory.
     """
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.figures import RunFigures
     from hcnm_lab.layout import run_layout
     from hcnm_lab.plugins import load_plugins

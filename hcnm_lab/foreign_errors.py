@@ -24,7 +24,7 @@ from omegaconf.errors import (
     OmegaConfBaseException,
 )
 
-from hcnm_lab.composition import CONF_DIR, compose
+from hcnm_lab.config.composition import CONF_DIR, compose
 from hcnm_lab.errors import UserError, shown
 
 #: OmegaConf errors a config value causes (an interpolation that cannot be resolved, a

@@ -51,7 +51,7 @@ def scene_names() -> list[str]:
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from hcnm_lab.composition import CONF_DIR
+    from hcnm_lab.config.composition import CONF_DIR
     from hcnm_lab.plugins import load_plugins
 
     load_plugins()
@@ -137,7 +137,7 @@ class NavEnv(gymnasium.Env):
     def __init__(self, scene: str = "mixed", observation: str = "discrete",
                  overrides: Sequence[str] = (), cfg: Any = None, record: bool = False,
                  render_mode: str | None = None):
-        from hcnm_lab.assemble import assemble
+        from hcnm_lab.config.assemble import assemble
         from hcnm_lab.learning.hierarchy import build_hierarchy
 
         if observation not in OBSERVATIONS:

@@ -1,7 +1,7 @@
 """Every part of Hydra's private API the project uses, in one place.
 
 Hydra has no public hook to compose a sweep's jobs once per config-group choice
-(:mod:`hcnm_lab.compose_cache`), to keep a worker's plugins from job to job, or to build
+(:mod:`hcnm_lab.config.compose_cache`), to keep a worker's plugins from job to job, or to build
 a sweeper on the basic one (``hydra_plugins/hcnm_lab_sweeper``), so those reach into
 ``hydra._internal`` and ``hydra.core.singleton``, which may change in any release. They
 import what they use from here, nothing else imports Hydra's internals

@@ -1,5 +1,5 @@
 """Shortest collision-free paths: the denominator of ``path_ratio`` (docs/model.md §6) and
-the check that a scene's goal can be reached at all (:mod:`hcnm_lab.validate`).
+the check that a scene's goal can be reached at all (:mod:`hcnm_lab.config.validate`).
 
 A measurement of the scene, not part of the simulation, so it lives outside the engine
 (which imports simpy, shapely and numpy only) and may use scipy's graph search.

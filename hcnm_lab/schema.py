@@ -1,11 +1,11 @@
 """Structured configs: the typed shape of every config group.
 
-Hydra composes plain YAML from ``conf/``; :func:`hcnm_lab.config.settings_from` merges each
+Hydra composes plain YAML from ``conf/``; :func:`hcnm_lab.config.settings.settings_from` merges each
 block into these dataclasses (wrong type, unknown key -> one-line error). A block that is a
 :class:`Block` checks itself when it is built: its choices (``Annotated[str, Literal[...]]``)
 and the bounds declared on its numbers (``Annotated[float, Gt(0)]``, with
 :mod:`annotated_types`), each written once on its field. What spans blocks, and the geometry, is
-:mod:`hcnm_lab.validate`'s. Learners and robots add their own parameter dataclasses, built
+:mod:`hcnm_lab.config.validate`'s. Learners and robots add their own parameter dataclasses, built
 on :class:`LearnerCfg` and :class:`RobotCfg`, through their registry entries.
 """
 
@@ -241,7 +241,7 @@ class EnvCfg:
     dimensions; ``env.scale=0.5`` is the half-size reading).
 
     ``file`` asks for the scene to be read from a YAML file (``env.file=path``);
-    :mod:`hcnm_lab.scene_file` does so and records the path in ``source``.
+    :mod:`hcnm_lab.config.scene_file` does so and records the path in ``source``.
     """
 
     name: str = "custom"
@@ -351,7 +351,7 @@ class SubtasksCfg(Block):
 
     def check(self) -> None:
         """The thresholds inside the sensor's range, the sectors in order. Whether the
-        thresholds clear the robot's ``d_s`` is :mod:`hcnm_lab.validate`'s."""
+        thresholds clear the robot's ``d_s`` is :mod:`hcnm_lab.config.validate`'s."""
         for k in ("d_m", "d_near_static", "d_near_dynamic"):
             v = getattr(self, k)
             # Nothing in range reads as the range, so every sector would read N.
@@ -373,7 +373,7 @@ class RobotCfg(Block):
     """The robot's body and motion. Robot plugins subclass this for their parameters,
     with their own bounds declared on their fields (:class:`Block`) and what needs the clock in
     :meth:`check_clock`; the shared body values are checked with the clock in
-    :func:`hcnm_lab.validate.validate_common`."""
+    :func:`hcnm_lab.config.validate.validate_common`."""
 
     key: ClassVar[str] = "robot"
     name: str = "disk"
@@ -390,7 +390,7 @@ class RobotCfg(Block):
 @dataclass
 class LearnerCfg(Block):
     """What every learner's parameters hold: the keys the hierarchy builder and the warm
-    start read (:func:`hcnm_lab.build.build_world`). Learner plugins subclass this for
+    start read (:func:`hcnm_lab.config.build.build_world`). Learner plugins subclass this for
     their own parameters, declaring each value's bounds on its field
     (``Annotated[float, Gt(0)]``) and what relates values in :meth:`Block.check`.
 
@@ -430,7 +430,7 @@ class ExperimentCfg:
     """An experiment preset: a name, and for ``transfer`` the phases it runs: ``phases``,
     or ``arms`` (name -> phases) of which a job runs the one named ``arm``; for
     ``readings``, the ``readings`` (name -> overrides for ``all`` learners or one) of
-    which every phase takes the one named ``reading`` (:mod:`hcnm_lab.experiments`)."""
+    which every phase takes the one named ``reading`` (:mod:`hcnm_lab.config.experiments`)."""
 
     name: str | None = None
     phases: list[dict[str, Any]] = field(default_factory=list)

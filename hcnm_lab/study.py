@@ -82,7 +82,7 @@ READINGS_SEED_OFFSET = 70_000
 
 
 def _readings_cfg() -> Any:
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     return compose(["+experiment=readings", "tracking=none"])
 
@@ -100,8 +100,8 @@ def _store_args(overrides: list[str]) -> list[str]:
 
 
 def _readings(a: argparse.Namespace) -> int:
+    from hcnm_lab.config.experiments import retune_commands
     from hcnm_lab.errors import ConfigError
-    from hcnm_lab.experiments import retune_commands
 
     cfg = _readings_cfg()
     known = list(cfg.experiment.readings)

@@ -98,8 +98,8 @@ def compose_cfg():
     ``env_file`` (a path) replaces the env block with that YAML scene."""
     from omegaconf import OmegaConf
 
-    from hcnm_lab.composition import compose
-    from hcnm_lab.scene_file import load_scene
+    from hcnm_lab.config.composition import compose
+    from hcnm_lab.config.scene_file import load_scene
 
     def make(*overrides: str, env_file: str | Path | None = None):
         cfg = compose(["tracking=none", *overrides])

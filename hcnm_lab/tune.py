@@ -72,7 +72,7 @@ RANGE_KEYS = frozenset({"low", "high", "log", "int"})
 
 
 def objective(rows: list[dict[str, Any]]) -> float:
-    """The study's objective over :func:`hcnm_lab.assemble.one_run` rows: mean over scenes
+    """The study's objective over :func:`hcnm_lab.config.assemble.one_run` rows: mean over scenes
     of the converged share, minus mean(censored convergence time / limit) / (runs + 1),
     a tie-breaker worth less than one run of share (conf/tune/default.yaml)."""
     scenes = sorted({r["scene"] for r in rows})
@@ -503,7 +503,7 @@ class Study:
         """Play a trial's runs with overrides ``ovs`` scene by scene, reporting the
         objective after each for the pruner: (its state, the runs' rows so far, the
         per-scene stats). A value the learner cannot take fails the trial."""
-        from hcnm_lab.assemble import one_run
+        from hcnm_lab.config.assemble import one_run
 
         rows: list[dict[str, Any]] = []
         per_scene: dict[str, dict[str, float]] = {}
@@ -563,7 +563,7 @@ class Study:
                   ) -> tuple[float, dict[str, dict[str, float]]]:
         """A finished trial's values played again in every scene on ``seeds``: the
         objective and the per-scene stats."""
-        from hcnm_lab.assemble import one_run
+        from hcnm_lab.config.assemble import one_run
 
         ovs = [*self.overrides, *(override(k, v) for k, v in trial.params.items())]
         futs = [pool.submit(one_run, sc, self.learner, sd, ovs, True)
@@ -867,7 +867,7 @@ def _command(argv: list[str]) -> int:
 def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     """The study the command line describes, checked: (study, the ``tune`` block, the
     search space)."""
-    from hcnm_lab.assemble import check_configs
+    from hcnm_lab.config.assemble import check_configs
     from hcnm_lab.seedsets import check_tuning_seeds
     from hcnm_lab.tracking.store import resolve_uri
 
@@ -898,7 +898,7 @@ def _study_config(learner: str, search: str | None, mine: list[str], runs: list[
     else Hydra cannot compose."""
     from hydra.errors import HydraException, MissingConfigException
 
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     name = search or learner
     try:

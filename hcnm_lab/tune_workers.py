@@ -34,7 +34,7 @@ def _job(cfg: DictConfig) -> int:
 def main() -> None:
     import hydra
 
-    from hcnm_lab.composition import CONF_DIR
+    from hcnm_lab.config.composition import CONF_DIR
 
     hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="tune_workers")(_job)()
 

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 
 import pytest  # noqa: E402
 
-from hcnm_lab.composition import compose  # noqa: E402
+from hcnm_lab.config.composition import compose  # noqa: E402
 from hcnm_lab.testing import store_at  # noqa: E402, F401
 
 #: pytester: a test runs pytest on a file it writes (the skip rule of hcnm_lab.testing).

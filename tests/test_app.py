@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from hcnm_lab.app import run
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.errors import ConfigError
 
 QUICK = ["max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5", "tracking=none"]

@@ -146,7 +146,7 @@ def test_tracking_never_sees_the_simulation_or_the_report(path):
     inner = package_imports(path)
     banned = {n for n in inner if n.startswith(
         ("hcnm_lab.engine", "hcnm_lab.learning", "hcnm_lab.sensing", "hcnm_lab.runner",
-         "hcnm_lab.build", "hcnm_lab.report", "hcnm_lab.app"))}
+         "hcnm_lab.config.build", "hcnm_lab.report", "hcnm_lab.app"))}
     assert not banned, f"{path.name} imports {sorted(banned)}"
 
 

@@ -65,8 +65,8 @@ def test_a_rows_field_measures_are_the_means_over_its_runs():
 
 
 def test_late_collisions_count_rounds_four_and_later(cfg_for):
-    from hcnm_lab.assemble import assemble
     from hcnm_lab.bench import _one_run
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.runner import play_round
 
     ov = ["max_rounds=5", "sim.round_time_limit_s=30"]

@@ -1,4 +1,4 @@
-"""A sweep's jobs composed once per config-group choice (hcnm_lab/compose_cache.py) give
+"""A sweep's jobs composed once per config-group choice (hcnm_lab/config/compose_cache.py) give
 Hydra's own configs, key for key; a difference turns the reuse off."""
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, ListConfig, open_dict, read_write
 from omegaconf.errors import ConfigAttributeError
 
-from hcnm_lab import compose_cache
-from hcnm_lab.compose_cache import ReusingConfigLoader, _comparable
+from hcnm_lab.config import compose_cache
+from hcnm_lab.config.compose_cache import ReusingConfigLoader, _comparable
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
 #: runs back: the full suite only, not the fast tier (-m "not slow").
@@ -380,8 +380,8 @@ def _hydras(overrides: list[str]) -> DictConfig:
     """What ``composition.compose`` gives, composed by Hydra from scratch every time."""
     from hydra import compose as hydra_compose
 
-    from hcnm_lab.composition import CONF_DIR
-    from hcnm_lab.scene_file import path_overrides, resolve
+    from hcnm_lab.config.composition import CONF_DIR
+    from hcnm_lab.config.scene_file import path_overrides, resolve
 
     ovs = path_overrides(overrides)
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
@@ -393,7 +393,7 @@ def test_apps_compose_reuses_a_base_and_gives_hydras_config(monkeypatch, no_glob
     composed once per config-group choice, and a job's changes never reach the next."""
     from omegaconf import OmegaConf
 
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     monkeypatch.chdir(Path(__file__).parents[1])
     monkeypatch.setattr(compose_cache, "_APP_BASES", {})

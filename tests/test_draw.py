@@ -85,7 +85,7 @@ def stored(tmp_path_factory, store_at):
     # the same two jobs with tracking.artifacts=false, run here (a third sweep's
     # processes would import MLflow again, for nothing draw reads)
     from hcnm_lab.app import run
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     for learner in ("hcnm", "cnm"):
         run(compose([f"learner={learner}", "seed=1", *SHORT, f"tracking.uri={uri}",
@@ -95,8 +95,8 @@ def stored(tmp_path_factory, store_at):
 
 
 def test_figures_are_drawn_for_single_runs_and_not_in_sweeps_unless_asked():
-    from hcnm_lab.composition import compose
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.config.composition import compose
+    from hcnm_lab.config.settings import settings_from
 
     def figures(*overrides: str, job: dict | None = None) -> bool:
         cfg = compose(list(overrides))

@@ -113,7 +113,7 @@ def test_stop_leaves_the_robot_at_its_last_free_pose_and_end_ends_the_round_ther
 
 
 def test_a_round_ends_at_the_first_contact_with_recovery_end(cfg_for):
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.runner import play_round
 
     w = assemble(cfg=cfg_for("env=mixed", "learner=hcnm", "seed=3", "sim.recovery=end"),

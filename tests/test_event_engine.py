@@ -18,9 +18,9 @@ import shapely
 from scene_helpers import scene
 from shapely import affinity
 
-from hcnm_lab.build import build_world
-from hcnm_lab.composition import compose
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.build import build_world
+from hcnm_lab.config.composition import compose
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.engine import kernels
 from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.sim import Engine

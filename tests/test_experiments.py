@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from hcnm_lab.experiments import phase_configs
+from hcnm_lab.config.experiments import phase_configs
 
 QUICK = ["max_rounds=2", "eval_rounds=0", "sim.round_time_limit_s=30", "tracking=none"]
 
@@ -56,7 +56,7 @@ def test_transfer_runs_both_phases_and_warm_starts_the_second(tmp_path):
 
 def test_each_phase_after_the_first_starts_from_the_previous_state(cfg_for, tmp_path):
     from hcnm_lab.app import run
-    from hcnm_lab.experiments import run_phases
+    from hcnm_lab.config.experiments import run_phases
 
     seen = []
 

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from hcnm_lab.assemble import assemble
+from hcnm_lab.config.assemble import assemble
 from hcnm_lab.runner import play_round
 
 STORE = Path(__file__).parent / "golden" / "runs.json"

@@ -14,7 +14,7 @@ from gymnasium.utils.env_checker import check_env
 from omegaconf import OmegaConf
 
 import hcnm_lab.gym as hgym
-from hcnm_lab.composition import compose
+from hcnm_lab.config.composition import compose
 from hcnm_lab.errors import UnknownNameError, UserError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -36,7 +36,7 @@ def test_a_changed_internal_is_named(monkeypatch):
 def test_the_basic_launchers_target_is_what_hydra_configures():
     from hydra import compose, initialize_config_dir
 
-    from hcnm_lab.composition import CONF_DIR
+    from hcnm_lab.config.composition import CONF_DIR
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         cfg = compose("config", overrides=["hydra/launcher=basic"], return_hydra_config=True)

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hcnm_lab.assemble import assemble
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.assemble import assemble
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.errors import UserError
 from hcnm_lab.learning.base import Decision

@@ -72,7 +72,7 @@ def test_the_scene_files_of_readme_and_docs_are_valid_scenes(tmp_path):
     and build a world (run by path, as they tell a user to)."""
     import re
 
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
 
     found = 0
     for page in (ROOT / "README.md", ROOT / "docs" / "scenarios.md"):

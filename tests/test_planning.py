@@ -87,8 +87,8 @@ def test_result_is_cached_and_the_cache_is_not_shared_out(monkeypatch):
 def test_a_run_measures_its_scene_once_per_body_in_a_process(cfg_for):
     """build_world keeps a scene's shortest path per scene content and body: a second
     job of the same scene gets the length measured afresh for it, another body its own."""
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.config.build import build_world
+    from hcnm_lab.config.settings import settings_from
     from hcnm_lab.engine.scenarios import build_scene
 
     a = build_world(settings_from(cfg_for("env=static", "seed=1")))

@@ -9,8 +9,8 @@ import math
 import pytest
 import shapely
 
-from hcnm_lab.assemble import assemble
-from hcnm_lab.config import typed
+from hcnm_lab.config.assemble import assemble
+from hcnm_lab.config.settings import typed
 from hcnm_lab.engine.scenarios import build_scene, scaled
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.schema import EnvCfg, SubtasksCfg

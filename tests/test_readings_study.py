@@ -16,10 +16,10 @@ import pytest
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
-from hcnm_lab.composition import compose
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.composition import compose
+from hcnm_lab.config.experiments import phase_configs, reading_overrides
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.errors import ConfigError
-from hcnm_lab.experiments import phase_configs, reading_overrides
 from hcnm_lab.report import stats
 from hcnm_lab.report.readings import (
     DEFAULT,
@@ -85,7 +85,7 @@ def test_a_retuned_reading_runs_the_values_tuned_under_it_and_the_study_tunes_fi
     learners (the reading's overrides in every trial's runs, one budget each) before
     that reading's sweep, and ``--readings`` alone leaves the retuned readings out."""
     from hcnm_lab import study
-    from hcnm_lab.experiments import RETUNED_LEARNERS, retune_commands
+    from hcnm_lab.config.experiments import RETUNED_LEARNERS, retune_commands
 
     cfg = _readings_cfg("experiment.reading=sides_behind_retuned")
     assert reading_overrides(cfg, ["learner=hrlm"]) == [

@@ -1,5 +1,5 @@
 """Scenes by path, scene names, required keys and the scene's own limits
-(hcnm_lab.scene_file, the env block of hcnm_lab.config.settings_from)."""
+(hcnm_lab.config.scene_file, the env block of hcnm_lab.config.settings.settings_from)."""
 
 import os
 import subprocess
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.errors import ConfigError
 
 SCENE = """\
@@ -59,7 +59,7 @@ def test_a_command_line_sim_limit_beats_the_scenes(cfg_for, scene_file):
 
 def test_the_round_limit_is_decided_by_one_rule():
     """The command line's sim limit beats the scene's own, which beats sim's."""
-    from hcnm_lab.scene_file import round_time_limit
+    from hcnm_lab.config.scene_file import round_time_limit
 
     assert round_time_limit(300.0, None) == 300.0
     assert round_time_limit(300.0, 120.0) == 120.0
@@ -86,7 +86,7 @@ def test_the_same_config_gives_the_same_settings_inside_a_hydra_job(cfg_for, sce
     from hydra import compose, initialize_config_dir
     from hydra.core.hydra_config import HydraConfig
 
-    from hcnm_lab.composition import CONF_DIR
+    from hcnm_lab.config.composition import CONF_DIR
 
     outside = settings_from(cfg_for(f"env={scene_file}"))
     with initialize_config_dir(CONF_DIR, version_base="1.3"):

@@ -6,10 +6,10 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
+from hcnm_lab.config.validate import validate_scene_config
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.planning import shortest_path_length
 from hcnm_lab.schema import EnvCfg
-from hcnm_lab.validate import validate_scene_config
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
 #: The benchmark scene is too large for the visibility graph and is covered separately.
@@ -80,7 +80,7 @@ def test_benchmark_scene_builds_at_scale():
 def test_a_random_fields_params_are_checked_in_one_line(cfg_for, override, says):
     """A generated scene's counts and sizes are typed and bounded before anything is
     built (a scene someone hands the program cannot ask for ten million obstacles)."""
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.config.settings import settings_from
     from hcnm_lab.errors import ConfigError
 
     with pytest.raises(ConfigError) as err:
@@ -89,8 +89,8 @@ def test_a_random_fields_params_are_checked_in_one_line(cfg_for, override, says)
 
 
 def test_a_random_field_with_no_room_says_so_instead_of_looping(cfg_for):
-    from hcnm_lab.build import build_world
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.config.build import build_world
+    from hcnm_lab.config.settings import settings_from
     from hcnm_lab.errors import ConfigError
 
     s = settings_from(cfg_for("env=scaled", "env.params.keep_clear=100"))
@@ -102,7 +102,7 @@ def test_a_random_field_with_no_room_says_so_instead_of_looping(cfg_for):
 def test_a_logged_mover_without_radius_or_body_is_the_former_default_disk():
     """A run logged when radius had a default (0.25 m) is rebuilt as it ran (the report,
     the animation); a scene given now needs one of the two (test_validate)."""
-    from hcnm_lab.config import typed
+    from hcnm_lab.config.settings import typed
 
     logged = {"arena": [10, 10], "start": {"x": 1, "y": 1}, "goal": {"x": 9, "y": 9},
               "dynamic_obstacles": [{"path": [[3, 3], [5, 5]]}]}

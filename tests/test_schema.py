@@ -8,8 +8,8 @@ import pytest
 from annotated_types import Ge, Gt, Le, Lt
 from omegaconf import OmegaConf
 
-from hcnm_lab.composition import CONF_DIR
-from hcnm_lab.config import TOP_KEYS, Settings
+from hcnm_lab.config.composition import CONF_DIR
+from hcnm_lab.config.settings import TOP_KEYS, Settings
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.plugins import load_plugins
 from hcnm_lab.registry import LEARNERS, ROBOTS
@@ -136,7 +136,7 @@ def test_sims_defaults_are_written_once_in_the_apps_config():
     """The schema has no default of its own for sim's keys (conf/config.yaml's are the
     ones): a config without one says it is missing, naming it."""
     assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(SimCfg))
-    from hcnm_lab.config import typed
+    from hcnm_lab.config.settings import typed
 
     with pytest.raises(ConfigError) as err:
         typed(SimCfg, {"dt": 0.1, "recovery": "wait_clear", "engine": "events"}, "sim")

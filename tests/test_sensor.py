@@ -309,7 +309,7 @@ def test_a_large_scenes_cell_candidates_read_as_every_edge_and_the_exact_query_d
     """With an STRtree (the scaled scene), the edges asked once per cell give the same
     readings as every edge and as the exact query round the point: the sector kernel
     skips the far edges itself."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
 
     _, w = assemble(["env=scaled"], record=False, path_ratio=False)
     s, f, sc = w.sensor, w.sensor.field, w.engine.scene

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hcnm_lab.assemble import assemble
+from hcnm_lab.config.assemble import assemble
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.schema import SubtasksCfg
 from hcnm_lab.sensing.kernels import discretize

@@ -687,7 +687,7 @@ def test_the_quoting_the_line_suggests_works(tmp_path):
 @pytest.fixture(scope="module")
 def hcnm():
     """An HCNM learner (loads that fail must leave it as it was: the tests share it)."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
 
     return assemble(["learner=hcnm", "env=static"], path_ratio=False)[1].learner
 

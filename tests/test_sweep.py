@@ -173,7 +173,7 @@ def test_jobs_run_here_share_their_helper_with_the_parent_run(tmp_path, store_at
     run helper those jobs use, between them: one MLflow import, not two (no parent-run
     process); a helper that is gone is replaced for the next request."""
     from hcnm_lab.app import run
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
     from hcnm_lab.tracking import background
     from hcnm_lab.tracking.parent_run import ParentRun
 
@@ -240,7 +240,7 @@ def test_joblib_sweep_two_workers_nests_every_run_and_round(tmp_path, store_at):
     assert not list((tmp_path / "sweep").glob("*/mlflow_artifacts"))
 
     # a job of the sweep is the run alone, bit for bit (its config composed once per
-    # group choice in the worker, hcnm_lab/compose_cache.py; alone, by Hydra)
+    # group choice in the worker, hcnm_lab/config/compose_cache.py; alone, by Hydra)
     alone = store_at(tmp_path / "alone.db")
     p = subprocess.run([sys.executable, "-m", "hcnm_lab", "learner=hcnm", "seed=0", *SHORT,
                         f"tracking.uri={alone}", "hydra.run.dir=alone"], cwd=tmp_path,

@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 from mlflow.tracking import MlflowClient
 
 from hcnm_lab.app import run
-from hcnm_lab.composition import compose
+from hcnm_lab.config.composition import compose
 from hcnm_lab.figures import path_figure, probability_figure
 from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store
@@ -247,7 +247,7 @@ def test_console_and_store_are_two_writers_fanned_out(tmp_path, store_at):
     the others from closing."""
     import io
 
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.config.settings import settings_from
     from hcnm_lab.registry import TRACKERS
     from hcnm_lab.tracking.console import ConsoleWriter
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
@@ -296,7 +296,7 @@ def test_trajectory_parquet_joins_decisions(tmp_path):
 
 
 def test_figures_are_plain_figures(tmp_path):
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
 
     scene = assemble(["env=mixed"], path_ratio=False)[1].engine.scene
     t = np.array([[0, 1.5, 1.5, 0, -1, 0], [1, 2.0, 2.5, 0, 0, 1], [2, 3.0, 3.0, 0, 0, 0]])
@@ -322,7 +322,7 @@ def test_run_figures_draw_the_plain_figures_pixel_for_pixel(tmp_path):
     """Drawn in stages while a run goes (and on a layout reused from an earlier run),
     the figures are the plain renders of the same data; a run that ends early is drawn
     the plain way."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.figures import RunFigures
     from hcnm_lab.layout import run_layout
 
@@ -605,7 +605,7 @@ def test_a_skipped_run_asks_its_helper_and_never_loads_mlflow_itself(tmp_path, s
     code = textwrap.dedent(f"""
         import sys
         from hcnm_lab.app import run
-        from hcnm_lab.composition import compose
+        from hcnm_lab.config.composition import compose
         r = run(compose({[*base, "resume=true"]!r}), save_state="state.json")
         print(r.resumed_from, open("state.json").read()[:1], "mlflow" in sys.modules)
     """)

@@ -287,7 +287,7 @@ def test_each_learner_runs_the_sensing_thresholds_its_study_wrote():
     """conf/subtasks/tuned/<learner>.yaml (the sensing study's choice) is merged into
     the signed and paper_binary rules for that learner only; a learner without one, a
     plugin's rules and a command-line value are left alone."""
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     tuned = ROOT / "conf" / "subtasks" / "tuned"
     for learner in ("hcnm", "hrlm", "cnm"):
@@ -310,7 +310,7 @@ def test_each_learner_runs_the_error_weights_its_study_wrote(tmp_path):
     on its own search path) is merged into the orientation for that learner only, under a
     command-line value; a learner without one runs docs/model.md §4's starting values
     (conf/orientation/eq5.yaml), and '~orientation/tuned@orientation' runs them for any."""
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     spec = OmegaConf.load(ROOT / "conf" / "orientation" / "eq5.yaml")
     weights = ("w_head", "w_obs", "w_danger")

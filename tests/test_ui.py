@@ -33,7 +33,7 @@ LEARNERS = ("hcnm", "cnm", "hrlm")
 
 def test_new_runs_and_experiments_are_tagged_for_the_ui(tmp_path, store_at):
     from hcnm_lab.app import run
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     uri = store_at(tmp_path / "mlflow.db")
     result = run(compose(["max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5",

@@ -20,10 +20,10 @@ from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
 from hcnm_lab import files
-from hcnm_lab.composition import CONF_DIR, compose
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.composition import CONF_DIR, compose
+from hcnm_lab.config.scene_file import load_scene
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.errors import SHOWN, ConfigError, UserError
-from hcnm_lab.scene_file import load_scene
 from hcnm_lab.testing import within
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -107,7 +107,7 @@ def test_a_hostile_scene_file_is_refused_in_one_line_within_a_second(tmp_path, n
 
 @pytest.fixture(scope="module")
 def learner():
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
 
     return assemble(["learner=hcnm", "env=static"], path_ratio=False)[1].learner
 

@@ -1,4 +1,4 @@
-"""Config checks that types cannot express (hcnm_lab.validate)."""
+"""Config checks that types cannot express (hcnm_lab.config.validate)."""
 
 from pathlib import Path
 
@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from hcnm_lab.config.validate import validate_common, validate_scene_config
 from hcnm_lab.engine.scenarios import literal
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.errors import ConfigError
@@ -18,7 +19,6 @@ from hcnm_lab.schema import (
     PointCfg,
     PoseCfg,
 )
-from hcnm_lab.validate import validate_common, validate_scene_config
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
 PAPER_SCENES = ["static", "dynamic", "mixed", "utrap"]

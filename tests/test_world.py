@@ -243,7 +243,7 @@ def test_the_least_distances_are_exact_below_the_cap_and_at_the_minimum(env):
     # least_distances measures a few points exactly and bounds the rest; whatever it
     # skips, every value below the cap is the exact float, the others are no more than
     # the exact ones and at least the cap, and the least is the full minimum.
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.engine.sim import least_distances
 
     _, w = assemble([f"env={env}"])

@@ -424,7 +424,7 @@ def _edges(polys: list[Polygon]) -> np.ndarray:
 class Shape:
     """One obstacle shape: the keys it takes, what kind of value each is, and how they
     become a polygon. Geometry (:func:`make_polygon`), validation
-    (:mod:`hcnm_lab.validate`) and the README read this one definition.
+    (:mod:`hcnm_lab.config.validate`) and the README read this one definition.
 
     Attributes:
         name: The ``shape:`` value.

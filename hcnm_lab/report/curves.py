@@ -45,7 +45,7 @@ PAPER_ROUNDS = 10
 
 def composed(scene: str, learner: str, seed: int, rounds: int, extra: list[str]) -> Any:
     """One run's composed config (``tracking=none``, no evaluation round)."""
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     return compose(["tracking=none", f"env={scene}", f"learner={learner}", f"seed={seed}",
                     f"max_rounds={rounds}", "eval_rounds=0", *extra])
@@ -65,7 +65,7 @@ def run_file(out: Path, scene: str, learner: str, seed: int, cfg: Any) -> Path:
 def play(task: tuple[Any, int, str]) -> str:
     """One run's learning rounds (its composed config, rounds, CSV path) into its CSV
     (written whole: a run cut short leaves nothing, and is played again)."""
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.files import write_whole
     from hcnm_lab.runner import run_rounds
 
@@ -283,7 +283,7 @@ def _checked(a: argparse.Namespace, extra: list[str]) -> list[int]:
         SystemExit: A count below 1, a seed a report uses, or a config that does not
             compose (one line each).
     """
-    from hcnm_lab.assemble import check_configs
+    from hcnm_lab.config.assemble import check_configs
     from hcnm_lab.errors import UserError
     from hcnm_lab.seedsets import check_report_seeds
 

@@ -474,7 +474,7 @@ def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
 
 def run_scene(run_id: str, uri: str | None = None, cfg: dict[str, Any] | None = None):
     """The run's :class:`hcnm_lab.engine.world.Scene`, rebuilt from its logged config."""
-    from hcnm_lab.config import typed
+    from hcnm_lab.config.settings import typed
     from hcnm_lab.engine.scenarios import build_scene
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.schema import EnvCfg

@@ -282,7 +282,7 @@ def transfer_comparison(runs: pd.DataFrame) -> pd.DataFrame:
     control = last[last["phase"] == f"{CONTROL_ARM}/dynamic"]
     if control.empty:
         return pd.DataFrame()
-    from hcnm_lab.composition import app_defaults
+    from hcnm_lab.config.composition import app_defaults
 
     defaults = app_defaults()  # a run that did not log a key ran conf/config.yaml's
 

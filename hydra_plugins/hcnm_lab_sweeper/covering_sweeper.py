@@ -9,7 +9,7 @@ appears in at least one checked job, 20 of the paper sweep's 240. A value that f
 its own is still caught before anything is launched; a failure that only a combination
 of values shows is caught when that job composes its config, and fails that job.
 
-It also hands the launcher :class:`hcnm_lab.compose_cache.ReusingConfigLoader`, which
+It also hands the launcher :class:`hcnm_lab.config.compose_cache.ReusingConfigLoader`, which
 composes a job's config once per config-group choice and applies the job's values to a
 copy. The covering jobs are composed through it before launch, and the first of each
 config-group choice by Hydra as well; a difference turns the reuse off for the sweep
@@ -28,7 +28,7 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from hydra.types import HydraContext
 
-from hcnm_lab.compose_cache import ReusingConfigLoader
+from hcnm_lab.config.compose_cache import ReusingConfigLoader
 from hcnm_lab.hydra_internals import basic_sweeper
 from hcnm_lab.tracking.sweep import before_launch
 

@@ -62,7 +62,7 @@ def test_after_a_turning_collision_the_fish_turns_back_to_a_free_pose():
 
 @pytest.mark.slow
 def test_fish_rounds_are_deterministic_and_ignore_the_rng(compose_cfg):
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.runner import play_round
 
     def trajectory(robot_seed):

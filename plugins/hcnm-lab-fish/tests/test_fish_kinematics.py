@@ -153,7 +153,7 @@ def test_bad_parameters_are_one_line_config_errors(kw, key):
 
 
 def test_the_tail_beat_is_checked_against_the_clock_before_any_build(compose_cfg):
-    from hcnm_lab.config import settings_from
+    from hcnm_lab.config.settings import settings_from
 
     with pytest.raises(ConfigError) as err:
         settings_from(compose_cfg("robot=fish", "robot.f=3.0"))

@@ -74,7 +74,7 @@ def test_figure_plots_the_median_per_round(tmp_path):
 
 
 def test_a_track_reaches_the_goal_when_it_ends_within_the_tolerance():
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
 
     from hcnm_lab_fish.navigation import reached_goal
 

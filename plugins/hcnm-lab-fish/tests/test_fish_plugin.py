@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.plugins import describe, load_plugins
 from hcnm_lab.registry import ROBOTS
 from omegaconf import OmegaConf
@@ -36,7 +36,7 @@ def test_configs_reach_hydra_through_the_search_path_plugin(compose_cfg):
 
 
 def test_experiment_preset_is_a_multirun_over_both_robots_and_20_seeds():
-    from hcnm_lab.composition import CONF_DIR
+    from hcnm_lab.config.composition import CONF_DIR
     from hydra import compose, initialize_config_dir
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
@@ -75,8 +75,8 @@ def test_without_the_plugin_the_cli_lists_the_known_robots(run_without_plugin):
 PROBE = r"""
 import importlib.util, json
 from hydra import compose, initialize_config_dir
-from hcnm_lab.composition import CONF_DIR
-from hcnm_lab.config import settings_from
+from hcnm_lab.config.composition import CONF_DIR
+from hcnm_lab.config.settings import settings_from
 from hcnm_lab.errors import UserError
 from hcnm_lab.plugins import load_plugins, describe
 from hcnm_lab.registry import ROBOTS

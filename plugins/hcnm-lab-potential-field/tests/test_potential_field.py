@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from hcnm_lab.assemble import assemble
+from hcnm_lab.config.assemble import assemble
 from hcnm_lab.runner import play_round
 from hcnm_lab.sensing.sensor import Readings
 

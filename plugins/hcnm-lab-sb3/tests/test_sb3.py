@@ -8,7 +8,7 @@ import threading
 
 import numpy as np
 import pytest
-from hcnm_lab.assemble import assemble
+from hcnm_lab.config.assemble import assemble
 from hcnm_lab.errors import ConfigError, UserError
 from hcnm_lab.runner import play_round
 

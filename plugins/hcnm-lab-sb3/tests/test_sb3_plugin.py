@@ -40,7 +40,7 @@ def test_a_sweep_logs_sb3_learners_beside_hcnm_and_resumes(tmp_path, store_at):
         assert "eval_mean/spl" in r.data.metrics
         assert r.data.params["learner.name"] == r.data.tags["learner"]
     dqn = next(r for r in runs if r.data.tags["learner"] == "dqn")
-    from hcnm_lab.composition import compose
+    from hcnm_lab.config.composition import compose
 
     configured = compose(["learner=dqn"]).learner.hyperparams.target_update_interval
     assert dqn.data.params["learner.hyperparams.target_update_interval"] == str(configured)

@@ -106,7 +106,7 @@ def run_job(overrides: Sequence[str]) -> dict:
         one from the track), ``collisions`` per round, ``converged_round`` and the ideal
         path's length.
     """
-    from hcnm_lab.assemble import assemble
+    from hcnm_lab.config.assemble import assemble
     from hcnm_lab.runner import play_round
 
     s, world = assemble(overrides)
@@ -141,8 +141,8 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
     Raises:
         ReportError: The run logged no trajectories.
     """
-    from hcnm_lab.assemble import assemble
-    from hcnm_lab.config import TOP_KEYS
+    from hcnm_lab.config.assemble import assemble
+    from hcnm_lab.config.settings import TOP_KEYS
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.report.runs import run_config, trajectories
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from hcnm_lab.config import Settings, seeds
+from hcnm_lab.config.settings import Settings, seeds
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.hierarchy import build_hierarchy

@@ -14,9 +14,9 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from hcnm_lab.build import build_world
-from hcnm_lab.composition import compose
-from hcnm_lab.config import Settings, settings_from
+from hcnm_lab.config.build import build_world
+from hcnm_lab.config.composition import compose
+from hcnm_lab.config.settings import Settings, settings_from
 from hcnm_lab.errors import UserError
 from hcnm_lab.metrics import REPORT_COLUMNS
 from hcnm_lab.runner import World

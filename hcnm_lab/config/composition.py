@@ -1,9 +1,9 @@
 """The app's config, composed: the config folder, and :func:`compose`, the one way library
 code (benchmarks, the tuner, the Gymnasium door, plugins, notebooks, tests) composes it
 outside a Hydra job. The Hydra app (:mod:`hcnm_lab.app`) composes through ``hydra.main``;
-both compose once per config-group choice in a process (:mod:`hcnm_lab.compose_cache`,
+both compose once per config-group choice in a process (:mod:`hcnm_lab.config.compose_cache`,
 where Hydra's internals are touched) and resolve a scene file the same way
-(:func:`hcnm_lab.scene_file.resolve`).
+(:func:`hcnm_lab.config.scene_file.resolve`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 
 # Output folders (conf/config.yaml) end in the launching process's id: runs started in
 # the same second never share one. Cached like Hydra's ${now:}, so a sweep's workers see
@@ -37,15 +37,15 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     Hydra job (no output folder): for benchmarks, notebooks, tests and the Gymnasium
     environment. Inside a running Hydra app, that app's config loader is used. A scene
     file can be given by path: ``env=path/to/scene.yaml`` or ``env.file=...``
-    (:mod:`hcnm_lab.scene_file`)."""
+    (:mod:`hcnm_lab.config.scene_file`)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from hcnm_lab.compose_cache import compose_reusing
+    from hcnm_lab.config.compose_cache import compose_reusing
+    from hcnm_lab.config.scene_file import path_overrides, resolve
     from hcnm_lab.files import bound_omegaconf_loads
     from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.scene_file import path_overrides, resolve
 
     bound_omegaconf_loads()  # the config group files read within bounds, like any file
     load_plugins()

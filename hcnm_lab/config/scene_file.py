@@ -3,7 +3,7 @@
 ``+env.file=path/to/scene.yaml`` (the ``+`` is Hydra's for a key the config does not
 have yet) reads the scene from that file instead of the ``env`` group, which still
 selects ``conf/env/<name>.yaml`` with ``env=<name>``; other ``env.*`` overrides on the
-command line apply on top of the file. :func:`hcnm_lab.composition.compose` (and so the
+command line apply on top of the file. :func:`hcnm_lab.config.composition.compose` (and so the
 benchmarks) also takes ``env=path/to/scene.yaml`` and ``env.file=...``. A scene's
 ``name`` (its label in MLflow) defaults to its file name, and a ``name`` that differs
 from it is an error.
@@ -101,7 +101,7 @@ def resolve(cfg: DictConfig, overrides: Sequence[str] = (),
 
 def _decide_scene_limit(cfg: DictConfig, overrides: Sequence[str]) -> None:
     """A scene's own round limit replaced by :func:`round_time_limit`'s choice, so that
-    :func:`hcnm_lab.config.settings_from` sees the decision without the overrides."""
+    :func:`hcnm_lab.config.settings.settings_from` sees the decision without the overrides."""
     env, sim = cfg.env, cfg.get("sim") or {}
     if env.get("round_time_limit_s") is not None and sim.get("round_time_limit_s") is not None:
         with open_dict(env):
@@ -137,7 +137,7 @@ def round_time_limit(sim: Any, scene: Any, overrides: Sequence[str] = ()) -> Any
 
     Returns:
         The winning value as given (checked where its key is:
-        :class:`~hcnm_lab.schema.SimCfg`, or :func:`hcnm_lab.validate.validate_blocks`
+        :class:`~hcnm_lab.schema.SimCfg`, or :func:`hcnm_lab.config.validate.validate_blocks`
         for the scene's).
     """
     given = any(o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides)

@@ -204,16 +204,16 @@ def settings_from(cfg: DictConfig | dict, overrides: Sequence[str] = ()) -> Sett
     settings inside a Hydra job and outside one.
 
     Args:
-        cfg: A composed config (:func:`hcnm_lab.composition.compose`'s is resolved already).
+        cfg: A composed config (:func:`hcnm_lab.config.composition.compose`'s is resolved already).
         overrides: The overrides ``cfg`` was composed with, if it is not resolved yet
-            (:func:`hcnm_lab.scene_file.resolve`).
+            (:func:`hcnm_lab.config.scene_file.resolve`).
 
     Raises:
         ConfigError: The first problem found, as one line naming its key.
     """
     if not isinstance(cfg, DictConfig):
         cfg = OmegaConf.create(cfg)
-    from hcnm_lab.scene_file import resolve
+    from hcnm_lab.config.scene_file import resolve
 
     resolve(cfg, overrides)  # env.file=path read into cfg.env (in place), env.name checked
     _check_top_level(cfg)
@@ -268,9 +268,9 @@ def _check_scene(cfg: DictConfig, sim: SimCfg, env: EnvCfg, sub: SubtasksCfg,
     """The checks across blocks, the round's limit by its one rule (written back to
     ``cfg``, so the record says what the run plays), and a literal scene's geometry
     (checked once per scene and body; its warnings said every time)."""
+    from hcnm_lab.config.scene_file import round_time_limit
+    from hcnm_lab.config.validate import validate_blocks, validate_scene_config
     from hcnm_lab.engine.scenarios import scaled
-    from hcnm_lab.scene_file import round_time_limit
-    from hcnm_lab.validate import validate_blocks, validate_scene_config
 
     validate_blocks(sim, env, sub, robot)
     scaled(env)  # a bad env.scale fails here, before a run exists

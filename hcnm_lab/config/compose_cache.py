@@ -364,7 +364,7 @@ def compose_reusing(compose: Any, overrides: list[str], where: Any = None) -> Di
     job (about 0.3 s each here), and the benchmark and tuner compose every run.
     ``where`` tells apart bases of different search paths or callers. Where ``compose``
     returns the hydra block, its record of the overrides (``hydra.overrides.task``) is the
-    base's: :func:`hcnm_lab.composition.compose` drops the block, a job's phases never ask for
+    base's: :func:`hcnm_lab.config.composition.compose` drops the block, a job's phases never ask for
     it. ``tests/test_compose_cache.py`` holds both to Hydra's composition."""
     from hydra.core.global_hydra import GlobalHydra
 
