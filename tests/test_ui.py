@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from itertools import combinations
+from pathlib import Path
 
 import pytest
 from mlflow.entities import Metric
@@ -128,6 +129,35 @@ def test_the_command_finds_the_latest_sweep_and_names_what_it_opens(tmp_path, st
     empty = tmp_path / "none.db"
     assert ui.main(["--tracking-uri", f"sqlite:///{empty}", "--no-serve"]) == 2
     assert capsys.readouterr().err.startswith(f"error: no MLflow store at {empty}")
+
+
+def _processes_with(*words: str) -> list[int]:
+    """The processes whose command line holds every one of ``words``."""
+    pids = []
+    for d in Path("/proc").iterdir():
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, ValueError):
+            continue
+        if d.name.isdigit() and all(w in cmd for w in words):
+            pids.append(int(d.name))
+    return pids
+
+
+@pytest.mark.server
+def test_a_target_that_is_not_there_stops_the_server_started_for_it(tmp_path, store_at):
+    """The server boots while the command looks for what to open: a ``--run`` that is
+    not in the store is still one line and exit 2, and the ``mlflow ui`` started for it
+    is gone when the command ends."""
+    uri, _ = sweep_store(tmp_path, store_at)
+    port = free_port()
+    p = subprocess.run([sys.executable, "-m", "hcnm_lab.tracking.ui", "--tracking-uri", uri,
+                        "--port", str(port), "--run", "0" * 32],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.strip().splitlines() == [
+        f"error: --run {'0' * 32}: no such run in this store"], p.stderr
+    assert _processes_with("mlflow", "ui", "--port", str(port)) == []
 
 
 def _page(url: str, profile, screenshot=None) -> str:

@@ -22,8 +22,9 @@ looks first:
   it, or two sweeps; the address filters the runs to one sweep's (children of its parent
   run; the latest sweep unless told), so each learner's group is that sweep's seeds.
 
-:func:`main` tags the experiment, starts ``mlflow ui`` on a local store (or uses the
-tracking server the store is) and prints the address; ``docs/tracking.md`` says more.
+:func:`main` starts ``mlflow ui`` on a local store (or uses the tracking server the
+store is), tags the experiment while the server boots, and prints the address once both
+are done; ``docs/tracking.md`` says more.
 """
 
 from __future__ import annotations
@@ -296,12 +297,21 @@ def _port_free(host: str, port: int) -> bool:
         return s.connect_ex((host, port)) != 0
 
 
-def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subprocess.Popen:
-    """``mlflow ui`` on the SQLite store ``uri`` (this interpreter's MLflow), once it
-    answers.
+@dataclass
+class Server:
+    """An ``mlflow ui`` process and its log: an unnamed file (a line per request), not a
+    pipe nobody reads, which would fill and stall the server."""
+
+    proc: subprocess.Popen
+    log: Any
+
+
+def start(uri: str, host: str, port: int) -> Server:
+    """Start ``mlflow ui`` on the SQLite store ``uri`` (this interpreter's MLflow) and
+    return at once; :func:`wait_up` waits until it answers.
 
     Raises:
-        UserError: The port is taken, or the server did not start (one line).
+        UserError: The port is taken (one line; nothing started).
     """
     if not _port_free(host, port):
         raise UserError(f"--port {port}: something already listens on {host}:{port}; "
@@ -309,8 +319,6 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
     # one worker and no job runner: a UI for one person (MLflow's default, 4 workers and
     # two job consumers, took 25 s to start on 2 cores; this, 14 s); in a session of its
     # own, so that stop() ends its workers with it
-    # Its log (a line per request) goes to an unnamed file, not a pipe nobody reads,
-    # which would fill and stall the server.
     # (and this project's MLflow settings, its telemetry off too, where not set)
     from hcnm_lab.tracking.environment import DEFAULTS
 
@@ -320,35 +328,45 @@ def serve(uri: str, host: str, port: int, timeout_s: float = 120.0) -> subproces
                              "--host", host, "--port", str(port), "--workers", "1"],
                             stdout=subprocess.DEVNULL, stderr=log, env=env,
                             start_new_session=True)
-    try:  # a Ctrl-C (or SIGTERM) while it starts stops it too
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if proc.poll() is not None:
-                log.seek(0)
-                err = log.read().strip().splitlines()
-                raise UserError(f"mlflow ui exited ({proc.returncode}): "
-                                f"{err[-1] if err else 'no message'}")
-            try:
-                with urllib.request.urlopen(f"http://{host}:{port}/health", timeout=2):
-                    return proc
-            except (urllib.error.URLError, OSError):
-                time.sleep(0.3)
-        raise UserError(f"mlflow ui did not answer on {host}:{port} within {timeout_s:.0f} s")
-    except BaseException:
-        stop(proc)
-        raise
+    return Server(proc, log)
 
 
-def stop(proc: subprocess.Popen) -> None:
-    """End ``mlflow ui`` and every process it started (its session's group)."""
-    for sig, wait in ((signal.SIGTERM, 20.0), (signal.SIGKILL, 10.0)):
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, sig)
+def wait_up(server: Server, host: str, port: int, timeout_s: float = 120.0) -> None:
+    """Return once the ``mlflow ui`` that :func:`start` started answers.
+
+    Raises:
+        UserError: It exited, or did not answer within ``timeout_s`` (one line).
+    """
+    proc = server.proc
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            server.log.seek(0)
+            err = server.log.read().strip().splitlines()
+            raise UserError(f"mlflow ui exited ({proc.returncode}): "
+                            f"{err[-1] if err else 'no message'}")
         try:
-            proc.wait(timeout=wait)
-            return
-        except subprocess.TimeoutExpired:
-            continue
+            with urllib.request.urlopen(f"http://{host}:{port}/health", timeout=2):
+                return
+        except (urllib.error.URLError, OSError):
+            time.sleep(0.3)
+    raise UserError(f"mlflow ui did not answer on {host}:{port} within {timeout_s:.0f} s")
+
+
+def stop(server: Server) -> None:
+    """End ``mlflow ui`` and every process it started (its session's group)."""
+    proc = server.proc
+    try:
+        for sig, wait in ((signal.SIGTERM, 20.0), (signal.SIGKILL, 10.0)):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, sig)
+            try:
+                proc.wait(timeout=wait)
+                return
+            except subprocess.TimeoutExpired:
+                continue
+    finally:
+        server.log.close()
 
 
 def _sigterm(signum: int, frame: Any) -> None:
@@ -379,24 +397,35 @@ def main(argv: list[str] | None = None) -> int:
         raise UserError(f"no MLflow store at {path}: run python -m hcnm_lab there first, or "
                         "give --tracking-uri")
     store.check_reachable(uri)
-    c = store.open_store(uri)
-    target = find_target(c, a.experiment, a.run, a.sweep)
-    prepare(c, target)
     remote = uri.startswith(("http://", "https://"))
     server = uri if remote else f"http://{a.host}:{a.port}"
     if remote or a.no_serve:
+        target = _prepared(uri, a)
         print(f"{target.describe()}:\n{target.url(server)}", flush=True)
         return 0
     signal.signal(signal.SIGTERM, _sigterm)  # kill, a scheduler: stop the UI with this
-    proc = serve(uri, a.host, a.port)
+    # The server boots (its imports, about 6 s here) while this process imports MLflow
+    # and tags the experiment (about 3 s); the address is printed once both are done.
+    ui = start(uri, a.host, a.port)
     try:
+        target = _prepared(uri, a)
+        wait_up(ui, a.host, a.port)
         print(f"MLflow UI on {target.describe()} (Ctrl-C stops it):\n{target.url(server)}",
               flush=True)
-        return proc.wait()
+        return ui.proc.wait()
     except KeyboardInterrupt:
         return 0
     finally:
-        stop(proc)
+        stop(ui)
+
+
+def _prepared(uri: str, a: argparse.Namespace) -> Target:
+    """What the command opens (``--run``, ``--sweep``, ``--experiment`` or the latest
+    sweep), its experiment tagged for the UI (:func:`prepare`)."""
+    c = store.open_store(uri)
+    target = find_target(c, a.experiment, a.run, a.sweep)
+    prepare(c, target)
+    return target
 
 
 if __name__ == "__main__":
