@@ -304,19 +304,7 @@ class Study:
     def _load_or_create(self, storage: Any, create: bool = True) -> Any:
         import optuna
 
-        sp, pp = self.tune["sampler"], self.tune["pruner"]
-        # worker k of tune.workers samples from seed + k: with one seed, every worker
-        # drew the same values (trials 2 and 3, 4 and 5 alike in a first try). Trials
-        # running elsewhere TPE takes as if they scored the worst so far (Optuna 5's
-        # constant liar, on by default), so it does not suggest the same region again.
-        seed = int(sp["seed"]) + (self.worker or 0)
-        if sp["name"] == "tpe":
-            sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True,
-                                                 n_startup_trials=int(sp["startup_trials"]))
-        elif sp["name"] == "random":
-            sampler = optuna.samplers.RandomSampler(seed=seed)
-        else:
-            raise ConfigError("tune.sampler.name", f"must be tpe or random; got {sp['name']!r}")
+        pp = self.tune["pruner"]
         if pp["name"] == "median":
             pruner = optuna.pruners.MedianPruner(n_startup_trials=int(pp["startup_trials"]),
                                                  n_warmup_steps=int(pp["warmup_scenes"]))
@@ -327,10 +315,45 @@ class Study:
         if self.name in optuna.get_all_study_names(storage) or not create:
             # loaded, not created again: Optuna's create_study(load_if_exists=True) appends
             # a create record to the journal even when it finds the study
-            return optuna.load_study(study_name=self.name, storage=storage, sampler=sampler,
-                                     pruner=pruner)
-        return optuna.create_study(study_name=self.name, storage=storage, sampler=sampler,
-                                   pruner=pruner, direction="maximize")
+            study = optuna.load_study(study_name=self.name, storage=storage,
+                                      sampler=self._sampler(0), pruner=pruner)
+            asked = [t for t in study.get_trials(deepcopy=False)
+                     if t.state.name != "WAITING"]
+            study.sampler = self._sampler(len(asked))
+            return study
+        return optuna.create_study(study_name=self.name, storage=storage,
+                                   sampler=self._sampler(0), pruner=pruner,
+                                   direction="maximize")
+
+    def _sampler(self, asked: int) -> Any:
+        """The study's sampler, for a session that finds ``asked`` trials in the journal.
+
+        Worker k of ``tune.workers`` samples from seed + k: with one seed, every worker
+        drew the same values (trials 2 and 3, 4 and 5 alike in a first try). Trials
+        running elsewhere TPE takes as if they scored the worst so far (Optuna 5's
+        constant liar, on by default), so it does not suggest the same region again.
+
+        A seeded sampler starts its random draws anew in every process, so a session
+        resuming a study drew again the values the first session had drawn (a resumed PPO
+        study played trials 1-3's values as trials 6-8). A session that finds trials
+        already asked samples from a seed drawn from the seed, the worker and that count:
+        the same for the same journal, new for every resumption. A new study (nothing
+        asked yet; the starting points are only enqueued) keeps seed + k, as every study
+        so far began.
+        """
+        import numpy as np
+        import optuna
+
+        sp = self.tune["sampler"]
+        seed = int(sp["seed"]) + (self.worker or 0)
+        if asked:
+            seed = int(np.random.SeedSequence([seed, asked]).generate_state(1)[0])
+        if sp["name"] == "tpe":
+            return optuna.samplers.TPESampler(seed=seed, multivariate=True,
+                                              n_startup_trials=int(sp["startup_trials"]))
+        if sp["name"] == "random":
+            return optuna.samplers.RandomSampler(seed=seed)
+        raise ConfigError("tune.sampler.name", f"must be tpe or random; got {sp['name']!r}")
 
     def load(self) -> Any:
         """The study from its journal, read only (``--show`` writes nothing to it)."""
@@ -360,12 +383,20 @@ class Study:
     def budget(self, study: Any) -> list[Any]:
         """The trials that count against the budget, in order, at most ``tune.trials``:
         completed, pruned, and failed on a value the learner cannot take; not those a
-        killed session cut short (tried again). Trials past the budget (a journal run
+        killed session cut short (tried again), nor a replay of values an earlier counted
+        trial played (a resumed session drew them again before :meth:`_sampler` said
+        otherwise: they tell the study nothing new). Trials past the budget (a journal run
         with a larger one) are kept in the journal but choose nothing: TPE is seeded and
         sequential, so the first N trials of a longer study are a study of N trials."""
-        counted = [t for t in study.get_trials(deepcopy=False)
-                   if t.state.name in ("COMPLETE", "PRUNED")
-                   or (t.state.name == "FAIL" and "error" in t.user_attrs)]
+        counted, seen = [], set()
+        for t in study.get_trials(deepcopy=False):
+            if not (t.state.name in ("COMPLETE", "PRUNED")
+                    or (t.state.name == "FAIL" and "error" in t.user_attrs)):
+                continue
+            values = json.dumps(t.params, sort_keys=True)
+            if values not in seen:  # else a replay of values counted already
+                seen.add(values)
+                counted.append(t)
         return counted[: int(self.tune["trials"])]
 
     def budget_used(self, study: Any) -> int:

@@ -1,6 +1,7 @@
 """The tuner: its objective, its seed guard, a real (tiny) Optuna study with its journal,
 MLflow records and written config, and resuming."""
 
+import json
 import math
 
 import pytest
@@ -441,3 +442,54 @@ def test_each_worker_draws_its_own_values(tmp_path, monkeypatch):
         worker.worker = k
         asked.append(suggest(worker.join().ask(), worker.space))
     assert asked[0] != asked[1], asked
+
+
+def test_a_resumed_study_draws_values_the_first_session_did_not(tmp_path):
+    """A seeded sampler starts its random draws anew in each process: a session resuming
+    a study drew the first session's values again (a PPO study's trials 6-8 replayed
+    trials 1-3). Each session that finds trials asked samples from a seed of its own."""
+    from hcnm_lab.tune import _study, suggest
+
+    argv = ["learner=hcnm", *TINY, "tune.sampler.startup_trials=10", "tune.trials=8",
+            f"tune.dir={tmp_path}"]
+    first, _, _ = _study(argv)
+    study = first.open()
+    drawn = []
+    for _ in range(len(first.enqueue) + 2):  # the starting points, then two random draws
+        t = study.ask()
+        drawn.append(suggest(t, first.space))
+        study.tell(t, 0.5)
+    for _ in range(2):  # two more sessions, a trial each
+        again, _, _ = _study(argv)
+        t = (study := again.open()).ask()
+        drawn.append(suggest(t, again.space))
+        study.tell(t, 0.5)
+    assert len({json.dumps(d, sort_keys=True) for d in drawn}) == len(drawn), drawn
+    # a new study still begins from seed + worker: the first session's draws, again
+    fresh, _, _ = _study([*argv[:-1], f"tune.dir={tmp_path / 'fresh'}"])
+    study = fresh.open()
+    assert [suggest(study.ask(), fresh.space) for _ in drawn[:len(fresh.enqueue) + 2]] \
+        == drawn[:len(fresh.enqueue) + 2]
+
+
+def test_a_replay_of_counted_values_does_not_count_against_the_budget(tmp_path):
+    from hcnm_lab.tune import _study, suggest
+
+    st, _, _ = _study(["learner=hcnm", *TINY, "tune.trials=3", f"tune.dir={tmp_path}"])
+    study = st.open()
+
+    def played(value: float) -> object:
+        t = study.ask()
+        suggest(t, st.space)
+        study.tell(t, value)
+        return study.trials[t.number]
+
+    first, second = played(0.5), played(0.4)  # the two starting points
+    study.enqueue_trial(first.params)  # the first's values, asked again ...
+    replay = played(0.9)
+    assert replay.params == first.params
+    counted = [first.number, second.number]
+    assert [t.number for t in st.budget(study)] == counted  # ... count once
+    assert st.best(study).number == first.number  # and the replay's score chooses nothing
+    other = played(0.1)
+    assert [t.number for t in st.budget(study)] == [*counted, other.number]
