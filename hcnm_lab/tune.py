@@ -162,6 +162,11 @@ def written_to(space: dict[str, Any], tune_write: Any, search_write: Any) -> tup
 _NOT_BASE = ("tune", "search", "tracking", "hydra", "seed", "env", "resume", "experiment")
 
 
+def _values(trial: Any) -> str:
+    """A trial's values, as one comparable string."""
+    return json.dumps(trial.params, sort_keys=True)
+
+
 def base_digest(cfg: Any, space: dict[str, Any]) -> str:
     """A digest of what every run of every trial shares: the composed config without the
     tuner's blocks, the seed, the scene and the searched keys. A study's trials compare
@@ -287,8 +292,15 @@ class Study:
             self._check_setup(stored)
         # Trials a killed session left running are failed and tried again, same values
         # (no worker runs now: they are started after this, and all end before the next).
+        # A trial that was replaying values counted already is not tried again (see
+        # budget).
+        played = {_values(t) for t in self._counted(study)}
         for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
             study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+            if _values(t) in played:
+                print(f"tune: trial {t.number} was cut short; its values are those of a "
+                      "trial done, so it is not tried again", file=sys.stderr)
+                continue
             study.enqueue_trial(t.params)
             print(f"tune: trial {t.number} was cut short; trying its values again",
                   file=sys.stderr)
@@ -388,16 +400,20 @@ class Study:
         otherwise: they tell the study nothing new). Trials past the budget (a journal run
         with a larger one) are kept in the journal but choose nothing: TPE is seeded and
         sequential, so the first N trials of a longer study are a study of N trials."""
+        return self._counted(study)[: int(self.tune["trials"])]
+
+    @staticmethod
+    def _counted(study: Any) -> list[Any]:
+        """Every trial that counts (:meth:`budget`, without its cut at ``tune.trials``)."""
         counted, seen = [], set()
         for t in study.get_trials(deepcopy=False):
             if not (t.state.name in ("COMPLETE", "PRUNED")
                     or (t.state.name == "FAIL" and "error" in t.user_attrs)):
                 continue
-            values = json.dumps(t.params, sort_keys=True)
-            if values not in seen:  # else a replay of values counted already
-                seen.add(values)
+            if _values(t) not in seen:  # else a replay of values counted already
+                seen.add(_values(t))
                 counted.append(t)
-        return counted[: int(self.tune["trials"])]
+        return counted
 
     def budget_used(self, study: Any) -> int:
         """How many trials of the budget are done."""

@@ -411,13 +411,15 @@ def test_workers_share_one_study_through_its_journal_on_a_launcher(tmp_path, sto
 def test_a_worker_stops_when_the_budget_is_claimed_by_trials_running_elsewhere(tmp_path):
     """A worker counts the trials another worker is running: with the budget's last
     trial running elsewhere, it asks for none."""
-    from hcnm_lab.tune import _study
+    from hcnm_lab.tune import _study, suggest
 
     study_, tune, _ = _study(["learner=hcnm", *TINY, f"tune.dir={tmp_path}"])
     study = study_.open()
     first = study.ask()  # trial 0 (the enqueued point), running "elsewhere"
+    suggest(first, study_.space)
     study.tell(first, 0.5)
     second = study.ask()  # trial 1: running, not done
+    suggest(second, study_.space)
     assert study_.budget_used(study) == 1 and study_.budget_claimed(study) == 2
     assert study_.budget_claimed(study) >= tune["trials"]  # so a worker asks nothing more
     study.tell(second, 0.4)
@@ -493,3 +495,24 @@ def test_a_replay_of_counted_values_does_not_count_against_the_budget(tmp_path):
     assert st.best(study).number == first.number  # and the replay's score chooses nothing
     other = played(0.1)
     assert [t.number for t in st.budget(study)] == [*counted, other.number]
+
+
+def test_a_replay_cut_short_is_not_tried_again(tmp_path, capsys):
+    import optuna
+
+    from hcnm_lab.tune import _study, suggest
+
+    argv = ["learner=hcnm", *TINY, "tune.trials=3", f"tune.dir={tmp_path}"]
+    st, _, _ = _study(argv)
+    study = st.open()
+    for _ in st.enqueue:  # the starting points, done
+        suggest(done := study.ask(), st.space)
+        study.tell(done, 0.5)
+    study.enqueue_trial(done.params)
+    suggest(running := study.ask(), st.space)  # a replay, left running (a killed session)
+    assert running.params == done.params
+    again, _, _ = _study(argv)
+    study = again.open()
+    assert (f"trial {running.number} was cut short; its values are those of a trial done"
+            in capsys.readouterr().err)
+    assert not study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,))
