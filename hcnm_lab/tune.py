@@ -768,20 +768,28 @@ def trials_markdown(study: Any, space: dict[str, Any], budget: set[int],
     scenes = list(dict.fromkeys(sc for t in trials for sc in t.user_attrs.get("scenes", {})))
     head = ["trial", *space, *scenes, "objective", "validation", "state"]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
-    lines += [_trial_row(t, space, scenes, budget, validation) for t in trials[:top]]
+    counted = {_values(t): t.number for t in study.get_trials(deepcopy=False)
+               if t.number in budget}
+    lines += [_trial_row(t, space, scenes, budget, validation, counted)
+              for t in trials[:top]]
     return "\n".join(lines)
 
 
 def _trial_row(t: Any, space: dict[str, Any], scenes: list[str], budget: set[int],
-               validation: dict[str, Any]) -> str:
-    """One trial's row of :func:`trials_markdown`."""
+               validation: dict[str, Any], counted: dict[str, int]) -> str:
+    """One trial's row of :func:`trials_markdown` (``counted``: the values of the trials
+    in the budget -> their numbers)."""
     sc = t.user_attrs.get("scenes", {})
     vals = [f"{t.params[k]:.4g}" if isinstance(t.params.get(k), float)
             else str(t.params.get(k, "")) for k in space]
     shares = [f"{sc[s]['converged_share']:.2f}" if s in sc else "" for s in scenes]
     obj = f"{t.value:.4f}" if t.value is not None else ""
     v = validation.get(str(t.number))
-    state = t.state.name.lower() + ("" if t.number in budget else ", past the budget")
+    state = t.state.name.lower()
+    if t.number not in budget:
+        replays = counted.get(_values(t))
+        state += (", past the budget" if replays is None else
+                  f", a replay of trial {replays} (not counted)")
     return "| " + " | ".join([str(t.number), *vals, *shares, obj,
                               f"{v['objective']:.4f}" if v else "", state]) + " |"
 

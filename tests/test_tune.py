@@ -493,6 +493,10 @@ def test_a_replay_of_counted_values_does_not_count_against_the_budget(tmp_path):
     counted = [first.number, second.number]
     assert [t.number for t in st.budget(study)] == counted  # ... count once
     assert st.best(study).number == first.number  # and the replay's score chooses nothing
+    from hcnm_lab.tune import trials_markdown
+
+    shown = trials_markdown(study, st.space, {t.number for t in st.budget(study)}, {})
+    assert f"complete, a replay of trial {first.number} (not counted) |" in shown
     other = played(0.1)
     assert [t.number for t in st.budget(study)] == [*counted, other.number]
 
