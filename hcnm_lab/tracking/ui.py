@@ -404,8 +404,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{target.describe()}:\n{target.url(server)}", flush=True)
         return 0
     signal.signal(signal.SIGTERM, _sigterm)  # kill, a scheduler: stop the UI with this
-    # The server boots (its imports, about 6 s here) while this process imports MLflow
-    # and tags the experiment (about 3 s); the address is printed once both are done.
+    # The server boots (mostly its imports: 6-8 s on 2 cores) while this process imports
+    # MLflow and tags the experiment; the address is printed once both are done.
     ui = start(uri, a.host, a.port)
     try:
         target = _prepared(uri, a)
