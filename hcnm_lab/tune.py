@@ -54,6 +54,7 @@ import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
@@ -901,6 +902,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tune: interrupted; run the same command to resume", file=sys.stderr)
         return 130
+    except BrokenProcessPool:  # a worker killed (the kernel's OOM killer, say)
+        print("error: tune: a process running the study's trials died (killed, or out of "
+              "memory); the journal keeps every trial finished before it: run the same "
+              "command to resume (the trial it ran is tried again)", file=sys.stderr)
+        return 1
     except OSError as e:  # a full disk, say, while the journal or a trial's run is written
         from hcnm_lab.errors import os_line
 

@@ -520,3 +520,48 @@ def test_a_replay_cut_short_is_not_tried_again(tmp_path, capsys):
     assert (f"trial {running.number} was cut short; its values are those of a trial done"
             in capsys.readouterr().err)
     assert not study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,))
+
+
+def test_a_trial_process_killed_is_one_line_and_the_study_resumes(tmp_path):
+    """SIGKILL to the process running the trials (as the kernel's OOM killer would): the
+    tuner exits 1 with one line, no traceback, and the same command goes on from the
+    journal, trying the trial that was cut short again."""
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    def tune(trials: int) -> list[str]:
+        return [sys.executable, "-m", "hcnm_lab.tune", "learner=hcnm", *TINY,
+                f"tune.trials={trials}", "tune.scenes=[utrap]", "tune.seeds.count=20",
+                "max_rounds=10", "sim.round_time_limit_s=300", f"tune.dir={tmp_path}",
+                "tune.write=null", "tracking.name=none"]
+
+    journal = tmp_path / "hcnm.jsonl"
+    proc = subprocess.Popen(tune(500), cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (journal.exists() and re.search(r'"op_code":6,.*"state":1\b',
+                                                   journal.read_text())):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)  # a trial has ended: the next is running
+        pool = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        assert pool, "no process runs the trials"
+        os.kill(int(pool[0]), signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err, err
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert errors == [err.strip().splitlines()[-1]], err
+    assert errors[0].startswith("error: tune: a process running the study's trials died")
+    done = err.count("complete objective")
+    again = subprocess.run(tune(done + 1), cwd=tmp_path, capture_output=True, text=True,
+                           timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "was cut short; trying its values again" in again.stderr
