@@ -532,7 +532,8 @@ def test_a_trial_process_killed_is_one_line_and_the_study_resumes(tmp_path):
     import subprocess
     import sys
     import time
-    from pathlib import Path
+
+    from test_sweep import _children
 
     def tune(trials: int) -> list[str]:
         return [sys.executable, "-m", "hcnm_lab.tune", "learner=hcnm", *TINY,
@@ -548,9 +549,9 @@ def test_a_trial_process_killed_is_one_line_and_the_study_resumes(tmp_path):
                                                    journal.read_text())):
             assert proc.poll() is None and time.monotonic() < deadline
             time.sleep(0.05)  # a trial has ended: the next is running
-        pool = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        pool = _children(proc.pid, "")  # the process pool's worker (tune.jobs=1)
         assert pool, "no process runs the trials"
-        os.kill(int(pool[0]), signal.SIGKILL)
+        os.kill(pool[0], signal.SIGKILL)
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
