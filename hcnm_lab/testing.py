@@ -59,6 +59,22 @@ def run_without(site: Path, code: str, *args: str, cwd: Path,
                           capture_output=True, text=True, timeout=timeout, cwd=cwd)
 
 
+def processes(*words: str, cwd_under: Path | None = None) -> list[int]:
+    """The live processes (Linux /proc) whose command line holds every one of ``words``
+    and, if ``cwd_under`` is given, whose working directory lies under it."""
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            cmd = (proc / "cmdline").read_bytes()
+            if all(w.encode() in cmd for w in words) and (
+                    cwd_under is None
+                    or Path(os.readlink(proc / "cwd")).is_relative_to(cwd_under)):
+                found.append(int(proc.name))
+        except OSError:
+            continue
+    return found
+
+
 def wait_for(pattern: str, d: Path, proc: subprocess.Popen, timeout: float = 90) -> Path:
     """The first file matching ``pattern`` under ``d``, once the running ``proc`` wrote
     it; fails if ``proc`` ends first or ``timeout`` seconds pass."""

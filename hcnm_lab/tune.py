@@ -328,8 +328,7 @@ class Study:
         if self.name in optuna.get_all_study_names(storage) or not create:
             # loaded, not created again: Optuna's create_study(load_if_exists=True) appends
             # a create record to the journal even when it finds the study
-            study = optuna.load_study(study_name=self.name, storage=storage,
-                                      sampler=self._sampler(0), pruner=pruner)
+            study = optuna.load_study(study_name=self.name, storage=storage, pruner=pruner)
             asked = [t for t in study.get_trials(deepcopy=False)
                      if t.state.name != "WAITING"]
             study.sampler = self._sampler(len(asked))
@@ -411,8 +410,9 @@ class Study:
             if not (t.state.name in ("COMPLETE", "PRUNED")
                     or (t.state.name == "FAIL" and "error" in t.user_attrs)):
                 continue
-            if _values(t) not in seen:  # else a replay of values counted already
-                seen.add(_values(t))
+            values = _values(t)
+            if values not in seen:  # else a replay of values counted already
+                seen.add(values)
                 counted.append(t)
         return counted
 

@@ -30,7 +30,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from hcnm_lab.errors import UserError
-from hcnm_lab.testing import small_disk, wait_for, within
+from hcnm_lab.testing import processes, small_disk, wait_for, within
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
 #: runs back: the full suite only, not the fast tier (-m "not slow").
@@ -96,16 +96,8 @@ def fault_mid_run(tmp_path: Path, template: Path, fault, *args: str) -> tuple[tu
 
 
 def helpers_in(d: Path) -> list[int]:
-    """Tracking helper processes still alive that work in ``d`` (Linux /proc)."""
-    found = []
-    for proc in Path("/proc").glob("[0-9]*"):
-        try:
-            if (b"hcnm_lab.tracking.helper" in (proc / "cmdline").read_bytes()
-                    and Path(os.readlink(proc / "cwd")).is_relative_to(d)):
-                found.append(int(proc.name))
-        except OSError:
-            continue
-    return found
+    """Tracking helper processes still alive that work in ``d``."""
+    return processes("hcnm_lab.tracking.helper", cwd_under=d)
 
 
 def integrity(db: Path) -> str:

@@ -16,6 +16,8 @@ import pandas as pd
 import pytest
 from mlflow.tracking import MlflowClient
 
+from hcnm_lab.testing import processes
+
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
 #: runs back: the full suite only, not the fast tier (-m "not slow").
 pytestmark = pytest.mark.slow
@@ -308,15 +310,7 @@ def _children(pid: int, marker: str) -> list[int]:
 
 def _helpers_under(folder: Path) -> list[int]:
     """Tracking helpers still running in a folder under ``folder`` (a run's cwd)."""
-    out = []
-    for cmd in Path("/proc").glob("[0-9]*/cmdline"):
-        try:
-            if b"hcnm_lab.tracking.helper" in cmd.read_bytes() and \
-                    Path(os.readlink(cmd.parent / "cwd")).is_relative_to(folder):
-                out.append(int(cmd.parent.name))
-        except OSError:
-            continue
-    return out
+    return processes("hcnm_lab.tracking.helper", cwd_under=folder)
 
 
 def test_a_sweep_whose_worker_is_killed_says_so_keeps_its_jobs_and_resumes(tmp_path,

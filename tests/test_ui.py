@@ -14,7 +14,6 @@ import subprocess
 import sys
 import time
 from itertools import combinations
-from pathlib import Path
 
 import pytest
 from mlflow.entities import Metric
@@ -22,6 +21,7 @@ from mlflow.tracking import MlflowClient
 from test_tracking import free_port
 
 from hcnm_lab import metrics
+from hcnm_lab.testing import processes
 from hcnm_lab.tracking import store, ui
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
@@ -131,19 +131,6 @@ def test_the_command_finds_the_latest_sweep_and_names_what_it_opens(tmp_path, st
     assert capsys.readouterr().err.startswith(f"error: no MLflow store at {empty}")
 
 
-def _processes_with(*words: str) -> list[int]:
-    """The processes whose command line holds every one of ``words``."""
-    pids = []
-    for d in Path("/proc").iterdir():
-        try:
-            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except (OSError, ValueError):
-            continue
-        if d.name.isdigit() and all(w in cmd for w in words):
-            pids.append(int(d.name))
-    return pids
-
-
 @pytest.mark.server
 def test_a_target_that_is_not_there_stops_the_server_started_for_it(tmp_path, store_at):
     """The server boots while the command looks for what to open: a ``--run`` that is
@@ -157,7 +144,7 @@ def test_a_target_that_is_not_there_stops_the_server_started_for_it(tmp_path, st
     assert p.returncode == 2, p.stderr
     assert p.stderr.strip().splitlines() == [
         f"error: --run {'0' * 32}: no such run in this store"], p.stderr
-    assert _processes_with("mlflow", "ui", "--port", str(port)) == []
+    assert processes("mlflow", "ui", "--port", str(port)) == []
 
 
 def _page(url: str, profile, screenshot=None) -> str:
