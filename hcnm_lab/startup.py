@@ -7,9 +7,10 @@ run's processes took 5.7 CPU seconds with it on and 4.2 with it off throughout).
 makes no garbage worth collecting, so :func:`loading` turns the collector off for a block
 of imports and set-up and turns it back on after, as it was.
 
-A process's entry point (the app's ``__main__``, the tracking helper) also freezes what
-its imports loaded (``loading(freeze=True)``, :func:`gc.freeze`): modules and classes
-live as long as the process, and later collections, which the rounds do need, skip them.
+A process's entry point (the app's ``__main__``, the tracking helper, and a pytest
+worker's collection: :mod:`hcnm_lab.testing`) also freezes what its imports loaded
+(``loading(freeze=True)``, :func:`gc.freeze`): modules and classes live as long as the
+process, and later collections, which the rounds do need, skip them.
 Library code never freezes (a frozen object in a reference cycle is never collected, and
 the heap is the caller's): :func:`hcnm_lab.app.run` only pauses the collector while it
 sets up. ``HCNM_STARTUP_GC=on`` in the environment keeps the collector on throughout, to

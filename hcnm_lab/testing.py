@@ -9,7 +9,8 @@ running process has written a file (a stored round), not for its console output.
 :func:`small_disk` mounts a small tmpfs for a test to fill (a full disk).
 
 Loaded as a pytest plugin (``-p hcnm_lab.testing`` in pyproject.toml), it compiles the
-project to bytecode before the session (:func:`pytest_sessionstart`) and holds the
+project to bytecode before the session (:func:`pytest_sessionstart`), collects without
+the cyclic garbage collector (:func:`pytest_collection`), and holds the
 rule :data:`REQUIRE_ALL`: under ``HCNM_REQUIRE_ALL=1`` (CI) a skipped test fails.
 
 A plugin's ``tests/conftest.py`` imports the fixtures :func:`compose_cfg`, :func:`store_at`,
@@ -195,6 +196,21 @@ def pytest_runtest_makereport(item, call):
         reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
         rep.outcome = "failed"
         rep.longrepr = f"skipped, and HCNM_REQUIRE_ALL=1 allows no skip: {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_collection(session):
+    """Collect with the cyclic garbage collector off, then freeze what collecting loaded
+    (:func:`hcnm_lab.startup.loading`, as a command's entry point does). Collecting
+    imports every test module, and with them MLflow, Hydra, pandas and matplotlib; the
+    collector, traversing that whole heap again and again, took about a third of it, and
+    afterwards every full collection of the tests' own garbage went through it again.
+    Measured back to back on 2 cores: the fast tier 50.0 s with it on, 40.8 s with this;
+    the whole suite 398.9 s and 388.3 s (CHANGELOG.md, 2026-12-25)."""
+    from hcnm_lab.startup import loading
+
+    with loading(freeze=True):
+        yield
 
 
 def pytest_sessionstart(session):

@@ -5,6 +5,7 @@ only, and on while the rounds play."""
 from __future__ import annotations
 
 import gc
+import os
 import subprocess
 import sys
 
@@ -41,6 +42,7 @@ def test_only_an_entry_point_freezes_what_it_loaded():
     collector's reach; a block without it (library code, the caller's heap) does not."""
     code = """
 import gc
+import os
 from hcnm_lab.startup import loading
 assert gc.get_freeze_count() == 0
 with loading():
@@ -73,4 +75,15 @@ def test_the_rounds_of_a_run_play_with_the_collector_on(cfg_for, monkeypatch):
     frozen = gc.get_freeze_count()
     run(cfg_for("env=static", "max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5"))
     assert seen == [True] and gc.isenabled()
-    assert gc.get_freeze_count() == frozen  # a library call leaves the heap as it was
+    # a library call leaves the heap as it was: it froze nothing (what is frozen can
+    # still be freed, the pytest worker's collection froze: hcnm_lab.testing)
+    assert gc.get_freeze_count() <= frozen
+
+
+def test_the_suite_collected_without_the_collector_and_froze_what_that_loaded():
+    """hcnm_lab.testing's ``pytest_collection``: this worker's collection (the imports of
+    every test module) ran as an entry point's imports do, and the tests run with the
+    collector on."""
+    assert gc.isenabled()
+    if os.environ.get("HCNM_STARTUP_GC") != "on":
+        assert gc.get_freeze_count() > 10_000
