@@ -185,15 +185,19 @@ QUIET_LOGGERS = ("mlflow.store.db.utils",)
 
 def client(uri: str) -> Any:
     """An :class:`mlflow.tracking.MlflowClient` for ``uri`` (with :data:`QUIET_LOGGERS`
-    quiet in this process)."""
+    quiet in this process). The first in a process loads MLflow and its store's modules
+    with the cyclic garbage collector paused (:func:`hcnm_lab.startup.loading`)."""
     import logging
 
-    environment.apply()
-    from mlflow.tracking import MlflowClient
+    from hcnm_lab.startup import loading
 
-    for name in QUIET_LOGGERS:
-        logging.getLogger(name).setLevel(logging.CRITICAL)
-    return MlflowClient(tracking_uri=uri)
+    environment.apply()
+    with loading():
+        from mlflow.tracking import MlflowClient
+
+        for name in QUIET_LOGGERS:
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        return MlflowClient(tracking_uri=uri)
 
 
 def open_store(uri: str) -> Any:
