@@ -730,48 +730,22 @@ def served(tmp_path: Path, store_at):
         log.close()
 
 
-@pytest.fixture
-def mlflow_server(tmp_path, store_at):
-    """A real tracking server for the test (:func:`served`); yields its URI."""
-    with served(tmp_path, store_at) as (uri, _):
-        yield uri
+@pytest.fixture(scope="module")
+def tracking_server(tmp_path_factory, store_at):
+    """A real tracking server (:func:`served`) shared by this module's tests: booting
+    one takes several seconds. Yields a function giving (folder, URI, process) of a live
+    one, started again where a test killed the last (the dying server's test, which runs
+    after the test of a job against it)."""
+    with contextlib.ExitStack() as stack:
+        live: list[tuple[Path, str, subprocess.Popen]] = []
 
+        def server() -> tuple[Path, str, subprocess.Popen]:
+            if not live or live[-1][2].poll() is not None:
+                d = tmp_path_factory.mktemp("server")
+                live.append((d, *stack.enter_context(served(d, store_at))))
+            return live[-1]
 
-@pytest.mark.server
-def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path, store_at):
-    """The server is killed once round 2 is stored: the run exits 2 with one error line
-    within seconds (MLflow's own retry defaults kept it crawling for many minutes), and
-    every round the server took before it died is in its store."""
-    with served(tmp_path, store_at) as (uri, server):
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
-         "tracking.figures=false",
-             f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out"],
-            cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
-        try:
-            wait_for("server-artifacts/*/*/artifacts/trajectories/round_002.parquet",
-                     tmp_path, proc)
-            os.killpg(server.pid, signal.SIGKILL)
-            server.wait()
-            t0 = time.monotonic()
-            _, err = proc.communicate(timeout=180)
-            elapsed = time.monotonic() - t0
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-    assert proc.returncode == 2, err[-2000:]
-    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
-    assert len(errors) == 1 and errors == [err.strip().splitlines()[-1]], err[-2000:]
-    assert errors[0].startswith(f"error: tracking store {uri}: "), errors[0]
-    retries = setting("MLFLOW_HTTP_REQUEST_MAX_RETRIES")  # the run's (the project's default)
-    assert f"the tracking server did not answer (Connection refused, after {retries} " \
-        "retries)" in errors[0], errors[0]
-    assert elapsed < within(60), elapsed
-    c = MlflowClient(f"sqlite:///{tmp_path / 'server.db'}")  # the dead server's own store
-    [r] = c.search_runs([c.get_experiment_by_name("hcnm-mixed").experiment_id])
-    done = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
-    assert len(done) >= 2 and sorted(done) == list(range(1, len(done) + 1))
-    assert (tmp_path / "out" / "mlflow_artifacts" / r.info.run_id).is_dir()  # kept locally
+        yield server
 
 
 def test_a_request_out_of_retries_is_said_in_a_few_words(monkeypatch):
@@ -809,7 +783,8 @@ def test_a_write_sqlalchemy_made_on_autoflush_says_why_it_failed():
 
 
 @pytest.mark.server
-def test_job_against_a_real_tracking_server(tmp_path, mlflow_server):
+def test_job_against_a_real_tracking_server(tmp_path, tracking_server):
+    _, mlflow_server, _ = tracking_server()
     p = app("env=static", "learner=hrlm", *SHORT, f"tracking.uri={mlflow_server}",
             "tracking.experiment=served", "hydra.run.dir=out", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
@@ -830,6 +805,46 @@ def test_job_against_a_real_tracking_server(tmp_path, mlflow_server):
     assert p.returncode == 0 and p.stdout.startswith("drew the figures of 1 run;"), p.stderr
     again = c.download_artifacts(r.info.run_id, "figures/paths.png", str(tmp_path / "again"))
     assert np.array_equal(_pixels(again), live)
+
+
+@pytest.mark.server
+def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path,
+                                                                     tracking_server):
+    """The server is killed once round 2 is stored: the run exits 2 with one error line
+    within seconds (MLflow's own retry defaults kept it crawling for many minutes), and
+    every round the server took before it died is in its store."""
+    served_from, uri, server = tracking_server()
+    # the run's experiment made first, so that its round 2 is told from another test's
+    eid = MlflowClient(uri).create_experiment("hcnm-mixed")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         "tracking.figures=false",
+         f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out"],
+        cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    try:
+        wait_for(f"server-artifacts/{eid}/*/artifacts/trajectories/round_002.parquet",
+                 served_from, proc)
+        os.killpg(server.pid, signal.SIGKILL)
+        server.wait()
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=180)
+        elapsed = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 2, err[-2000:]
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and errors == [err.strip().splitlines()[-1]], err[-2000:]
+    assert errors[0].startswith(f"error: tracking store {uri}: "), errors[0]
+    retries = setting("MLFLOW_HTTP_REQUEST_MAX_RETRIES")  # the run's (the project's default)
+    assert f"the tracking server did not answer (Connection refused, after {retries} " \
+        "retries)" in errors[0], errors[0]
+    assert elapsed < within(60), elapsed
+    c = MlflowClient(f"sqlite:///{served_from / 'server.db'}")  # the dead server's own store
+    [r] = c.search_runs([eid])
+    done = [m.step for m in c.get_metric_history(r.info.run_id, "round/success")]
+    assert len(done) >= 2 and sorted(done) == list(range(1, len(done) + 1))
+    assert (tmp_path / "out" / "mlflow_artifacts" / r.info.run_id).is_dir()  # kept locally
 
 
 def test_a_store_opened_before_is_not_probed_again_while_it_is_the_same_file(tmp_path):
