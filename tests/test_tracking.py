@@ -508,15 +508,22 @@ def test_the_helper_works_where_the_run_does(tmp_path, monkeypatch, store_at):
                     "seed=1"))
 
 
+def long_run(uri: str, cwd: Path, *overrides: str) -> subprocess.Popen:
+    """``python -m hcnm_lab`` of 1000 rounds into ``uri`` (to be stopped long before its
+    end), started in ``cwd``, without figures and, unless an override says otherwise,
+    without progress lines; its stderr a pipe."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
+         "tracking.figures=false", f"tracking.uri={uri}", "tracking.progress=false",
+         *overrides, "hydra.run.dir=out"],
+        cwd=cwd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+
+
 def test_a_killed_process_leaves_its_helper_to_end_the_run(tmp_path, store_at):
     """SIGKILL cannot be caught by the run; its helper process sees the pipe close and
     ends the MLflow run as KILLED, with every round it was sent."""
     uri = store_at(tmp_path / "mlflow.db")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
-         "tracking.figures=false",
-         f"tracking.uri={uri}", "tracking.progress=true", "hydra.run.dir=out"],
-        cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    proc = long_run(uri, tmp_path, "tracking.progress=true")
     try:
         wait_for(STORED.format(3), tmp_path, proc)  # round 3 is in the store
         proc.kill()
@@ -545,12 +552,7 @@ def test_rounds_the_helper_holds_back_are_stored_when_the_run_is_killed(tmp_path
     """With a flush interval longer than the run, the helper holds every round it was
     sent (nothing is in the store yet); a SIGKILL of the run still stores them all."""
     uri = store_at(tmp_path / "mlflow.db")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
-         "tracking.figures=false",
-         f"tracking.uri={uri}", "tracking.flush_interval_s=3600", "tracking.progress=false",
-         "hydra.run.dir=out"],
-        cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    proc = long_run(uri, tmp_path, "tracking.flush_interval_s=3600")
     try:
         # the helper has round 3: its trajectory is staged, not uploaded
         wait_for("out/mlflow_artifacts/*/trajectories/round_003.parquet", tmp_path, proc)
@@ -657,12 +659,7 @@ def test_interrupted_runs_are_killed_and_keep_finished_rounds(tmp_path, store_at
     for sig in (signal.SIGINT, signal.SIGTERM):
         d = tmp_path / sig.name
         d.mkdir()
-        procs[sig] = (d, subprocess.Popen(
-            [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
-         "tracking.figures=false",
-             f"tracking.uri={store_at(d / 'mlflow.db')}", "tracking.progress=true",
-             "hydra.run.dir=out"],
-            cwd=d, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True))
+        procs[sig] = (d, long_run(store_at(d / "mlflow.db"), d, "tracking.progress=true"))
     try:
         for sig, (d, proc) in procs.items():
             wait_for(STORED.format(2), d, proc)  # two finished rounds are in the store
@@ -816,11 +813,7 @@ def test_a_tracking_server_that_dies_mid_run_fails_the_run_in_seconds(tmp_path,
     served_from, uri, server = tracking_server()
     # the run's experiment made first, so that its round 2 is told from another test's
     eid = MlflowClient(uri).create_experiment("hcnm-mixed")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "hcnm_lab", "max_rounds=1000", "sim.round_time_limit_s=30",
-         "tracking.figures=false",
-         f"tracking.uri={uri}", "tracking.progress=false", "hydra.run.dir=out"],
-        cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    proc = long_run(uri, tmp_path)
     try:
         wait_for(f"server-artifacts/{eid}/*/artifacts/trajectories/round_002.parquet",
                  served_from, proc)
