@@ -42,7 +42,6 @@ def test_only_an_entry_point_freezes_what_it_loaded():
     collector's reach; a block without it (library code, the caller's heap) does not."""
     code = """
 import gc
-import os
 from hcnm_lab.startup import loading
 assert gc.get_freeze_count() == 0
 with loading():
