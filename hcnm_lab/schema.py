@@ -282,19 +282,23 @@ class SimCfg(Block):
 
 @dataclass
 class OrientationCfg(Block):
-    """Eq. 5's gain and the error weights (docs/model.md §4)."""
+    """Eq. 5's gain and the error weights (docs/model.md §4). Their values are written
+    once, in conf/orientation/eq5.yaml: here a key missing from it is an error."""
 
     key: ClassVar[str] = "orientation"
-    gamma: Annotated[float, Gt(0)] = 0.5
-    zeta: Annotated[float, Gt(0)] = 1.5
-    w_head: Annotated[float, Ge(0)] = 0.3
-    w_obs: Annotated[float, Ge(0)] = 0.3
-    w_danger: Annotated[float, Ge(0)] = 0.5
+    gamma: Annotated[float, Gt(0)]
+    zeta: Annotated[float, Gt(0)]
+    w_head: Annotated[float, Ge(0)]
+    w_obs: Annotated[float, Ge(0)]
+    w_danger: Annotated[float, Ge(0)]
 
 
 @dataclass
 class SubtasksCfg(Block):
-    """Sensing, discretization and sub-task selection (docs/model.md §2-3).
+    """Sensing, discretization and sub-task selection (docs/model.md §2-3). Their values
+    are written once, in each conf/subtasks/ file: here a key missing from it is an error.
+    ``d_near_static`` and ``d_near_dynamic`` null is the paper's reading (each N threshold
+    is ``d_m``).
 
     Attributes:
         static_levels: Levels of each static sector feature (s_l, s_f, s_r): 2 is the
@@ -311,26 +315,26 @@ class SubtasksCfg(Block):
     """
 
     key: ClassVar[str] = "subtasks"
-    name: str = "signed"
-    rules: str = "priority"
-    theta: Annotated[str, Literal["signed", "binary"]] = "signed"
-    theta_zero_deg: Annotated[float, Interval(ge=0, lt=180)] = 10.0
-    sensor_range: Annotated[float, Gt(0)] = 2.0
-    d_m: Annotated[float, Gt(0)] = 0.9
-    d_near_static: Annotated[float | None, Gt(0)] = None
-    d_near_dynamic: Annotated[float | None, Gt(0)] = None
-    static_levels: Annotated[int, Interval(ge=2, le=3)] = 2
-    sectors: Annotated[str, Literal["per_sector", "min"]] = "per_sector"
-    d_very_near_static: Annotated[float | None, Gt(0)] = None
-    target_near: Annotated[float, Gt(0)] = 1.0
-    theta_ds_deg: Annotated[float, Interval(ge=0, le=180)] = 60.0
-    danger: Annotated[str, Literal["heading", "course"]] = "heading"
-    course_clearance: Annotated[float, Ge(0)] = 0.3
-    course_horizon_s: Annotated[float, Gt(0)] = 5.0
-    front_half_deg: Annotated[float, Gt(0)] = 30.0
-    side_deg: Annotated[float, Gt(0)] = 90.0
-    mover_side_deg: float | None = None
-    walls_are_obstacles: bool = True
+    name: str
+    rules: str
+    theta: Annotated[str, Literal["signed", "binary"]]
+    theta_zero_deg: Annotated[float, Interval(ge=0, lt=180)]
+    sensor_range: Annotated[float, Gt(0)]
+    d_m: Annotated[float, Gt(0)]
+    d_near_static: Annotated[float | None, Gt(0)]
+    d_near_dynamic: Annotated[float | None, Gt(0)]
+    static_levels: Annotated[int, Interval(ge=2, le=3)]
+    sectors: Annotated[str, Literal["per_sector", "min"]]
+    d_very_near_static: Annotated[float | None, Gt(0)]
+    target_near: Annotated[float, Gt(0)]
+    theta_ds_deg: Annotated[float, Interval(ge=0, le=180)]
+    danger: Annotated[str, Literal["heading", "course"]]
+    course_clearance: Annotated[float, Ge(0)]
+    course_horizon_s: Annotated[float, Gt(0)]
+    front_half_deg: Annotated[float, Gt(0)]
+    side_deg: Annotated[float, Gt(0)]
+    mover_side_deg: float | None
+    walls_are_obstacles: bool
 
     @property
     def near_static(self) -> float:
@@ -373,15 +377,16 @@ class RobotCfg(Block):
     """The robot's body and motion. Robot plugins subclass this for their parameters,
     with their own bounds declared on their fields (:class:`Block`) and what needs the clock in
     :meth:`check_clock`; the shared body values are checked with the clock in
-    :func:`hcnm_lab.config.validate.validate_common`."""
+    :func:`hcnm_lab.config.validate.validate_common`. The disk's values are written once,
+    in conf/robot/disk.yaml: here a key missing from a robot's file is an error."""
 
     key: ClassVar[str] = "robot"
-    name: str = "disk"
-    radius: float = 0.25
-    speed: float = 0.2
-    v_max: float = 0.15
-    turn_rate_deg_s: float = 180.0
-    d_s: float = 0.1
+    name: str
+    radius: float
+    speed: float
+    v_max: float
+    turn_rate_deg_s: float
+    d_s: float
 
     def check_clock(self, dt: float) -> None:
         """What this robot needs of ``sim.dt`` (nothing, for the disk)."""
@@ -413,16 +418,17 @@ class LearnerCfg(Block):
 
 @dataclass
 class TrackingCfg:
-    """Where records go: ``mlflow`` (default), ``console`` or ``none``."""
+    """Where records go: ``mlflow`` (default), ``console`` or ``none``. Each one's values
+    are written once, in its conf/tracking/ file: here a key missing from it is an error."""
 
-    name: str = "mlflow"
-    uri: str | None = None
-    experiment: str | None = None
-    artifacts: bool = True
-    figures: bool | None = None
-    progress: bool | None = None
-    background: bool = True
-    flush_interval_s: Annotated[float, Ge(0)] = 1.0
+    name: str
+    uri: str | None
+    experiment: str | None
+    artifacts: bool
+    figures: bool | None
+    progress: bool | None
+    background: bool
+    flush_interval_s: Annotated[float, Ge(0)]
 
 
 @dataclass

@@ -7,6 +7,7 @@ site-packages view without the plugin's distributions and :func:`run_without` ru
 Python with that view as its only site directory. :func:`wait_for` waits until a
 running process has written a file (a stored round), not for its console output.
 :func:`small_disk` mounts a small tmpfs for a test to fill (a full disk).
+:func:`conf_block` builds a config block from conf/, where its defaults are written.
 
 Loaded as a pytest plugin (``-p hcnm_lab.testing`` in pyproject.toml), it compiles the
 project to bytecode before the session (:func:`pytest_sessionstart`), collects without
@@ -28,6 +29,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -107,6 +109,19 @@ def small_disk(d: Path, size: str, request: pytest.FixtureRequest) -> Path:
 def resize(d: Path, size: str) -> None:
     """Give the tmpfs :func:`small_disk` mounted at ``d`` the room ``size``."""
     subprocess.run(["mount", "-o", f"remount,size={size}", str(d)], check=True)
+
+
+def conf_block(schema: type, key: str, *overrides: str, **changes: Any) -> Any:
+    """Block ``key`` of the app's config composed with ``overrides`` (conf/, where every
+    default is written once), built as ``schema`` with ``changes`` on top: how a test
+    makes a block, since the schema holds the types and bounds but no values."""
+    from omegaconf import OmegaConf
+
+    from hcnm_lab.config.composition import compose
+    from hcnm_lab.config.settings import typed
+
+    node = OmegaConf.to_container(compose(["tracking=none", *overrides])[key], resolve=True)
+    return typed(schema, {**node, **changes}, key)
 
 
 @pytest.fixture(scope="session")

@@ -14,6 +14,7 @@ from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.sim import ENGINES, Engine
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.schema import RobotCfg
+from hcnm_lab.testing import conf_block
 
 MODE = {"engine": "events"}
 
@@ -27,7 +28,7 @@ def both_engines(request):
 
 
 def engine(sc, **kw):
-    return Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, kw.pop("limit", 300.0),
+    return Engine(sc, DiskRobot(conf_block(RobotCfg, "robot"), 0.1), 0.1, kw.pop("limit", 300.0),
                   engine=MODE["engine"], **kw)
 
 

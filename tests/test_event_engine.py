@@ -27,6 +27,7 @@ from hcnm_lab.engine.sim import Engine
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.runner import play_round
 from hcnm_lab.schema import RobotCfg
+from hcnm_lab.testing import conf_block
 
 SCENES = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "env").glob("*.yaml"))
 #: Polygon movers (a turning box, a non-rotating L on a timetable) beside a disk.
@@ -110,7 +111,7 @@ def test_ticks_on_an_edge_line_are_played_by_shapely():
     base = scene(obstacles=[{"shape": "box", "center": [5, 5], "size": [2, 2]}])
     outs, trajs, deferred = {}, {}, {}
     for mode in ("ticks", "events"):
-        eng = Engine(base, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0, engine=mode)
+        eng = Engine(base, DiskRobot(conf_block(RobotCfg, "robot"), 0.1), 0.1, 60.0, engine=mode)
         grid = kernels.Grid(eng.field.free)
         horiz = grid.edges[(grid.edges[:, 1] == grid.edges[:, 3])
                            & (np.abs(grid.edges[:, 2] - grid.edges[:, 0]) < 3.0)]

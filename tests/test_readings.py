@@ -14,6 +14,7 @@ from hcnm_lab.config.settings import typed
 from hcnm_lab.engine.scenarios import build_scene, scaled
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.schema import EnvCfg, SubtasksCfg
+from hcnm_lab.testing import conf_block
 
 SCENE = {
     "name": "s", "arena": [10.0, 6.0], "start": {"x": 1.0, "y": 2.0, "heading_deg": 30.0},
@@ -136,8 +137,8 @@ def test_eq21_by_the_least_sector_grades_all_three_alike():
     from hcnm_lab.sensing.states import StateSpace
 
     def features(sectors: str, static, dynamic) -> tuple:
-        cfg = typed(SubtasksCfg, {"sectors": sectors, "d_near_static": 0.6,
-                                  "d_near_dynamic": 1.2}, "subtasks")
+        cfg = conf_block(SubtasksCfg, "subtasks", "subtasks=signed", sectors=sectors,
+                         d_near_static=0.6, d_near_dynamic=1.2)
         f = StateSpace(cfg).features(Readings(static, dynamic, 3.0, 0.0, None))
         return tuple(f[k] for k in ("s_l", "s_f", "s_r", "d_l", "d_f", "d_r"))
 
@@ -147,4 +148,4 @@ def test_eq21_by_the_least_sector_grades_all_three_alike():
     far = ((0.61, 2.0, 0.7), (1.3, 2.0, 2.0))
     assert features("min", *far) == features("per_sector", *far) == (0, 0, 0, 0, 0, 0)
     with pytest.raises(ConfigError, match="subtasks.sectors"):
-        typed(SubtasksCfg, {"sectors": "mean"}, "subtasks")
+        conf_block(SubtasksCfg, "subtasks", "subtasks=signed", sectors="mean")

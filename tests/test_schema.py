@@ -2,13 +2,12 @@
 
 import dataclasses
 import math
-from pathlib import Path
 
 import pytest
 from annotated_types import Ge, Gt, Le, Lt
 from omegaconf import OmegaConf
 
-from hcnm_lab.config.composition import CONF_DIR
+from hcnm_lab.config.composition import compose
 from hcnm_lab.config.settings import TOP_KEYS, Settings
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.plugins import load_plugins
@@ -20,13 +19,34 @@ from hcnm_lab.schema import (
     RobotCfg,
     SimCfg,
     SubtasksCfg,
+    TrackingCfg,
     bounds,
     choices,
 )
 
 load_plugins()
-#: The values a block has no default for: sim's are written once, in conf/config.yaml.
-BASE = {SimCfg: dict(OmegaConf.load(Path(CONF_DIR) / "config.yaml").sim)}
+
+
+def _conf(key: str, *overrides: str) -> dict:
+    return OmegaConf.to_container(compose(["tracking=none", *overrides])[key], resolve=True)
+
+
+#: The blocks whose values are written once, in conf/ (the schema has none of its own),
+#: each with the overrides that give its untuned file, and the fields it leaves to
+#: :class:`LearnerCfg` (the keys every learner shares, defaulted there for plugins).
+WRITTEN_IN_CONF = {
+    SimCfg: ("sim", ()),
+    SubtasksCfg: ("subtasks", ("subtasks=signed", "~subtasks/tuned@subtasks")),
+    OrientationCfg: ("orientation", ("~orientation/tuned@orientation",)),
+    RobotCfg: ("robot", ("robot=disk",)),
+    LEARNERS.get("hcnm").params: ("learner", ("learner=hcnm", "~learner/tuned@learner")),
+    LEARNERS.get("cnm").params: ("learner", ("learner=cnm", "~learner/tuned@learner")),
+    LEARNERS.get("hrlm").params: ("learner", ("learner=hrlm", "~learner/tuned@learner")),
+    TrackingCfg: ("tracking", ("tracking=mlflow",)),
+}
+SHARED = {f.name for f in dataclasses.fields(LearnerCfg)}
+#: The values a block has no default for, from conf/.
+BASE = {block: _conf(key, *overrides) for block, (key, overrides) in WRITTEN_IN_CONF.items()}
 
 
 def make(block, **kw):
@@ -100,9 +120,9 @@ def test_the_bound_says_what_the_value_must_be(block, kw, says):
 
 
 def test_an_optional_bounded_number_may_be_left_out():
-    assert SubtasksCfg(d_near_static=None).d_near_static is None
+    assert make(SubtasksCfg, d_near_static=None).d_near_static is None
     with pytest.raises(ConfigError, match="subtasks.d_near_static: must be a positive number"):
-        SubtasksCfg(d_near_static=0.0)
+        make(SubtasksCfg, d_near_static=0.0)
 
 
 @pytest.mark.parametrize("name", LEARNERS.names())
@@ -132,12 +152,20 @@ def test_a_block_checks_its_own_ranges_when_built(block, kw, key):
     assert err.value.key == key
 
 
-def test_sims_defaults_are_written_once_in_the_apps_config():
-    """The schema has no default of its own for sim's keys (conf/config.yaml's are the
-    ones): a config without one says it is missing, naming it."""
-    assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(SimCfg))
+@pytest.mark.parametrize("block", list(WRITTEN_IN_CONF), ids=lambda b: b.__name__)
+def test_each_default_is_written_once_in_conf_and_a_key_left_out_is_named(block):
+    """The schema has no value of its own for these blocks' keys (their conf/ files have
+    them): each conf/ file gives every key, and a config without one says it is missing,
+    naming it."""
     from hcnm_lab.config.settings import typed
 
-    with pytest.raises(ConfigError) as err:
-        typed(SimCfg, {"dt": 0.1, "recovery": "wait_clear", "engine": "events"}, "sim")
-    assert str(err.value) == "sim.round_time_limit_s: missing; this key is required"
+    key, _ = WRITTEN_IN_CONF[block]
+    own = [f for f in dataclasses.fields(block)
+           if not (issubclass(block, LearnerCfg) and f.name in SHARED)]
+    assert own and all(f.default is dataclasses.MISSING
+                       and f.default_factory is dataclasses.MISSING for f in own)
+    typed(block, BASE[block], key)  # the file gives every key
+    for f in own:
+        with pytest.raises(ConfigError) as err:
+            typed(block, {k: v for k, v in BASE[block].items() if k != f.name}, key)
+        assert str(err.value) == f"{key}.{f.name}: missing; this key is required"

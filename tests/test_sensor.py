@@ -13,6 +13,7 @@ from hcnm_lab.engine.robots import DiskRobot
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.schema import RobotCfg
 from hcnm_lab.sensing.sensor import Sensor, wrap_angle
+from hcnm_lab.testing import conf_block
 
 NONE = np.zeros((0, 2))
 BOX_AHEAD = {"shape": "box", "center": [4.0, 1.0], "size": [1.0, 1.0]}
@@ -119,7 +120,7 @@ def test_reading_the_engines_tracks_at_a_row_is_reading_the_movers_there():
     included, at ticks where a mover is in range and where none is."""
     sc = scene(dynamic_obstacles=[{"path": [[5, 1], [5, 9]], "radius": 0.25},
                                   {"path": [[1, 5], [9, 5]], "radius": 0.3, "speeds": [0.3]}])
-    eng = Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0)
+    eng = Engine(sc, DiskRobot(conf_block(RobotCfg, "robot"), 0.1), 0.1, 60.0)
     s = Sensor(sc, 0.25, sensor_range=3.0, robot_speed=0.2, course_horizon_s=5.0)
     eng.reset()
     seen = set()
@@ -282,7 +283,7 @@ def test_cpa_uses_the_movers_speed_now_not_its_nominal_speed():
     would be sqrt(5) - 0.5."""
     sc = scene(dynamic_obstacles=[{"path": [[5, 1], [5, 3], [5, 9]], "radius": 0.25,
                                    "speeds": [0.1, 0.4]}])
-    eng = Engine(sc, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0)
+    eng = Engine(sc, DiskRobot(conf_block(RobotCfg, "robot"), 0.1), 0.1, 60.0)
     eng.reset()
     eng.env.run(until=225)
     pos, head, speed = eng.movers()
@@ -293,7 +294,7 @@ def test_cpa_uses_the_movers_speed_now_not_its_nominal_speed():
     # while it pauses or waits out a delay it stands: a speed of 0
     parked = scene(dynamic_obstacles=[{"path": [[5, 4], [5, 9]], "radius": 0.25,
                                        "delay_s": 30.0}])
-    eng = Engine(parked, DiskRobot(RobotCfg(), 0.1), 0.1, 60.0)
+    eng = Engine(parked, DiskRobot(conf_block(RobotCfg, "robot"), 0.1), 0.1, 60.0)
     eng.reset()
     eng.env.run(until=100)
     pos, head, speed = eng.movers()

@@ -13,6 +13,7 @@ from hcnm_lab.schema import SubtasksCfg
 from hcnm_lab.sensing.kernels import discretize
 from hcnm_lab.sensing.sensor import Readings
 from hcnm_lab.sensing.states import FEATURES, STATE_FEATURES, STATIC, StateSpace, encode
+from hcnm_lab.testing import conf_block
 
 FAR = (2.0, 2.0, 2.0)
 
@@ -21,14 +22,21 @@ def readings(static=FAR, d_target=5.0, theta=0.0):
     return Readings(static, FAR, d_target, theta, None)
 
 
+def subtasks(**kw):
+    """conf/subtasks/signed.yaml untuned, with the paper's N thresholds (``d_m``), and
+    ``kw``."""
+    return conf_block(SubtasksCfg, "subtasks", "subtasks=signed", "~subtasks/tuned@subtasks",
+                      **{"d_near_static": None, "d_near_dynamic": None, **kw})
+
+
 def graded(**kw):
-    return StateSpace(SubtasksCfg(d_near_static=0.5, static_levels=3, **kw))
+    return StateSpace(subtasks(d_near_static=0.5, static_levels=3, **kw))
 
 
 def test_default_is_two_levels_and_binary_codes():
-    cfg = SubtasksCfg()
+    cfg = subtasks()
     assert cfg.static_levels == 2 and cfg.d_very_near_static is None
-    sp = StateSpace(SubtasksCfg(d_near_static=0.5))
+    sp = StateSpace(subtasks(d_near_static=0.5))
     # Binary sectors: 2^3 * 2 * 3 (S1), 2^6 * 2 (S2), 2 * 3 (S3), 2^8 * 3 (all).
     assert [sp.size(n) for n in ("static", "dynamic", "target", "all")] == [48, 128, 6, 768]
     f = sp.features(readings((0.1, 0.4, 0.6)))
@@ -51,7 +59,7 @@ def test_three_levels_grade_each_static_sector():
 
 def test_very_near_threshold_defaults_to_half_the_static_one():
     assert graded().d_very_near_static == pytest.approx(0.25)
-    sp = StateSpace(SubtasksCfg(d_m=0.3, static_levels=3))  # no d_near_static: d_m
+    sp = StateSpace(subtasks(d_m=0.3, static_levels=3))  # no d_near_static: d_m
     assert sp.d_very_near_static == pytest.approx(0.15)
     assert sp.features(readings((0.15, 0.16, 0.31)))["s_l"] == 2
 
@@ -93,7 +101,7 @@ def test_a_very_near_sector_still_selects_static_avoidance():
 ])
 def test_levels_and_threshold_are_checked(kw, key):
     with pytest.raises(ConfigError) as err:
-        SubtasksCfg(**kw)
+        subtasks(**kw)
     assert err.value.key == key
 
 
@@ -131,7 +139,7 @@ def test_the_kernels_grading_is_the_spaces(kw):
     """The compiled grading at a behaviour's end (kernels.discretize, what
     perceive_coded keys on) gives the features StateSpace.features gives, on random
     readings and on readings one float either side of every threshold."""
-    sp = StateSpace(SubtasksCfg(d_near_static=0.5, **kw))
+    sp = StateSpace(subtasks(d_near_static=0.5, **kw))
     levels = sp.levels()
     rng = np.random.default_rng(3)
     edges = {"s": [sp.d_near_static, sp.d_very_near_static], "d": [sp.d_near_dynamic],
@@ -164,7 +172,7 @@ def test_the_kernels_grading_is_the_spaces(kw):
         seen.add(tuple(digits))
     assert len(seen) > 100  # many feature combinations were graded
     # danger: course needs the closest approach, computed in Python: not graded there
-    course = StateSpace(SubtasksCfg(danger="course"))
+    course = StateSpace(subtasks(danger="course"))
     assert len(course.levels()) == 0 and discretize(np.zeros(10), course.levels()) == -1
 
 
@@ -174,7 +182,7 @@ def test_a_perception_is_read_only_and_pickles_and_copies():
     import copy
     import pickle
 
-    sp = StateSpace(SubtasksCfg(d_near_static=0.5))
+    sp = StateSpace(subtasks(d_near_static=0.5))
     a, b = sp.perceive(readings((0.1, 2.0, 2.0))), sp.perceive(readings((0.2, 2.0, 2.0)))
     assert a.features is b.features and a.states is b.states
     with pytest.raises(TypeError):

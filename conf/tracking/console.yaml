@@ -6,3 +6,4 @@ artifacts: false
 figures: false
 progress: true
 background: false
+flush_interval_s: 1.0     # unused without a store (conf/tracking/mlflow.yaml)

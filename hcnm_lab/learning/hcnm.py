@@ -33,11 +33,12 @@ from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 
-@dataclass
+@dataclass(kw_only=True)
 class HCNMParams(LearnerCfg):
-    """HCNM's parameters (docs/model.md §4). The defaults are the untuned ones of
-    conf/learner/base/cognitive.yaml (the paper's values, the model's starting values,
-    additions off); the tuned values live in conf/learner/tuned/hcnm.yaml.
+    """HCNM's parameters (docs/model.md §4): each one's type and bounds. Their values are
+    written once, in conf/learner/base/cognitive.yaml (the untuned ones: the paper's values,
+    the model's starting values, additions off; here a key missing there is an error), and
+    the tuned ones in conf/learner/tuned/hcnm.yaml.
 
     ``eval_policy``: how evaluation rounds choose; ``carry``: what a warm start keeps.
     ``mover_cooling``: lambda in a scene with a mover (null: ``cooling`` everywhere); the
@@ -45,24 +46,23 @@ class HCNMParams(LearnerCfg):
     more", Sec. 4.2.2), and ``learner.mover_cooling=0.95`` is that reading.
     """
 
-    name: str = "hcnm"
-    update: Annotated[str, Literal["boltzmann", "linear"]] = "boltzmann"
-    kb_t0: Annotated[float, Gt(0)] = 10000.0
-    cooling: Annotated[float, Interval(gt=0, le=1)] = 0.9
-    mover_cooling: Annotated[float | None, Interval(gt=0, le=1)] = None
-    steps_per_temperature: Annotated[int, Ge(1)] = 1
-    t_min: Annotated[float, Gt(0)] = 1e-6
-    collision_reheat: Annotated[float, Ge(1)] = 1.0  # 1 turns the reheating off
-    reheat_max: float = 1.0
-    p_min: Annotated[float, Gt(0)] = 0.001
-    p_max: Annotated[float, Lt(1)] = 0.999
-    beta: Annotated[float, Interval(gt=0, le=1)] = 0.5
-    v_init: float = 1.0
-    eta: Annotated[float, Interval(gt=0, le=1)] = 0.1
-    delta_scale: Annotated[float, Gt(0)] = 0.05
-    eval_policy: Annotated[str, Literal["final", "learned", "selection"]] = "final"
-    carry: Annotated[str, Literal["both", "P", "V"]] = "both"
-    restart_temperature: bool = True
+    update: Annotated[str, Literal["boltzmann", "linear"]]
+    kb_t0: Annotated[float, Gt(0)]
+    cooling: Annotated[float, Interval(gt=0, le=1)]
+    mover_cooling: Annotated[float | None, Interval(gt=0, le=1)]
+    steps_per_temperature: Annotated[int, Ge(1)]
+    t_min: Annotated[float, Gt(0)]
+    collision_reheat: Annotated[float, Ge(1)]  # 1 turns the reheating off
+    reheat_max: float
+    p_min: Annotated[float, Gt(0)]
+    p_max: Annotated[float, Lt(1)]
+    beta: Annotated[float, Interval(gt=0, le=1)]
+    v_init: float
+    eta: Annotated[float, Interval(gt=0, le=1)]
+    delta_scale: Annotated[float, Gt(0)]
+    eval_policy: Annotated[str, Literal["final", "learned", "selection"]]
+    carry: Annotated[str, Literal["both", "P", "V"]]
+    restart_temperature: bool
 
     def check(self) -> None:
         """The bounds that relate one value to another, as one-line config errors."""
@@ -71,12 +71,10 @@ class HCNMParams(LearnerCfg):
         require("learner.p_min", self.p_min < self.p_max, "need 0 < p_min < p_max < 1")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class CNMParams(HCNMParams):
-    """The single-structure CNM: HCNM's parameters with ``structure: single``."""
-
-    name: str = "cnm"
-    structure: str = "single"
+    """The single-structure CNM: HCNM's parameters; conf/learner/cnm.yaml gives it
+    ``structure: single``."""
 
 
 @LEARNERS.register("hcnm", params=HCNMParams)

@@ -25,23 +25,23 @@ from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 
-@dataclass
+@dataclass(kw_only=True)
 class HRLMParams(LearnerCfg):
-    """HRLM's parameters: docs/model.md §5's untuned values (conf/learner/hrlm.yaml); the tuned
-    ones live in conf/learner/tuned/hrlm.yaml."""
+    """HRLM's parameters: each one's type and bounds. Their values are written once, in
+    conf/learner/hrlm.yaml (docs/model.md §5's untuned values; here a key missing there is
+    an error), and the tuned ones in conf/learner/tuned/hrlm.yaml."""
 
-    name: str = "hrlm"
-    alpha: Annotated[float, Interval(gt=0, le=1)] = 0.1
-    discount: Annotated[float, Interval(ge=0, le=1)] = 0.9
-    eps0: Annotated[float, Interval(ge=0, le=1)] = 1.0
-    eps_decay: Annotated[float, Interval(gt=0, le=1)] = 0.99
-    eps_min: Annotated[float, Interval(ge=0, le=1)] = 0.01
-    collision_reheat: Annotated[float, Ge(1)] = 1.0  # 1 turns the reheating off
-    reheat_max: float = 1.0
-    q_init: float = 0.0
-    goal_reward: float = 1.0
-    collision_reward: float = -1.0
-    eval_policy: Annotated[str, Literal["final", "learned", "selection"]] = "final"
+    alpha: Annotated[float, Interval(gt=0, le=1)]
+    discount: Annotated[float, Interval(ge=0, le=1)]
+    eps0: Annotated[float, Interval(ge=0, le=1)]
+    eps_decay: Annotated[float, Interval(gt=0, le=1)]
+    eps_min: Annotated[float, Interval(ge=0, le=1)]
+    collision_reheat: Annotated[float, Ge(1)]  # 1 turns the reheating off
+    reheat_max: float
+    q_init: float
+    goal_reward: float
+    collision_reward: float
+    eval_policy: Annotated[str, Literal["final", "learned", "selection"]]
 
     def check(self) -> None:
         """The exploration ceiling lies between the floor and 1 (one-line config error)."""

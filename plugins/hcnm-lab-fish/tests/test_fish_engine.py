@@ -10,6 +10,7 @@ from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.schema import EnvCfg, RobotCfg
+from hcnm_lab.testing import conf_block
 from omegaconf import OmegaConf
 
 from hcnm_lab_fish.fish import FishCfg, FishRobot
@@ -41,7 +42,7 @@ def test_the_body_length_collides_where_a_disk_of_its_width_does_not():
     sc = scene((2.0, 2.0, 0.0), BOX)  # facing +x; the box is 0.2 m to the left
     cmd = Command(math.radians(90), 0.0, 0)  # turn left in place: the head swings into it
     fish = Engine(sc, FishRobot(FishCfg(), DT), DT, LIMIT)
-    disk = Engine(sc, DiskRobot(RobotCfg(radius=0.05, d_s=0.05), DT), DT, LIMIT)
+    disk = Engine(sc, DiskRobot(conf_block(RobotCfg, "robot", radius=0.05, d_s=0.05), DT), DT, LIMIT)
     fish.reset(), disk.reset()
     assert not fish.field.collides(2.0, 2.0)  # the centre is clear of the box
     assert run(fish, cmd).collided

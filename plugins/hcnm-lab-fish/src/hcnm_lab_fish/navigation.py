@@ -142,13 +142,15 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
         ReportError: The run logged no trajectories.
     """
     from hcnm_lab.config.assemble import assemble
+    from hcnm_lab.config.composition import compose
     from hcnm_lab.config.settings import TOP_KEYS
     from hcnm_lab.plugins import load_plugins
     from hcnm_lab.report.runs import run_config, trajectories
+    from omegaconf import OmegaConf
 
     load_plugins()
     cfg = {k: v for k, v in run_config(run_id, uri).items() if k in TOP_KEYS}
-    cfg["tracking"] = {"name": "none"}
+    cfg["tracking"] = OmegaConf.to_container(compose(["tracking=none"]).tracking)  # conf/'s
     if isinstance(cfg.get("learner"), dict):
         cfg["learner"] = {**cfg["learner"], "init_from": None}  # the scene is all we need
     world = assemble(cfg=cfg, record=False, path_ratio=False)[1]

@@ -12,3 +12,12 @@ front_half_deg: 30.0
 side_deg: 90.0
 walls_are_obstacles: true
 sectors: per_sector      # Eq. 21: per sector, or min (the paper's formula); docs/choices.md
+# As conf/subtasks/signed.yaml's, with the paper's N thresholds (d_m) and no option on:
+d_near_static: null      # static N within d_m
+d_near_dynamic: null     # mover N within d_m
+static_levels: 2         # F / N (the paper)
+d_very_near_static: null
+danger: heading          # Eq. 23
+course_clearance: 0.3    # m (danger: course only)
+course_horizon_s: 5.0    # s (danger: course only)
+mover_side_deg: null     # side_deg
