@@ -32,17 +32,16 @@ def _conf(key: str, *overrides: str) -> dict:
 
 
 #: The blocks whose values are written once, in conf/ (the schema has none of its own),
-#: each with the overrides that give its untuned file, and the fields it leaves to
+#: each with the overrides that give its file, and the fields it leaves to
 #: :class:`LearnerCfg` (the keys every learner shares, defaulted there for plugins).
 WRITTEN_IN_CONF = {
     SimCfg: ("sim", ()),
     SubtasksCfg: ("subtasks", ("subtasks=signed", "~subtasks/tuned@subtasks")),
     OrientationCfg: ("orientation", ("~orientation/tuned@orientation",)),
-    RobotCfg: ("robot", ("robot=disk",)),
-    LEARNERS.get("hcnm").params: ("learner", ("learner=hcnm", "~learner/tuned@learner")),
-    LEARNERS.get("cnm").params: ("learner", ("learner=cnm", "~learner/tuned@learner")),
-    LEARNERS.get("hrlm").params: ("learner", ("learner=hrlm", "~learner/tuned@learner")),
     TrackingCfg: ("tracking", ("tracking=mlflow",)),
+    # every registered robot and learner, the plugins' too (a learner's tuned values merged)
+    **{ROBOTS.get(n).params: ("robot", (f"robot={n}",)) for n in ROBOTS.names()},
+    **{LEARNERS.get(n).params: ("learner", (f"learner={n}",)) for n in LEARNERS.names()},
 }
 SHARED = {f.name for f in dataclasses.fields(LearnerCfg)}
 #: The values a block has no default for, from conf/.

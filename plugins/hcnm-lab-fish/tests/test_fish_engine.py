@@ -41,7 +41,7 @@ BOX = [{"shape": "box", "center": [2.0, 2.2], "size": [0.4, 0.1]}]
 def test_the_body_length_collides_where_a_disk_of_its_width_does_not():
     sc = scene((2.0, 2.0, 0.0), BOX)  # facing +x; the box is 0.2 m to the left
     cmd = Command(math.radians(90), 0.0, 0)  # turn left in place: the head swings into it
-    fish = Engine(sc, FishRobot(FishCfg(), DT), DT, LIMIT)
+    fish = Engine(sc, FishRobot(conf_block(FishCfg, "robot", "robot=fish"), DT), DT, LIMIT)
     disk = Engine(sc, DiskRobot(conf_block(RobotCfg, "robot", radius=0.05, d_s=0.05), DT), DT, LIMIT)
     fish.reset(), disk.reset()
     assert not fish.field.collides(2.0, 2.0)  # the centre is clear of the box
@@ -51,7 +51,7 @@ def test_the_body_length_collides_where_a_disk_of_its_width_does_not():
 
 def test_after_a_turning_collision_the_fish_turns_back_to_a_free_pose():
     sc = scene((2.0, 2.0, 0.0), BOX)
-    eng = Engine(sc, FishRobot(FishCfg(), DT), DT, LIMIT)
+    eng = Engine(sc, FishRobot(conf_block(FishCfg, "robot", "robot=fish"), DT), DT, LIMIT)
     eng.reset()
     out = run(eng, Command(math.radians(90), 0.0, 0))
     assert out.collided

@@ -8,14 +8,20 @@ import numpy as np
 import pytest
 from hcnm_lab.engine.robots import Command, RobotState
 from hcnm_lab.errors import ConfigError
+from hcnm_lab.testing import conf_block
 
 from hcnm_lab_fish.fish import FishCfg, FishRobot, body_wave, body_wave_slope
 
 DT = 0.1
 
 
+def fish_cfg(**kw) -> FishCfg:
+    """conf/robot/fish.yaml's fish, with ``kw``."""
+    return conf_block(FishCfg, "robot", "robot=fish", **kw)
+
+
 def fish(**kw) -> FishRobot:
-    return FishRobot(FishCfg(**kw), DT, np.random.default_rng(0))
+    return FishRobot(fish_cfg(**kw), DT, np.random.default_rng(0))
 
 
 def test_eq27_at_known_points():
@@ -147,7 +153,7 @@ def test_a_big_wave_widens_the_body_where_it_swings():
                                      ({"c1": float("nan")}, "robot.c1")])
 def test_bad_parameters_are_one_line_config_errors(kw, key):
     with pytest.raises(ConfigError) as err:  # the block checks itself, then with the clock
-        FishCfg(**kw).check_clock(DT)
+        fish_cfg(**kw).check_clock(DT)
     assert err.value.key == key
     assert "\n" not in str(err.value)
 

@@ -55,7 +55,8 @@ RECOIL_POINTS = 256
 
 @dataclass
 class FishCfg(RobotCfg):
-    """The robotic fish's body and wave (Eq. 27); defaults are a small (0.3 m) fish.
+    """The robotic fish's body and wave (Eq. 27); the values are written once, in
+    conf/robot/fish.yaml (a small, 0.3 m fish; a key missing there is an error).
 
     Attributes:
         radius: Half the body width (m); every body circle has this radius.
@@ -69,17 +70,17 @@ class FishCfg(RobotCfg):
         body_length: Snout to tail tip (m).
     """
 
-    name: str = "fish"
-    radius: Annotated[float, Gt(0)] = 0.05
-    speed: Annotated[float, Gt(0)] = 0.1
-    v_max: float = 0.15
-    turn_rate_deg_s: float = 90.0
-    d_s: float = 0.05
-    c1: IsFinite[float] = 0.05
-    c2: IsFinite[float] = 0.2
-    wavelength: Annotated[float, Gt(0)] = 0.4
-    f: Annotated[float, Gt(0)] = 1.0
-    body_length: Annotated[float, Gt(0)] = 0.3
+    name: str
+    radius: Annotated[float, Gt(0)]
+    speed: Annotated[float, Gt(0)]
+    v_max: float
+    turn_rate_deg_s: float
+    d_s: float
+    c1: IsFinite[float]
+    c2: IsFinite[float]
+    wavelength: Annotated[float, Gt(0)]
+    f: Annotated[float, Gt(0)]
+    body_length: Annotated[float, Gt(0)]
 
     def check(self) -> None:
         """The body holds its head circle (one line, keyed ``robot.*``); each value's own

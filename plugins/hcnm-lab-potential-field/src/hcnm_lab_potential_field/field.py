@@ -38,9 +38,10 @@ from hcnm_lab.sensing.states import Perception
 MIN_CLEARANCE = 0.01
 
 
-@dataclass
+@dataclass(kw_only=True)
 class PotentialFieldParams(LearnerCfg):
-    """The controller's gains (the ``learner`` block of ``learner=potential_field``); the
+    """The controller's gains (the ``learner`` block of ``learner=potential_field``; their
+    values are written once, in conf/learner/potential_field.yaml); the
     keys every learner has (``structure``: the tree it walks) come from
     :class:`~hcnm_lab.schema.LearnerCfg`.
 
@@ -52,11 +53,11 @@ class PotentialFieldParams(LearnerCfg):
         vortex: Add the vortex term that leads round an obstacle ahead.
     """
 
-    name: str = "potential_field"
-    k_att: Annotated[float, Ge(0)] = 1.0
-    k_rep: Annotated[float, Ge(0)] = 0.05
-    influence: Annotated[float | None, Gt(0)] = None
-    vortex: bool = True
+    name: str
+    k_att: Annotated[float, Ge(0)]
+    k_rep: Annotated[float, Ge(0)]
+    influence: Annotated[float | None, Gt(0)]
+    vortex: bool
 
 
 class PotentialField(Learner):

@@ -35,7 +35,7 @@ from __future__ import annotations
 import difflib
 import inspect
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -91,9 +91,11 @@ def algorithms() -> dict[str, type]:
     return out
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Sb3Params(LearnerCfg):
-    """An SB3 learner's parameters (the ``learner`` block; conf/learner/dqn.yaml etc.).
+    """An SB3 learner's parameters (the ``learner`` block): each one's type and bounds;
+    their values are written once, in conf/learner/dqn.yaml, ppo.yaml, a2c.yaml and
+    sb3.yaml (a key missing there is an error).
 
     Attributes:
         algorithm: SB3's class name: ``DQN``, ``PPO``, ``A2C`` or an sb3-contrib one.
@@ -111,16 +113,16 @@ class Sb3Params(LearnerCfg):
         torch_threads: torch's intra-op threads (1: sweeps run one job per core).
     """
 
-    name: str = "sb3"
-    structure: Annotated[str, Literal["single"]] = "single"
-    algorithm: str = "PPO"
-    policy: str = "MlpPolicy"
-    observation: Annotated[str, Literal["discrete", "raw"]] = "discrete"
-    reward: Annotated[str, Literal["orientation", "single"]] = "orientation"
-    schedule_steps: Annotated[int, Gt(0)] = 20_000
-    hyperparams: dict[str, Any] = field(default_factory=dict)
-    eval_policy: Annotated[str, Literal["final", "selection"]] = "final"
-    torch_threads: Annotated[int, Ge(1)] = 1
+    name: str
+    structure: Annotated[str, Literal["single"]]
+    algorithm: str
+    policy: str
+    observation: Annotated[str, Literal["discrete", "raw"]]
+    reward: Annotated[str, Literal["orientation", "single"]]
+    schedule_steps: Annotated[int, Gt(0)]
+    hyperparams: dict[str, Any]
+    eval_policy: Annotated[str, Literal["final", "selection"]]
+    torch_threads: Annotated[int, Ge(1)]
 
     def check(self) -> None:
         """The algorithm exists and takes every ``hyperparams`` key (one-line errors)."""
