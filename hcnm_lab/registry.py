@@ -26,6 +26,7 @@ class Entry(Generic[T]):
         obj: The factory or class.
         params: Optional dataclass that validates the entry's config block.
         source: Where it came from (``hcnm_lab`` or a plugin's distribution name).
+        label: Its display name in tables and figures (``DQN``); empty: ``name``.
     """
 
     name: str
@@ -33,6 +34,7 @@ class Entry(Generic[T]):
     params: type | None = None
     source: str = "hcnm_lab"
     doc: str = field(default="", compare=False)
+    label: str = ""
 
 
 class Registry(Generic[T]):
@@ -46,7 +48,8 @@ class Registry(Generic[T]):
         self._entries: dict[str, Entry[T]] = {}
 
     def register(
-        self, name: str, obj: T | None = None, *, params: type | None = None
+        self, name: str, obj: T | None = None, *, params: type | None = None,
+        label: str = "",
     ) -> Callable[[T], T] | T:
         """Register ``obj`` under ``name``; usable as a decorator.
 
@@ -63,7 +66,7 @@ class Registry(Generic[T]):
                 )
             doc = (getattr(target, "__doc__", None) or "").strip().splitlines()
             self._entries[name] = Entry(
-                name, target, params, Registry.current_source, doc[0] if doc else ""
+                name, target, params, Registry.current_source, doc[0] if doc else "", label
             )
             return target
 

@@ -225,6 +225,20 @@ def test_transfer_reads_columns_stored_as_objects():
     assert both["d_time_s"].est == 150.0 - 400.0  # never: 4 x 100 s
 
 
+def test_a_plugins_learner_is_shown_by_the_label_it_registered():
+    from hcnm_lab.registry import LEARNERS
+    from hcnm_lab.report import tables
+
+    LEARNERS.register("zz_labelled", object, label="ZZ Labelled")
+    LEARNERS.register("zz_plain", object)
+    try:
+        assert tables.label("zz_labelled") == "ZZ Labelled"
+        assert tables.label("zz_plain") == "zz_plain"  # no label: its name
+    finally:
+        LEARNERS.unregister("zz_labelled")
+        LEARNERS.unregister("zz_plain")
+
+
 def test_names_orders_and_colours():
     from hcnm_lab.report import tables
 
@@ -232,7 +246,7 @@ def test_names_orders_and_colours():
     assert tables.SCENES == ("static", "dynamic", "mixed", "utrap")
     assert tables.LABELS == {"hcnm": "HCNM", "cnm": "single CNM", "hrlm": "HRLM"}
     assert tables.COLORS == {"hcnm": "tab:blue", "cnm": "tab:orange", "hrlm": "tab:green"}
-    assert tables.label("cnm") == "single CNM" and tables.label("ppo") == "ppo"
+    assert tables.label("cnm") == "single CNM" and tables.label("zz_unknown") == "zz_unknown"
     assert tables.order(["b", "x", "a", "x", "hrlm", "hcnm"], tables.LEARNERS) \
         == ["hcnm", "hrlm", "a", "b", "x"]
     df = pd.DataFrame({"scene": ["utrap", "heldout_b", "static", "heldout_a", "utrap"],

@@ -44,8 +44,13 @@ def colors_for(learners: Sequence[str]) -> dict[str, str]:
 
 
 def label(learner: str) -> str:
-    """Display name of a learner (``hcnm`` -> ``HCNM``)."""
-    return LABELS.get(learner, learner)
+    """Display name of a learner (``hcnm`` -> ``HCNM``): :data:`LABELS`', else the label
+    a plugin registered it with (``dqn`` -> ``DQN``), else its name."""
+    if learner in LABELS:
+        return LABELS[learner]
+    from hcnm_lab.registry import LEARNERS
+
+    return (LEARNERS.get(learner).label if learner in LEARNERS else "") or learner
 
 
 def order(values: Sequence[str], preferred: Sequence[str]) -> list[str]:

@@ -19,4 +19,5 @@ def register() -> None:
 
     from hcnm_lab_potential_field.field import PotentialField, PotentialFieldParams
 
-    LEARNERS.register("potential_field", PotentialField, params=PotentialFieldParams)
+    LEARNERS.register("potential_field", PotentialField, params=PotentialFieldParams,
+                      label="potential field")

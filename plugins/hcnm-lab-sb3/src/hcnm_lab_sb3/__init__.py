@@ -24,4 +24,5 @@ def register() -> None:
     from hcnm_lab_sb3.learner import Sb3Learner, Sb3Params
 
     for name in NAMES:
-        LEARNERS.register(name, Sb3Learner, params=Sb3Params)
+        LEARNERS.register(name, Sb3Learner, params=Sb3Params,
+                          label="SB3" if name == "sb3" else name.upper())
