@@ -370,11 +370,28 @@ def learning(seeds: int, scenes: list[str], learners: list[str], extra: list[str
 
 def _run_all(tasks: list[tuple[str, str, int, list[str]]], jobs: int) -> list[dict[str, Any]]:
     """Every task's :func:`one_run` result, in order: on ``jobs`` processes, or in this
-    one for a single job."""
+    one for a single job. Progress on stderr: the runs done so far, a line at most every
+    :data:`PROGRESS_S` seconds, and one at the end."""
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
-            return list(ex.map(_one_run, tasks))
-    return [_one_run(t) for t in tasks]
+            return _with_progress(ex.map(_one_run, tasks), len(tasks))
+    return _with_progress(map(_one_run, tasks), len(tasks))
+
+
+#: Seconds between two progress lines of a long benchmark.
+PROGRESS_S = 10.0
+
+
+def _with_progress(results: Any, total: int) -> list[dict[str, Any]]:
+    t0 = last = time.perf_counter()
+    out = []
+    for i, r in enumerate(results, 1):
+        out.append(r)
+        now = time.perf_counter()
+        if now - last >= PROGRESS_S or i == total:
+            print(f"learning: {i}/{total} runs ({now - t0:.0f} s)", file=sys.stderr, flush=True)
+            last = now
+    return out
 
 
 def tracking_cost(repeats: int, uri: str, scene: str = "mixed",

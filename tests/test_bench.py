@@ -20,7 +20,9 @@ def test_learning_prints_one_json_object_per_scene_and_learner(capsys, tmp_path)
     main(["learning", "--json", "--seeds", "2", "--scenes", "static", "utrap", SHORT[0],
           "--learners", "hcnm", "hrlm", "--jobs", "1", "--runs-csv",
           str(tmp_path / "runs.csv"), "--", *SHORT[1:], "~learner/tuned@learner"])
-    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    captured = capsys.readouterr()
+    rows = [json.loads(line) for line in captured.out.splitlines()]
+    assert any(line.startswith("learning: 8/8 runs (") for line in captured.err.splitlines())
     # every run in the CSV, and the rows are the means of its runs
     from hcnm_lab.report.aggregate import read_runs_csv
 
