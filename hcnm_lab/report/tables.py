@@ -44,7 +44,7 @@ def colors_for(learners: Sequence[str]) -> dict[str, str]:
 
 
 def label(learner: str) -> str:
-    """Display name of a learner (``hcnm`` -> ``HCNM``): :data:`LABELS`', else the label
+    """Display name of a learner (``hcnm`` -> ``HCNM``): from :data:`LABELS`, else the label
     a plugin registered it with (``dqn`` -> ``DQN``), else its name."""
     if learner in LABELS:
         return LABELS[learner]
