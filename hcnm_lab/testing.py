@@ -111,17 +111,22 @@ def resize(d: Path, size: str) -> None:
     subprocess.run(["mount", "-o", f"remount,size={size}", str(d)], check=True)
 
 
-def conf_block(schema: type, key: str, *overrides: str, **changes: Any) -> Any:
+def conf_values(key: str, *overrides: str) -> dict[str, Any]:
     """Block ``key`` of the app's config composed with ``overrides`` (conf/, where every
-    default is written once), built as ``schema`` with ``changes`` on top: how a test
-    makes a block, since the schema holds the types and bounds but no values."""
+    default is written once), as a plain dict."""
     from omegaconf import OmegaConf
 
     from hcnm_lab.config.composition import compose
+
+    return OmegaConf.to_container(compose(["tracking=none", *overrides])[key], resolve=True)
+
+
+def conf_block(schema: type, key: str, *overrides: str, **changes: Any) -> Any:
+    """:func:`conf_values` built as ``schema`` with ``changes`` on top: how a test makes a
+    block, since the schema holds the types and bounds but no values."""
     from hcnm_lab.config.settings import typed
 
-    node = OmegaConf.to_container(compose(["tracking=none", *overrides])[key], resolve=True)
-    return typed(schema, {**node, **changes}, key)
+    return typed(schema, {**conf_values(key, *overrides), **changes}, key)
 
 
 @pytest.fixture(scope="session")

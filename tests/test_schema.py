@@ -5,9 +5,7 @@ import math
 
 import pytest
 from annotated_types import Ge, Gt, Le, Lt
-from omegaconf import OmegaConf
 
-from hcnm_lab.config.composition import compose
 from hcnm_lab.config.settings import TOP_KEYS, Settings
 from hcnm_lab.errors import ConfigError
 from hcnm_lab.plugins import load_plugins
@@ -23,12 +21,9 @@ from hcnm_lab.schema import (
     bounds,
     choices,
 )
+from hcnm_lab.testing import conf_values
 
 load_plugins()
-
-
-def _conf(key: str, *overrides: str) -> dict:
-    return OmegaConf.to_container(compose(["tracking=none", *overrides])[key], resolve=True)
 
 
 #: The blocks whose values are written once, in conf/ (the schema has none of its own),
@@ -45,7 +40,7 @@ WRITTEN_IN_CONF = {
 }
 SHARED = {f.name for f in dataclasses.fields(LearnerCfg)}
 #: The values a block has no default for, from conf/.
-BASE = {block: _conf(key, *overrides) for block, (key, overrides) in WRITTEN_IN_CONF.items()}
+BASE = {block: conf_values(key, *overrides) for block, (key, overrides) in WRITTEN_IN_CONF.items()}
 
 
 def make(block, **kw):
