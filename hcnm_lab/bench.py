@@ -42,10 +42,11 @@ with it on (:func:`startup_cost`).
 sample-efficiency curves over a long budget of learning rounds, resumable
 (:mod:`hcnm_lab.report.curves`).
 
-``python -m hcnm_lab.bench gym [--scene S] [--num-envs 16] [--seconds 5] [--irsim PYTHON]``:
-the Gymnasium door's speed with random actions (:func:`gym_speed`): the single env (the
-loop of Gymnasium's ``benchmark_step``, counting ticks too) and ``gymnasium.make_vec`` of ``--num-envs`` copies, sync
-and async, in steps per second and simulated seconds per second (a step here is one leaf
+``python -m hcnm_lab.bench gym [--scene S] [--num-envs 16] [--seconds 5] [--modes ...]
+[--irsim PYTHON]``: the Gymnasium door's speed with random actions (:func:`gym_speed`): the
+single env (the loop of Gymnasium's ``benchmark_step``, counting ticks too) and
+``gymnasium.make_vec`` of ``--num-envs`` copies, batched (:class:`hcnm_lab.gym.NavVectorEnv`,
+make_vec's default), sync and async, in steps per second and simulated seconds per second (a step here is one leaf
 behaviour, several 0.1 s ticks); with ``--irsim``, a Python that has ir-sim, the peer's
 own benchmark (docs/peers/irsim) in the same run, one 0.1 s tick a step.
 """
@@ -484,8 +485,12 @@ def _curves_main(argv: list[str]) -> None:
     raise SystemExit(curves(argv))
 
 
+#: ``bench gym --modes``: make_vec's vectorization mode of each.
+VECTOR_MODES = {"batched": "vector_entry_point", "sync": "sync", "async": "async"}
+
+
 def gym_speed(scene: str = "mixed", num_envs: int = 16, seconds: float = 5.0,
-              modes: tuple[str, ...] = ("sync", "async"), seed: int = 0) -> list[dict[str, Any]]:
+              modes: tuple[str, ...] = tuple(VECTOR_MODES), seed: int = 0) -> list[dict[str, Any]]:
     """Steps per second of ``hcnm_lab/Nav-v0`` under random actions, reset at each
     episode's end: one env, then ``make_vec`` of ``num_envs`` in each of ``modes`` (a
     vector step counts ``num_envs`` steps). Each row also has the simulated seconds per
@@ -510,8 +515,8 @@ def gym_speed(scene: str = "mixed", num_envs: int = 16, seconds: float = 5.0,
                  "steps_per_s": round(steps / wall), "sim_s_per_s": round(ticks * dt / wall)})
     env.close()
     for mode in modes:
-        vec = gymnasium.make_vec("hcnm_lab/Nav-v0", num_envs=num_envs,
-                                 vectorization_mode=mode, scene=scene)
+        vec = gymnasium.make_vec("hcnm_lab/Nav-v0", num_envs=num_envs, scene=scene,
+                                 vectorization_mode=VECTOR_MODES.get(mode, mode))
         vec.reset(seed=seed)
         vec.action_space.seed(seed)
         steps, ticks, t0 = 0, 0, time.perf_counter()
@@ -555,7 +560,9 @@ def _gym_main(argv: list[str]) -> None:
     p.add_argument("--scene", default="mixed")
     p.add_argument("--num-envs", type=int, default=16)
     p.add_argument("--seconds", type=float, default=5.0, help="wall seconds per row")
-    p.add_argument("--modes", nargs="*", default=["sync", "async"])
+    p.add_argument("--modes", nargs="*", default=list(VECTOR_MODES), choices=list(VECTOR_MODES),
+                   help="batched: hcnm_lab.gym.NavVectorEnv, make_vec's default; sync, "
+                   "async: Gymnasium's own vector envs over the single env")
     p.add_argument("--irsim", metavar="PYTHON", help="a Python with ir-sim installed")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)

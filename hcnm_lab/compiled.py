@@ -19,7 +19,8 @@ from pathlib import Path
 import numba
 
 #: The modules that define kernels, relative to the package.
-KERNEL_MODULES = ("engine/kernels.py", "sensing/kernels.py", "learning/operant.py")
+KERNEL_MODULES = ("engine/kernels.py", "sensing/kernels.py", "sensing/batch.py",
+                  "learning/operant.py")
 
 
 def sources_digest(root: Path) -> str:

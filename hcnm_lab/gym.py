@@ -33,11 +33,15 @@ import numpy as np
 try:
     import gymnasium
     from gymnasium import spaces
+    from gymnasium.vector import AutoresetMode, VectorEnv
+    from gymnasium.vector.utils import batch_space
 except ModuleNotFoundError as e:  # an optional extra: say how to get it
     raise ModuleNotFoundError(
         "hcnm_lab.gym needs gymnasium: pip install 'hcnm-lab[gym]'", name=e.name) from e
 
+from hcnm_lab.engine import kernels
 from hcnm_lab.errors import UnknownNameError, UserError
+from hcnm_lab.sensing.states import SUBTASKS
 
 ENV_ID = "hcnm_lab/Nav-v0"
 OBSERVATIONS = ("discrete", "raw")
@@ -240,10 +244,297 @@ class NavEnv(gymnasium.Env):
                 "heading": eng.state.heading}
 
 
+class NavVectorEnv(VectorEnv):
+    """``num_envs`` copies of one scene stepped together: what ``gymnasium.make_vec(
+    "hcnm_lab/Nav-v0", num_envs=N, ...)`` builds (its vector entry point; ``sync`` and
+    ``async`` give Gymnasium's own). Each copy is a :class:`NavEnv` with the keyword
+    arguments given; a step plays every copy's behaviour in one compiled call
+    (:mod:`hcnm_lab.sensing.batch`) and returns what the copies' own steps would, the
+    rewards to the last few bits (that module's docstring). A copy that ended resets on
+    its next step, whose action it ignores (Gymnasium's ``NEXT_STEP`` autoreset).
+
+    Stepped in Python, one copy after the other, when the compiled call cannot play the
+    scene (a robot with its own motion, ``sim.engine=ticks``, ``record=True``,
+    ``subtasks.danger=course``, a sensor narrowed by an STRtree): :attr:`batched` says
+    which.
+
+    ``infos`` of a step, as Gymnasium's vector envs give them (an array a key, and a
+    mask ``_key`` of the copies it holds): ``ticks`` and ``collided`` of each copy's
+    behaviour (masks: the copies that played one), and ``sim_time_s``, ``collisions``
+    and ``subtask`` after it; the unbatched path gives every key of :class:`NavEnv`'s
+    infos.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, scene: str = "mixed",
+                 observation: str = "discrete", overrides: Sequence[str] = (),
+                 cfg: Any = None, record: bool = False, render_mode: str | None = None,
+                 batched: bool = True):
+        if int(num_envs) < 1:
+            raise UserError(f"num_envs: must be at least 1; got {num_envs!r}")
+        self.num_envs = n = int(num_envs)
+        self.envs = [NavEnv(scene, observation, overrides, cfg, record, render_mode)
+                     for _ in range(n)]
+        first = self.envs[0]
+        self.render_mode = render_mode
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(first.observation_space, n)
+        self.action_space = batch_space(first.action_space, n)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._all = np.ones(n, dtype=bool)
+        self._all.flags.writeable = False
+        self._last: list[Any] = [None] * n  # the unbatched path's observations
+        self._raw = first.observer.mode == "raw"
+        self._orient = None if not batched else self._orientation_numbers(first)
+        #: Every step plays in one compiled call (else: copy by copy in Python).
+        self.batched = self._orient is not None and not record and all(
+            self._same_scene(first.engine, e.engine) for e in self.envs[1:])
+        if self.batched:
+            self._arrays(first)
+
+    # -- the batched path's set-up ------------------------------------------------------
+    @staticmethod
+    def _orientation_numbers(env: NavEnv) -> np.ndarray | None:
+        """:data:`hcnm_lab.sensing.batch.ORIENTATION` for ``env``, or None when the
+        compiled call cannot play it."""
+        from hcnm_lab.sensing.batch import ORIENTATION
+        from hcnm_lab.sensing.kernels import play_and_read
+
+        eng, world, o = env.engine, env.world, env.orientation
+        space = world.space
+        fused = world.sensor.fused_args(eng.dyn_moving, space.levels())
+        if (eng.engine != "events" or fused is None or eng.reader is not play_and_read
+                or len(space.levels()) == 0 or space.danger_mode != "heading"
+                or o.danger != space.danger or not eng.play_compiles()):
+            return None
+        gx, gy = eng.scene.goal
+        values = {**{k: getattr(o, k) for k in ORIENTATION[:9]}, "theta_ds": space.theta_ds,
+                  "dt": eng.dt, "gx": gx, "gy": gy, "target_near": space.target_near}
+        return np.array([float(values[k]) for k in ORIENTATION])
+
+    @staticmethod
+    def _same_scene(a: Any, b: Any) -> bool:
+        """Two copies' engines play the same scene (the compiled call's shared arrays)."""
+        ta, tb = a.kernel_args()[:-1], b.kernel_args()[:-1]
+        return all(x.shape == y.shape and np.array_equal(x, y)
+                   for x, y in zip(ta, tb, strict=True))
+
+    def _arrays(self, first: NavEnv) -> None:
+        n = self.num_envs
+        cmds = [leaf.command(first.world.stand_still_ticks) for leaf in first.behaviours]
+        self._cmds = np.array([(c.turn, c.advance, float(c.wait_ticks)) for c in cmds])
+        self._shared = first.engine.kernel_args()[:-1]  # the copies share all but the output
+        self._levels = first.world.space.levels()
+        self._traj = np.zeros((0, 6))
+        self._st = np.zeros((n, 13))
+        self._before = np.zeros(13)
+        self._t = np.zeros(n, dtype=np.int64)
+        self._rows = np.zeros(n, dtype=np.int64)
+        self._decision = np.zeros(n, dtype=np.int64)
+        self._codes = np.zeros(n, dtype=np.int64)
+        self._timed_out = np.zeros(n, dtype=bool)
+        self._out = np.zeros((n, 10))
+        self._dist = np.zeros(n)
+        self._kind = np.zeros(n, dtype=np.int64)
+        self._e0 = np.zeros(n)
+        self._obs = np.zeros(n, dtype=np.int64)
+        self._reward = np.zeros(n)
+        self._terminated = np.zeros(n, dtype=bool)
+        self._truncated = np.zeros(n, dtype=bool)
+        self._ticks = np.zeros(n, dtype=np.int64)
+        self._collided = np.zeros(n, dtype=bool)
+        self._sim_time = np.zeros(n)
+        self._collisions = np.zeros(n, dtype=np.int64)
+        self._which = np.zeros(n, dtype=np.int64)
+        self._resets = np.zeros(n, dtype=np.int64)
+        space = first.world.space
+        keys = 2 * (space.static_levels ** 3) * 8 * 2 * space.n_theta
+        self._table_obs = np.full(keys, -1, dtype=np.int64)
+        self._table_kind = np.full(keys, -1, dtype=np.int64)
+
+    # -- the Gymnasium vector API -------------------------------------------------------
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict | None = None):
+        """Reset every copy (``seed``: an int seeds copy i with ``seed + i``, as
+        Gymnasium's own vector envs do; or one seed per copy)."""
+        n = self.num_envs
+        seeds = ([None] * n if seed is None else [seed + i for i in range(n)]
+                 if isinstance(seed, int) else list(seed))
+        if len(seeds) != n:
+            raise ValueError(f"NavVectorEnv.reset: {len(seeds)} seeds for {n} envs")
+        infos = [self._reset(i, seeds[i], options) for i in range(n)]
+        self._autoreset[:] = False
+        return self._observations(), self._merge(infos)
+
+    def step(self, actions):
+        """Play one behaviour in every copy (a copy that ended resets instead)."""
+        from hcnm_lab.sensing.batch import grade_many, play_many
+
+        acts = np.asarray(actions, dtype=np.int64).reshape(-1)
+        n = self.num_envs
+        bad = ValueError(f"NavVectorEnv.step: actions must be {n} ints in "
+                         f"[0, {self.single_action_space.n}); got {actions!r}")
+        if acts.shape[0] != n:
+            raise bad
+        if not self.batched:
+            return self._step_each(acts)
+        skip = self._autoreset  # the copies whose episode ended: they reset
+        deferred = play_many(skip, acts, self._cmds, self._st, self._t, self._rows,
+                             self._decision, self._codes, self._timed_out, self._before,
+                             self._traj, *self._shared, self._out)
+        if deferred < 0:  # an action out of range: nothing was played
+            raise bad
+        if deferred:
+            for i in np.flatnonzero(~skip & (self._codes == kernels.DEFER)).tolist():
+                self._replay(i, int(acts[i]))
+        played = ~skip
+        missing, resets = grade_many(
+            skip, self._codes, self._timed_out, self._st, self._t, self._out, self._orient,
+            self._table_obs, self._table_kind, self._dist, self._kind, self._e0, self._obs,
+            self._reward, self._terminated, self._truncated, self._ticks, self._collided,
+            self._sim_time, self._collisions, self._which, self._resets)
+        if missing:
+            self._learn_keys(missing)
+        for i in self._resets[:resets].tolist():
+            self._reset(i, None, None)
+        infos = {"ticks": self._ticks.copy(), "_ticks": played,
+                 "collided": self._collided.copy(), "_collided": played,
+                 "sim_time_s": self._sim_time.copy(), "_sim_time_s": self._all,
+                 "collisions": self._collisions.copy(), "_collisions": self._all,
+                 "subtask": _SUBTASK_NAMES[self._kind], "_subtask": self._all}
+        return (self._observations(), self._reward.copy(), self._terminated.copy(),
+                self._truncated.copy(), infos)
+
+    # -- helpers ------------------------------------------------------------------------
+    def _reset(self, i: int, seed: int | None, options: dict | None) -> dict:
+        """Reset copy ``i``; on the batched path, load its state into the arrays."""
+        env = self.envs[i]
+        obs, info = env.reset(seed=seed, options=options)
+        if not self.batched:
+            self._autoreset[i] = False
+            self._last[i] = obs
+            return info
+        eng = env.engine
+        eng.pack(self._st[i])
+        self._t[i], self._rows[i], self._decision[i] = eng.tick, eng.rows, eng.decision
+        self._sim_time[i], self._collisions[i] = eng.sim_time, eng.collisions
+        self._load_reading(i, env._obs.readings)
+        self._observe([i])
+        return info
+
+    def _load_reading(self, i: int, r: Any) -> None:
+        """Copy ``i``'s reading row from Readings ``r`` (what the kernel would write)."""
+        from hcnm_lab.sensing.kernels import discretize
+
+        o = self._out[i]
+        o[0:3], o[3:6] = r.static, r.dynamic
+        o[6], o[7] = r.theta, math.nan if r.theta_d is None else r.theta_d
+        o[9] = discretize(o, self._levels)
+
+    def _observe(self, which: Sequence[int]) -> None:
+        """Observation, sub-task and error of copies ``which`` from their readings."""
+        from hcnm_lab.sensing.batch import observe_many
+
+        self._which[:len(which)] = which
+        missing = observe_many(self._which, len(which), self._st, self._out, self._orient,
+                               self._table_obs, self._table_kind, self._dist, self._kind,
+                               self._e0, self._obs)
+        if missing:
+            self._learn_keys(missing)
+
+    def _learn_keys(self, missing: int) -> None:
+        """Put the keys of copies ``_which[:missing]`` in the table (their perception in
+        Python, once per key), then observe them."""
+        import dataclasses
+
+        from hcnm_lab.sensing.batch import observe_many
+
+        for i in self._which[:missing].tolist():
+            env = self.envs[i]
+            eng, world = env.engine, env.world
+            x, y, h = self._st[i, :3].tolist()
+            r = world.sensor.readings(self._out[i].tolist(), x, y, h,
+                                      min(int(self._t[i]), eng.limit_ticks), eng.tracks,
+                                      eng.dyn_speed)
+            code = self._out[i, 9]
+            p = world.space.perceive_coded(dataclasses.replace(r, d_target=self._dist[i]),
+                                           code)
+            key = int(code) * 2 + int(self._dist[i] <= self._orient[13])
+            self._table_obs[key] = env.offsets[p.subtask] + p.states[SUBTASKS[p.subtask]]
+            self._table_kind[key] = p.subtask
+        left = observe_many(self._which, missing, self._st, self._out, self._orient,
+                            self._table_obs, self._table_kind, self._dist, self._kind,
+                            self._e0, self._obs)
+        if left:
+            raise RuntimeError("NavVectorEnv: a key put in the observation table is missing")
+
+    def _replay(self, i: int, action: int) -> None:
+        """Copy ``i``'s behaviour played by its own engine (the compiled call left it at
+        a tick that needs shapely): its state and reading back into the arrays."""
+        env = self.envs[i]
+        eng, world = env.engine, env.world
+        eng.unpack(self._st[i])
+        eng.decision = int(self._decision[i])
+        eng.begin(env.behaviours[action].command(world.stand_still_ticks))
+        out, end = eng.play(int(self._t[i]))
+        eng.pack(self._st[i])
+        self._t[i], self._decision[i] = end, eng.decision
+        self._codes[i] = (kernels.ARRIVED if out.arrived
+                          else _CODE[out.obstacle] if out.collided
+                          else kernels.TIMED_OUT if out.timed_out else kernels.DONE)
+        self._timed_out[i] = out.timed_out
+        s = eng.state
+        r = world.sensor.read_row(s.x, s.y, s.heading, min(end, eng.limit_ticks),
+                                  eng.tracks, eng.dyn_moving, eng.dyn_speed)
+        self._load_reading(i, r)
+
+    def _observations(self) -> np.ndarray:
+        if not self.batched:
+            return np.stack(self._last) if self._raw else np.array(self._last)
+        if not self._raw:
+            return self._obs.copy()
+        o, v = self._out, np.empty((self.num_envs, 10))
+        v[:, :6], v[:, 6], v[:, 7] = o[:, :6], self._dist, o[:, 6]
+        seen = o[:, 7] == o[:, 7]
+        v[:, 8], v[:, 9] = np.where(seen, o[:, 7], 0.0), seen
+        obs = v.astype(np.float32)
+        space = self.single_observation_space
+        return np.clip(obs, space.low, space.high) if self.envs[0].observer.clip else obs
+
+    def _step_each(self, actions: np.ndarray):
+        """The unbatched path: each copy's own step, or its reset after it ended."""
+        n = self.num_envs
+        rewards, term, trunc = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        infos = []
+        for i, env in enumerate(self.envs):
+            if self._autoreset[i]:
+                infos.append(self._reset(i, None, None))
+                continue
+            self._last[i], rewards[i], term[i], trunc[i], info = env.step(int(actions[i]))
+            infos.append(info)
+        self._autoreset = term | trunc
+        return self._observations(), rewards, term, trunc, self._merge(infos)
+
+    def _merge(self, infos: list[dict]) -> dict:
+        """Per-copy info dicts as Gymnasium's vector infos (an array and a mask a key)."""
+        merged: dict[str, Any] = {}
+        for i, info in enumerate(infos):
+            merged = self._add_info(merged, info, i)
+        return merged
+
+
+_SUBTASK_NAMES = np.array(SUBTASKS)
+#: The compiled call's outcome of a collision, by obstacle.
+_CODE = {"static": kernels.STATIC, "dynamic": kernels.DYNAMIC}
+
+
 def register() -> None:
     """Register :data:`ENV_ID` with Gymnasium (once per process)."""
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="hcnm_lab.gym:NavEnv")
+        gymnasium.register(id=ENV_ID, entry_point="hcnm_lab.gym:NavEnv",
+                           vector_entry_point="hcnm_lab.gym:NavVectorEnv")
 
 
 register()

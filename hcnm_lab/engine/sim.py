@@ -206,26 +206,35 @@ class Engine:
         """Start ``cmd``; the returned event succeeds with its :class:`Outcome`."""
         if self._event is not None:
             raise RuntimeError("a behaviour is already running")
+        self.begin(cmd)
+        if self.engine == "ticks":
+            self._event = self.env.event()
+            return self._event
+        now = int(self.env.now)
+        out, end = self.play(now)
+        self._event = ev = self.env.timeout(end - now, out)
+        # its first callback: a run(until=ev) that stops on it runs the callbacks before
+        # its own and leaves the rest for later (simpy's step)
+        ev.callbacks.append(self._ended)
+        return ev
+
+    def begin(self, cmd: Command) -> None:
+        """Start ``cmd`` as the next decision's behaviour (:meth:`execute`'s first half)."""
         s = self.state
         self.robot.begin(s, cmd)
         self._cmd_start = (s.x, s.y)
         self._cmd_ticks = 0
         self.decision += 1
         self._read_at = None
-        if self.engine == "ticks":
-            self._event = self.env.event()
-            return self._event
-        now = int(self.env.now)
+
+    def play(self, now: int) -> tuple[Outcome, int]:
+        """Play the behaviour :meth:`begin` started at tick ``now`` to its end, without
+        the clock (the event engine's half of :meth:`execute`): its outcome and the tick
+        where it ends."""
         if now < self.limit_ticks and (self._kernel_ok if self.robot is self._kernel_robot
-                                       else self._compiled()):
-            out, end = self._play_compiled(now)
-        else:
-            out, end = self._play(now)
-        self._event = ev = self.env.timeout(end - now, out)
-        # its first callback: a run(until=ev) that stops on it runs the callbacks before
-        # its own and leaves the rest for later (simpy's step)
-        ev.callbacks.append(self._ended)
-        return ev
+                                       else self.play_compiles()):
+            return self._play_compiled(now)
+        return self._play(now)
 
     def _ended(self, _ev: simpy.Event) -> None:
         self._event = None
@@ -238,6 +247,12 @@ class Engine:
         does). :meth:`was_read` then says the reading is of now. The engine knows no
         more of it: one call a decision instead of two."""
         self._play_fn, self._after, self._tail = play, tuple(args), None
+
+    @property
+    def reader(self):
+        """The compiled call that plays a behaviour: :func:`kernels.run_disk`, or the
+        reader :meth:`read_after` gave."""
+        return self._play_fn
 
     def was_read(self) -> bool:
         """The reader of :meth:`read_after` read the robot's pose and the movers now: the
@@ -340,7 +355,7 @@ class Engine:
             if out is not None:
                 return out, t
 
-    def _compiled(self) -> bool:
+    def play_compiles(self) -> bool:
         """The robot moves as the disk does, so :func:`kernels.run_disk` can play it."""
         robot = self.robot
         if robot is not self._kernel_robot:
@@ -354,30 +369,50 @@ class Engine:
                                float(self.recovery in _WAITING), _RECOVER_TO[self.recovery])
         return self._kernel_ok
 
-    def _play_compiled(self, t: int) -> tuple[Outcome, int]:
-        """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
-        s, st = self.state, self._st
+    def kernel_args(self) -> tuple:
+        """What the compiled call takes after run_disk's first five arguments (state,
+        tick, rows, decision, trajectory): the scene's and robot's constants, the movers,
+        the free region, then :meth:`read_after`'s arguments. For a robot the kernel can
+        play (:meth:`play` decides)."""
         if self._tail is None:
+            self.play_compiles()
             dyn, bodies, verts, _ = self.dyn_movers
             self._tail = (self._consts, dyn, bodies, verts, *self.field.grid().packed(),
                           *self._after)
+        return self._tail
+
+    def pack(self, st: np.ndarray) -> None:
+        """Write the running behaviour's state into ``st`` as run_disk reads it (13
+        doubles: pose, remaining motion, path length, ticks so far, waiting, collisions,
+        dynamic collisions, the behaviour's start)."""
+        s, w = self.state, self._waiting
+        _STATE.pack_into(st, 0, s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
+                         self.path_length, self._cmd_ticks, _CODES[w.obstacle] if w else 0,
+                         self.collisions, self.collisions_dynamic, *self._cmd_start)
+
+    def unpack(self, st: np.ndarray) -> None:
+        """Read the running behaviour's state back from ``st`` (:meth:`pack`'s layout;
+        the start is the engine's own, which the kernel only reads)."""
+        s = self.state
+        (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
+         ticks, wait, collisions, collisions_dynamic, _, _) = _STATE.unpack_from(st)
+        s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)
+        self.collisions, self.collisions_dynamic = int(collisions), int(collisions_dynamic)
+        self._waiting = (Outcome(0, collided=True, obstacle=_OBSTACLE[int(wait)])
+                         if wait else None)
+
+    def _play_compiled(self, t: int) -> tuple[Outcome, int]:
+        """:meth:`_play` in the compiled kernel, with a tick it is unsure of in Python."""
+        st = self._st
+        tail = self.kernel_args()
         if self.record and len(self.traj) - self.rows < self.limit_ticks - t + 2:
             self.traj = np.concatenate([self.traj, np.zeros_like(self.traj)])
-        tail = self._tail
+        s = self.state
         while True:
-            w = self._waiting
-            _STATE.pack_into(st, 0, s.x, s.y, s.heading, s.rem_turn, s.rem_adv, s.rem_wait,
-                             self.path_length, self._cmd_ticks,
-                             _CODES[w.obstacle] if w else 0, self.collisions,
-                             self.collisions_dynamic, *self._cmd_start)
+            self.pack(st)
             code, t, self.rows, timed_out = self._play_fn(st, t, self.rows, self.decision,
                                                           self.traj, *tail)
-            (s.x, s.y, s.heading, s.rem_turn, s.rem_adv, rem_wait, self.path_length,
-             ticks, wait, collisions, collisions_dynamic, _, _) = _STATE.unpack_from(st)
-            s.rem_wait, self._cmd_ticks = int(rem_wait), int(ticks)
-            self.collisions, self.collisions_dynamic = int(collisions), int(collisions_dynamic)
-            self._waiting = (Outcome(0, collided=True, obstacle=_OBSTACLE[int(wait)])
-                             if wait else None)
+            self.unpack(st)
             if code != kernels.DEFER:
                 break
             self.deferred += 1
