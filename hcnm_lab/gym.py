@@ -373,11 +373,8 @@ class NavVectorEnv(VectorEnv):
         from hcnm_lab.sensing.batch import grade_many, play_many
 
         acts = np.asarray(actions, dtype=np.int64).reshape(-1)
-        n = self.num_envs
-        bad = ValueError(f"NavVectorEnv.step: actions must be {n} ints in "
-                         f"[0, {self.single_action_space.n}); got {actions!r}")
-        if acts.shape[0] != n:
-            raise bad
+        if acts.shape[0] != self.num_envs:
+            raise self._bad_actions(actions)
         if not self.batched:
             return self._step_each(acts)
         skip = self._autoreset  # the copies whose episode ended: they reset
@@ -385,7 +382,7 @@ class NavVectorEnv(VectorEnv):
                              self._decision, self._codes, self._timed_out, self._before,
                              self._traj, *self._shared, self._out)
         if deferred < 0:  # an action out of range: nothing was played
-            raise bad
+            raise self._bad_actions(actions)
         if deferred:
             for i in np.flatnonzero(~skip & (self._codes == kernels.DEFER)).tolist():
                 self._replay(i, int(acts[i]))
@@ -408,6 +405,10 @@ class NavVectorEnv(VectorEnv):
                 self._truncated.copy(), infos)
 
     # -- helpers ------------------------------------------------------------------------
+    def _bad_actions(self, actions: Any) -> ValueError:
+        return ValueError(f"NavVectorEnv.step: actions must be {self.num_envs} ints in "
+                          f"[0, {self.single_action_space.n}); got {actions!r}")
+
     def _reset(self, i: int, seed: int | None, options: dict | None) -> dict:
         """Reset copy ``i``; on the batched path, load its state into the arrays."""
         env = self.envs[i]
