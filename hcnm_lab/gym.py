@@ -19,6 +19,8 @@ this module itself) builds one scene from the app's config groups, plugins inclu
   (``sim.round_time_limit_s``). A collision does not end the episode (docs/model.md §1).
 * Randomness only through ``reset(seed=...)``: the robot's generator is drawn from the
   env's ``np_random`` (the config's ``seed`` key is not used).
+* ``gymnasium.make_vec(ENV_ID, num_envs=N, ...)``: :class:`NavVectorEnv`, N copies stepped
+  in one compiled call (``vectorization_mode="sync"`` or ``"async"``: Gymnasium's own).
 """
 
 from __future__ import annotations
@@ -263,6 +265,16 @@ class NavVectorEnv(VectorEnv):
     behaviour (masks: the copies that played one), and ``sim_time_s``, ``collisions``
     and ``subtask`` after it; the unbatched path gives every key of :class:`NavEnv`'s
     infos.
+
+    Args:
+        num_envs: How many copies.
+        scene, observation, overrides, cfg, record, render_mode: Each copy's
+            :class:`NavEnv` arguments.
+        batched: False steps the copies one after the other in Python even where the
+            compiled call could play them (a reference for the batched path).
+
+    Raises:
+        UserError: ``num_envs`` below 1, or a copy's :class:`NavEnv` error (one line).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
