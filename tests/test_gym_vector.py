@@ -62,9 +62,9 @@ def lockstep(vec, singles, steps, seed=3, obs_exact=True):
     return ends, worst
 
 
-def pair(n, scene="mixed", observation="discrete", overrides=SHORT):
+def pair(n, scene="mixed", observation="discrete", overrides=SHORT, **vector):
     vec = gym.make_vec(hgym.ENV_ID, num_envs=n, scene=scene, observation=observation,
-                       overrides=overrides)
+                       overrides=overrides, **vector)
     return vec, [hgym.NavEnv(scene, observation, overrides) for _ in range(n)]
 
 
@@ -111,8 +111,10 @@ def test_a_deferred_behaviour_is_played_by_the_copys_own_engine(monkeypatch):
     assert len(calls) > 150
 
 
-def test_unbatched_scenes_step_copy_by_copy_with_the_same_results():
-    vec, singles = pair(2, overrides=(*SHORT, "sim.engine=ticks"))
+@pytest.mark.parametrize("unbatched", [{"overrides": (*SHORT, "sim.engine=ticks")},
+                                       {"batched": False}], ids=["ticks", "batched=False"])
+def test_unbatched_scenes_step_copy_by_copy_with_the_same_results(unbatched):
+    vec, singles = pair(2, **unbatched)
     assert not vec.batched
     ends, worst = lockstep(vec, singles, 300)
     assert ends >= 2 and worst == 0.0
