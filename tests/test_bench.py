@@ -195,7 +195,8 @@ def test_curve_windows_and_the_papers_budget_are_counted_from_the_rounds():
     from hcnm_lab.report.curves import curve_table, windowed
 
     rows = [{"scene": "s", "learner": "hcnm", "seed": sd, "round": r,
-             "converged": float(r > 10 + sd), "success": 1.0, "spl": 0.5 if r > 10 else 0.0,
+             "converged": float(r > 10 + sd), "success": float(r > 15),
+             "spl": 0.5 if r > 10 else 0.0,
              "collisions": 0.0, "sim_time_s": 360.0, "decisions": 1.0}
             for sd in (0, 1) for r in range(1, 21)]
     df = pd.DataFrame(rows)
@@ -204,7 +205,8 @@ def test_curve_windows_and_the_papers_budget_are_counted_from_the_rounds():
     assert list(w[w["seed"] == 1]["round"]) == [5, 10, 15, 20]
     (t,) = curve_table(df, 5).to_dict("records")
     assert t["converged_rounds_1_10"] == 0.0 and t["converged_last_5"] == 1.0
-    assert t["spl_last_5"] == 0.5
+    assert t["spl_last_5"] == 0.5 and t["success_last_5"] == 1.0
+    assert curve_table(df, 10).to_dict("records")[0]["success_last_10"] == 0.5
     # windows' mean over seeds: round 15's is (1.0 + 0.8) / 2 >= 0.5, round 10's is 0
     assert t["first_window_half_converged"] == 15
     assert t["sim_hours_per_run"] == pytest.approx(2.0)

@@ -11,11 +11,13 @@ run whose config changed since (a default, a tuned value, an override) is played
 never read from an older file. Then it writes
 
 * ``DIR/curves.png``: per scene, the share of converged rounds (reached the goal, no
-  collision) and the SPL of the learning rounds against rounds (log scale, in windows
+  collision), the share that reached the goal (collisions or not) and the SPL of the
+  learning rounds against rounds (log scale, in windows
   that widen with the round, so the paper's first ten keep their detail): the mean over
   seeds, and the range of the seeds' own window means shaded;
 * ``DIR/curves.md`` (and printed): per scene and learner, the converged share of rounds
-  1-10 (the paper's budget) and of the last ``--window`` rounds, the first window whose
+  1-10 (the paper's budget) and of the last ``--window`` rounds, the share of those that
+  reached the goal and their SPL, the first window whose
   mean converged share reaches one half, and the simulated hours the runs played, so
   that a budget reads both in rounds and in simulated time.
 
@@ -41,6 +43,9 @@ import pandas as pd
 COLUMNS = ("success", "converged", "spl", "collisions", "sim_time_s", "decisions")
 #: The paper's budget of learning rounds (docs/model.md §6).
 PAPER_ROUNDS = 10
+#: The figure's rows: a round's record and its axis label.
+MEASURES = (("converged", "converged share"), ("success", "reached the goal"),
+            ("spl", "SPL"))
 
 
 def composed(scene: str, learner: str, seed: int, rounds: int, extra: list[str]) -> Any:
@@ -154,6 +159,7 @@ def curve_table(rounds: pd.DataFrame, window: int) -> pd.DataFrame:
                 f"converged_rounds_1_{PAPER_ROUNDS}": r.loc[r["round"] <= PAPER_ROUNDS,
                                                             "converged"].mean(),
                 f"converged_last_{window}": last["converged"].mean(),
+                f"success_last_{window}": last["success"].mean(),
                 f"spl_last_{window}": last["spl"].mean(),
                 "first_window_half_converged": int(half.index[0]) if len(half) else math.nan,
                 "sim_hours_per_run": r["sim_time_s"].sum() / 3600 / r["seed"].nunique(),
@@ -170,15 +176,16 @@ def table_markdown(table: pd.DataFrame, window: int) -> str:
         return "-" if pd.isna(v) else f"{v:.2f}"
 
     head = (f"| scene | learner | seeds | rounds | converged, rounds 1-{PAPER_ROUNDS} | "
-            f"converged, last {window} | SPL, last {window} | rounds to 50% converged "
-            f"| simulated h per run |")
-    lines = [head, "|" + "---|" * 9]
+            f"converged, last {window} | reached the goal, last {window} | SPL, last {window} "
+            f"| rounds to 50% converged | simulated h per run |")
+    lines = [head, "|" + "---|" * 10]
     for r in table.to_dict("records"):
         first = r["first_window_half_converged"]
         lines.append(
             f"| {r['scene']} | {r['learner']} | {r['seeds']} | {r['rounds']} | "
             f"{pct(r[f'converged_rounds_1_{PAPER_ROUNDS}'])} | "
             f"{pct(r[f'converged_last_{window}'])} | "
+            f"{pct(r[f'success_last_{window}'])} | "
             f"{num(r[f'spl_last_{window}'])} | "
             f"{'never' if pd.isna(first) else f'<= {int(first)}'} | "
             f"{r['sim_hours_per_run']:.1f} |")
@@ -186,8 +193,9 @@ def table_markdown(table: pd.DataFrame, window: int) -> str:
 
 
 def fig_curves(rounds: pd.DataFrame):
-    """Per scene: converged share and SPL against rounds (windows widening with the
-    round: :func:`windowed`), one line per learner."""
+    """Per scene: converged share, the share that reached the goal, and SPL against
+    rounds (:data:`MEASURES`; windows widening with the round: :func:`windowed`), one line
+    per learner."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -198,10 +206,10 @@ def fig_curves(rounds: pd.DataFrame):
     scenes = list(dict.fromkeys(rounds["scene"]))
     learners = order(rounds["learner"], LEARNERS)
     colors = colors_for(learners)
-    fig, axes = plt.subplots(2, len(scenes), figsize=(4.2 * len(scenes), 6.4),
+    fig, axes = plt.subplots(len(MEASURES), len(scenes),
+                             figsize=(4.2 * len(scenes), 3.1 * len(MEASURES) + 0.2),
                              squeeze=False, sharex=True, sharey="row")
-    for row, (measure, name) in enumerate((("converged", "converged share"),
-                                            ("spl", "SPL"))):
+    for row, (measure, name) in enumerate(MEASURES):
         w = windowed(rounds, measure, None)
         for j, scene in enumerate(scenes):
             ax = axes[row][j]
@@ -220,7 +228,7 @@ def fig_curves(rounds: pd.DataFrame):
             ax.grid(alpha=0.3)
             if row == 0:
                 ax.set_title(scene)
-            else:
+            if row == len(MEASURES) - 1:
                 ax.set_xlabel("learning round (log; windows widen with it)")
             if j == 0:
                 ax.set_ylabel(name)
