@@ -45,10 +45,11 @@ sample-efficiency curves over a long budget of learning rounds, resumable
 ``python -m hcnm_lab.bench gym [--scene S] [--num-envs 16] [--seconds 5] [--modes ...]
 [--irsim PYTHON]``: the Gymnasium door's speed with random actions (:func:`gym_speed`): the
 single env (the loop of Gymnasium's ``benchmark_step``, counting ticks too) and
-``gymnasium.make_vec`` of ``--num-envs`` copies, batched (:class:`hcnm_lab.gym.NavVectorEnv`,
-make_vec's default), sync and async, in steps per second and simulated seconds per second (a step here is one leaf
-behaviour, several 0.1 s ticks); with ``--irsim``, a Python that has ir-sim, the peer's
-own benchmark (docs/peers/irsim) in the same run, one 0.1 s tick a step.
+``gymnasium.make_vec`` of ``--num-envs`` copies, batched
+(:class:`hcnm_lab.gym.NavVectorEnv`, make_vec's default), sync and async, in steps per
+second and simulated seconds per second (a step here is one leaf behaviour, several 0.1 s
+ticks); with ``--irsim``, a Python that has ir-sim, the peer's own benchmark
+(docs/peers/irsim) in the same run, one 0.1 s tick a step.
 """
 
 from __future__ import annotations
@@ -490,7 +491,8 @@ VECTOR_MODES = {"batched": "vector_entry_point", "sync": "sync", "async": "async
 
 
 def gym_speed(scene: str = "mixed", num_envs: int = 16, seconds: float = 5.0,
-              modes: tuple[str, ...] = tuple(VECTOR_MODES), seed: int = 0) -> list[dict[str, Any]]:
+              modes: tuple[str, ...] = tuple(VECTOR_MODES),
+              seed: int = 0) -> list[dict[str, Any]]:
     """Steps per second of ``hcnm_lab/Nav-v0`` under random actions, reset at each
     episode's end: one env, then ``make_vec`` of ``num_envs`` in each of ``modes`` (a
     vector step counts ``num_envs`` steps). Each row also has the simulated seconds per
@@ -560,7 +562,8 @@ def _gym_main(argv: list[str]) -> None:
     p.add_argument("--scene", default="mixed")
     p.add_argument("--num-envs", type=int, default=16)
     p.add_argument("--seconds", type=float, default=5.0, help="wall seconds per row")
-    p.add_argument("--modes", nargs="*", default=list(VECTOR_MODES), choices=list(VECTOR_MODES),
+    p.add_argument("--modes", nargs="*", default=list(VECTOR_MODES),
+                   choices=list(VECTOR_MODES),
                    help="batched: hcnm_lab.gym.NavVectorEnv, make_vec's default; sync, "
                    "async: Gymnasium's own vector envs over the single env")
     p.add_argument("--irsim", metavar="PYTHON", help="a Python with ir-sim installed")

@@ -12,14 +12,14 @@ never read from an older file. Then it writes
 
 * ``DIR/curves.png``: per scene, the share of converged rounds (reached the goal, no
   collision), the share that reached the goal (collisions or not) and the SPL of the
-  learning rounds against rounds (log scale, in windows
-  that widen with the round, so the paper's first ten keep their detail): the mean over
-  seeds, and the range of the seeds' own window means shaded;
+  learning rounds against rounds (log scale, in windows that widen with the round, so
+  the paper's first ten keep their detail): the mean over seeds, and the range of the
+  seeds' own window means shaded;
 * ``DIR/curves.md`` (and printed): per scene and learner, the converged share of rounds
   1-10 (the paper's budget) and of the last ``--window`` rounds, the share of those that
-  reached the goal and their SPL, the first window whose
-  mean converged share reaches one half, and the simulated hours the runs played, so
-  that a budget reads both in rounds and in simulated time.
+  reached the goal and their SPL, the first window whose mean converged share reaches
+  one half, and the simulated hours the runs played, so that a budget reads both in
+  rounds and in simulated time.
 
 The rounds are learning rounds: they explore (an evaluation round does not); the curve
 is what a learner achieves while it learns.
