@@ -119,6 +119,18 @@ class Observer:
         td = 0.0 if r.theta_d is None else r.theta_d
         v = np.array([*r.static, *r.dynamic, r.d_target, r.theta, td,
                       float(r.theta_d is not None)], dtype=np.float32)
+        return self._bounded(v)
+
+    def raw_rows(self, out: np.ndarray, d_target: np.ndarray) -> np.ndarray:
+        """The ``raw`` observations of many readings at once: ``out`` (n, 10) as the
+        sensor kernel writes them (theta_d NaN with no mover in range), ``d_target`` (n,)."""
+        v = np.empty((out.shape[0], 10))
+        v[:, :6], v[:, 6], v[:, 7] = out[:, :6], d_target, out[:, 6]
+        seen = out[:, 7] == out[:, 7]
+        v[:, 8], v[:, 9] = np.where(seen, out[:, 7], 0.0), seen
+        return self._bounded(v.astype(np.float32))
+
+    def _bounded(self, v: np.ndarray) -> np.ndarray:
         return np.clip(v, self.space.low, self.space.high) if self.clip else v
 
 
@@ -314,11 +326,11 @@ class NavVectorEnv(VectorEnv):
         from hcnm_lab.sensing.batch import ORIENTATION
         from hcnm_lab.sensing.kernels import play_and_read
 
-        eng, world, o = env.engine, env.world, env.orientation
-        space = world.space
-        fused = world.sensor.fused_args(eng.dyn_moving, space.levels())
-        if (eng.engine != "events" or fused is None or eng.reader is not play_and_read
-                or len(space.levels()) == 0 or space.danger_mode != "heading"
+        eng, o = env.engine, env.orientation
+        space = env.world.space
+        # the engine reads with play_and_read only when World gave it the sensor's fused
+        # arguments (an events engine, no STRtree); danger: heading grades in the kernel
+        if (eng.reader is not play_and_read or space.danger_mode != "heading"
                 or o.danger != space.danger or not eng.play_compiles()):
             return None
         gx, gy = eng.scene.goal
@@ -362,6 +374,8 @@ class NavVectorEnv(VectorEnv):
         self._which = np.zeros(n, dtype=np.int64)
         self._resets = np.zeros(n, dtype=np.int64)
         space = first.world.space
+        # kernels.discretize's codes: three static sectors, three dynamic (2 grades), the
+        # danger bit and theta; a key is a code and the target's near bit
         keys = 2 * (space.static_levels ** 3) * 8 * 2 * space.n_theta
         self._table_obs = np.full(keys, -1, dtype=np.int64)
         self._table_kind = np.full(keys, -1, dtype=np.int64)
@@ -448,21 +462,24 @@ class NavVectorEnv(VectorEnv):
 
     def _observe(self, which: Sequence[int]) -> None:
         """Observation, sub-task and error of copies ``which`` from their readings."""
-        from hcnm_lab.sensing.batch import observe_many
-
         self._which[:len(which)] = which
-        missing = observe_many(self._which, len(which), self._st, self._out, self._orient,
-                               self._table_obs, self._table_kind, self._dist, self._kind,
-                               self._e0, self._obs)
+        missing = self._observe_first(len(which))
         if missing:
             self._learn_keys(missing)
+
+    def _observe_first(self, n: int) -> int:
+        """:func:`~hcnm_lab.sensing.batch.observe_many` of copies ``_which[:n]``: how many
+        keys it did not know (those copies moved to the front of ``_which``)."""
+        from hcnm_lab.sensing.batch import observe_many
+
+        return observe_many(self._which, n, self._st, self._out, self._orient,
+                            self._table_obs, self._table_kind, self._dist, self._kind,
+                            self._e0, self._obs)
 
     def _learn_keys(self, missing: int) -> None:
         """Put the keys of copies ``_which[:missing]`` in the table (their perception in
         Python, once per key), then observe them."""
         import dataclasses
-
-        from hcnm_lab.sensing.batch import observe_many
 
         for i in self._which[:missing].tolist():
             env = self.envs[i]
@@ -477,10 +494,7 @@ class NavVectorEnv(VectorEnv):
             key = int(code) * 2 + int(self._dist[i] <= self._orient[13])
             self._table_obs[key] = env.offsets[p.subtask] + p.states[SUBTASKS[p.subtask]]
             self._table_kind[key] = p.subtask
-        left = observe_many(self._which, missing, self._st, self._out, self._orient,
-                            self._table_obs, self._table_kind, self._dist, self._kind,
-                            self._e0, self._obs)
-        if left:
+        if self._observe_first(missing):
             raise RuntimeError("NavVectorEnv: a key put in the observation table is missing")
 
     def _replay(self, i: int, action: int) -> None:
@@ -508,13 +522,7 @@ class NavVectorEnv(VectorEnv):
             return np.stack(self._last) if self._raw else np.array(self._last)
         if not self._raw:
             return self._obs.copy()
-        o, v = self._out, np.empty((self.num_envs, 10))
-        v[:, :6], v[:, 6], v[:, 7] = o[:, :6], self._dist, o[:, 6]
-        seen = o[:, 7] == o[:, 7]
-        v[:, 8], v[:, 9] = np.where(seen, o[:, 7], 0.0), seen
-        obs = v.astype(np.float32)
-        space = self.single_observation_space
-        return np.clip(obs, space.low, space.high) if self.envs[0].observer.clip else obs
+        return self.envs[0].observer.raw_rows(self._out, self._dist)
 
     def _step_each(self, actions: np.ndarray):
         """The unbatched path: each copy's own step, or its reset after it ended."""

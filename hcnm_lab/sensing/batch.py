@@ -151,7 +151,8 @@ def grade_many(skip, codes, timed_out, st, t, out, p, table_obs, table_kind, dis
             continue
         code = codes[i]
         e_0 = e0[i]
-        if code in (STATIC, DYNAMIC):
+        hit = code in (STATIC, DYNAMIC)
+        if hit:
             phi1 = 1.0
         elif code == ARRIVED:
             phi1 = 0.0
@@ -162,7 +163,6 @@ def grade_many(skip, codes, timed_out, st, t, out, p, table_obs, table_kind, dis
             de_dt = (e1 - e_0) / duration if duration > 0 else 0.0
             phi1 = abs(math.tanh(gamma * (de_dt + zeta * e1)))
         reward[i] = abs(math.tanh(gamma * (0.0 + zeta * e_0))) - phi1
-        hit = code in (STATIC, DYNAMIC)
         terminated[i] = code == ARRIVED
         truncated[i] = code == TIMED_OUT or (hit and timed_out[i])
         skip[i] = terminated[i] or truncated[i]
