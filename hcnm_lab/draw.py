@@ -8,7 +8,8 @@ nothing is simulated again:
 - the scene and the learner's behaviour paths, from the run's resolved config
   (``config.yaml``), built as the run built them;
 - each round's path and collisions, from its trajectory (``trajectories/*.parquet``);
-- the behaviour-path probabilities, from the ``paths/*`` metrics;
+- the behaviour-path probabilities, from ``path_probabilities.parquet`` (or, for a run
+  stored before it, the ``paths/*`` metrics);
 - the states under the probability panels' titles, from ``round_states.json``.
 
 It draws them with :class:`hcnm_lab.figures.RunFigures`, as a live run does, and logs

@@ -7,8 +7,10 @@ learning rounds) and ``eval/*`` (the mean of each evaluation record). MLflow kee
 key's history under one name, so the stored summary puts those means under
 ``eval_mean/*`` beside the per-round ``eval/*`` history; :func:`stored_summary` and
 :func:`summary_from_stored` are the two directions of that mapping, so a run resumed
-from the store returns the keys of a fresh run. Behaviour-path probabilities (Eq. 4) are
-``paths/<sub-task>/<behaviour path>``.
+from the store returns the keys of a fresh run. Behaviour-path probabilities (Eq. 4) are a
+table, :data:`PATHS_TABLE`, not metrics: as metrics they were 37% of a paper sweep's metric
+rows (44,665 of 121,937), and storing metric rows is the tracking's largest cost. Runs
+stored before it hold them as ``paths/<sub-task>/<behaviour path>`` metrics.
 """
 
 from __future__ import annotations
@@ -23,7 +25,11 @@ ROUND = "round/"
 LEARNER = "learner/"
 EVAL = "eval/"
 RUN = "run/"
+#: Runs stored before :data:`PATHS_TABLE`: a behaviour path's probability, by round.
 PATHS = "paths/"
+#: The artifact of a run's Eq. 4 behaviour-path probabilities: one row per learning
+#: round, sub-task and behaviour path (columns step, subtask, path, p).
+PATHS_TABLE = "path_probabilities.parquet"
 #: The stored name of the summary's ``eval/*`` means.
 EVAL_MEAN = "eval_mean/"
 #: ``round/leading_p/<branch>``: after the round, the largest Eq. 4 probability among a
@@ -134,7 +140,8 @@ def evaluation_means(evals: list[Mapping[str, float]]) -> dict[str, float]:
 
 
 def path_key(subtask: str, path: str) -> str:
-    """The metric of a behaviour path's Eq. 4 probability in ``subtask``."""
+    """The metric a run stored before :data:`PATHS_TABLE` kept a behaviour path's Eq. 4
+    probability in ``subtask`` under."""
     return f"{PATHS}{subtask}/{path}"
 
 

@@ -25,9 +25,11 @@ import pytest
 from matplotlib.figure import Figure
 from mlflow.tracking import MlflowClient
 
+from hcnm_lab import metrics
 from hcnm_lab.app import run
 from hcnm_lab.config.composition import compose
 from hcnm_lab.figures import path_figure, probability_figure
+from hcnm_lab.report.runs import path_history
 from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.environment import DEFAULTS, setting
@@ -85,6 +87,37 @@ def test_flatten_and_param_values():
     assert all(len(store.param_value(v)) <= store.MAX_PARAM_CHARS for v in flat.values())
     assert [store.param_value(v) for v in (None, True, 0.5, [])] == ["null", "true", "0.5", "[]"]
     assert store.metric_key("paths/static/a1>x") == "paths/static/a1_x"
+
+
+def test_path_history_reads_the_table_and_an_older_runs_path_metrics(tmp_path):
+    """A run's path probabilities come from ``path_probabilities.parquet``; a run stored
+    before it kept them as ``paths/*`` metrics (their keys mangled by the store, its
+    evaluation rounds after ``max_rounds``), and reads back the same."""
+    import pyarrow as pa
+    from mlflow.entities import Metric, Param
+
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    c = MlflowClient(uri)
+    exp = c.create_experiment("paths", artifact_location=str(tmp_path / "art"))
+    rows = [(1, "static", "a1>x", 0.25), (1, "static", "a2", 0.75), (1, "target", "t1", 1.0),
+            (2, "static", "a1>x", 0.5), (2, "static", "a2", 0.5)]
+    want = ([1, 2], [{"static": {"a1>x": 0.25, "a2": 0.75}, "target": {"t1": 1.0}},
+                     {"static": {"a1>x": 0.5, "a2": 0.5}}])
+    new = c.create_run(exp).info.run_id
+    pq.write_table(pa.table(dict(zip(["step", "subtask", "path", "p"], zip(*rows, strict=True),
+                                     strict=True))), tmp_path / metrics.PATHS_TABLE)
+    c.log_artifact(new, str(tmp_path / metrics.PATHS_TABLE))
+    old = c.create_run(exp).info.run_id
+    c.log_batch(old, params=[Param("max_rounds", "2")], metrics=[
+        Metric(store.metric_key(metrics.path_key(sub, p)), q, 0, step)
+        for step, sub, p, q in [*rows, (3, "static", "a2", 0.9)]])  # 3: evaluation
+    for run_id in (new, old):
+        layout = {"static": ["a1>x", "a2"], "target": ["t1"]}
+        assert path_history(run_id, uri, layout) == want, run_id
+        assert path_history(run_id, uri, {"static": ["a2"]}) == (
+            [1, 2], [{"static": {"a2": 0.75}}, {"static": {"a2": 0.5}}]), run_id
+    assert path_history(old, uri)[1][0]["static"] == {"a1_x": 0.25, "a2": 0.75}  # as stored
+    assert path_history(new, uri) == want
 
 
 @pytest.mark.parametrize("scene", ["static", "dynamic", "mixed", "utrap", "heldout_timed_door"])
@@ -437,13 +470,20 @@ def test_run_logs_params_tags_rounds_summary_and_artifacts(tmp_path):
     for key in ("round/collisions", "round/sim_time_s", "round/path_length_m",
                 "round/decisions", "round/min_clearance_m", "learner/temperature"):
         assert len(c.get_metric_history(r.info.run_id, key)) == 2, key
-    assert any(k.startswith("paths/") for k in r.data.metrics)
+    # the path probabilities are a table, one row per learning round, sub-task and path
+    assert not any(k.startswith(metrics.PATHS) for k in r.data.metrics)
+    steps, probs = path_history(r.info.run_id, uri)
+    assert steps == [1, 2]
+    for by_sub in probs:
+        assert by_sub and set(by_sub) <= {"static", "dynamic", "target"}
+        for ps in by_sub.values():  # Eq. 4 over a state's behaviour paths
+            assert len(ps) > 1 and math.isclose(sum(ps.values()), 1.0, abs_tol=1e-9), ps
     assert r.data.metrics["run/rounds"] == 2
     assert r.data.metrics["run/success"] == summary["run/success"]
     assert "eval_mean/success" in r.data.metrics
     art = {a.path for a in c.list_artifacts(r.info.run_id)}
     assert {"config.yaml", "learner_state.json", "round_states.json", "figures",
-            "trajectories"} <= art
+            "trajectories", metrics.PATHS_TABLE} <= art
     figs = {a.path for a in c.list_artifacts(r.info.run_id, "figures")}
     assert figs == {"figures/paths.png", "figures/path_probabilities.png"}
     trajs = sorted(a.path for a in c.list_artifacts(r.info.run_id, "trajectories"))
@@ -478,9 +518,10 @@ def test_background_and_inline_writers_store_the_same_run(tmp_path, store_at):
     differ = ("tracking.background", "tracking.experiment")
     assert {k: v for k, v in a.data.params.items() if k not in differ} == \
         {k: v for k, v in b.data.params.items() if k not in differ}
-    for key in ("round/collisions", "paths/static/a3"):
-        ha = [(m.step, m.value) for m in c.get_metric_history(a.info.run_id, key)]
-        assert ha == [(m.step, m.value) for m in c.get_metric_history(b.info.run_id, key)]
+    ha = [(m.step, m.value) for m in c.get_metric_history(a.info.run_id, "round/collisions")]
+    assert ha == [(m.step, m.value)
+                  for m in c.get_metric_history(b.info.run_id, "round/collisions")]
+    assert path_history(a.info.run_id, uri) == path_history(b.info.run_id, uri)
 
     def files(r, path=None):
         out = set()

@@ -223,8 +223,8 @@ def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
 
 def run_figures(run: pd.Series, uri: str | None = None) -> tuple[Figure, Figure]:
     """A run's path figure (every round over the scene) and behaviour-path probability
-    evolution, recomputed from its trajectory artifacts and ``paths/*`` metrics with
-    :mod:`hcnm_lab.figures`."""
+    evolution, recomputed from its trajectory artifacts and path probabilities
+    (:func:`hcnm_lab.report.runs.path_history`) with :mod:`hcnm_lab.figures`."""
     from hcnm_lab.figures import path_figure, probability_figure
 
     rid = str(run["run_id"])

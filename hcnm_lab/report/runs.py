@@ -555,16 +555,46 @@ def _read_traces(client: Any, run_id: str, found: list[tuple[int, bool, str]],
 def path_history(run_id: str, uri: str | None = None,
                  paths: dict[str, list[str]] | None = None
                  ) -> tuple[list[int], list[dict[str, dict[str, float]]]]:
-    """Eq. 4 behaviour-path probabilities by learning round, from the ``paths/*`` metric
-    history: (rounds, [sub-task -> {path -> probability}]).
+    """Eq. 4 behaviour-path probabilities by learning round, from the run's
+    ``path_probabilities.parquet`` (or, for a run stored before it, the ``paths/*``
+    metric history): (rounds, [sub-task -> {path -> probability}]).
 
     Args:
         paths: Sub-task -> its behaviour paths (a :class:`~hcnm_lab.layout.RunLayout`'s):
-            read under the keys the writer stored them as and named as given, whatever
-            characters the store's keys replaced. None: every ``paths/*`` metric, named
-            as stored.
+            only these, named as given. None: every path the run stored.
     """
     c = store_client(uri)
+    table = _paths_table(c, run_id)
+    if table is None:
+        return _path_metric_history(c, run_id, paths)
+    by_step: dict[int, dict[str, dict[str, float]]] = {}
+    for step, sub, path, p in table.itertuples(index=False):
+        if paths is None or path in paths.get(sub, ()):
+            by_step.setdefault(int(step), {}).setdefault(sub, {})[path] = float(p)
+    steps = sorted(by_step)
+    return steps, [by_step[s] for s in steps]
+
+
+def _paths_table(client: Any, run_id: str) -> pd.DataFrame | None:
+    """The run's ``path_probabilities.parquet`` (step, subtask, path, p), or None if it
+    stored none."""
+    try:
+        listed = {f.path for f in client.list_artifacts(run_id)}
+    except Exception:
+        listed = set()
+    if metrics.PATHS_TABLE not in listed:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        local = download(client, run_id, metrics.PATHS_TABLE, tmp)
+        table = read_parquet(local, f"run {run_id}", name=metrics.PATHS_TABLE)
+    return table[["step", "subtask", "path", "p"]]
+
+
+def _path_metric_history(c: Any, run_id: str, paths: dict[str, list[str]] | None
+                         ) -> tuple[list[int], list[dict[str, dict[str, float]]]]:
+    """:func:`path_history` of a run stored before ``path_probabilities.parquet``: its
+    ``paths/*`` metrics, read under the keys the writer stored them as (named as given,
+    whatever characters the store's keys replaced)."""
     run = c.get_run(run_id)
     max_rounds = _parse(run.data.params.get("max_rounds", "nan"))
     keys = _path_keys(run.data.metrics, paths)
@@ -586,8 +616,8 @@ def _path_keys(logged: dict[str, float], paths: dict[str, list[str]] | None
     those of ``paths`` under the keys the writer stored them as, or (None) every
     ``paths/*`` metric of the ``logged`` ones, named as stored."""
     if paths is None:
-        return {k: k[len("paths/"):].partition("/")[::2] for k in logged
-                if k.startswith("paths/")}
+        return {k: k[len(metrics.PATHS):].partition("/")[::2] for k in logged
+                if k.startswith(metrics.PATHS)}
     return {store.metric_key(metrics.path_key(sub, p)): (sub, p)
             for sub, names in paths.items() for p in names}
 

@@ -22,6 +22,7 @@ Layout of a run's artifacts::
     hydra/                           Hydra's .hydra/ folder (config, hydra, overrides)
     trajectories/round_001.parquet   time_s, x, y, heading, subtask, behaviour, collision
     trajectories/eval_011.parquet    evaluation rounds
+    path_probabilities.parquet       step, subtask, path, p: Eq. 4, each learning round
     figures/paths.png                rounds overlaid on the scene (Figs. 5, 8, 10)
     figures/path_probabilities.png   behaviour-path probabilities by round (Figs. 6, 9)
     round_states.json                per learning round, each sub-task's most visited state
@@ -30,8 +31,10 @@ Layout of a run's artifacts::
 
 Until uploaded they sit in ``<job output dir>/mlflow_artifacts/<run id>/``. The figures are
 drawn when ``tracking.figures`` says so (by default not in a sweep's jobs);
-``python -m hcnm_lab.draw`` draws them later from the trajectories, the ``paths/*``
-metrics and ``round_states.json`` (:mod:`hcnm_lab.draw`).
+``python -m hcnm_lab.draw`` draws them later from the trajectories,
+``path_probabilities.parquet`` and ``round_states.json`` (:mod:`hcnm_lab.draw`). The path
+probabilities are a record, stored whatever ``tracking.artifacts`` says, with the
+trajectories (within ``flush_interval_s`` of a round).
 """
 
 from __future__ import annotations
@@ -78,6 +81,9 @@ class MlflowWriter:
         self.uri = spec.uri
         self.defer = defer
         self.client: Any = None
+        #: The run's artifact repository (from the run :meth:`start` made: uploading
+        #: through the client would load the whole run from the store to find it).
+        self.artifacts: Any = None
         self.experiment_id = spec.experiment_id
         self.run_id: str | None = None
         self.rounds = 0
@@ -89,6 +95,11 @@ class MlflowWriter:
         self._flushed_at = time.monotonic()
         self._last_step = 0
         self._figures: Any = None
+        #: The path probabilities of the learning rounds so far, (step, sub-task, behaviour
+        #: path, probability) rows of ``path_probabilities.parquet``, and how many of them
+        #: the stored table holds.
+        self._paths: list[tuple[int, str, str, float]] = []
+        self._paths_stored = 0
         #: Per learning round with path probabilities: sub-task -> its most visited
         #: state's description (``round_states.json``; the probability figure's titles).
         self._states: dict[int, dict[str, str]] = {}
@@ -132,10 +143,13 @@ class MlflowWriter:
     def start(self) -> None:
         """Create the MLflow run and log the params and the resolved config."""
         from mlflow.entities import Param
+        from mlflow.store.artifact.artifact_repository_registry import get_artifact_repository
 
         with self._storing("the run"):
             run = self.client.create_run(self.experiment_id, tags=self.spec.tags,
                                          run_name=self.spec.run_name)
+            self.artifacts = get_artifact_repository(run.info.artifact_uri,
+                                                     tracking_uri=self.uri)
         self.run_id = run.info.run_id
         items = [Param(k[:250], store.param_value(v))
                  for k, v in store.flatten(self.spec.config).items()]
@@ -147,7 +161,7 @@ class MlflowWriter:
             path = self.staging / "config.yaml"
             path.write_text(_yaml(self.spec.config))
             with self._storing("the artifacts (config.yaml)"):
-                self.client.log_artifact(self.run_id, str(path))
+                self.artifacts.log_artifact(str(path))
             path.unlink()
 
     @property
@@ -194,7 +208,7 @@ class MlflowWriter:
         evaluation = bool(getattr(result, "evaluation", False))
         probs = getattr(result, "path_probs", None) or {}
         if not evaluation:  # a greedy round learns nothing: its P is the last round's
-            self._add_path_probs(step, probs, result, ts)
+            self._add_path_probs(step, probs, result)
         self.rounds += 1
         self._last_step = step
         traj = getattr(result, "trajectory", None)
@@ -203,17 +217,14 @@ class MlflowWriter:
         if not self.defer:
             self.flush()
 
-    def _add_path_probs(self, step: int, probs: dict[str, dict[str, float]], result: Any,
-                        ts: int) -> None:
-        """A learning round's path probabilities into the batch, and its states (for
-        ``round_states.json``) when it has any."""
-        from mlflow.entities import Metric
-
+    def _add_path_probs(self, step: int, probs: dict[str, dict[str, float]],
+                        result: Any) -> None:
+        """A learning round's path probabilities (rows of ``path_probabilities.parquet``),
+        and its states (for ``round_states.json``) when it has any."""
         if probs:
             self._states[step] = dict(getattr(result, "states", None) or {})
-        for sub, ps in probs.items():
-            self._batch += [Metric(store.metric_key(metrics.path_key(sub, p)), float(q),
-                                   ts, step) for p, q in ps.items()]
+        self._paths += [(step, sub, p, float(q)) for sub, ps in probs.items()
+                        for p, q in ps.items()]
 
     def _stage_trajectory(self, step: int, evaluation: bool, traj: Any,
                           probs: dict[str, dict[str, float]], result: Any) -> None:
@@ -238,7 +249,8 @@ class MlflowWriter:
     def pending(self) -> bool:
         """Rounds handed over and not stored yet, by a writer that may still store
         them (a failed one stores only the metrics, once, at :meth:`close`)."""
-        return not self.failed and bool(self._batch or self._uploads)
+        return not self.failed and bool(self._batch or self._uploads
+                                        or len(self._paths) > self._paths_stored)
 
     def flush_due_in(self) -> float:
         """Seconds until :meth:`flush` is due (0: now)."""
@@ -259,11 +271,31 @@ class MlflowWriter:
             what = (f"the trajectory of round {steps[0]}" if len(steps) == 1 else
                     f"the trajectories of rounds {steps[0]}-{steps[-1]}")
             with self._storing(what):
-                self.client.log_artifacts(self.run_id, str(self.staging / "trajectories"),
-                                          "trajectories")
+                self.artifacts.log_artifacts(str(self.staging / "trajectories"),
+                                             "trajectories")
             for _, path in self._uploads:
                 path.unlink()  # stored: what stays in staging is what is left to upload
             self._uploads.clear()
+        if len(self._paths) > self._paths_stored and not self.failed:
+            self._store_paths()
+
+    def _store_paths(self) -> None:
+        """``path_probabilities.parquet``, every learning round's so far, uploaded (it
+        replaces the stored one: a table holds all of them, so a later flush rewrites it)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        steps, subs, paths, ps = zip(*self._paths, strict=True)
+        step = self._paths[-1][0]
+        with self._storing(f"the path probabilities of round {step}"):
+            path = self.staging / metrics.PATHS_TABLE
+            pq.write_table(pa.table({"step": pa.array(steps, pa.int64()),
+                                     "subtask": pa.array(subs, pa.string()),
+                                     "path": pa.array(paths, pa.string()),
+                                     "p": pa.array(ps, pa.float64())}), path)
+            self.artifacts.log_artifact(str(path))
+            path.unlink()
+        self._paths_stored = len(self._paths)
 
     def _log_metrics(self, force: bool) -> None:
         if not self._batch or self._metrics_lost or (self.failed and not force):
@@ -366,11 +398,11 @@ class MlflowWriter:
         with contextlib.suppress(StoreError):
             if staged and not self.failed:
                 with self._storing("the artifacts"):
-                    self.client.log_artifacts(self.run_id, str(self._staging))
+                    self.artifacts.log_artifacts(str(self._staging))
             if (not self.failed and self.spec.artifacts and hydra_dir is not None
                     and hydra_dir.is_dir()):
                 with self._storing("Hydra's .hydra folder"):
-                    self.client.log_artifacts(self.run_id, str(hydra_dir), "hydra")
+                    self.artifacts.log_artifacts(str(hydra_dir), "hydra")
 
     def _terminate(self, status: str) -> tuple[str, bool]:
         """End the run: ``status``, or FAILED if a record was not stored. Returns how it
