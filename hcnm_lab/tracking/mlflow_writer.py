@@ -54,7 +54,7 @@ import numpy as np
 from hcnm_lab import metrics
 from hcnm_lab.errors import StoreError, os_line
 from hcnm_lab.registry import TRACKERS
-from hcnm_lab.tracking import resume, store
+from hcnm_lab.tracking import mlflow_internals, resume, store
 from hcnm_lab.tracking.console import progress_writers
 from hcnm_lab.tracking.spec import RunSpec, run_spec, single_runs_only
 from hcnm_lab.tracking.ui import experiment_tags
@@ -81,6 +81,9 @@ class MlflowWriter:
         self.uri = spec.uri
         self.defer = defer
         self.client: Any = None
+        #: Where ``log_batch`` and ``set_terminated`` go: the client, or for an SQLite
+        #: store MLflow's tables written directly (:mod:`.mlflow_internals`).
+        self.writes: Any = None
         #: The run's artifact repository (from the run :meth:`start` made: uploading
         #: through the client would load the whole run from the store to find it).
         self.artifacts: Any = None
@@ -139,6 +142,8 @@ class MlflowWriter:
         else:
             self.client, self.experiment_id = store.open_experiment(
                 self.uri, str(self.spec.experiment), probe=False, tags=experiment_tags())
+        with self._storing("the store's schema"):
+            self.writes = mlflow_internals.sqlite_batches(self.client) or self.client
 
     def start(self) -> None:
         """Create the MLflow run and log the params and the resolved config."""
@@ -155,7 +160,7 @@ class MlflowWriter:
                  for k, v in store.flatten(self.spec.config).items()]
         with self._storing("the params"):
             for i in range(0, len(items), store.MAX_PARAMS_PER_BATCH):
-                self.client.log_batch(self.run_id,
+                self.writes.log_batch(self.run_id,
                                       params=items[i:i + store.MAX_PARAMS_PER_BATCH])
         if self.spec.artifacts:  # uploaded now: an unwritable artifact store fails here
             path = self.staging / "config.yaml"
@@ -311,7 +316,7 @@ class MlflowWriter:
                 what = (f"the metrics of steps {first}-{last}" if first < last else
                         f"the metrics of step {first}")
                 with self._storing(what):
-                    self.client.log_batch(self.run_id, metrics=chunk)
+                    self.writes.log_batch(self.run_id, metrics=chunk)
         except StoreError:
             self._metrics_lost = True
             raise
@@ -409,7 +414,7 @@ class MlflowWriter:
         ended, for the error line, and whether the store took the status."""
         final = "FAILED" if self.failed and status == "FINISHED" else status
         try:
-            self.client.set_terminated(self.run_id, final)
+            self.writes.set_terminated(self.run_id, final)
             return f"run {self.run_id} ended {final}", True
         except Exception as e:
             self.failed = self.failed or f"the final status not stored ({store.first_line(e)})"
