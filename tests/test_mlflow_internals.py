@@ -139,3 +139,53 @@ def test_another_schema_or_store_is_left_to_mlflow(client, tmp_path):
     con.close()
     assert sqlite_batches(client) is None
     assert sqlite_batches(store.client("http://127.0.0.1:9")) is None
+
+
+def test_the_other_internals_do_what_the_tracking_needs_of_them(client, tmp_path):
+    import mlflow
+
+    from hcnm_lab.tracking.mlflow_internals import (
+        artifact_repository,
+        sql_engines,
+        tracking_uri_set,
+    )
+
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    assert uri in sql_engines()  # the engine store.open_store's client opened
+    before = mlflow.get_tracking_uri()
+    with tracking_uri_set(uri):
+        assert mlflow.get_tracking_uri() == uri
+    assert mlflow.get_tracking_uri() == before
+    run = client.create_run(client.create_experiment("x"))
+    (tmp_path / "a.txt").write_text("a")
+    artifact_repository(run.info.artifact_uri, uri).log_artifact(str(tmp_path / "a.txt"))
+    assert [f.path for f in client.list_artifacts(run.info.run_id)] == ["a.txt"]
+
+
+def test_nothing_else_imports_mlflows_internals():
+    """Every Python file of the project: only mlflow_internals.py imports from MLflow's
+    store, utils or protos modules, a module or name of MLflow's with a leading
+    underscore, or reads the attributes it reads."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    files = [*(root / "hcnm_lab").rglob("*.py"), *(root / "hydra_plugins").rglob("*.py"),
+             *(root / "plugins").glob("*/src/**/*.py")]
+    inner = ("mlflow.store", "mlflow.utils", "mlflow.protos")
+    found = set()
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names if a.name.startswith("mlflow")]
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("mlflow"):
+                names = [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Attribute):
+                names = ["mlflow." + node.attr] if node.attr in {"_engine_map",
+                                                                  "_tracking_client"} else []
+            else:
+                continue
+            if any(n.startswith(inner) or any(part.startswith("_") for part in n.split("."))
+                   for n in names):
+                found.add(path.relative_to(root).as_posix())
+    assert found == {"hcnm_lab/tracking/mlflow_internals.py"}, found

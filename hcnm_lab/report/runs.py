@@ -27,7 +27,7 @@ import pandas as pd
 from hcnm_lab import metrics
 from hcnm_lab.errors import UserError
 from hcnm_lab.files import read_parquet
-from hcnm_lab.tracking import store
+from hcnm_lab.tracking import mlflow_internals, store
 from hcnm_lab.tracking.store import download
 
 #: Environment variable naming the store when ``--tracking-uri`` is not given.
@@ -365,14 +365,13 @@ def _tracking_uri(uri: str) -> Iterator[None]:
     import mlflow
 
     env = os.environ.get(ENV_URI)
-    try:
-        from mlflow.tracking._tracking_service.utils import _use_tracking_uri
-    except ImportError:  # a future mlflow without it: set it, and leave it set
+    block = mlflow_internals.tracking_uri_set(uri)
+    if block is None:  # a future mlflow without it: set it, and leave it set
         mlflow.set_tracking_uri(uri)
         yield
         return
     try:
-        with _use_tracking_uri(uri):
+        with block:
             yield
     finally:
         if env is None:

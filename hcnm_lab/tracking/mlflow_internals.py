@@ -1,8 +1,15 @@
 """Every part of MLflow's private API the tracking uses, in one place.
 
+The tracking reaches past MLflow's public API in four places, all here: where a
+process's SQL engines are kept (:func:`sql_engines`), how to set the tracking URI for a
+block only (:func:`tracking_uri_set`), a run's artifact repository from its URI
+(:func:`artifact_repository`), and the SQLite store's tables (:class:`SqliteBatches`).
+``tests/test_mlflow_internals.py`` checks each against the installed MLflow, and that no
+other module imports MLflow's internals.
+
 MLflow's SQL store writes a ``log_batch`` through its ORM, row by row: a run's 335 metric
-rows and 81 params took 73 ms of a tracking helper's CPU, the largest part of what a
-paper sweep's logging costs. :class:`SqliteBatches` writes the same rows into the same
+rows and 81 params took 73 ms (a micro-benchmark, 2026-12-25), the largest part of what
+a paper sweep's logging costs. :class:`SqliteBatches` writes the same rows into the same
 tables of an SQLite store with SQLAlchemy Core, in one transaction (17 ms), after MLflow's
 own checks of the batch, and ends a run with one ``UPDATE``. It is used only where it is
 known to write what MLflow would: an SQLite store (the default) whose schema is at
@@ -21,11 +28,40 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from contextlib import AbstractContextManager
 from typing import Any
 
 #: The alembic revision of MLflow's SQL schema :class:`SqliteBatches` writes: what
 #: ``alembic_version`` holds in a store made by the pinned MLflow.
 WRITTEN_FOR_SCHEMA = "f4a9b2c7d1e6"
+
+
+def sql_engines() -> dict[str, Any]:
+    """MLflow's SQLAlchemy engines in this process, by database URI
+    (``SqlAlchemyStore._engine_map``: one per URI, kept for the process)."""
+    from mlflow.store.tracking.sqlalchemy_store import SqlAlchemyStore
+
+    return dict(SqlAlchemyStore._engine_map)
+
+
+def tracking_uri_set(uri: str) -> AbstractContextManager[None] | None:
+    """A context that sets MLflow's tracking URI to ``uri`` and puts the last one back
+    (``mlflow.tracking._tracking_service.utils._use_tracking_uri``); None for an MLflow
+    without it."""
+    try:
+        from mlflow.tracking._tracking_service.utils import _use_tracking_uri
+    except ImportError:
+        return None
+    return _use_tracking_uri(uri)
+
+
+def artifact_repository(artifact_uri: str, tracking_uri: str) -> Any:
+    """The artifact repository of a run whose artifacts live at ``artifact_uri``
+    (MLflow's registry of repositories; the client would load the whole run from the
+    store to find it at every upload)."""
+    from mlflow.store.artifact.artifact_repository_registry import get_artifact_repository
+
+    return get_artifact_repository(artifact_uri, tracking_uri=tracking_uri)
 
 
 def sqlite_batches(client: Any) -> SqliteBatches | None:

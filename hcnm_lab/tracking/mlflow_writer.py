@@ -148,13 +148,11 @@ class MlflowWriter:
     def start(self) -> None:
         """Create the MLflow run and log the params and the resolved config."""
         from mlflow.entities import Param
-        from mlflow.store.artifact.artifact_repository_registry import get_artifact_repository
-
         with self._storing("the run"):
             run = self.client.create_run(self.experiment_id, tags=self.spec.tags,
                                          run_name=self.spec.run_name)
-            self.artifacts = get_artifact_repository(run.info.artifact_uri,
-                                                     tracking_uri=self.uri)
+            self.artifacts = mlflow_internals.artifact_repository(run.info.artifact_uri,
+                                                                  self.uri)
         self.run_id = run.info.run_id
         items = [Param(k[:250], store.param_value(v))
                  for k, v in store.flatten(self.spec.config).items()]

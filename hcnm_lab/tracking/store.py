@@ -25,7 +25,7 @@ from urllib.parse import urlparse
 from hcnm_lab import __version__
 from hcnm_lab.errors import StoreError, UserError, os_line
 from hcnm_lab.files import write_whole
-from hcnm_lab.tracking import environment
+from hcnm_lab.tracking import environment, mlflow_internals
 
 #: Seconds to wait for a tracking server's ``/health`` before giving up.
 PROBE_TIMEOUT_S = 3.0
@@ -283,7 +283,7 @@ def _opened_client(uri: str, fresh: Path | None) -> Any:
 def _close_connections(path: Path | None) -> None:
     """Close the connections MLflow's SQLAlchemy engines in this process hold to the
     SQLite file ``path``. MLflow keeps one engine per database URI for the process
-    (``SqlAlchemyStore._engine_map``; its stores are cached too), and a pooled
+    (:func:`.mlflow_internals.sql_engines`; its stores are cached too), and a pooled
     connection stays on the file it opened: after that file is deleted and made anew,
     the process went on reading the deleted one, and its first write failed ("attempt to
     write a readonly database"). Disposing an engine closes its pool; it opens the file
@@ -292,9 +292,7 @@ def _close_connections(path: Path | None) -> None:
         return
     try:
         environment.apply()
-        from mlflow.store.tracking.sqlalchemy_store import SqlAlchemyStore
-
-        engines = dict(SqlAlchemyStore._engine_map)
+        engines = mlflow_internals.sql_engines()
     except (ImportError, AttributeError):  # another MLflow keeps them elsewhere
         return
     for key, engine in engines.items():
