@@ -12,7 +12,7 @@
 #       hydra.launcher.n_jobs=2
 #   python -m hcnm_lab.report --experiment paper --experiment transfer --out report/
 # Measured on this 2-core machine, nothing else running, taking turns with tracking=none:
-# these 240 runs with MLflow took 1.28x-1.72x the time without (2026-12-25, six pairs, e.g.
+# these 240 runs with MLflow took 1.28x-1.72x the time without (2026-12-25, seven pairs, e.g.
 # 58.8 s against 43.3 s; 47.9-58.0 s with MLflow on a faster day, 2026-12-17). A sweep's
 # runs draw no figures unless tracking.figures=true (docs/tracking.md#cost-of-logging).
 #
