@@ -29,6 +29,7 @@ from hcnm_lab import metrics
 from hcnm_lab.app import run
 from hcnm_lab.config.composition import compose
 from hcnm_lab.figures import path_figure, probability_figure
+from hcnm_lab.files import FileRefused
 from hcnm_lab.report.runs import path_history
 from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store
@@ -118,6 +119,14 @@ def test_path_history_reads_the_table_and_an_older_runs_path_metrics(tmp_path):
             [1, 2], [{"static": {"a2": 0.75}}, {"static": {"a2": 0.5}}]), run_id
     assert path_history(old, uri)[1][0]["static"] == {"a1_x": 0.25, "a2": 0.75}  # as stored
     assert path_history(new, uri) == want
+    # a table without its columns (a store handed on) is one line naming run, file, column
+    bad = c.create_run(exp).info.run_id
+    pq.write_table(pa.table({"step": [1], "subtask": ["static"], "path": ["a2"]}),
+                   tmp_path / metrics.PATHS_TABLE)
+    c.log_artifact(bad, str(tmp_path / metrics.PATHS_TABLE))
+    with pytest.raises(FileRefused, match=f"run {bad}.*{metrics.PATHS_TABLE}: has no column p "
+                       r"\(a path-probability table has step, subtask, path, p\)"):
+        path_history(bad, uri)
 
 
 @pytest.mark.parametrize("scene", ["static", "dynamic", "mixed", "utrap", "heldout_timed_door"])

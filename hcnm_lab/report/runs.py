@@ -26,7 +26,7 @@ import pandas as pd
 
 from hcnm_lab import metrics
 from hcnm_lab.errors import UserError
-from hcnm_lab.files import read_parquet
+from hcnm_lab.files import FileRefused, read_parquet
 from hcnm_lab.tracking import mlflow_internals, store
 from hcnm_lab.tracking.store import download
 
@@ -574,19 +574,26 @@ def path_history(run_id: str, uri: str | None = None,
     return steps, [by_step[s] for s in steps]
 
 
+#: The columns of a run's ``path_probabilities.parquet``.
+PATHS_COLUMNS = ("step", "subtask", "path", "p")
+
+
 def _paths_table(client: Any, run_id: str) -> pd.DataFrame | None:
     """The run's ``path_probabilities.parquet`` (step, subtask, path, p), or None if it
-    stored none."""
-    try:
-        listed = {f.path for f in client.list_artifacts(run_id)}
-    except Exception:
-        listed = set()
-    if metrics.PATHS_TABLE not in listed:
+    stored none (a store that cannot list the run's artifacts raises: a run's figures are
+    never drawn without their probabilities in silence)."""
+    if metrics.PATHS_TABLE not in {f.path for f in client.list_artifacts(run_id)}:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         local = download(client, run_id, metrics.PATHS_TABLE, tmp)
-        table = read_parquet(local, f"run {run_id}", name=metrics.PATHS_TABLE)
-    return table[["step", "subtask", "path", "p"]]
+        table = read_parquet(local, f"run {run_id}", "path-probability table",
+                             name=metrics.PATHS_TABLE)
+    missing = [c for c in PATHS_COLUMNS if c not in table]
+    if missing:
+        raise FileRefused(f"run {run_id}", metrics.PATHS_TABLE,
+                          f"has no column {', '.join(missing)} (a path-probability table has "
+                          f"{', '.join(PATHS_COLUMNS)})")
+    return table[list(PATHS_COLUMNS)]
 
 
 def _path_metric_history(c: Any, run_id: str, paths: dict[str, list[str]] | None
