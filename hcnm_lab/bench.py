@@ -34,6 +34,13 @@ seed), which ``python -m hcnm_lab.report.aggregate PATH`` aggregates across scen
 costs a whole 10-round ``mixed`` run, against ``tracking=none``, with the background
 helper and inline (one JSON line per mode: median wall time, overhead).
 
+``python -m hcnm_lab.bench sweep [--pairs 2] [--experiment paper] [overrides ...]``: the
+experiment's sweep with MLflow against the same sweep with ``tracking=none``, taking turns,
+each in a fresh folder (:func:`sweep_cost`): wall time, the CPU of every process it
+started by role (workers, tracking helpers, the launcher), and the stored runs' statuses;
+a JSON line per sweep and per pair (the ratios). It exits 1 if a sweep fails or a run is
+not FINISHED: a sweep whose records were not all stored is not a measurement.
+
 ``python -m hcnm_lab.bench startup [--repeats N] [--scene S]``: the CPU a short run's
 processes take to start, loading with the collector off (:mod:`hcnm_lab.startup`) and
 with it on (:func:`startup_cost`).
@@ -473,7 +480,7 @@ def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     commands = {"learning": _learning_main, "profile": _profile_main,
                 "tracking": _tracking_main, "curves": _curves_main,
-                "gym": _gym_main, "startup": _startup_main}
+                "gym": _gym_main, "startup": _startup_main, "sweep": _sweep_main}
     if argv and argv[0] in commands:
         commands[argv[0]](argv[1:])
     else:
@@ -672,6 +679,113 @@ def _profile_main(argv: list[str]) -> None:
             parts = "  ".join(f"{k} {v:.1f}" for k, v in r["stages_us"].items())
             print(f"{r['scenario']:>12} {e:>6} {r['cpu_us_per_decision']:7.1f} us/decision"
                   f" (CPU):  {parts}")
+
+
+#: ``bench sweep``'s roles: a process whose command line holds the key is the value.
+SWEEP_ROLES = {"tracking.helper": "helpers", "tracking.parent_run": "parent_run",
+               "LokyProcess": "workers", "resource_tracker": "other", "-m hcnm_lab": "launcher"}
+
+
+def sweep_cost(pairs: int, experiment: str = "paper", extra: list[str] | None = None,
+               interval_s: float = 0.2) -> list[dict[str, Any]]:
+    """The experiment's sweep (``python -m hcnm_lab -m +experiment=<experiment>``) with
+    ``tracking=none`` and with MLflow (the default), taking turns ``pairs`` times, each in
+    a fresh temporary folder (so a fresh SQLite store), nothing else of this process
+    running meanwhile. Each sweep's processes are sampled every ``interval_s`` (psutil:
+    user + system CPU, the largest seen a process), by role (:data:`SWEEP_ROLES`; a
+    process that ends between samples loses at most its last interval).
+
+    Rows: per sweep ``pair``, ``mode``, ``rc``, ``wall_s``, ``cpu_s``, ``cpu_by_role``
+    and, with MLflow, ``runs`` (status -> count in the store); per pair ``ratio_wall``
+    and ``ratio_cpu`` (MLflow over none)."""
+    rows: list[dict[str, Any]] = []
+    for pair in range(1, pairs + 1):
+        got = {}
+        for mode, flags in (("none", ["tracking=none"]), ("mlflow", [])):
+            row = _one_sweep(experiment, [*flags, *(extra or [])], interval_s)
+            row = {"pair": pair, "mode": mode, **row}
+            print(f"bench sweep: pair {pair}/{pairs}, {mode}: {row['wall_s']} s, "
+                  f"{row['cpu_s']} CPU-s", file=sys.stderr, flush=True)
+            rows.append(row)
+            got[mode] = row
+        rows.append({"pair": pair,
+                     "ratio_wall": round(got["mlflow"]["wall_s"] / got["none"]["wall_s"], 3),
+                     "ratio_cpu": round(got["mlflow"]["cpu_s"] / got["none"]["cpu_s"], 3)})
+    return rows
+
+
+def _one_sweep(experiment: str, overrides: list[str], interval_s: float) -> dict[str, Any]:
+    """One sweep in a fresh folder: its wall time, its processes' CPU, its stored runs."""
+    import sqlite3
+    import subprocess
+
+    import psutil
+
+    with tempfile.TemporaryDirectory(prefix="hcnm-bench-sweep-") as d:
+        cmd = [sys.executable, "-m", "hcnm_lab", "-m", f"+experiment={experiment}",
+               f"hydra.sweep.dir={Path(d) / 'multirun'}", *overrides]
+        cpu: dict[int, tuple[str, float]] = {}
+        t0 = time.perf_counter()
+        with open(Path(d) / "sweep.log", "w") as log:
+            proc = subprocess.Popen(cmd, cwd=d, stdout=log, stderr=subprocess.STDOUT)
+            top = psutil.Process(proc.pid)
+            while proc.poll() is None:
+                _sample(top, cpu)
+                time.sleep(interval_s)
+        wall = time.perf_counter() - t0
+        by_role: dict[str, float] = {}
+        for role, c in cpu.values():
+            by_role[role] = round(by_role.get(role, 0.0) + c, 2)
+        row: dict[str, Any] = {"rc": proc.returncode, "wall_s": round(wall, 2),
+                               "cpu_s": round(sum(c for _, c in cpu.values()), 2),
+                               "cpu_by_role": by_role}
+        db = Path(d) / "mlflow.db"
+        if db.is_file():
+            con = sqlite3.connect(db)
+            try:
+                row["runs"] = dict(con.execute(
+                    "SELECT status, count(*) FROM runs GROUP BY status").fetchall())
+            finally:
+                con.close()
+        if proc.returncode != 0:
+            row["log_tail"] = (Path(d) / "sweep.log").read_text()[-2000:]
+    return row
+
+
+def _sample(top: Any, cpu: dict[int, tuple[str, float]]) -> None:
+    """Each process of ``top``'s tree into ``cpu``: pid -> (role, the most CPU seen)."""
+    import psutil
+
+    try:
+        procs = [top, *top.children(recursive=True)]
+    except psutil.Error:
+        return
+    for p in procs:
+        try:
+            t = p.cpu_times()
+            line = " ".join(p.cmdline())
+        except psutil.Error:  # it ended meanwhile
+            continue
+        role = next((r for k, r in SWEEP_ROLES.items() if k in line), "other")
+        cpu[p.pid] = (role, max(t.user + t.system, cpu.get(p.pid, ("", 0.0))[1]))
+
+
+def _sweep_main(argv: list[str]) -> None:
+    p = argparse.ArgumentParser(prog="python -m hcnm_lab.bench sweep")
+    p.add_argument("--pairs", type=int, default=2)
+    p.add_argument("--experiment", default="paper")
+    p.add_argument("overrides", nargs="*")
+    a = p.parse_args(argv)
+    rows = sweep_cost(a.pairs, a.experiment, a.overrides)
+    for r in rows:
+        print(json.dumps(r), flush=True)
+    sweeps = [r for r in rows if "mode" in r]
+    bad = [r for r in sweeps if r["rc"] != 0
+           or (r["mode"] == "mlflow" and set(r.get("runs", {})) != {"FINISHED"})]
+    if bad:
+        print(f"error: bench sweep: {len(bad)} of {len(sweeps)} sweeps failed or left runs "
+              "not FINISHED (their rows above); not a measurement", file=sys.stderr)
+        raise SystemExit(1)
 
 
 def _tracking_main(argv: list[str]) -> None:

@@ -125,6 +125,33 @@ def test_tracking_cost_times_each_mode_and_leaves_nothing_behind(capsys, tmp_pat
     assert list(tmp_path.iterdir()) == []  # store and artifacts were in a temporary folder
 
 
+def test_the_sweep_pair_times_both_sweeps_and_counts_their_stored_runs(capsys):
+    """Two learners' one-round runs on two seeds: a tiny sweep, the same machinery as the
+    paper's (joblib, two workers, a helper each, the parent run)."""
+    main(["sweep", "--pairs", "1", "--", "learner=hcnm", "env=static", "seed=0,1",
+          "max_rounds=1"])
+    none, mlflow, ratio = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert (none["mode"], mlflow["mode"]) == ("none", "mlflow")
+    assert none["rc"] == mlflow["rc"] == 0 and "runs" not in none
+    assert mlflow["runs"] == {"FINISHED": 3}  # the two jobs and the parent run
+    assert {"workers", "launcher"} <= set(none["cpu_by_role"])
+    assert {"workers", "launcher", "helpers", "parent_run"} <= set(mlflow["cpu_by_role"])
+    for row in (none, mlflow):
+        assert row["cpu_s"] == pytest.approx(sum(row["cpu_by_role"].values()), abs=0.05)
+    assert ratio == {"pair": 1, "ratio_wall": round(mlflow["wall_s"] / none["wall_s"], 3),
+                     "ratio_cpu": round(mlflow["cpu_s"] / none["cpu_s"], 3)}
+
+
+def test_a_sweep_that_fails_is_not_a_measurement(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", "--pairs", "1", "--", "learner=nosuch", "seed=0"])
+    assert e.value.code == 1
+    out, err = capsys.readouterr()
+    rows = [json.loads(line) for line in out.splitlines()]
+    assert [r["rc"] for r in rows if "mode" in r] != [0, 0]
+    assert "2 of 2 sweeps failed or left runs not FINISHED" in err
+
+
 def test_speed_rows_time_both_engines_with_their_ratio(capsys):
     main(["--json", "--ticks", "2000", "--scenes", "static", "--learners", "hrlm",
           "--repeats", "1", "--rounds", "1", "--seeds", "1"])
