@@ -693,7 +693,8 @@ def sweep_cost(pairs: int, experiment: str = "paper", extra: list[str] | None = 
     a fresh temporary folder (so a fresh SQLite store), nothing else of this process
     running meanwhile. Each sweep's processes are sampled every ``interval_s`` (psutil:
     user + system CPU, the largest seen a process), by role (:data:`SWEEP_ROLES`; a
-    process that ends between samples loses at most its last interval).
+    process loses what it spent after its last sample, and one that lives less than an
+    interval may not be seen at all: the long-lived workers and helpers are what counts).
 
     Rows: per sweep ``pair``, ``mode``, ``rc``, ``wall_s``, ``cpu_s``, ``cpu_by_role``
     and, with MLflow, ``runs`` (status -> count in the store); per pair ``ratio_wall``
@@ -766,8 +767,11 @@ def _sample(top: Any, cpu: dict[int, tuple[str, float]]) -> None:
             line = " ".join(p.cmdline())
         except psutil.Error:  # it ended meanwhile
             continue
-        role = next((r for k, r in SWEEP_ROLES.items() if k in line), "other")
-        cpu[p.pid] = (role, max(t.user + t.system, cpu.get(p.pid, ("", 0.0))[1]))
+        was_role, was = cpu.get(p.pid, ("other", 0.0))
+        # an exiting process's command line reads empty: it keeps the role it had
+        role = next((r for k, r in SWEEP_ROLES.items() if k in line), "other") if line \
+            else was_role
+        cpu[p.pid] = (role, max(t.user + t.system, was))
 
 
 def _sweep_main(argv: list[str]) -> None:

@@ -134,7 +134,10 @@ def test_the_sweep_pair_times_both_sweeps_and_counts_their_stored_runs(capsys):
     assert (none["mode"], mlflow["mode"]) == ("none", "mlflow")
     assert none["rc"] == mlflow["rc"] == 0 and "runs" not in none
     assert mlflow["runs"] == {"FINISHED": 3}  # the two jobs and the parent run
+    # every process that lives through the sweep, by its role (an exiting worker, whose
+    # command line reads empty, stays a worker)
     assert {"workers", "launcher"} <= set(none["cpu_by_role"])
+    assert "helpers" not in none["cpu_by_role"]
     assert {"workers", "launcher", "helpers", "parent_run"} <= set(mlflow["cpu_by_role"])
     for row in (none, mlflow):
         assert row["cpu_s"] == pytest.approx(sum(row["cpu_by_role"].values()), abs=0.05)
