@@ -769,9 +769,13 @@ def _sample(top: Any, cpu: dict[int, tuple[str, float]]) -> None:
             continue
         was_role, was = cpu.get(p.pid, ("other", 0.0))
         # an exiting process's command line reads empty: it keeps the role it had
-        role = next((r for k, r in SWEEP_ROLES.items() if k in line), "other") if line \
-            else was_role
+        role = _role(line) if line else was_role
         cpu[p.pid] = (role, max(t.user + t.system, was))
+
+
+def _role(line: str) -> str:
+    """A process's :data:`SWEEP_ROLES` role from its command line (the first key in it)."""
+    return next((r for k, r in SWEEP_ROLES.items() if k in line), "other")
 
 
 def _sweep_main(argv: list[str]) -> None:

@@ -72,7 +72,7 @@ def sqlite_batches(client: Any) -> SqliteBatches | None:
     st = getattr(getattr(client, "_tracking_client", None), "store", None)
     if not isinstance(st, SqlAlchemyStore) or st.engine.dialect.name != "sqlite":
         return None
-    return SqliteBatches(client) if schema_revision(st) == WRITTEN_FOR_SCHEMA else None
+    return SqliteBatches(client, st) if schema_revision(st) == WRITTEN_FOR_SCHEMA else None
 
 
 def schema_revision(st: Any) -> str | None:
@@ -94,7 +94,9 @@ class SqliteBatches:
     values and sizes, that the run is active. A batch holding a metric the run already
     has (MLflow skips those) is handed to MLflow's own ``log_batch``."""
 
-    def __init__(self, client: Any) -> None:
+    def __init__(self, client: Any, st: Any) -> None:
+        """``client``, an :class:`mlflow.tracking.MlflowClient`, and ``st``, its SQLite
+        store (:func:`sqlite_batches` finds both)."""
         from mlflow.store.tracking.dbmodels.models import (
             SqlLatestMetric,
             SqlMetric,
@@ -103,7 +105,7 @@ class SqliteBatches:
         )
 
         self.client = client
-        self.store = client._tracking_client.store
+        self.store = st
         self.metrics = SqlMetric.__table__
         self.latest = SqlLatestMetric.__table__
         self.params = SqlParam.__table__

@@ -148,6 +148,7 @@ class MlflowWriter:
     def start(self) -> None:
         """Create the MLflow run and log the params and the resolved config."""
         from mlflow.entities import Param
+
         with self._storing("the run"):
             run = self.client.create_run(self.experiment_id, tags=self.spec.tags,
                                          run_name=self.spec.run_name)
