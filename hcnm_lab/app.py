@@ -2,7 +2,7 @@
 
 :func:`run` is a plain function (config in, summary out); :func:`main` wraps it with
 ``hydra.main`` and turns user errors into one line and exit status 2: this package's
-own (:class:`~hcnm_lab.errors.UserError`, store failures included) and Hydra's (an
+own (:class:`~hcnm_lab.core.errors.UserError`, store failures included) and Hydra's (an
 unknown key, a misspelt option, an override it cannot parse, a YAML syntax error in a
 config file), whose full message ``HYDRA_FULL_ERROR=1`` keeps. In a multirun a failing
 job does not stop the sweep: its run is marked FAILED (traceback attached) and the sweep
@@ -26,14 +26,14 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from hcnm_lab.config.composition import CONF_DIR
-from hcnm_lab.errors import UserError
-from hcnm_lab.foreign_errors import (
+from hcnm_lab.config.foreign_errors import (
     CONFIG_VALUE_ERRORS,
     hydra_line,
     omegaconf_line,
     os_error_line,
     worker_death_line,
 )
+from hcnm_lab.core.errors import UserError
 
 #: Config groups ``--help`` leaves out: the tuner's own (``python -m hcnm_lab.tune``).
 TUNER_GROUPS = ("search", "tune")
@@ -59,7 +59,7 @@ class RunResult:
     """What a run returns.
 
     Attributes:
-        summary: ``run/*`` and ``eval/*`` values (:mod:`hcnm_lab.metrics`); a resumed
+        summary: ``run/*`` and ``eval/*`` values (:mod:`hcnm_lab.core.metrics`); a resumed
             run's has the same keys, read back from the store.
         rounds: Each learning round's records (none for a resumed run: nothing played).
         run_id: The store's id of the run (None when nothing is stored).
@@ -101,14 +101,14 @@ def run(cfg: DictConfig, job: dict[str, str] | None = None,
         BaseException: Whatever stopped the run; once the store held the run, the
             exception's ``run_id`` attribute names it (:func:`run_id_of`).
     """
-    from hcnm_lab.startup import loading
+    from hcnm_lab.core.startup import loading
 
     with loading():  # imports, checks and the writer, without the collector
         from hcnm_lab.config.build import build_world
+        from hcnm_lab.config.plugins import load_plugins
         from hcnm_lab.config.settings import settings_from
-        from hcnm_lab.layout import run_layout
-        from hcnm_lab.plugins import load_plugins
-        from hcnm_lab.registry import TRACKERS
+        from hcnm_lab.core.layout import run_layout
+        from hcnm_lab.core.registry import TRACKERS
         from hcnm_lab.runner import run_rounds
 
         job = job or {}
@@ -294,7 +294,7 @@ def _record(job: dict[str, Any], label: str, status: str, *args: Any, **kwargs: 
     """:func:`hcnm_lab.tracking.sweep.record_job`; a status file that cannot be written (a
     full disk) is one warning line, not the job's exception: the sweep then counts the
     job as not reported, asks the store for its run, and exits 1 unless it finished."""
-    from hcnm_lab.errors import os_line
+    from hcnm_lab.core.errors import os_line
     from hcnm_lab.tracking.sweep import record_job
 
     try:
@@ -389,7 +389,7 @@ def main() -> None:
     given = os.environ.get("HYDRA_FULL_ERROR")
     os.environ["HYDRA_FULL_ERROR"] = "1"
     from hcnm_lab.config.compose_cache import compose_once_per_command
-    from hcnm_lab.files import bound_omegaconf_loads
+    from hcnm_lab.core.files import bound_omegaconf_loads
 
     bound_omegaconf_loads()  # Hydra reads the config group files within bounds
     compose_once_per_command()  # Hydra composes the command line twice, from scratch
@@ -415,7 +415,7 @@ def main() -> None:
 
 def _plugins() -> None:
     """``python -m hcnm_lab plugins``: what each installed plugin registers."""
-    from hcnm_lab.plugins import describe
+    from hcnm_lab.config.plugins import describe
 
     try:
         print(describe())

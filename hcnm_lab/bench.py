@@ -20,11 +20,11 @@ full runs (default ``max_rounds`` = 10), one JSON line per scene and learner (th
 :func:`summarise`): converged share, median converged round, mean convergence time,
 evaluation success and median evaluation collisions, the evaluation round's SPL, outcome
 split (success / collision / timeout), near misses and least clearance (means over runs,
-:mod:`hcnm_lab.metrics`), collisions per round, and counts over learning rounds 4 and
+:mod:`hcnm_lab.core.metrics`), collisions per round, and counts over learning rounds 4 and
 later (``late_collisions``; ``lock_rounds``, rounds with more than 100 collisions, the
 mark of a lock). Config overrides (every ``key=value`` argument)
 may stand anywhere; every config is composed and validated once before any run. Seeds of the tuning
-range (:mod:`hcnm_lab.seedsets`) are refused: a reported number never rests on them.
+range (:mod:`hcnm_lab.config.seedsets`) are refused: a reported number never rests on them.
 Tuning is :mod:`hcnm_lab.tune`.
 
 ``--runs-csv PATH`` also writes each run's own result (one CSV row per scene, learner and
@@ -42,7 +42,7 @@ a JSON line per sweep and per pair (the ratios). It exits 1 if a sweep fails or 
 not FINISHED: a sweep whose records were not all stored is not a measurement.
 
 ``python -m hcnm_lab.bench startup [--repeats N] [--scene S]``: the CPU a short run's
-processes take to start, loading with the collector off (:mod:`hcnm_lab.startup`) and
+processes take to start, loading with the collector off (:mod:`hcnm_lab.core.startup`) and
 with it on (:func:`startup_cost`).
 
 ``python -m hcnm_lab.bench curves --learners ... --scenes ... --rounds N --out DIR``:
@@ -77,8 +77,8 @@ import numpy as np
 
 from hcnm_lab.config.assemble import EVAL_MEASURES, one_run
 from hcnm_lab.config.composition import compose
+from hcnm_lab.core.metrics import OUTCOMES
 from hcnm_lab.engine.sim import ENGINES
-from hcnm_lab.metrics import OUTCOMES
 
 SCENES = ("static", "dynamic", "mixed", "utrap")
 #: The repository (docs/peers/irsim is the peer benchmark).
@@ -330,12 +330,12 @@ def rows_markdown(rows: list[dict[str, Any]]) -> str:
 
 
 def write_runs_csv(path: Path, runs: list[dict[str, Any]]) -> None:
-    """Every run's result as one CSV row, written whole (:func:`hcnm_lab.files.write_whole`),
+    """Every run's result as one CSV row, written whole (:func:`hcnm_lab.core.files.write_whole`),
     with ``success`` (1 if the run converged) and ``phase`` (empty) beside
     :func:`hcnm_lab.config.assemble.one_run`'s keys: the columns the report's tables read."""
     import pandas as pd
 
-    from hcnm_lab.files import write_whole
+    from hcnm_lab.core.files import write_whole
 
     frame = pd.DataFrame(runs)
     frame.insert(3, "success", (~frame["converged_round"].isna()).astype(float))
@@ -350,7 +350,7 @@ def check_configs(scenes: list[str], learners: list[str], extra: list[str]) -> N
         SystemExit: One line naming what is wrong (``bench: env=... learner=...: ...``).
     """
     from hcnm_lab.config.assemble import check_configs as check
-    from hcnm_lab.errors import UserError
+    from hcnm_lab.core.errors import UserError
 
     try:
         check(scenes, learners, extra)
@@ -440,7 +440,7 @@ def tracking_cost(repeats: int, uri: str, scene: str = "mixed",
 def startup_cost(repeats: int, scene: str = "mixed") -> list[dict[str, Any]]:
     """CPU and wall time of ``python -m hcnm_lab env=<scene> max_rounds=2`` into a fresh
     SQLite store: the run's process and its tracking helper, as they start (the collector
-    off while they load, :mod:`hcnm_lab.startup`) and with ``HCNM_STARTUP_GC=on`` (the
+    off while they load, :mod:`hcnm_lab.core.startup`) and with ``HCNM_STARTUP_GC=on`` (the
     collector on throughout), taking turns so that drift on the machine hits both alike.
     One warm-up run each; the median of ``repeats`` is kept.
 
@@ -621,8 +621,8 @@ def _learning_main(argv: list[str]) -> None:
         if not getattr(a, name):
             raise SystemExit(f"bench: --{name} names no {name[:-1]}; "
                              f"key=value and ~key arguments are overrides")
-    from hcnm_lab.errors import UserError
-    from hcnm_lab.seedsets import check_report_seeds
+    from hcnm_lab.config.seedsets import check_report_seeds
+    from hcnm_lab.core.errors import UserError
 
     try:
         check_report_seeds(range(a.seed_offset, a.seed_offset + a.seeds), "bench")

@@ -12,7 +12,7 @@ nothing is simulated again:
   stored before it, the ``paths/*`` metrics);
 - the states under the probability panels' titles, from ``round_states.json``.
 
-It draws them with :class:`hcnm_lab.figures.RunFigures`, as a live run does, and logs
+It draws them with :class:`hcnm_lab.figures.run.RunFigures`, as a live run does, and logs
 them to the run as ``figures/paths.png`` and ``figures/path_probabilities.png``: the
 same pixels the run would have stored with ``tracking.figures=true``
 (``tests/test_draw.py``). Runs that already have figures are left alone unless
@@ -33,8 +33,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hcnm_lab.errors import one_line_errors
-from hcnm_lab.files import FileRefused, load_json
+from hcnm_lab.core.errors import one_line_errors
+from hcnm_lab.core.files import FileRefused, load_json
 
 
 def draw_run(client: Any, run: Any, out: Path, uri: str | None = None) -> list[Path]:
@@ -48,9 +48,9 @@ def draw_run(client: Any, run: Any, out: Path, uri: str | None = None) -> list[P
         ReportError: The run stored no trajectory.
     """
     from hcnm_lab.config.assemble import assemble
-    from hcnm_lab.figures import RunFigures
-    from hcnm_lab.layout import run_layout
-    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.config.plugins import load_plugins
+    from hcnm_lab.core.layout import run_layout
+    from hcnm_lab.figures.run import RunFigures
     from hcnm_lab.report.runs import path_history, run_config, trajectories
 
     run_id = run.info.run_id

@@ -41,8 +41,8 @@ except ModuleNotFoundError as e:  # an optional extra: say how to get it
     raise ModuleNotFoundError(
         "hcnm_lab.gym needs gymnasium: pip install 'hcnm-lab[gym]'", name=e.name) from e
 
+from hcnm_lab.core.errors import UnknownNameError, UserError
 from hcnm_lab.engine import kernels
-from hcnm_lab.errors import UnknownNameError, UserError
 from hcnm_lab.sensing.states import SUBTASKS
 
 ENV_ID = "hcnm_lab/Nav-v0"
@@ -58,7 +58,7 @@ def scene_names() -> list[str]:
     from hydra.core.global_hydra import GlobalHydra
 
     from hcnm_lab.config.composition import CONF_DIR
-    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.config.plugins import load_plugins
 
     load_plugins()
     if GlobalHydra.instance().is_initialized():
@@ -197,7 +197,7 @@ class NavEnv(gymnasium.Env):
         """Start a round: robot at the start pose, movers at their initial states."""
         super().reset(seed=seed)
         if seed is not None or self._sim is None:
-            from hcnm_lab.registry import ROBOTS
+            from hcnm_lab.core.registry import ROBOTS
 
             s = self.settings
             robot_rng = np.random.default_rng(int(self.np_random.integers(2**63 - 1)))

@@ -15,9 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from hcnm_lab.engine.sim import Engine
-from hcnm_lab.learning.base import Learner
-from hcnm_lab.metrics import (
+from hcnm_lab.core.metrics import (
     LEADING_P,
     NEAR_MISS_M,
     PATHS_BRANCHES,
@@ -32,6 +30,8 @@ from hcnm_lab.metrics import (
     outcome_records,
     spl,
 )
+from hcnm_lab.engine.sim import Engine
+from hcnm_lab.learning.base import Learner
 from hcnm_lab.sensing.kernels import play_and_read
 from hcnm_lab.sensing.sensor import Sensor
 from hcnm_lab.sensing.states import SUBTASKS, Perception, StateSpace
@@ -163,12 +163,12 @@ def summarize(rounds: list[dict[str, float]],
     seconds of every round up to and including that one; ``run/converged_round_time_s``,
     that round's own seconds; and ``run/paths_converged_round``, the first round by which
     the leading behaviour path of every branch (sub-task) has reached
-    :data:`hcnm_lab.metrics.PATHS_CONVERGED_P` at least once (Figs. 6 and 9), with each
+    :data:`hcnm_lab.core.metrics.PATHS_CONVERGED_P` at least once (Figs. 6 and 9), with each
     branch's own round under ``run/paths_converged_round/<branch>``; each NaN if never.
     ``run/success``: 1 if the run converged, else 0. ``run/rounds``: learning rounds
     played. ``run/collisions_round1``: round 1's collisions (NaN without rounds).
     ``eval/*``: the mean of each evaluation record
-    (:func:`hcnm_lab.metrics.evaluation_means`).
+    (:func:`hcnm_lab.core.metrics.evaluation_means`).
     """
     converged, elapsed, conv_time, round_time = math.nan, 0.0, math.nan, math.nan
     for i, rec in enumerate(rounds, 1):

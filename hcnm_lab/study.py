@@ -101,7 +101,7 @@ def _store_args(overrides: list[str]) -> list[str]:
 
 def _readings(a: argparse.Namespace) -> int:
     from hcnm_lab.config.experiments import retune_commands
-    from hcnm_lab.errors import ConfigError
+    from hcnm_lab.core.errors import ConfigError
 
     cfg = _readings_cfg()
     known = list(cfg.experiment.readings)

@@ -221,13 +221,13 @@ def pytest_runtest_makereport(item, call):
 @pytest.hookimpl(hookwrapper=True)
 def pytest_collection(session):
     """Collect with the cyclic garbage collector off, then freeze what collecting loaded
-    (:func:`hcnm_lab.startup.loading`, as a command's entry point does). Collecting
+    (:func:`hcnm_lab.core.startup.loading`, as a command's entry point does). Collecting
     imports every test module, and with them MLflow, Hydra, pandas and matplotlib; the
     collector, traversing that whole heap again and again, took about a third of it, and
     afterwards every full collection of the tests' own garbage went through it again.
     Measured back to back on 2 cores: the fast tier 50.0 s with it on, 40.8 s with this;
     the whole suite 398.9 s and 388.3 s (CHANGELOG.md, 2026-12-25)."""
-    from hcnm_lab.startup import loading
+    from hcnm_lab.core.startup import loading
 
     with loading(freeze=True):
         yield

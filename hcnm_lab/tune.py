@@ -5,7 +5,7 @@ An Optuna study searches the learner's declared space (``conf/search/<learner>.y
 a plugin learner ships its own) with the budget and objective of ``conf/tune/default.yaml``:
 the same number of trials, the same tuning seeds and the same scenes for every learner.
 The objective is stated there once: the mean converged share over the scenes, convergence
-time breaking ties. Seeds come from the tuning range only (:mod:`hcnm_lab.seedsets`), which
+time breaking ties. Seeds come from the tuning range only (:mod:`hcnm_lab.config.seedsets`), which
 every reported number avoids.
 
 - Each trial plays ``seeds.count`` runs per scene (``tracking=none``; a run stops at its
@@ -60,8 +60,8 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hcnm_lab.errors import ConfigError, UserError, one_line_errors
-from hcnm_lab.files import Bound, check_file
+from hcnm_lab.core.errors import ConfigError, UserError, one_line_errors
+from hcnm_lab.core.files import Bound, check_file
 from hcnm_lab.tune_workers import ENV_WORKER
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -576,7 +576,7 @@ class Study:
         """Play the best ``validation.top`` complete trials and the enqueued starting
         points again on the validation seeds; store and return {trial: objective and
         per-scene stats} (a study user attribute, so it is kept with the journal)."""
-        from hcnm_lab.seedsets import check_tuning_seeds
+        from hcnm_lab.config.seedsets import check_tuning_seeds
 
         val = self.tune["validation"]
         first, count = int(val["seeds"]["first"]), int(val["seeds"]["count"])
@@ -908,7 +908,7 @@ def main(argv: list[str] | None = None) -> int:
               "command to resume (the trial it ran is tried again)", file=sys.stderr)
         return 1
     except OSError as e:  # a full disk, say, while the journal or a trial's run is written
-        from hcnm_lab.errors import os_line
+        from hcnm_lab.core.errors import os_line
 
         print(f"error: tune: {os_line(e, 'a file could not be written')}; the journal "
               "keeps every trial finished before it: run the same command to resume",
@@ -929,7 +929,7 @@ def _study(argv: list[str]) -> tuple[Study, dict[str, Any], Any]:
     """The study the command line describes, checked: (study, the ``tune`` block, the
     search space)."""
     from hcnm_lab.config.assemble import check_configs
-    from hcnm_lab.seedsets import check_tuning_seeds
+    from hcnm_lab.config.seedsets import check_tuning_seeds
     from hcnm_lab.tracking.store import resolve_uri
 
     learner, search, mine, runs = parse(argv)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from hcnm_lab import metrics
+from hcnm_lab.core import metrics
 
 #: (scene, learner) -> (share of seeds that converge, median converged round, seconds
 #: per round): the study's shape, roughly the paper's.

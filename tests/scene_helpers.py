@@ -2,8 +2,8 @@
 
 from omegaconf import OmegaConf
 
+from hcnm_lab.core.schema import EnvCfg
 from hcnm_lab.engine.scenarios import build_scene
-from hcnm_lab.schema import EnvCfg
 
 
 def env_cfg(**kw) -> EnvCfg:

@@ -9,7 +9,7 @@ import pytest
 
 from hcnm_lab.app import run
 from hcnm_lab.config.settings import settings_from
-from hcnm_lab.errors import ConfigError
+from hcnm_lab.core.errors import ConfigError
 
 QUICK = ["max_rounds=1", "eval_rounds=0", "sim.round_time_limit_s=5", "tracking=none"]
 

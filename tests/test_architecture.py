@@ -106,9 +106,9 @@ def test_engine_imports_simpy_shapely_numpy_numba_only(path):
     inner = {n for n in imported_roots(path) if n.startswith("hcnm_lab")}
     # schema: the typed config dataclasses; compiled: the kernels' numba decorator, which
     # imports numba and the standard library only
-    allowed = ("hcnm_lab.engine", "hcnm_lab.registry", "hcnm_lab.errors", "hcnm_lab.schema",
-               "hcnm_lab.compiled")
-    compiled = imported_roots(PKG / "compiled.py")
+    allowed = ("hcnm_lab.engine", "hcnm_lab.core.registry", "hcnm_lab.core.errors",
+               "hcnm_lab.core.schema", "hcnm_lab.core.compiled")
+    compiled = imported_roots(PKG / "core" / "compiled.py")
     assert {n.split(".")[0] for n in third_party(compiled)} == {"numba"}
     assert not {n for n in compiled if n.startswith("hcnm_lab")}
     outside = {n for n in inner if not n.startswith(allowed)}
@@ -148,6 +148,32 @@ def test_tracking_never_sees_the_simulation_or_the_report(path):
         ("hcnm_lab.engine", "hcnm_lab.learning", "hcnm_lab.sensing", "hcnm_lab.runner",
          "hcnm_lab.config.build", "hcnm_lab.report", "hcnm_lab.app"))}
     assert not banned, f"{path.name} imports {sorted(banned)}"
+
+
+@pytest.mark.parametrize("path", sorted((PKG / "core").glob("*.py")), ids=lambda p: p.name)
+def test_core_imports_nothing_of_the_lab_outside_core(path):
+    """The model builds on core, so core reaching into any other part would make a circle."""
+    outside = {n for n in package_imports(path) if not n.startswith("hcnm_lab.core")}
+    assert not outside, f"core/{path.name} imports {sorted(outside)}"
+
+
+#: The top level's modules, by role: a newcomer finds every other module in a subpackage
+#: named for its part (docs/layout.md).
+TOP_LEVEL = {
+    "the model's run (engine + sensing + learner) and its shortest paths": {"runner", "planning"},
+    "commands, each python -m hcnm_lab.<name>": {
+        "__main__", "app", "study", "draw", "render", "tune", "tune_workers", "bench"},
+    "what other programs load: Gymnasium's env, pytest's plugin": {"gym", "testing"},
+    "the package's summary": {"__init__"},
+}
+
+
+def test_the_top_level_holds_only_the_model_run_the_commands_and_the_adapters():
+    on_disk = {p.stem for p in PKG.glob("*.py")}
+    stated = set().union(*TOP_LEVEL.values())
+    assert sorted(on_disk - stated) == [], "top-level modules of no stated role: move them " \
+        "into the subpackage of their part, or state the role here and in docs/layout.md"
+    assert sorted(stated - on_disk) == []
 
 
 def test_no_module_imports_one_that_imports_it_back():

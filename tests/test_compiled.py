@@ -1,4 +1,4 @@
-"""Where the compiled kernels are kept (hcnm_lab/compiled.py): numba checks a cached
+"""Where the compiled kernels are kept (hcnm_lab/core/compiled.py): numba checks a cached
 function against its own file only, so every kernel is kept in a folder named by all
 the kernel modules' sources, and an edit to any of them compiles them all anew."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 from numba.core.registry import CPUDispatcher
 
 import hcnm_lab
-from hcnm_lab import compiled
+from hcnm_lab.core import compiled
 from hcnm_lab.engine import kernels as engine_kernels
 from hcnm_lab.learning import operant
 from hcnm_lab.sensing import kernels as sensing_kernels
@@ -29,7 +29,7 @@ def test_every_kernel_is_kept_in_the_folder_of_these_sources():
     assert {"run_disk", "read_sectors", "play_and_read", "discretize"} <= set(found)
     assert sorted(str(m) for m in compiled.KERNEL_MODULES) == sorted(
         str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py")
-        if "from hcnm_lab.compiled import kernel" in p.read_text())
+        if "from hcnm_lab.core.compiled import kernel" in p.read_text())
 
 
 def test_an_edit_to_any_kernel_module_names_a_new_folder(tmp_path):

@@ -10,10 +10,10 @@ import pytest
 import shapely
 from scene_helpers import scene
 
+from hcnm_lab.core.schema import RobotCfg
 from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.sim import ENGINES, Engine
 from hcnm_lab.engine.world import DynamicObstacle
-from hcnm_lab.schema import RobotCfg
 from hcnm_lab.testing import conf_block
 
 MODE = {"engine": "events"}

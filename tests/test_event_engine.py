@@ -21,12 +21,12 @@ from shapely import affinity
 from hcnm_lab.config.build import build_world
 from hcnm_lab.config.composition import compose
 from hcnm_lab.config.settings import settings_from
+from hcnm_lab.core.schema import RobotCfg
 from hcnm_lab.engine import kernels
 from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.engine.world import DynamicObstacle
 from hcnm_lab.runner import play_round
-from hcnm_lab.schema import RobotCfg
 from hcnm_lab.testing import conf_block
 
 SCENES = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "env").glob("*.yaml"))

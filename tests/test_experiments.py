@@ -33,7 +33,7 @@ def test_each_arm_runs_its_own_phases_and_the_control_starts_from_scratch(cfg_fo
 def test_an_unknown_arm_is_one_line_naming_the_arms(cfg_for):
     import pytest
 
-    from hcnm_lab.errors import ConfigError
+    from hcnm_lab.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"experiment.arm: must be one of scratch, both"):
         phase_configs(cfg_for("+experiment=transfer", "experiment.arm=nope"), [])

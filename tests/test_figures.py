@@ -1,4 +1,4 @@
-"""The scene as the figures draw it (hcnm_lab.figures.draw_scene): obstacles with their
+"""The scene as the figures draw it (hcnm_lab.figures.run.draw_scene): obstacles with their
 holes open, and each mover's body where its track puts it at t = 0."""
 
 import math
@@ -12,8 +12,8 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as PolygonPatch
 from scene_helpers import scene
 
-from hcnm_lab.figures import body_patch, draw_scene, place_body
-from hcnm_lab.layout import scene_layout
+from hcnm_lab.core.layout import scene_layout
+from hcnm_lab.figures.run import body_patch, draw_scene, place_body
 
 matplotlib.use("Agg")
 

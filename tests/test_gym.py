@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 
 import hcnm_lab.gym as hgym
 from hcnm_lab.config.composition import compose
-from hcnm_lab.errors import UnknownNameError, UserError
+from hcnm_lab.core.errors import UnknownNameError, UserError
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The 1000-obstacle benchmark scene is left out: building it takes most of a minute.

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import hcnm_lab.gym as hgym
+from hcnm_lab.core.errors import UserError
 from hcnm_lab.engine import kernels
-from hcnm_lab.errors import UserError
 from hcnm_lab.sensing import batch
 
 #: A short round, so random actions end episodes (time limit) within a test's steps.

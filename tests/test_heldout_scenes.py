@@ -10,8 +10,8 @@ import shapely
 from omegaconf import OmegaConf
 from shapely import affinity
 
+from hcnm_lab.core.schema import EnvCfg
 from hcnm_lab.engine.scenarios import HELDOUT_SCENES, build_scene
-from hcnm_lab.schema import EnvCfg
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
 

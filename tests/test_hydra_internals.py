@@ -1,4 +1,4 @@
-"""Hydra's private API, used in one place (hcnm_lab/hydra_internals.py): a Hydra whose
+"""Hydra's private API, used in one place (hcnm_lab/core/hydra_internals.py): a Hydra whose
 internals changed fails here, by name, before a composition goes wrong; no other module
 imports them."""
 
@@ -7,8 +7,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-from hcnm_lab import hydra_internals
-from hcnm_lab.hydra_internals import changes
+from hcnm_lab.core import hydra_internals
+from hcnm_lab.core.hydra_internals import changes
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -57,4 +57,4 @@ def test_nothing_else_imports_hydras_internals():
                 [node.module or ""] if isinstance(node, ast.ImportFrom) else []
             if any(n.startswith(("hydra._internal", "hydra.core.singleton")) for n in names):
                 found.append(path.relative_to(ROOT).as_posix())
-    assert set(found) == {"hcnm_lab/hydra_internals.py"}, found
+    assert set(found) == {"hcnm_lab/core/hydra_internals.py"}, found

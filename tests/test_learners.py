@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from hcnm_lab.config.assemble import assemble
+from hcnm_lab.config.plugins import load_plugins
 from hcnm_lab.config.settings import settings_from
+from hcnm_lab.core.errors import UserError
+from hcnm_lab.core.registry import LEARNERS
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import UserError
 from hcnm_lab.learning.base import Decision
 from hcnm_lab.learning.hcnm import HCNMParams
-from hcnm_lab.plugins import load_plugins
-from hcnm_lab.registry import LEARNERS
 from hcnm_lab.runner import play_round, run_rounds
 from hcnm_lab.sensing.sensor import Readings
 from hcnm_lab.sensing.states import DYNAMIC, STATIC, TARGET

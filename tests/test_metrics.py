@@ -1,11 +1,11 @@
-"""Metric names (hcnm_lab/metrics.py): evaluation records, the summary's stored names
+"""Metric names (hcnm_lab/core/metrics.py): evaluation records, the summary's stored names
 and back, and what the report reads."""
 
 import math
 
 import pytest
 
-from hcnm_lab import metrics
+from hcnm_lab.core import metrics
 
 
 def test_evaluation_rounds_are_named_eval():

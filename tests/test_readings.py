@@ -11,9 +11,9 @@ import shapely
 
 from hcnm_lab.config.assemble import assemble
 from hcnm_lab.config.settings import typed
+from hcnm_lab.core.errors import ConfigError
+from hcnm_lab.core.schema import EnvCfg, SubtasksCfg
 from hcnm_lab.engine.scenarios import build_scene, scaled
-from hcnm_lab.errors import ConfigError
-from hcnm_lab.schema import EnvCfg, SubtasksCfg
 from hcnm_lab.testing import conf_block
 
 SCENE = {

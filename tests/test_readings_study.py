@@ -19,7 +19,7 @@ from omegaconf import OmegaConf
 from hcnm_lab.config.composition import compose
 from hcnm_lab.config.experiments import phase_configs, reading_overrides
 from hcnm_lab.config.settings import settings_from
-from hcnm_lab.errors import ConfigError
+from hcnm_lab.core.errors import ConfigError
 from hcnm_lab.report import stats
 from hcnm_lab.report.readings import (
     DEFAULT,

@@ -2,8 +2,8 @@
 
 import pytest
 
-from hcnm_lab.errors import PluginError, UnknownNameError
-from hcnm_lab.registry import Registry
+from hcnm_lab.core.errors import PluginError, UnknownNameError
+from hcnm_lab.core.registry import Registry
 
 
 def test_register_get_and_names():
@@ -40,7 +40,7 @@ def test_unknown_name_lists_known_names_and_a_close_match():
 
 
 def test_plugin_import_error_stops_with_the_plugin_name(monkeypatch):
-    import hcnm_lab.plugins as plugins
+    import hcnm_lab.config.plugins as plugins
 
     class EP:
         name = "broken"
@@ -58,7 +58,7 @@ def test_plugin_import_error_stops_with_the_plugin_name(monkeypatch):
 
 
 def test_plugins_are_loaded_once_and_a_failed_load_is_tried_again(monkeypatch):
-    import hcnm_lab.plugins as plugins
+    import hcnm_lab.config.plugins as plugins
 
     scans = []
 
@@ -87,8 +87,8 @@ def test_plugins_are_loaded_once_and_a_failed_load_is_tried_again(monkeypatch):
 
 
 def test_plugin_that_registers_is_recorded_with_its_source(monkeypatch):
-    import hcnm_lab.plugins as plugins
-    from hcnm_lab.registry import LEARNERS
+    import hcnm_lab.config.plugins as plugins
+    from hcnm_lab.core.registry import LEARNERS
 
     class EP:
         name = "demo"

@@ -260,7 +260,7 @@ def test_notebook_runs_headless(sweep, monkeypatch):
 
 
 def test_registered_sections_are_appended_and_a_failing_one_is_a_warning(sweep, tmp_path):
-    from hcnm_lab.registry import REPORT_SECTIONS
+    from hcnm_lab.core.registry import REPORT_SECTIONS
     from hcnm_lab.report.report import write_report
     from hcnm_lab.report.sections import Section
 

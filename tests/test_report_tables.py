@@ -226,7 +226,7 @@ def test_transfer_reads_columns_stored_as_objects():
 
 
 def test_a_plugins_learner_is_shown_by_the_label_it_registered():
-    from hcnm_lab.registry import LEARNERS
+    from hcnm_lab.core.registry import LEARNERS
     from hcnm_lab.report import tables
 
     LEARNERS.register("zz_labelled", object, label="ZZ Labelled")

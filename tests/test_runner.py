@@ -99,7 +99,7 @@ def test_a_rounds_field_measures_follow_from_its_trajectory():
     # counts that are the ticks whose clearance (the engine's, exact below 0.5 m) is
     # below each threshold
     from hcnm_lab.config.assemble import assemble
-    from hcnm_lab.metrics import NEAR_MISS_M, near_miss_key, outcome_records, spl
+    from hcnm_lab.core.metrics import NEAR_MISS_M, near_miss_key, outcome_records, spl
     from hcnm_lab.runner import play_round
 
     _, w = assemble(["env=mixed", "seed=3", "tracking=none"])
@@ -123,7 +123,7 @@ def test_a_rounds_field_measures_follow_from_its_trajectory():
 
 def test_without_a_recorded_trajectory_clearance_and_near_misses_are_not_measured():
     from hcnm_lab.config.assemble import assemble
-    from hcnm_lab.metrics import NEAR_MISS_M, near_miss_key
+    from hcnm_lab.core.metrics import NEAR_MISS_M, near_miss_key
     from hcnm_lab.runner import play_round
 
     _, w = assemble(["env=mixed", "seed=3", "tracking=none"], record=False)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from hcnm_lab.config.settings import settings_from
-from hcnm_lab.errors import ConfigError
+from hcnm_lab.core.errors import ConfigError
 
 SCENE = """\
 arena: [10.0, 6.0]

@@ -7,9 +7,9 @@ import pytest
 from omegaconf import OmegaConf
 
 from hcnm_lab.config.validate import validate_scene_config
+from hcnm_lab.core.schema import EnvCfg
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.planning import shortest_path_length
-from hcnm_lab.schema import EnvCfg
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
 #: The benchmark scene is too large for the visibility graph and is covered separately.
@@ -81,7 +81,7 @@ def test_a_random_fields_params_are_checked_in_one_line(cfg_for, override, says)
     """A generated scene's counts and sizes are typed and bounded before anything is
     built (a scene someone hands the program cannot ask for ten million obstacles)."""
     from hcnm_lab.config.settings import settings_from
-    from hcnm_lab.errors import ConfigError
+    from hcnm_lab.core.errors import ConfigError
 
     with pytest.raises(ConfigError) as err:
         settings_from(cfg_for("env=scaled", override))
@@ -91,7 +91,7 @@ def test_a_random_fields_params_are_checked_in_one_line(cfg_for, override, says)
 def test_a_random_field_with_no_room_says_so_instead_of_looping(cfg_for):
     from hcnm_lab.config.build import build_world
     from hcnm_lab.config.settings import settings_from
-    from hcnm_lab.errors import ConfigError
+    from hcnm_lab.core.errors import ConfigError
 
     s = settings_from(cfg_for("env=scaled", "env.params.keep_clear=100"))
     with pytest.raises(ConfigError, match=r"^env.params: placed 0 of n_static = 1000 "

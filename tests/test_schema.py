@@ -1,4 +1,4 @@
-"""Config blocks check themselves when built (hcnm_lab.schema): choices and own ranges."""
+"""Config blocks check themselves when built (hcnm_lab.core.schema): choices and own ranges."""
 
 import dataclasses
 import math
@@ -6,11 +6,11 @@ import math
 import pytest
 from annotated_types import Ge, Gt, Le, Lt
 
+from hcnm_lab.config.plugins import load_plugins
 from hcnm_lab.config.settings import TOP_KEYS, Settings
-from hcnm_lab.errors import ConfigError
-from hcnm_lab.plugins import load_plugins
-from hcnm_lab.registry import LEARNERS, ROBOTS
-from hcnm_lab.schema import (
+from hcnm_lab.core.errors import ConfigError
+from hcnm_lab.core.registry import LEARNERS, ROBOTS
+from hcnm_lab.core.schema import (
     LearnerCfg,
     OrientationCfg,
     RandomFieldCfg,

@@ -9,9 +9,9 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scene_helpers import scene
 
+from hcnm_lab.core.schema import RobotCfg
 from hcnm_lab.engine.robots import DiskRobot
 from hcnm_lab.engine.sim import Engine
-from hcnm_lab.schema import RobotCfg
 from hcnm_lab.sensing.sensor import Sensor, wrap_angle
 from hcnm_lab.testing import conf_block
 

@@ -1,4 +1,4 @@
-"""A process's start-up without the cyclic garbage collector (hcnm_lab/startup.py): off
+"""A process's start-up without the cyclic garbage collector (hcnm_lab/core/startup.py): off
 while a block loads, on again after it (also when it raises), frozen by an entry point
 only, and on while the rounds play."""
 
@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from hcnm_lab.startup import loading
+from hcnm_lab.core.startup import loading
 
 
 def test_the_collector_is_off_inside_and_on_after_even_when_the_block_raises():
@@ -42,7 +42,7 @@ def test_only_an_entry_point_freezes_what_it_loaded():
     collector's reach; a block without it (library code, the caller's heap) does not."""
     code = """
 import gc
-from hcnm_lab.startup import loading
+from hcnm_lab.core.startup import loading
 assert gc.get_freeze_count() == 0
 with loading():
     import json

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from hcnm_lab.config.assemble import assemble
-from hcnm_lab.errors import ConfigError
-from hcnm_lab.schema import SubtasksCfg
+from hcnm_lab.core.errors import ConfigError
+from hcnm_lab.core.schema import SubtasksCfg
 from hcnm_lab.sensing.kernels import discretize
 from hcnm_lab.sensing.sensor import Readings
 from hcnm_lab.sensing.states import FEATURES, STATE_FEATURES, STATIC, StateSpace, encode

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
-from hcnm_lab.errors import UserError
+from hcnm_lab.core.errors import UserError
 from hcnm_lab.testing import processes, small_disk, wait_for, within
 
 #: Every test here starts processes (runs, sweeps, servers, a browser) or reads many
@@ -237,7 +237,7 @@ def test_a_store_that_cannot_take_records_stops_the_run_before_its_first_tick(
 
 def test_a_directory_as_the_sqlite_file_is_one_line(tmp_path):
     """(A missing directory: tests/test_tracking.py.)"""
-    from hcnm_lab.errors import StoreError
+    from hcnm_lab.core.errors import StoreError
     from hcnm_lab.tracking import store
 
     db = tmp_path / "mlflow.db"
@@ -350,7 +350,7 @@ def test_rounds_held_back_that_the_store_refuses_at_the_end_fail_a_finished_run(
     line, the rounds' metrics are stored, the run ends FAILED, the trajectory stays on disk."""
     from types import SimpleNamespace
 
-    from hcnm_lab.errors import StoreError
+    from hcnm_lab.core.errors import StoreError
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
     from hcnm_lab.tracking.spec import RunSpec
 
@@ -412,7 +412,7 @@ def test_a_fresh_store_the_disk_cannot_take_is_one_line_and_leaves_no_broken_sto
     either half-way. The run exits 2 in one line before its first tick, and leaves no
     part of a store behind: the same command with room again makes the store anew and
     finishes (before, the part left refused every later run as corrupt)."""
-    from hcnm_lab.compiled import cache_dir
+    from hcnm_lab.core.compiled import cache_dir
     from hcnm_lab.tracking import store
 
     cache = tmp_path / "cache"
@@ -486,7 +486,7 @@ def test_artifacts_the_staging_folder_cannot_take_are_store_failures_that_name_t
     error is on its way."""
     from types import SimpleNamespace
 
-    from hcnm_lab.errors import StoreError
+    from hcnm_lab.core.errors import StoreError
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
     from hcnm_lab.tracking.spec import RunSpec
 

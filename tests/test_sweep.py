@@ -141,7 +141,7 @@ def test_the_parent_run_is_made_by_a_helper_and_the_callback_ships_without_it(tm
     one line."""
     import pickle
 
-    from hcnm_lab.errors import StoreError
+    from hcnm_lab.core.errors import StoreError
     from hcnm_lab.tracking.parent_run import ParentRun
     from hcnm_lab.tracking.sweep import SweepCallback
 

@@ -25,11 +25,11 @@ import pytest
 from matplotlib.figure import Figure
 from mlflow.tracking import MlflowClient
 
-from hcnm_lab import metrics
 from hcnm_lab.app import run
 from hcnm_lab.config.composition import compose
-from hcnm_lab.figures import path_figure, probability_figure
-from hcnm_lab.files import FileRefused
+from hcnm_lab.core import metrics
+from hcnm_lab.core.files import FileRefused
+from hcnm_lab.figures.run import path_figure, probability_figure
 from hcnm_lab.report.runs import path_history
 from hcnm_lab.testing import wait_for, within
 from hcnm_lab.tracking import store
@@ -290,7 +290,7 @@ def test_console_and_store_are_two_writers_fanned_out(tmp_path, store_at):
     import io
 
     from hcnm_lab.config.settings import settings_from
-    from hcnm_lab.registry import TRACKERS
+    from hcnm_lab.core.registry import TRACKERS
     from hcnm_lab.tracking.console import ConsoleWriter
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
     from hcnm_lab.tracking.writer import FanOut, NullWriter
@@ -365,8 +365,8 @@ def test_run_figures_draw_the_plain_figures_pixel_for_pixel(tmp_path):
     the figures are the plain renders of the same data; a run that ends early is drawn
     the plain way."""
     from hcnm_lab.config.assemble import assemble
-    from hcnm_lab.figures import RunFigures
-    from hcnm_lab.layout import run_layout
+    from hcnm_lab.core.layout import run_layout
+    from hcnm_lab.figures.run import RunFigures
 
     _, world = assemble(["env=mixed"], path_ratio=False)
     layout = run_layout(world)
@@ -691,7 +691,7 @@ def test_unreachable_server_stops_a_sweep_before_its_jobs(tmp_path):
 
 
 def test_unusable_sqlite_path_is_one_line_user_error(tmp_path):
-    from hcnm_lab.errors import UserError
+    from hcnm_lab.core.errors import UserError
 
     uri = f"sqlite:///{tmp_path / 'missing' / 'mlflow.db'}"
     with pytest.raises(UserError, match="does not exist") as e:

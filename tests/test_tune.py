@@ -361,7 +361,7 @@ def test_the_orientation_space_writes_its_weights_as_an_orientation_config(tmp_p
 def test_a_config_error_from_a_worker_process_reaches_the_parent_whole():
     import pickle
 
-    from hcnm_lab.errors import ConfigError
+    from hcnm_lab.core.errors import ConfigError
 
     e = pickle.loads(pickle.dumps(ConfigError("learner.eval_policy", "must be 'final'")))
     assert isinstance(e, ConfigError) and e.key == "learner.eval_policy"

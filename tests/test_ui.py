@@ -20,7 +20,7 @@ from mlflow.entities import Metric
 from mlflow.tracking import MlflowClient
 from test_tracking import free_port
 
-from hcnm_lab import metrics
+from hcnm_lab.core import metrics
 from hcnm_lab.testing import processes
 from hcnm_lab.tracking import store, ui
 
@@ -48,7 +48,7 @@ def test_new_runs_and_experiments_are_tagged_for_the_ui(tmp_path, store_at):
                             f"look at it: python -m hcnm_lab.tracking.ui --run "
                             f"{result.run_id} --tracking-uri {uri}")
     view = json.loads(exp.tags[ui.VIEW_TAG_PREFIX + ui.VIEW_KEY])
-    # the table shows the summary under its stored names (hcnm_lab.metrics owns them)
+    # the table shows the summary under its stored names (hcnm_lab.core.metrics owns them)
     assert "metrics.`run/success`" in view["selectedColumns"]
     assert "metrics.`eval_mean/success`" in view["selectedColumns"]
     assert view["columnOrder"][:3] == ["tags.`learner`", "tags.`scene`", "tags.`seed`"]

@@ -1,6 +1,6 @@
 """Every file a user hands the program is untrusted: each loading path (a scene by path and
 by name, a config group file, ``init_from``, a run's stored files read back) goes through
-:mod:`hcnm_lab.files`, which refuses a file past its bound in one line, in well under a
+:mod:`hcnm_lab.core.files`, which refuses a file past its bound in one line, in well under a
 second, before anything is built from it, and never quotes more of a file than the value
 at fault, cut to 60 characters."""
 
@@ -19,11 +19,11 @@ import yaml
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
-from hcnm_lab import files
 from hcnm_lab.config.composition import CONF_DIR, compose
 from hcnm_lab.config.scene_file import load_scene
 from hcnm_lab.config.settings import settings_from
-from hcnm_lab.errors import SHOWN, ConfigError, UserError
+from hcnm_lab.core import files
+from hcnm_lab.core.errors import SHOWN, ConfigError, UserError
 from hcnm_lab.testing import within
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -152,7 +152,7 @@ def test_a_hostile_config_group_file_is_refused_by_name(tmp_path, name):
     """``env=<name>`` with the file on Hydra's search path: Hydra reads it through
     OmegaConf, whose loader is the bounded one once the app has started; the app's line
     is the one a user sees."""
-    from hcnm_lab.foreign_errors import hydra_line
+    from hcnm_lab.config.foreign_errors import hydra_line
 
     conf = tmp_path / "conf"
     (conf / "env").mkdir(parents=True)
@@ -271,7 +271,7 @@ def test_no_error_quotes_more_of_a_scene_file_than_the_value_cut_short(tmp_path)
 
 
 def test_shown_and_the_key_of_a_config_error_cut_file_content():
-    from hcnm_lab.errors import cut_quoted, shown
+    from hcnm_lab.core.errors import cut_quoted, shown
 
     assert shown("x" * 100) == repr("x" * (SHOWN - 1) + "…")
     assert shown("short") == "'short'"

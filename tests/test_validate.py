@@ -7,11 +7,9 @@ import pytest
 from omegaconf import OmegaConf
 
 from hcnm_lab.config.validate import validate_common, validate_scene_config
-from hcnm_lab.engine.scenarios import literal
-from hcnm_lab.engine.world import DynamicObstacle
-from hcnm_lab.errors import ConfigError
-from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import (
+from hcnm_lab.core.errors import ConfigError
+from hcnm_lab.core.registry import SCENARIOS
+from hcnm_lab.core.schema import (
     DynamicObstacleCfg,
     EnvCfg,
     MoverBodyCfg,
@@ -19,6 +17,8 @@ from hcnm_lab.schema import (
     PointCfg,
     PoseCfg,
 )
+from hcnm_lab.engine.scenarios import literal
+from hcnm_lab.engine.world import DynamicObstacle
 
 ENV_DIR = Path(__file__).resolve().parents[1] / "conf" / "env"
 PAPER_SCENES = ["static", "dynamic", "mixed", "utrap"]

@@ -9,8 +9,8 @@ import pytest
 import shapely
 from scene_helpers import scene
 
+from hcnm_lab.core.schema import MoverBodyCfg, ObstacleCfg
 from hcnm_lab.engine.world import BODY_SHAPES, SHAPES, DynamicObstacle, make_body, make_polygon
-from hcnm_lab.schema import MoverBodyCfg, ObstacleCfg
 
 
 def test_a_wall_is_a_flat_ended_mitred_buffer_of_its_polyline():

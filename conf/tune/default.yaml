@@ -8,7 +8,7 @@
 # the whole limit (max_rounds x round_time_limit_s). That term is below one run's worth
 # of share, so a trial that converges in more runs always ranks higher.
 trials: 20                  # trials per learner, the enqueued starting points included
-seeds:                      # tuning seeds only (hcnm_lab/seedsets.py: 100000 and up)
+seeds:                      # tuning seeds only (hcnm_lab/config/seedsets.py: 100000 and up)
   first: 100000
   count: 20                 # per scene
 # Hardest first, so that the pruner sees the telling scenes first.

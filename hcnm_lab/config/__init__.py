@@ -10,11 +10,13 @@ overrides to checked settings and built objects (a ready :class:`hcnm_lab.runner
 - ``assemble``: overrides -> config -> ``Settings`` -> ``World`` outside a Hydra job; ``one_run``
 - ``experiments``: experiments of several phases (transfer) and readings
 
-The typed config blocks (:mod:`hcnm_lab.schema`) and Hydra's private API
-(:mod:`hcnm_lab.hydra_internals`) stay at the package's top level: the engine, the sensing
-and the learners build on the first, the tracking's sweep glue on the second, and this
-pipeline on both, so neither can live here without a cycle between packages
-(``tests/test_architecture.py``).
+Here too: ``plugins`` (the registries filled: built-ins and entry points), ``seedsets``
+(tuning seeds never reported) and ``foreign_errors`` (one line for what Hydra, OmegaConf
+and YAML raise at a user's input). The typed config blocks (:mod:`hcnm_lab.core.schema`)
+and Hydra's private API (:mod:`hcnm_lab.core.hydra_internals`) are in ``core``: the
+engine, the sensing and the learners build on the first, the tracking's sweep glue on the
+second, and this pipeline on both, so neither can live here without a cycle between
+packages (``tests/test_architecture.py``).
 
 Nothing is imported or re-exported here: import each module by its own name
 (``from hcnm_lab.config.settings import settings_from``), so that importing one costs no

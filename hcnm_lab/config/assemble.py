@@ -17,8 +17,8 @@ from omegaconf import DictConfig
 from hcnm_lab.config.build import build_world
 from hcnm_lab.config.composition import compose
 from hcnm_lab.config.settings import Settings, settings_from
-from hcnm_lab.errors import UserError
-from hcnm_lab.metrics import REPORT_COLUMNS
+from hcnm_lab.core.errors import UserError
+from hcnm_lab.core.metrics import REPORT_COLUMNS
 from hcnm_lab.runner import World
 from hcnm_lab.tracking.writer import NullWriter
 
@@ -77,7 +77,7 @@ def one_run(scene: str, learner: str, seed: int, extra: list[str],
 
 #: The field's measures of the evaluation round a run result carries (its ``eval/*`` mean,
 #: NaN without evaluation rounds), named as the report's columns
-#: (:data:`hcnm_lab.metrics.REPORT_COLUMNS`): SPL, the outcomes, near misses, clearance.
+#: (:data:`hcnm_lab.core.metrics.REPORT_COLUMNS`): SPL, the outcomes, near misses, clearance.
 EVAL_MEASURES = ("eval_spl", "eval_outcome_success", "eval_outcome_collision",
                  "eval_outcome_timeout", "eval_near_misses_25cm", "eval_near_misses_50cm",
                  "eval_min_clearance_m")

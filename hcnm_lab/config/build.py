@@ -6,12 +6,12 @@ import dataclasses
 import math
 
 from hcnm_lab.config.settings import Settings, seeds
+from hcnm_lab.core.memo import content_key, remembered
+from hcnm_lab.core.registry import LEARNERS, ROBOTS
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.sim import Engine
 from hcnm_lab.learning.hierarchy import build_hierarchy
 from hcnm_lab.learning.orientation import Orientation
-from hcnm_lab.memo import content_key, remembered
-from hcnm_lab.registry import LEARNERS, ROBOTS
 from hcnm_lab.runner import World
 from hcnm_lab.sensing.sensor import Sensor
 from hcnm_lab.sensing.states import StateSpace

@@ -43,8 +43,8 @@ from hydra.core.override_parser.types import Override
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from hcnm_lab.hydra_internals import ConfigLoaderImpl, get_overrides_dirname
-from hcnm_lab.memo import remembered
+from hcnm_lab.core.hydra_internals import ConfigLoaderImpl, get_overrides_dirname
+from hcnm_lab.core.memo import remembered
 
 #: A base is pickled at most this many times before it is only deep-copied.
 PICKLE_TRIES = 3
@@ -272,7 +272,7 @@ def keep_plugins() -> None:
     instead. Idempotent; the wrapped method is Hydra's, unchanged in every other way."""
     from hydra.core.plugins import Plugins
 
-    from hcnm_lab.hydra_internals import Singleton
+    from hcnm_lab.core.hydra_internals import Singleton
 
     hydras = Singleton.set_state
     if getattr(hydras, "keeps_plugins", False):

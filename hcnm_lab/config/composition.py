@@ -43,9 +43,9 @@ def compose(overrides: Sequence[str] = ()) -> DictConfig:
     from hydra.core.global_hydra import GlobalHydra
 
     from hcnm_lab.config.compose_cache import compose_reusing
+    from hcnm_lab.config.plugins import load_plugins
     from hcnm_lab.config.scene_file import path_overrides, resolve
-    from hcnm_lab.files import bound_omegaconf_loads
-    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.core.files import bound_omegaconf_loads
 
     bound_omegaconf_loads()  # the config group files read within bounds, like any file
     load_plugins()

@@ -20,7 +20,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hcnm_lab.errors import ConfigError
+from hcnm_lab.core.errors import ConfigError
 
 
 def phase_configs(cfg: DictConfig, job_overrides: list[str]) -> list[tuple[str, list[str]]]:

@@ -18,8 +18,8 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from hcnm_lab import files
-from hcnm_lab.errors import ConfigError, shown
+from hcnm_lab.core import files
+from hcnm_lab.core.errors import ConfigError, shown
 
 
 def is_scene_path(value: str) -> bool:
@@ -47,7 +47,7 @@ def load_scene(path: str, key: str = "env.file") -> dict[str, Any]:
     """The mapping in a scene YAML file.
 
     Raises:
-        ConfigError: A file :func:`hcnm_lab.files.load_yaml` refuses (missing, not a
+        ConfigError: A file :func:`hcnm_lab.core.files.load_yaml` refuses (missing, not a
             regular file, past a bound, not UTF-8, a YAML error with line and column), or
             one that does not hold a mapping.
     """
@@ -137,7 +137,7 @@ def round_time_limit(sim: Any, scene: Any, overrides: Sequence[str] = ()) -> Any
 
     Returns:
         The winning value as given (checked where its key is:
-        :class:`~hcnm_lab.schema.SimCfg`, or :func:`hcnm_lab.config.validate.validate_blocks`
+        :class:`~hcnm_lab.core.schema.SimCfg`, or :func:`hcnm_lab.config.validate.validate_blocks`
         for the scene's).
     """
     given = any(o.lstrip("+").startswith("sim.round_time_limit_s=") for o in overrides)

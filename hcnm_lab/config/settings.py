@@ -1,7 +1,7 @@
 """From a composed Hydra config to typed, validated settings and a ready :class:`World`.
 
 Every check runs before any simulation starts; each failure is one line naming the
-config key and what would be right (:class:`hcnm_lab.errors.ConfigError`).
+config key and what would be right (:class:`hcnm_lab.core.errors.ConfigError`).
 """
 
 from __future__ import annotations
@@ -20,12 +20,11 @@ import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
-from hcnm_lab.errors import ConfigError, require_positive, shown
-from hcnm_lab.files import load_json
-from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
-from hcnm_lab.memo import content_key, remembered
-from hcnm_lab.registry import LEARNERS, ROBOTS, SCENARIOS, SUBTASK_RULES, TRACKERS, Registry
-from hcnm_lab.schema import (
+from hcnm_lab.core.errors import ConfigError, require_positive, shown
+from hcnm_lab.core.files import load_json
+from hcnm_lab.core.memo import content_key, remembered
+from hcnm_lab.core.registry import LEARNERS, ROBOTS, SCENARIOS, SUBTASK_RULES, TRACKERS, Registry
+from hcnm_lab.core.schema import (
     EnvCfg,
     ExperimentCfg,
     LearnerCfg,
@@ -35,6 +34,7 @@ from hcnm_lab.schema import (
     SubtasksCfg,
     TrackingCfg,
 )
+from hcnm_lab.learning.behaviours import Behaviour, parse_behaviours
 from hcnm_lab.sensing.states import SUBTASKS
 
 

@@ -1,6 +1,6 @@
 """Checks that types cannot express: sizes, geometry and reachability of a config.
 
-Every failure raises :class:`~hcnm_lab.errors.ConfigError` with the dotted key of the
+Every failure raises :class:`~hcnm_lab.core.errors.ConfigError` with the dotted key of the
 offending value and a one-line message saying what would be right, so a user can fix the
 YAML without reading a traceback.
 """
@@ -19,6 +19,16 @@ import shapely
 import shapely.ops
 from shapely.validation import explain_validity
 
+from hcnm_lab.core.errors import ConfigError, UnknownNameError, require, require_positive, shown
+from hcnm_lab.core.registry import SCENARIOS
+from hcnm_lab.core.schema import (
+    EnvCfg,
+    MoverBodyCfg,
+    ObstacleCfg,
+    RobotCfg,
+    SimCfg,
+    SubtasksCfg,
+)
 from hcnm_lab.engine.scenarios import build_scene, mover
 from hcnm_lab.engine.world import (
     BODY_SHAPES,
@@ -29,17 +39,7 @@ from hcnm_lab.engine.world import (
     Scene,
     Shape,
 )
-from hcnm_lab.errors import ConfigError, UnknownNameError, require, require_positive, shown
 from hcnm_lab.planning import GraphTooLargeError, path_exists, shortest_path
-from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import (
-    EnvCfg,
-    MoverBodyCfg,
-    ObstacleCfg,
-    RobotCfg,
-    SimCfg,
-    SubtasksCfg,
-)
 
 MODES = ("loop", "ping_pong")
 #: A gap narrower than this many body radii reads as closed (no gap warning): the body
@@ -51,7 +51,7 @@ def validate_blocks(sim: SimCfg, env: EnvCfg, sub: SubtasksCfg, robot: RobotCfg)
     """The checks across blocks, each block having checked its own values when built:
     the scene's own round limit against the clock, the sensing thresholds against the
     robot's ``d_s``, :func:`validate_common`, and the robot's own needs of the clock
-    (:meth:`~hcnm_lab.schema.RobotCfg.check_clock`).
+    (:meth:`~hcnm_lab.core.schema.RobotCfg.check_clock`).
 
     Raises:
         ConfigError: The first problem found, keyed by the value to change.

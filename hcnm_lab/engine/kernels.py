@@ -24,7 +24,7 @@ import math
 import numpy as np
 import shapely
 
-from hcnm_lab.compiled import kernel
+from hcnm_lab.core.compiled import kernel
 
 #: Distances (m) below which an orientation's sign is not trusted: the kernel defers.
 NEAR = 1e-9

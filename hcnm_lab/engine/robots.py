@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hcnm_lab.registry import ROBOTS
-from hcnm_lab.schema import RobotCfg
+from hcnm_lab.core.registry import ROBOTS
+from hcnm_lab.core.schema import RobotCfg
 
 #: Remaining turn (rad) or distance (m) below this counts as done: float steps such as
 #: five 0.02 m advances leave ~1e-17 of 0.1 m, which must not cost an extra tick.

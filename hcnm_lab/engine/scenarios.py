@@ -13,6 +13,15 @@ from typing import Any
 import numpy as np
 import shapely
 
+from hcnm_lab.core.errors import ConfigError, require_positive
+from hcnm_lab.core.registry import SCENARIOS
+from hcnm_lab.core.schema import (
+    DynamicObstacleCfg,
+    EnvCfg,
+    MoverBodyCfg,
+    ObstacleCfg,
+    RandomFieldCfg,
+)
 from hcnm_lab.engine.world import (
     BODY_SHAPES,
     SHAPES,
@@ -21,9 +30,6 @@ from hcnm_lab.engine.world import (
     make_body,
     make_polygon,
 )
-from hcnm_lab.errors import ConfigError, require_positive
-from hcnm_lab.registry import SCENARIOS
-from hcnm_lab.schema import DynamicObstacleCfg, EnvCfg, MoverBodyCfg, ObstacleCfg, RandomFieldCfg
 
 #: Held-out scenes (conf/env/heldout_*.yaml, ``env=<name>``): the paper's family, never
 #: used for tuning; for measuring how learners generalise.
@@ -133,7 +139,7 @@ TRIES_PER_OBSTACLE = 100
 def random_field(cfg: EnvCfg, walls_are_obstacles: bool = True) -> Scene:
     """The literal geometry plus ``params.n_static`` random boxes and circles and
     ``params.n_dynamic`` movers, kept clear of start and goal (seeded by
-    ``params.seed``; :class:`~hcnm_lab.schema.RandomFieldCfg`).
+    ``params.seed``; :class:`~hcnm_lab.core.schema.RandomFieldCfg`).
 
     Raises:
         ConfigError: The obstacles do not fit clear of the start and the goal

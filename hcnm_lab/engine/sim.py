@@ -452,7 +452,7 @@ class Engine:
         recorded tick not flagged as a collision, in tick order. Exact wherever it is
         below ``cap`` and at the least tick; elsewhere it may be a lower bound that is
         itself at least ``cap`` (:func:`least_distances`), which is all that counting the
-        ticks within ``cap`` (the near-misses, :mod:`hcnm_lab.metrics`) or the least
+        ticks within ``cap`` (the near-misses, :mod:`hcnm_lab.core.metrics`) or the least
         clearance need. Exact for a disk; for a robot of several circles it measures
         from the centre with :attr:`body_radius`."""
         tr = self.trajectory()

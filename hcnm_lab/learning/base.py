@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from hcnm_lab.core.errors import UserError, shown
+from hcnm_lab.core.files import load_json, write_whole
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import UserError, shown
-from hcnm_lab.files import load_json, write_whole
 from hcnm_lab.learning.behaviours import Behaviour
 from hcnm_lab.learning.hierarchy import Hierarchy
 from hcnm_lab.learning.operant import entropies, greedy_tried
@@ -334,7 +334,7 @@ class Learner:
 
         Raises:
             UserError: The file is refused (missing, unreadable, past a bound, not JSON:
-                :func:`hcnm_lab.files.load_json`) or not a state of this learner (one
+                :func:`hcnm_lab.core.files.load_json`) or not a state of this learner (one
                 line).
         """
         path = Path(path)

@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from hcnm_lab.core.errors import ConfigError
 from hcnm_lab.engine.robots import Command
-from hcnm_lab.errors import ConfigError
 
 BEHAVIOUR_KEYS = {"name", "turn_deg", "advance_mm", "stand_still", "children"}
 

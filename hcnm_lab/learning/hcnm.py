@@ -18,8 +18,10 @@ from typing import Annotated, Literal
 import numpy as np
 from annotated_types import Ge, Gt, Interval, Lt
 
+from hcnm_lab.core.errors import require
+from hcnm_lab.core.registry import LEARNERS
+from hcnm_lab.core.schema import LearnerCfg
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import require
 from hcnm_lab.learning.base import Decision, Learner
 from hcnm_lab.learning.operant import (
     Uniforms,
@@ -28,8 +30,6 @@ from hcnm_lab.learning.operant import (
     metropolis_choice,
     temperature,
 )
-from hcnm_lab.registry import LEARNERS
-from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 

@@ -17,11 +17,11 @@ from typing import Annotated, Literal
 import numpy as np
 from annotated_types import Ge, Interval
 
+from hcnm_lab.core.errors import require
+from hcnm_lab.core.registry import LEARNERS
+from hcnm_lab.core.schema import LearnerCfg
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import require
 from hcnm_lab.learning.base import Decision, Learner
-from hcnm_lab.registry import LEARNERS
-from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hcnm_lab.compiled import kernel
+from hcnm_lab.core.compiled import kernel
 
 
 def project(p: np.ndarray, p_min: float, p_max: float) -> np.ndarray:

@@ -14,7 +14,7 @@ import argparse
 import sys
 import time
 
-from hcnm_lab.errors import one_line_errors
+from hcnm_lab.core.errors import one_line_errors
 
 
 @one_line_errors
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
         res = write_report(a.experiment, a.out, a.tracking_uri, a.sweep,
                            figures=not a.no_figures)
     except OSError as e:  # a full disk, say: the report folder is left as it was
-        from hcnm_lab.errors import os_line
+        from hcnm_lab.core.errors import os_line
 
         print(f"error: report: {os_line(e, 'the report not written')}; {a.out} is left as "
               "it was", file=sys.stderr)
@@ -65,7 +65,7 @@ def _readings(a: argparse.Namespace, t0: float) -> int:
     try:
         grid = write_readings(a.readings, a.out, a.tracking_uri, figure=not a.no_figures)
     except OSError as e:
-        from hcnm_lab.errors import os_line
+        from hcnm_lab.core.errors import os_line
 
         print(f"error: report: {os_line(e, 'the grid not written')}", file=sys.stderr)
         return 1

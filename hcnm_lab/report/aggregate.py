@@ -386,8 +386,8 @@ def read_runs_csv(path: str) -> pd.DataFrame:
     """
     import io
 
-    from hcnm_lab.errors import UserError
-    from hcnm_lab.files import Bound, read_text
+    from hcnm_lab.core.errors import UserError
+    from hcnm_lab.core.files import Bound, read_text
 
     text = read_text(path, "", "CSV of runs", Bound(bytes=RUNS_BOUND))
     try:
@@ -412,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
     (IQM, mean, P(X > Y), the power line) of the runs in the CSV files, as Markdown."""
     import argparse
 
-    from hcnm_lab.errors import one_line_errors
+    from hcnm_lab.core.errors import one_line_errors
 
     p = argparse.ArgumentParser(prog="python -m hcnm_lab.report.aggregate",
                                 description=main.__doc__)

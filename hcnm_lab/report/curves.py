@@ -71,7 +71,7 @@ def play(task: tuple[Any, int, str]) -> str:
     """One run's learning rounds (its composed config, rounds, CSV path) into its CSV
     (written whole: a run cut short leaves nothing, and is played again)."""
     from hcnm_lab.config.assemble import assemble
-    from hcnm_lab.files import write_whole
+    from hcnm_lab.core.files import write_whole
     from hcnm_lab.runner import run_rounds
 
     cfg, rounds, path = task
@@ -292,8 +292,8 @@ def _checked(a: argparse.Namespace, extra: list[str]) -> list[int]:
             compose (one line each).
     """
     from hcnm_lab.config.assemble import check_configs
-    from hcnm_lab.errors import UserError
-    from hcnm_lab.seedsets import check_report_seeds
+    from hcnm_lab.config.seedsets import check_report_seeds
+    from hcnm_lab.core.errors import UserError
 
     if a.rounds < 1 or a.window < 1 or a.seeds < 1:
         raise SystemExit("curves: --rounds, --window and --seeds must be at least 1")

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hcnm_lab.metrics import OUTCOMES, PATHS_CONVERGED_P
+from hcnm_lab.core.metrics import OUTCOMES, PATHS_CONVERGED_P
 from hcnm_lab.report import stats
 from hcnm_lab.report.aggregate import aggregates_markdown, outcome_split, power_markdown
 from hcnm_lab.report.analysis import Analysis

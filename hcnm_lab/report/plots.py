@@ -1,6 +1,6 @@
 """The report's figures: convergence time, success rate and converged-round
 distributions per scene and learner, and a representative seed's path and probability
-figures (drawn with :mod:`hcnm_lab.figures`). Every figure is a plain
+figures (drawn with :mod:`hcnm_lab.figures.run`). Every figure is a plain
 :class:`matplotlib.figure.Figure` built without ``pyplot``."""
 
 from __future__ import annotations
@@ -224,8 +224,8 @@ def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
 def run_figures(run: pd.Series, uri: str | None = None) -> tuple[Figure, Figure]:
     """A run's path figure (every round over the scene) and behaviour-path probability
     evolution, recomputed from its trajectory artifacts and path probabilities
-    (:func:`hcnm_lab.report.runs.path_history`) with :mod:`hcnm_lab.figures`."""
-    from hcnm_lab.figures import path_figure, probability_figure
+    (:func:`hcnm_lab.report.runs.path_history`) with :mod:`hcnm_lab.figures.run`."""
+    from hcnm_lab.figures.run import path_figure, probability_figure
 
     rid = str(run["run_id"])
     cr = run["converged_round"]

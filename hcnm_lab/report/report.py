@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hcnm_lab.errors import UserError
+from hcnm_lab.core.errors import UserError
 from hcnm_lab.report.aggregate import aggregates_markdown, power_markdown
 from hcnm_lab.report.analysis import Analysis, analyse
 from hcnm_lab.report.claims import CLAIMS, Claim, ClaimResult, claims, claims_frame, evaluate
@@ -91,7 +91,7 @@ def load(experiments: Sequence[str] | str, uri: str | None = None,
         attrs[k] = sum(f.attrs.get(k, 0) for f in frames)
     attrs["sweeps"] = sorted({s for f in frames for s in f.attrs.get("sweeps", [])})
     runs.attrs = attrs
-    from hcnm_lab.seedsets import check_report_seeds
+    from hcnm_lab.config.seedsets import check_report_seeds
 
     try:
         check_report_seeds(int(v) for v in runs["seed"].dropna())

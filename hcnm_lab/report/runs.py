@@ -4,7 +4,7 @@ The layout read here is the one :mod:`hcnm_lab.tracking.mlflow_writer` writes: t
 ``learner``, ``scene``, ``seed``, ``sweep_id`` (``sweep_parent`` on a sweep's parent run);
 summary metrics ``run/*`` and ``eval_mean/*``; per-round ``round/*``, ``eval/*`` and
 ``paths/<sub-task>/<behaviour path>`` with ``step`` = round (the names:
-:mod:`hcnm_lab.metrics`); artifacts ``config.yaml`` and
+:mod:`hcnm_lab.core.metrics`); artifacts ``config.yaml`` and
 ``trajectories/{round,eval}_NNN.parquet``.
 """
 
@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hcnm_lab import metrics
-from hcnm_lab.errors import UserError
-from hcnm_lab.files import FileRefused, read_parquet
+from hcnm_lab.core import metrics
+from hcnm_lab.core.errors import UserError
+from hcnm_lab.core.files import FileRefused, read_parquet
 from hcnm_lab.tracking import mlflow_internals, store
 from hcnm_lab.tracking.store import download
 
@@ -34,7 +34,7 @@ from hcnm_lab.tracking.store import download
 ENV_URI = "MLFLOW_TRACKING_URI"
 
 #: Column -> metric keys tried in order (the writer's summary first, older names after;
-#: :func:`hcnm_lab.metrics.report_keys`).
+#: :func:`hcnm_lab.core.metrics.report_keys`).
 METRICS = {col: metrics.report_keys(col) for col in metrics.REPORT_COLUMNS}
 #: Column -> param key (the flattened resolved config).
 PARAMS = {
@@ -410,7 +410,7 @@ def _parse(v: str) -> Any:
     is one leaf of the flattened config or a list, so it is never a non-empty mapping:
     a string YAML would read as one (``"Fig. 4: five static obstacles"``) stays a
     string."""
-    from hcnm_lab.files import parse_yaml
+    from hcnm_lab.core.files import parse_yaml
 
     if v.startswith("["):
         with contextlib.suppress(ValueError, RecursionError):
@@ -455,7 +455,7 @@ def unflatten(params: dict[str, str]) -> dict[str, Any]:
 
 def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
     """The run's resolved config: its ``config.yaml`` artifact, else rebuilt from params."""
-    from hcnm_lab.files import load_yaml
+    from hcnm_lab.core.files import load_yaml
 
     c = store_client(uri)
     with tempfile.TemporaryDirectory() as tmp:
@@ -473,10 +473,10 @@ def run_config(run_id: str, uri: str | None = None) -> dict[str, Any]:
 
 def run_scene(run_id: str, uri: str | None = None, cfg: dict[str, Any] | None = None):
     """The run's :class:`hcnm_lab.engine.world.Scene`, rebuilt from its logged config."""
+    from hcnm_lab.config.plugins import load_plugins
     from hcnm_lab.config.settings import typed
+    from hcnm_lab.core.schema import EnvCfg
     from hcnm_lab.engine.scenarios import build_scene
-    from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.schema import EnvCfg
 
     load_plugins()
     cfg = cfg if cfg is not None else run_config(run_id, uri)
@@ -559,7 +559,7 @@ def path_history(run_id: str, uri: str | None = None,
     metric history): (rounds, [sub-task -> {path -> probability}]).
 
     Args:
-        paths: Sub-task -> its behaviour paths (a :class:`~hcnm_lab.layout.RunLayout`'s):
+        paths: Sub-task -> its behaviour paths (a :class:`~hcnm_lab.core.layout.RunLayout`'s):
             only these, named as given. None: every path the run stored.
     """
     c = store_client(uri)

@@ -1,8 +1,8 @@
 """Extra report sections from plugins: the extension point of ``report.md``.
 
-A plugin registers a callable in :data:`hcnm_lab.registry.REPORT_SECTIONS`::
+A plugin registers a callable in :data:`hcnm_lab.core.registry.REPORT_SECTIONS`::
 
-    from hcnm_lab.registry import REPORT_SECTIONS
+    from hcnm_lab.core.registry import REPORT_SECTIONS
 
     @REPORT_SECTIONS.register("my_section")
     def my_section(runs, out_dir, context):
@@ -65,8 +65,8 @@ class SectionContext:
 def run_sections(runs: pd.DataFrame, out_dir: Path, context: SectionContext
                  ) -> tuple[list[Section], list[str]]:
     """Every registered section's output, and a problem line per section that failed."""
-    from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.registry import REPORT_SECTIONS
+    from hcnm_lab.config.plugins import load_plugins
+    from hcnm_lab.core.registry import REPORT_SECTIONS
 
     load_plugins()
     made: list[Section] = []

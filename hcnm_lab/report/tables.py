@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hcnm_lab.metrics import OUTCOMES
+from hcnm_lab.core.metrics import OUTCOMES
 from hcnm_lab.report import stats
 from hcnm_lab.report.stats import Interval
 
@@ -48,7 +48,7 @@ def label(learner: str) -> str:
     a plugin registered it with (``dqn`` -> ``DQN``), else its name."""
     if learner in LABELS:
         return LABELS[learner]
-    from hcnm_lab.registry import LEARNERS
+    from hcnm_lab.core.registry import LEARNERS
 
     return (LEARNERS.get(learner).label if learner in LEARNERS else "") or learner
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 
-from hcnm_lab.compiled import kernel
+from hcnm_lab.core.compiled import kernel
 from hcnm_lab.engine.kernels import ARRIVED, DEFER, DYNAMIC, STATIC, TIMED_OUT
 from hcnm_lab.sensing.kernels import play_and_read
 from hcnm_lab.sensing.states import ALL

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from hcnm_lab.compiled import kernel
+from hcnm_lab.core.compiled import kernel
 from hcnm_lab.engine.kernels import DEFER, body_dist2, run_disk, warm_up_cases
 
 INF = math.inf

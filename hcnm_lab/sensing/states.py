@@ -15,8 +15,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from hcnm_lab.registry import SUBTASK_RULES
-from hcnm_lab.schema import SubtasksCfg
+from hcnm_lab.core.registry import SUBTASK_RULES
+from hcnm_lab.core.schema import SubtasksCfg
 from hcnm_lab.sensing.sensor import Readings
 
 #: Sub-task names, in the paper's order (S1, S2, S3).

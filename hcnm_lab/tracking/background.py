@@ -20,7 +20,7 @@ What the run can rely on:
   :meth:`BackgroundWriter.ready` until the store holds the run. A store that MLflow
   refuses (an out-of-date schema, a deleted experiment) so fails before any simulation.
 - Errors: a store error (or the helper's death) is raised in the run, as one-line
-  :class:`~hcnm_lab.errors.StoreError`, at the end of the round during which the helper
+  :class:`~hcnm_lab.core.errors.StoreError`, at the end of the round during which the helper
   reported it, so the run ends FAILED, as it would with ``tracking.background=false``;
   the helper stores nothing more for that run but its final status. A failure the run
   learns of only when it ends is raised by :meth:`BackgroundWriter.close`: a run whose
@@ -49,7 +49,7 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, ClassVar
 
-from hcnm_lab.errors import StoreError, UserError
+from hcnm_lab.core.errors import StoreError, UserError
 
 #: Bytes a pipe holds before a send waits for the helper to read (Linux F_SETPIPE_SZ;
 #: several rounds' trajectories).

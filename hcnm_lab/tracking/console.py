@@ -7,7 +7,7 @@ import math
 import sys
 from typing import Any, TextIO
 
-from hcnm_lab.registry import TRACKERS
+from hcnm_lab.core.registry import TRACKERS
 from hcnm_lab.tracking.writer import NullWriter
 
 #: The exploration schedule's record, by learner kind: HCNM's and the single CNM's

@@ -19,7 +19,7 @@ import traceback
 from multiprocessing.connection import Connection
 from typing import Any
 
-from hcnm_lab.errors import StoreError, UserError
+from hcnm_lab.core.errors import StoreError, UserError
 
 
 def serve(down: Connection, up: Connection) -> None:
@@ -51,7 +51,7 @@ def serve(down: Connection, up: Connection) -> None:
 def _serve_one(op: str, args: list, writer: Any, parents: _Parents, tell: Any) -> Any:
     """Serve the message ``op(*args)``; the writer of the run being served after it
     (None while none is open)."""
-    from hcnm_lab.startup import loading
+    from hcnm_lab.core.startup import loading
     from hcnm_lab.tracking.mlflow_writer import MlflowWriter
 
     try:
@@ -159,7 +159,7 @@ def _main(argv: list[str]) -> None:
     from hcnm_lab.tracking import environment
 
     environment.apply()  # (the run's process has, but it may have been started without)
-    from hcnm_lab.startup import loading
+    from hcnm_lab.core.startup import loading
 
     with loading(freeze=True):  # the collector off while MLflow loads (startup.py)
         import mlflow.tracking  # noqa: F401  (paid once, while the run builds its world)

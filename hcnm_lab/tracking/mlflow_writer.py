@@ -30,7 +30,8 @@ Layout of a run's artifacts::
     error.txt                        traceback, when the run FAILED
 
 Until uploaded they sit in ``<job output dir>/mlflow_artifacts/<run id>/``. The figures are
-drawn when ``tracking.figures`` says so (by default not in a sweep's jobs);
+drawn by a companion writer of :mod:`hcnm_lab.figures.writer` (:func:`drawing`), when
+``tracking.figures`` says so (by default not in a sweep's jobs);
 ``python -m hcnm_lab.draw`` draws them later from the trajectories,
 ``path_probabilities.parquet`` and ``round_states.json`` (:mod:`hcnm_lab.draw`). The path
 probabilities are a record, stored whatever ``tracking.artifacts`` says, with the
@@ -45,15 +46,15 @@ import shutil
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hcnm_lab import metrics
-from hcnm_lab.errors import StoreError, os_line
-from hcnm_lab.registry import TRACKERS
+from hcnm_lab.core import metrics
+from hcnm_lab.core.errors import StoreError, os_line
+from hcnm_lab.core.registry import TRACKERS
 from hcnm_lab.tracking import mlflow_internals, resume, store
 from hcnm_lab.tracking.console import progress_writers
 from hcnm_lab.tracking.spec import RunSpec, run_spec, single_runs_only
@@ -70,13 +71,14 @@ class MlflowWriter:
     :meth:`flush_due_in` says the run's ``flush_interval_s`` has passed since the last
     one, so the rounds that ended meanwhile share one call.
 
-    The first store call that fails raises :class:`~hcnm_lab.errors.StoreError` (one
+    The first store call that fails raises :class:`~hcnm_lab.core.errors.StoreError` (one
     line: the store, what was not stored, the cause) and leaves the writer *failed*:
     later calls store nothing, so a broken store is not asked again round after round,
     and :meth:`close` only tries to end the run as FAILED.
     """
 
-    def __init__(self, spec: RunSpec, *, defer: bool = False):
+    def __init__(self, spec: RunSpec, *, defer: bool = False,
+                 companions: Sequence[Any] | None = None):
         self.spec = spec
         self.uri = spec.uri
         self.defer = defer
@@ -97,7 +99,9 @@ class MlflowWriter:
         self._uploads: list[tuple[int, Path]] = []
         self._flushed_at = time.monotonic()
         self._last_step = 0
-        self._figures: Any = None
+        #: Writers whose files join the run's artifacts (the figures: :func:`drawing`),
+        #: handed what this writer is handed and saved into the staging folder at close.
+        self.companions = list(drawing(spec) if companions is None else companions)
         #: The path probabilities of the learning rounds so far, (step, sub-task, behaviour
         #: path, probability) rows of ``path_probabilities.parquet``, and how many of them
         #: the stored table holds.
@@ -182,17 +186,9 @@ class MlflowWriter:
         return self._staging
 
     def describe(self, layout: Any) -> None:
-        """Lay out the figures for the run's scene and behaviour paths (a
-        :class:`~hcnm_lab.layout.RunLayout`)."""
-        if not (self.spec.artifacts and self.spec.figures):
-            return
-        from hcnm_lab.figures import RunFigures  # matplotlib: only for a run that draws
-
-        try:
-            self._figures = RunFigures(layout.scene, layout.paths, self.spec.steps,
-                                       title=self.spec.run_name)
-        except Exception as e:  # a figure must not cost the run its status
-            self.problems.append(f"figures: {type(e).__name__}: {e}")
+        """Hand the companions the run's layout (a :class:`~hcnm_lab.core.layout.RunLayout`)."""
+        for c in self.companions:
+            c.describe(layout)
 
     def ready(self) -> None:
         """Return at once: :meth:`start` made its store calls in this thread, so the
@@ -201,7 +197,7 @@ class MlflowWriter:
     # -- during the run ------------------------------------------------------------
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
         """The round's records (and its path probabilities) as one batch; its
-        trajectory to Parquet, uploaded at once; its path drawn into the figures."""
+        trajectory to Parquet, uploaded at once; the round handed to the companions."""
         from mlflow.entities import Metric
 
         if self.failed:
@@ -210,14 +206,13 @@ class MlflowWriter:
         self._batch += [Metric(store.metric_key(k), float(v), ts, step)
                         for k, v in records.items() if metrics.is_number(v)]
         evaluation = bool(getattr(result, "evaluation", False))
-        probs = getattr(result, "path_probs", None) or {}
         if not evaluation:  # a greedy round learns nothing: its P is the last round's
-            self._add_path_probs(step, probs, result)
+            self._add_path_probs(step, getattr(result, "path_probs", None) or {}, result)
         self.rounds += 1
         self._last_step = step
-        traj = getattr(result, "trajectory", None)
-        if traj is not None and len(traj) > 0 and self.spec.artifacts:
-            self._stage_trajectory(step, evaluation, traj, probs, result)
+        self._stage_trajectory(step, evaluation, result)
+        for c in self.companions:
+            c.log_round(step, records, result)
         if not self.defer:
             self.flush()
 
@@ -230,10 +225,12 @@ class MlflowWriter:
         self._paths += [(step, sub, p, float(q)) for sub, ps in probs.items()
                         for p, q in ps.items()]
 
-    def _stage_trajectory(self, step: int, evaluation: bool, traj: Any,
-                          probs: dict[str, dict[str, float]], result: Any) -> None:
-        """The round's trajectory to Parquet in the staging folder, queued for upload,
-        and drawn into the figures."""
+    def _stage_trajectory(self, step: int, evaluation: bool, result: Any) -> None:
+        """The round's trajectory, if it has one and artifacts are kept, to Parquet in the
+        staging folder, queued for upload."""
+        traj = getattr(result, "trajectory", None)
+        if traj is None or len(traj) == 0 or not self.spec.artifacts:
+            return
         tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
         name = f"{'eval' if evaluation else 'round'}_{step:03d}.parquet"
         with self._storing(f"the trajectory of round {step}"):
@@ -241,13 +238,6 @@ class MlflowWriter:
             write_trajectory(path, tr, list(getattr(result, "decisions", [])),
                              self.spec.dt)
         self._uploads.append((step, path))
-        if self._figures is not None:
-            try:
-                self._figures.add(step, evaluation, tr, probs,
-                                  getattr(result, "states", None))
-            except Exception as e:
-                self.problems.append(f"figures: {type(e).__name__}: {e}")
-                self._figures = None
 
     @property
     def pending(self) -> bool:
@@ -321,7 +311,7 @@ class MlflowWriter:
             raise
 
     def log_summary(self, summary: dict[str, Any]) -> None:
-        """The summary under its stored names (:func:`hcnm_lab.metrics.stored_summary`:
+        """The summary under its stored names (:func:`hcnm_lab.core.metrics.stored_summary`:
         ``run/*``, and the evaluation means as ``eval_mean/*`` beside the per-round
         ``eval/*`` history)."""
         from mlflow.entities import Metric
@@ -371,7 +361,8 @@ class MlflowWriter:
             return
         failed_before = self.failed
         also = self._flush_last()
-        self._write_figures()
+        self._write_round_states()
+        self._save_companions()
         staged = self._staging is not None and any(f.is_file() for f in self._staging.rglob("*"))
         self._upload_artifacts(staged)
         ended, status_stored = self._terminate(status)
@@ -436,21 +427,33 @@ class MlflowWriter:
         for p in self.problems:
             print(f"warning: mlflow run {self.run_id} ({self.uri}): {p}", file=sys.stderr)
 
-    def _write_figures(self) -> None:
-        """Into the staging folder: the figures, if drawn, and ``round_states.json``
-        (what the probability figure shows of the states, for drawing it later). A
-        problem with either is a warning at :meth:`close`."""
+    def _save_companions(self) -> None:
+        """Each companion's files into its folder of the staging folder (kept and named
+        if the store failed); their problems are warnings at :meth:`close`."""
+        for c in self.companions:
+            c.save(self.staging / c.artifact_path)
+            self.problems += c.problems
+
+    def _write_round_states(self) -> None:
+        """Into the staging folder: ``round_states.json`` (what the probability figure
+        shows of the states, for drawing it later); a problem is a warning at
+        :meth:`close`."""
         if self._states and self.spec.artifacts and not self.failed:
             try:
                 (self.staging / "round_states.json").write_text(json.dumps(
                     {str(k): v for k, v in self._states.items()}))
             except OSError as e:
                 self.problems.append(os_line(e, "round_states.json not written"))
-        if self._figures is not None:
-            try:
-                self._figures.save(self.staging / "figures")
-            except Exception as e:
-                self.problems.append(f"figures: {type(e).__name__}: {e}")
+
+
+def drawing(spec: RunSpec) -> list[Any]:
+    """The companions that draw the run's figures (:mod:`hcnm_lab.figures.writer`), if
+    ``tracking.figures`` and ``tracking.artifacts`` say so; none otherwise."""
+    if not (spec.artifacts and spec.figures):
+        return []
+    from hcnm_lab.figures.writer import FigureWriter
+
+    return [FigureWriter(spec.steps, spec.run_name)]
 
 
 def _yaml(data: dict[str, Any]) -> str:

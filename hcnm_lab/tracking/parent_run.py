@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hcnm_lab.errors import StoreError, UserError
+from hcnm_lab.core.errors import StoreError, UserError
 
 #: Seconds the launching process waits at the end for the helper to exit.
 EXIT_WAIT_S = 10.0

@@ -17,8 +17,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from hcnm_lab import metrics
-from hcnm_lab.errors import StoreError
+from hcnm_lab.core import metrics
+from hcnm_lab.core.errors import StoreError
 from hcnm_lab.tracking import store
 from hcnm_lab.tracking.spec import RunSpec, run_spec
 
@@ -26,7 +26,7 @@ from hcnm_lab.tracking.spec import RunSpec, run_spec
 def finished_run(settings: Any, cfg: Any = None, job: dict | None = None,
                  state_to: str | None = None) -> dict[str, Any] | None:
     """The summary of a FINISHED run with this config, under a fresh run's keys
-    (:func:`hcnm_lab.metrics.summary_from_stored`), and ``resumed_from`` (its id); None
+    (:func:`hcnm_lab.core.metrics.summary_from_stored`), and ``resumed_from`` (its id); None
     if there is none, or if ``state_to`` is given and the run stored no learner state
     (the next phase needs it: the phase is played again).
 
@@ -64,7 +64,7 @@ def answer(op: str, *args: Any) -> Any:
 
 
 def _finished(spec: RunSpec, state_to: str | None) -> dict[str, Any] | None:
-    from hcnm_lab.startup import loading
+    from hcnm_lab.core.startup import loading
     from hcnm_lab.tracking.ui import experiment_tags
 
     with loading():  # MLflow's modules, the first time in this process

@@ -23,8 +23,8 @@ from typing import Any
 from urllib.parse import urlparse
 
 from hcnm_lab import __version__
-from hcnm_lab.errors import StoreError, UserError, os_line
-from hcnm_lab.files import write_whole
+from hcnm_lab.core.errors import StoreError, UserError, os_line
+from hcnm_lab.core.files import write_whole
 from hcnm_lab.tracking import environment, mlflow_internals
 
 #: Seconds to wait for a tracking server's ``/health`` before giving up.
@@ -178,7 +178,7 @@ def _sqlite_cause(e: Exception) -> str:
 
 #: MLflow's loggers whose records a store failure repeats: the SQL store logs each failed
 #: statement with its traceback (about a hundred lines) before raising. The error reaches
-#: the user as one line (:class:`~hcnm_lab.errors.StoreError`) and the traceback goes to
+#: the user as one line (:class:`~hcnm_lab.core.errors.StoreError`) and the traceback goes to
 #: the run's ``error.txt``, so these print only what is CRITICAL.
 QUIET_LOGGERS = ("mlflow.store.db.utils",)
 
@@ -186,10 +186,10 @@ QUIET_LOGGERS = ("mlflow.store.db.utils",)
 def client(uri: str) -> Any:
     """An :class:`mlflow.tracking.MlflowClient` for ``uri`` (with :data:`QUIET_LOGGERS`
     quiet in this process). The first in a process loads MLflow and its store's modules
-    with the cyclic garbage collector paused (:func:`hcnm_lab.startup.loading`)."""
+    with the cyclic garbage collector paused (:func:`hcnm_lab.core.startup.loading`)."""
     import logging
 
-    from hcnm_lab.startup import loading
+    from hcnm_lab.core.startup import loading
 
     environment.apply()
     with loading():
@@ -483,7 +483,7 @@ def config_hash(container: dict[str, Any]) -> str:
 def _content(path: str) -> str:
     """``sha256:<digest>`` of the file at ``path`` (a learner state, within the JSON
     bound), else ``path`` itself: a file that cannot be read fails the run when it loads."""
-    from hcnm_lab.files import JSON_BOUND, check_file
+    from hcnm_lab.core.files import JSON_BOUND, check_file
 
     try:
         data = check_file(path, "learner.init_from", "learner state", JSON_BOUND).read_bytes()

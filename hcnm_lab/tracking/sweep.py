@@ -36,7 +36,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from hcnm_lab.errors import UserError, os_line
+from hcnm_lab.core.errors import UserError, os_line
 from hcnm_lab.tracking import store
 
 ENV_SWEEP_ID = "HCNM_SWEEP_ID"
@@ -113,7 +113,7 @@ def record_job(job: dict[str, str], status: str, error: str = "", trace: str = "
 
 def _status(path: Path) -> dict[str, Any] | None:
     """A job's status file, or None while it is being written (or is not one)."""
-    from hcnm_lab.files import Bound, load_json
+    from hcnm_lab.core.files import Bound, load_json
 
     try:
         info = load_json(path, "sweep", "job status", Bound(bytes=1 << 16))
@@ -244,7 +244,7 @@ def count_jobs(config: DictConfig) -> int | None:
     will launch (None for other sweepers)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from hcnm_lab.hydra_internals import basic_sweeper
+    from hcnm_lab.core.hydra_internals import basic_sweeper
 
     BasicSweeper, _ = basic_sweeper()
 
@@ -260,7 +260,7 @@ def count_jobs(config: DictConfig) -> int | None:
 
 def _jobs_run_here(config: DictConfig) -> bool:
     """Whether the sweep's jobs run in this process (the basic launcher)."""
-    from hcnm_lab.hydra_internals import BASIC_LAUNCHER
+    from hcnm_lab.core.hydra_internals import BASIC_LAUNCHER
 
     return OmegaConf.select(config, "hydra.launcher._target_") == BASIC_LAUNCHER
 

@@ -44,8 +44,8 @@ import urllib.request
 from dataclasses import dataclass
 from typing import Any
 
-from hcnm_lab import metrics
-from hcnm_lab.errors import UserError, one_line_errors
+from hcnm_lab.core import metrics
+from hcnm_lab.core.errors import UserError, one_line_errors
 from hcnm_lab.tracking import store
 
 KIND_TAG = "mlflow.experimentKind"

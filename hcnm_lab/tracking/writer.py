@@ -6,7 +6,7 @@ logger is the model): :class:`NullWriter` keeps nothing,
 :class:`~hcnm_lab.tracking.mlflow_writer.MlflowWriter` and its helper-process client
 :class:`~hcnm_lab.tracking.background.BackgroundWriter` store the run in MLflow, and
 :class:`FanOut` hands every call to a list of them (the MLflow writer and the console,
-say). Writers see plain data only: records, a :class:`~hcnm_lab.layout.RunLayout`, a
+say). Writers see plain data only: records, a :class:`~hcnm_lab.core.layout.RunLayout`, a
 learner's ``state_dict()``, never the simulation's objects.
 
 This module imports nothing but the standard library, so the runner may name the
@@ -35,7 +35,7 @@ class Writer(Protocol):
         """Begin the run (create it in the store, log its params)."""
 
     def describe(self, layout: Any) -> None:
-        """The run's :class:`~hcnm_lab.layout.RunLayout` (scene, behaviour paths), once
+        """The run's :class:`~hcnm_lab.core.layout.RunLayout` (scene, behaviour paths), once
         the world is built and before the first round."""
 
     def ready(self) -> None:

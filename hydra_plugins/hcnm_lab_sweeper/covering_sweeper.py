@@ -29,10 +29,10 @@ from hydra.core.config_store import ConfigStore
 from hydra.types import HydraContext
 
 from hcnm_lab.config.compose_cache import ReusingConfigLoader
-from hcnm_lab.hydra_internals import basic_sweeper
+from hcnm_lab.core.hydra_internals import basic_sweeper
 from hcnm_lab.tracking.sweep import before_launch
 
-# Hydra's, as its plugin scan left them (hcnm_lab.hydra_internals.basic_sweeper)
+# Hydra's, as its plugin scan left them (hcnm_lab.core.hydra_internals.basic_sweeper)
 BasicSweeper, BasicSweeperConf = basic_sweeper()
 
 

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from hcnm_lab.core.schema import EnvCfg, RobotCfg
 from hcnm_lab.engine.robots import Command, DiskRobot
 from hcnm_lab.engine.scenarios import build_scene
 from hcnm_lab.engine.sim import Engine
-from hcnm_lab.schema import EnvCfg, RobotCfg
 from hcnm_lab.testing import conf_block
 from omegaconf import OmegaConf
 

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hcnm_lab.core.errors import ConfigError
 from hcnm_lab.engine.robots import Command, RobotState
-from hcnm_lab.errors import ConfigError
 from hcnm_lab.testing import conf_block
 
 from hcnm_lab_fish.fish import FishCfg, FishRobot, body_wave, body_wave_slope

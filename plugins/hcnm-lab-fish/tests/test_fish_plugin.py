@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from hcnm_lab.config.plugins import describe, load_plugins
 from hcnm_lab.config.settings import settings_from
-from hcnm_lab.plugins import describe, load_plugins
-from hcnm_lab.registry import ROBOTS
+from hcnm_lab.core.registry import ROBOTS
 from omegaconf import OmegaConf
 
 HERE = Path(__file__).resolve().parent
@@ -77,9 +77,9 @@ import importlib.util, json
 from hydra import compose, initialize_config_dir
 from hcnm_lab.config.composition import CONF_DIR
 from hcnm_lab.config.settings import settings_from
-from hcnm_lab.errors import UserError
-from hcnm_lab.plugins import load_plugins, describe
-from hcnm_lab.registry import ROBOTS
+from hcnm_lab.core.errors import UserError
+from hcnm_lab.config.plugins import load_plugins, describe
+from hcnm_lab.core.registry import ROBOTS
 out = {"importable": importlib.util.find_spec("hcnm_lab_fish") is not None}
 out["plugins"] = load_plugins()
 out["robots"] = ROBOTS.names()

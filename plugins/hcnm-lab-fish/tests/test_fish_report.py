@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from hcnm_lab.registry import REPORT_SECTIONS
+from hcnm_lab.core.registry import REPORT_SECTIONS
 
 from hcnm_lab_fish.report_section import FIGURE, fish_navigation
 
@@ -51,7 +51,7 @@ def test_the_fish_sweep_report_ends_in_fig18(tmp_path, store_at):
 
 
 def test_the_section_is_registered_and_silent_without_fishpond_runs(tmp_path):
-    from hcnm_lab.plugins import load_plugins
+    from hcnm_lab.config.plugins import load_plugins
 
     load_plugins()
     assert REPORT_SECTIONS.get("fish_navigation").obj is fish_navigation

@@ -23,8 +23,8 @@ def world(compose_cfg, *overrides, env_file="one_obstacle.yaml"):
 
 
 def test_registered_from_the_plugin():
-    from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.registry import LEARNERS
+    from hcnm_lab.config.plugins import load_plugins
+    from hcnm_lab.core.registry import LEARNERS
 
     load_plugins()
     assert LEARNERS.get("potential_field").source == "hcnm-lab-potential-field"
@@ -79,7 +79,7 @@ def test_the_vortex_leaves_the_local_minimum_of_an_obstacle_dead_ahead(compose_c
 
 
 def test_bad_gain_is_a_one_line_config_error(compose_cfg):
-    from hcnm_lab.errors import ConfigError
+    from hcnm_lab.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"^learner.k_rep: must be a number >= 0"):
         world(compose_cfg, "learner.k_rep=-1")

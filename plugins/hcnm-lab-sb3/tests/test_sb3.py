@@ -9,7 +9,7 @@ import threading
 import numpy as np
 import pytest
 from hcnm_lab.config.assemble import assemble
-from hcnm_lab.errors import ConfigError, UserError
+from hcnm_lab.core.errors import ConfigError, UserError
 from hcnm_lab.runner import play_round
 
 #: Short rounds: a round that times out takes ~300 decisions instead of ~750.
@@ -25,8 +25,8 @@ def sb3_threads() -> list[threading.Thread]:
 
 
 def test_registered_from_the_plugin():
-    from hcnm_lab.plugins import load_plugins
-    from hcnm_lab.registry import LEARNERS
+    from hcnm_lab.config.plugins import load_plugins
+    from hcnm_lab.core.registry import LEARNERS
 
     load_plugins()
     for name in ("dqn", "ppo", "a2c", "sb3"):

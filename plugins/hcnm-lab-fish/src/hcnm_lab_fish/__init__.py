@@ -2,9 +2,9 @@
 
 Installing the package adds ``robot=fish``, ``env=fishpond``, ``subtasks=pond`` and
 ``+experiment=fish`` to the app (configs through :mod:`hydra_plugins.hcnm_lab_fish_searchpath`)
-the robot ``fish`` to :data:`hcnm_lab.registry.ROBOTS` and the report section
+the robot ``fish`` to :data:`hcnm_lab.core.registry.ROBOTS` and the report section
 ``fish_navigation`` (Fig. 18, :mod:`hcnm_lab_fish.report_section`) to
-:data:`hcnm_lab.registry.REPORT_SECTIONS` (through :func:`register`, the entry point in
+:data:`hcnm_lab.core.registry.REPORT_SECTIONS` (through :func:`register`, the entry point in
 group ``hcnm_lab.plugins``).
 """
 
@@ -18,8 +18,8 @@ CONF_PATH = "pkg://hcnm_lab_fish.conf"
 
 def register() -> None:
     """Register the robot ``fish`` and the report section ``fish_navigation`` (Fig. 18)
-    (called once by :func:`hcnm_lab.plugins.load_plugins`)."""
-    from hcnm_lab.registry import REPORT_SECTIONS, ROBOTS
+    (called once by :func:`hcnm_lab.config.plugins.load_plugins`)."""
+    from hcnm_lab.core.registry import REPORT_SECTIONS, ROBOTS
 
     from hcnm_lab_fish.fish import FishCfg, FishRobot
     from hcnm_lab_fish.report_section import fish_navigation

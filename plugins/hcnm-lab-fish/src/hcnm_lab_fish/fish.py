@@ -45,9 +45,9 @@ from dataclasses import dataclass
 from typing import Annotated
 
 from annotated_types import Gt, IsFinite
+from hcnm_lab.core.errors import ConfigError
+from hcnm_lab.core.schema import RobotCfg
 from hcnm_lab.engine.robots import EPS, Command, DiskRobot, RobotState
-from hcnm_lab.errors import ConfigError
-from hcnm_lab.schema import RobotCfg
 
 #: Points of the midpoint rule for the recoil line over the body.
 RECOIL_POINTS = 256

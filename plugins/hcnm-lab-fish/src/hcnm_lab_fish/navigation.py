@@ -143,8 +143,8 @@ def run_result(run_id: str, uri: str | None = None) -> dict:
     """
     from hcnm_lab.config.assemble import assemble
     from hcnm_lab.config.composition import compose
+    from hcnm_lab.config.plugins import load_plugins
     from hcnm_lab.config.settings import TOP_KEYS
-    from hcnm_lab.plugins import load_plugins
     from hcnm_lab.report.runs import run_config, trajectories
     from omegaconf import OmegaConf
 
@@ -304,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--json", default=None, help="also write the per-round numbers here")
     ap.add_argument("overrides", nargs="*", help="extra Hydra overrides, e.g. max_rounds=5")
     a = ap.parse_args(argv)
-    from hcnm_lab.errors import UserError
+    from hcnm_lab.core.errors import UserError
 
     try:
         results = run_experiment(range(a.seed_offset, a.seed_offset + a.seeds),

@@ -1,6 +1,6 @@
 """The report section ``fish_navigation``: Fig. 18 from the logged ``+experiment=fish`` runs.
 
-Registered in :data:`hcnm_lab.registry.REPORT_SECTIONS` by :func:`hcnm_lab_fish.register`,
+Registered in :data:`hcnm_lab.core.registry.REPORT_SECTIONS` by :func:`hcnm_lab_fish.register`,
 so ``python -m hcnm_lab.report --experiment fish ...`` ends in the figure of navigation
 error per round for the particle robot (``robot=disk``) and the fish (``robot=fish``).
 The navigation error is :func:`hcnm_lab_fish.navigation.navigation_error`, computed from

@@ -3,7 +3,7 @@
 An artificial potential field controller (:mod:`hcnm_lab_potential_field.field`) choosing
 among the same behaviours as HCNM. Installing the package adds the config
 ``learner=potential_field`` (through :mod:`hydra_plugins.hcnm_lab_potential_field_searchpath`)
-and the learner to :data:`hcnm_lab.registry.LEARNERS` (through :func:`register`, the entry
+and the learner to :data:`hcnm_lab.core.registry.LEARNERS` (through :func:`register`, the entry
 point in group ``hcnm_lab.plugins``). Nothing in ``hcnm_lab`` had to change for it.
 """
 
@@ -14,8 +14,8 @@ __version__ = "0.1.0"
 
 def register() -> None:
     """Register the learner ``potential_field`` (called once by
-    :func:`hcnm_lab.plugins.load_plugins`)."""
-    from hcnm_lab.registry import LEARNERS
+    :func:`hcnm_lab.config.plugins.load_plugins`)."""
+    from hcnm_lab.core.registry import LEARNERS
 
     from hcnm_lab_potential_field.field import PotentialField, PotentialFieldParams
 

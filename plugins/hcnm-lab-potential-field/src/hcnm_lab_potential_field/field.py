@@ -28,9 +28,9 @@ from typing import Annotated
 
 import numpy as np
 from annotated_types import Ge, Gt
+from hcnm_lab.core.schema import LearnerCfg
 from hcnm_lab.engine.sim import Outcome
 from hcnm_lab.learning.base import Decision, Learner
-from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.sensor import Readings, wrap_angle
 from hcnm_lab.sensing.states import Perception
 
@@ -43,7 +43,7 @@ class PotentialFieldParams(LearnerCfg):
     """The controller's gains (the ``learner`` block of ``learner=potential_field``; their
     values are written once, in conf/learner/potential_field.yaml); the
     keys every learner has (``structure``: the tree it walks) come from
-    :class:`~hcnm_lab.schema.LearnerCfg`.
+    :class:`~hcnm_lab.core.schema.LearnerCfg`.
 
     Attributes:
         k_att: Gain of the unit attraction toward the target.

@@ -5,7 +5,7 @@
 single CNM, in the same scenes, rounds and records as every learner
 (:mod:`hcnm_lab_sb3.learner`). Installing the package adds the configs (through
 :mod:`hydra_plugins.hcnm_lab_sb3_searchpath`) and the learners to
-:data:`hcnm_lab.registry.LEARNERS` (through :func:`register`, the entry point in group
+:data:`hcnm_lab.core.registry.LEARNERS` (through :func:`register`, the entry point in group
 ``hcnm_lab.plugins``). The core package stays free of torch.
 """
 
@@ -18,8 +18,8 @@ NAMES = ("dqn", "ppo", "a2c", "sb3")
 
 
 def register() -> None:
-    """Register the SB3 learners (called once by :func:`hcnm_lab.plugins.load_plugins`)."""
-    from hcnm_lab.registry import LEARNERS
+    """Register the SB3 learners (called once by :func:`hcnm_lab.config.plugins.load_plugins`)."""
+    from hcnm_lab.core.registry import LEARNERS
 
     from hcnm_lab_sb3.learner import Sb3Learner, Sb3Params
 

@@ -40,10 +40,10 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from annotated_types import Ge, Gt
+from hcnm_lab.core.errors import ConfigError, require
+from hcnm_lab.core.schema import LearnerCfg
 from hcnm_lab.engine.sim import Outcome
-from hcnm_lab.errors import ConfigError, require
 from hcnm_lab.learning.base import Decision, Learner
-from hcnm_lab.schema import LearnerCfg
 from hcnm_lab.sensing.states import Perception
 
 #: Constructor arguments the learner sets itself (not ``hyperparams``).

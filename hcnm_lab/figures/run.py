@@ -34,7 +34,7 @@ from matplotlib.transforms import Bbox
 from PIL import Image
 from shapely.geometry.polygon import orient
 
-from hcnm_lab.layout import SceneLayout, scene_layout
+from hcnm_lab.core.layout import SceneLayout, scene_layout
 
 #: Colour of collision marks and of the goal region.
 COLLISION_COLOR = "#d62728"
@@ -62,7 +62,7 @@ def draw_scene(ax: Any, scene: Any) -> None:
     """Arena, static obstacles (their holes open), mover paths and each mover where it
     is at t = 0, start and goal on ``ax``.
 
-    ``scene`` is a :class:`hcnm_lab.layout.SceneLayout`, or a
+    ``scene`` is a :class:`hcnm_lab.core.layout.SceneLayout`, or a
     :class:`hcnm_lab.engine.world.Scene` (drawn through its layout).
     """
     scene = as_layout(scene)

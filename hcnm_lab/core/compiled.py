@@ -37,7 +37,7 @@ def cache_dir() -> Path:
     """The folder of this version of the kernels' compiled code."""
     base = os.environ.get("NUMBA_CACHE_DIR") or Path(
         os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "hcnm_lab" / "numba"
-    return Path(base) / sources_digest(Path(__file__).parent)
+    return Path(base) / sources_digest(Path(__file__).parent.parent)
 
 
 def kernel(**options):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from hcnm_lab.errors import UserError
+from hcnm_lab.core.errors import UserError
 
 #: The first tuning seed; tuning seeds are [TUNING_FIRST, TUNING_END).
 TUNING_FIRST = 100_000
@@ -28,7 +28,7 @@ def check_tuning_seeds(seeds: Iterable[int], who: str = "tune") -> None:
     if span and not (span[0] >= TUNING_FIRST and span[1] < TUNING_END):
         raise UserError(f"{who}: seeds {span[0]}-{span[1]} are not tuning seeds; tuning uses "
                         f"seeds {TUNING_FIRST}-{TUNING_END - 1} only, so that no reported "
-                        "number rests on a seed that tuning saw (hcnm_lab/seedsets.py)")
+                        "number rests on a seed that tuning saw (hcnm_lab/config/seedsets.py)")
 
 
 def check_report_seeds(seeds: Iterable[int], who: str = "report") -> None:
@@ -37,4 +37,4 @@ def check_report_seeds(seeds: Iterable[int], who: str = "report") -> None:
     if tuned:
         raise UserError(f"{who}: seeds {min(tuned)}-{max(tuned)} are tuning seeds "
                         f"({TUNING_FIRST}-{TUNING_END - 1}); report numbers from seeds below "
-                        f"{TUNING_FIRST} (hcnm_lab/seedsets.py)")
+                        f"{TUNING_FIRST} (hcnm_lab/config/seedsets.py)")

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from importlib.metadata import entry_points
 
-from hcnm_lab.errors import PluginError
-from hcnm_lab.registry import ALL, Registry
+from hcnm_lab.core.errors import PluginError
+from hcnm_lab.core.registry import ALL, Registry
 
 GROUP = "hcnm_lab.plugins"
 _loaded: dict[str, dict[str, list[str]]] = {}

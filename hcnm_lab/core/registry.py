@@ -12,7 +12,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
-from hcnm_lab.errors import UnknownNameError
+from hcnm_lab.core.errors import UnknownNameError
 
 T = TypeVar("T")
 

@@ -19,7 +19,7 @@ from typing import Annotated, Any, ClassVar, Literal
 
 from annotated_types import BaseMetadata, Ge, GroupedMetadata, Gt, Interval, Le, Lt, Predicate
 
-from hcnm_lab.errors import require
+from hcnm_lab.core.errors import require
 
 #: OmegaConf's marker of a required value (``omegaconf.MISSING``), spelt out so the
 #: schema does not import OmegaConf: a key left at it must be given.

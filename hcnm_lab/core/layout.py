@@ -26,7 +26,7 @@ class MoverLayout:
 
 @dataclass(frozen=True)
 class SceneLayout:
-    """What the figures draw of a scene (:func:`hcnm_lab.figures.draw_scene`): size,
+    """What the figures draw of a scene (:func:`hcnm_lab.figures.run.draw_scene`): size,
     static obstacles (shapely polygons), start (x, y, heading), goal, and the movers."""
 
     width: float

@@ -3,7 +3,7 @@ option or key, an override its grammar rejects, a config file it cannot read), O
 (an interpolation that cannot be resolved), YAML's, the OS's (a place that cannot take
 files) and joblib's (a sweep's worker that died). The app (:func:`hcnm_lab.app.main`)
 prints them, with exit status 2; the package's own one-line errors are in
-:mod:`hcnm_lab.errors`.
+:mod:`hcnm_lab.core.errors`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from omegaconf.errors import (
 )
 
 from hcnm_lab.config.composition import CONF_DIR, compose
-from hcnm_lab.errors import UserError, shown
+from hcnm_lab.core.errors import UserError, shown
 
 #: OmegaConf errors a config value causes (an interpolation that cannot be resolved, a
 #: mandatory ``???`` left unset), as opposed to a bug in the code that reads the config.
@@ -45,7 +45,7 @@ def os_error_line(e: BaseException) -> str | None:
     None."""
     if not isinstance(e, OSError) or e.errno not in _PLACE_ERRNOS:
         return None
-    from hcnm_lab.errors import os_line
+    from hcnm_lab.core.errors import os_line
 
     return os_line(e, "a file could not be written")
 
@@ -75,7 +75,7 @@ def worker_death_line(e: BaseException) -> str | None:
 def hydra_line(e: BaseException) -> str | None:
     """One line for an error Hydra raised while reading the command line or the config
     files, or None for any other error (raised as it is)."""
-    from hcnm_lab.files import FileRefused
+    from hcnm_lab.core.files import FileRefused
 
     if isinstance(e, FileRefused) and not e.key:  # a config file, refused by its size
         return f"{_choice_of(e.name)}{e}"
@@ -90,7 +90,7 @@ def _config_text_line(e: BaseException) -> str | None:
     does not parse, or bytes that are not UTF-8; else None."""
     import yaml
 
-    from hcnm_lab.files import is_bound, yaml_problem
+    from hcnm_lab.core.files import is_bound, yaml_problem
 
     if is_bound(e):
         mark = e.problem_mark

@@ -13,7 +13,7 @@ at most ``.depth`` levels, and at most ``.nodes`` nodes once its YAML aliases ar
 expanded (nine levels of ten references to the level before would be a billion). A
 file past a bound is refused in one line naming the file, the key it was given for and
 the bound, before anything is built from it; the line quotes no more of the file than
-the value at fault, cut to :data:`hcnm_lab.errors.SHOWN` characters.
+the value at fault, cut to :data:`hcnm_lab.core.errors.SHOWN` characters.
 :func:`bound_omegaconf_loads` puts the same YAML loader under every ``OmegaConf.load``
 in the process, which is how Hydra reads the config group files. ``SECURITY.md`` says
 what the program trusts and what it does not.
@@ -39,7 +39,7 @@ from yaml.events import AliasEvent, ScalarEvent
 from yaml.nodes import MappingNode, SequenceNode
 from yaml.resolver import Resolver
 
-from hcnm_lab.errors import ConfigError, shown
+from hcnm_lab.core.errors import ConfigError, shown
 
 
 def write_whole(path: Path, write: Callable[[Path], object]) -> None:
