@@ -157,6 +157,15 @@ def test_core_imports_nothing_of_the_lab_outside_core(path):
     assert not outside, f"core/{path.name} imports {sorted(outside)}"
 
 
+@pytest.mark.parametrize("path", sorted((PKG / "figures").glob("*.py")), ids=lambda p: p.name)
+def test_figures_draw_plain_data_and_import_only_core(path):
+    """The drawing reads no store and runs no simulation: the report, the commands and
+    the tracking hand it plain data, so it never imports them (nor they it back)."""
+    outside = {n for n in package_imports(path)
+               if not n.startswith(("hcnm_lab.core", "hcnm_lab.figures"))}
+    assert not outside, f"figures/{path.name} imports {sorted(outside)}"
+
+
 #: The top level's modules, by role: a newcomer finds every other module in a subpackage
 #: named for its part (docs/layout.md).
 TOP_LEVEL = {

@@ -195,50 +195,30 @@ def table_markdown(table: pd.DataFrame, window: int) -> str:
 def fig_curves(rounds: pd.DataFrame):
     """Per scene: converged share, the share that reached the goal, and SPL against
     rounds (:data:`MEASURES`; windows widening with the round: :func:`windowed`), one line
-    per learner."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    per learner: the seeds' mean, their range as its band (drawn by
+    :func:`hcnm_lab.figures.charts.curves`)."""
+    from hcnm_lab.figures import charts
     from hcnm_lab.report.tables import LEARNERS, colors_for, label, order
 
     scenes = list(dict.fromkeys(rounds["scene"]))
     learners = order(rounds["learner"], LEARNERS)
     colors = colors_for(learners)
-    fig, axes = plt.subplots(len(MEASURES), len(scenes),
-                             figsize=(4.2 * len(scenes), 3.1 * len(MEASURES) + 0.2),
-                             squeeze=False, sharex=True, sharey="row")
-    for row, (measure, name) in enumerate(MEASURES):
+
+    def band(w: pd.DataFrame, scene: str, le: str) -> charts.Band | None:
+        c = w[(w["scene"] == scene) & (w["learner"] == le)]
+        if c.empty:
+            return None
+        g = c.groupby("round")["value"]
+        return charts.Band(g.mean().index.to_numpy(), g.mean().to_numpy(),
+                           g.min().to_numpy(), g.max().to_numpy())
+
+    rows = []
+    for measure, name in MEASURES:
         w = windowed(rounds, measure, None)
-        for j, scene in enumerate(scenes):
-            ax = axes[row][j]
-            for le in learners:
-                c = w[(w["scene"] == scene) & (w["learner"] == le)]
-                if c.empty:
-                    continue
-                g = c.groupby("round")["value"]
-                x = g.mean().index.to_numpy()
-                ax.plot(x, g.mean().to_numpy(), color=colors[le], label=label(le), lw=1.6)
-                ax.fill_between(x, g.min().to_numpy(), g.max().to_numpy(),
-                                color=colors[le], alpha=0.15, lw=0)
-            ax.axvline(PAPER_ROUNDS, color="0.5", ls=":", lw=1)
-            ax.set_xscale("log")
-            ax.set_ylim(-0.02, 1.02)
-            ax.grid(alpha=0.3)
-            if row == 0:
-                ax.set_title(scene)
-            if row == len(MEASURES) - 1:
-                ax.set_xlabel("learning round (log; windows widen with it)")
-            if j == 0:
-                ax.set_ylabel(name)
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=len(learners), frameon=False)
-    fig.suptitle(f"Sample efficiency: learning rounds, mean over seeds (band: the seeds' "
-                 f"range); dotted: the paper's {PAPER_ROUNDS} rounds", y=0.005, va="bottom",
-                 fontsize=9)
-    fig.tight_layout(rect=(0, 0.03, 1, 0.94))
-    return fig
+        rows.append((name, {scene: [band(w, scene, le) for le in learners]
+                            for scene in scenes}))
+    return charts.curves(rows, [charts.Learner(le, label(le), colors[le]) for le in learners],
+                         PAPER_ROUNDS)
 
 
 def main(argv: list[str] | None = None) -> int:

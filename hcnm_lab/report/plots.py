@@ -1,7 +1,8 @@
-"""The report's figures: convergence time, success rate and converged-round
-distributions per scene and learner, and a representative seed's path and probability
-figures (drawn with :mod:`hcnm_lab.figures.run`). Every figure is a plain
-:class:`matplotlib.figure.Figure` built without ``pyplot``."""
+"""The report's figures, what each shows: convergence time, success rate and
+converged-round distributions per scene and learner, performance profiles, and a
+representative seed's path and probability figures, computed from the report's tables
+and the stored runs. The drawing is :mod:`hcnm_lab.figures` (:mod:`~hcnm_lab.figures.charts`,
+:mod:`~hcnm_lab.figures.run`); every figure is a plain :class:`matplotlib.figure.Figure`."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from hcnm_lab.figures import charts
 from hcnm_lab.report import stats
 from hcnm_lab.report.analysis import Analysis
 from hcnm_lab.report.format import fmt_round
@@ -33,18 +35,11 @@ from hcnm_lab.report.tables import (
     study,
 )
 
-#: Small multiples wrap after this many panels (a figure stays readable at 100% zoom).
-PANELS_PER_ROW = 4
-#: The success-rate bars wrap after this many scenes.
-SCENES_PER_ROW = 7
 
-
-def _panels(n: int, width: float = 3.6, height: float = 3.4, ncols: int | None = None
-            ) -> tuple[Figure, list]:
-    ncols = min(n, ncols or n)
-    nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(width * ncols + 0.4, height * nrows), layout="constrained")
-    return fig, [fig.add_subplot(nrows, ncols, i + 1) for i in range(n)]
+def _shown(learners: list[str]) -> list[charts.Learner]:
+    """How each of ``learners`` is shown: its label and colour."""
+    colors = colors_for(learners)
+    return [charts.Learner(le, label(le), colors[le]) for le in learners]
 
 
 def fig_convergence_time(runs: pd.DataFrame) -> Figure:
@@ -52,50 +47,21 @@ def fig_convergence_time(runs: pd.DataFrame) -> Figure:
     dot, the mean with its bootstrap 95% interval, and how many seeds converged."""
     runs = study(runs)
     scenes, learners = scenes_of(runs), learners_of(runs)
-    colors = colors_for(learners)
-    fig, axes = _panels(len(scenes), ncols=PANELS_PER_ROW)
-    rng = np.random.default_rng(0)  # jitter only
-    for ax, scene in zip(axes, scenes, strict=True):
-        top = 0.0
-        for i, le in enumerate(learners):
-            g = group(runs, scene, le)
-            if g.empty:
-                continue
-            t = convergence_times(g)
-            ax.scatter(i + rng.uniform(-0.18, 0.18, len(t)), t, s=12, alpha=0.55,
-                       color=colors[le], zorder=2, label=label(le))
-            if len(t):
-                top = max(top, float(t.max()))
-            iv = stats.bootstrap(t, "mean")
-            if iv.defined:  # one converged seed has no interval: its dot says it all
-                ax.errorbar([i + 0.3], [iv.est], yerr=[[iv.est - iv.lo], [iv.hi - iv.est]],
-                            fmt="D", ms=5, color="black", capsize=4, zorder=3)
-                top = max(top, iv.hi)
-            ax.annotate(f"{len(t)}/{len(g)}\nconverged", (i, 0), xycoords=("data", "axes fraction"),
-                        xytext=(0, 3), textcoords="offset points", ha="center", va="bottom",
-                        fontsize=7)
-        if top == 0.0:  # convergence times are positive: nothing was drawn
-            ax.text(0.5, 0.5, "no seed converged", transform=ax.transAxes, ha="center",
-                    va="center", fontsize=9, color="0.4")
-        ax.set_xticks(range(len(learners)), [label(le) for le in learners], fontsize=8)
-        ax.set_xlim(-0.6, len(learners) - 0.3)
-        ax.set_ylim(bottom=-0.14 * max(top, 1.0), top=1.08 * max(top, 1.0))
-        ax.set_title(scene)
-        ax.grid(axis="y", alpha=0.3)
-    for ax in axes[::PANELS_PER_ROW]:
-        ax.set_ylabel("convergence time (simulated s)")
-    _legend(fig, learners, colors)
-    fig.suptitle("Convergence time over converged seeds: dots = seeds, "
-                 "diamond = mean with bootstrap 95% interval", fontsize=9)
-    return fig
+    panels = {scene: [_dots(group(runs, scene, le)) for le in learners] for scene in scenes}
+    return charts.convergence_time(panels, _shown(learners))
 
 
-def _legend(fig: Figure, learners: list[str], colors: dict[str, str]) -> None:
-    """One legend entry per learner, in its colour, below the panels."""
-    from matplotlib.patches import Patch
+def _dots(g: pd.DataFrame) -> charts.Dots | None:
+    """A group's convergence times, its seeds, and the mean's bootstrap interval."""
+    if g.empty:
+        return None
+    t = convergence_times(g)
+    iv = stats.bootstrap(t, "mean")
+    return charts.Dots(t, len(g), (iv.est, iv.lo, iv.hi) if iv.defined else None)
 
-    fig.legend([Patch(color=colors[le]) for le in learners], [label(le) for le in learners],
-               loc="outside lower center", ncols=len(learners), fontsize=9, frameon=False)
+
+#: The paper's success rates (Sec. 4.2.2), starred on the bars.
+PAPER_SUCCESS = {("mixed", "hcnm"): 0.94, ("mixed", "cnm"): 0.80}
 
 
 def fig_success_rate(summary: pd.DataFrame) -> Figure:
@@ -103,60 +69,9 @@ def fig_success_rate(summary: pd.DataFrame) -> Figure:
     80% (mixed scene) as stars. Transfer phases are left out (see the summary table)."""
     if "phase" in summary and (summary["phase"] == "").any():
         summary = summary[summary["phase"] == ""]
-    scenes = order(summary["scene"], SCENES)
-    learners = order(summary["learner"], LEARNERS)
-    colors = colors_for(learners)
-    rows = [scenes[i:i + SCENES_PER_ROW] for i in range(0, len(scenes), SCENES_PER_ROW)]
-    fig = Figure(figsize=(1.9 * len(rows[0]) + 2.2, 3.6 * len(rows)), layout="constrained")
-    axes = [fig.add_subplot(len(rows), 1, k + 1) for k in range(len(rows))]
-    starred = False
-    for ax, row in zip(axes, rows, strict=True):
-        for j, le in enumerate(learners):
-            starred = _success_bars(ax, summary, row, le, j, len(learners), colors[le],
-                                    starred)
-        ax.set_xticks(range(len(row)), row, fontsize=8 if len(row) > 4 else 10)
-        ax.set_xlim(-0.6, len(rows[0]) - 0.4)
-        ax.set_ylim(0, 1.1)
-        ax.set_ylabel("success rate (converged within max_rounds)", fontsize=8)
-        ax.grid(axis="y", alpha=0.3)
-    handles, names = [], []
-    for ax in axes:
-        h, n = ax.get_legend_handles_labels()
-        handles, names = handles + h, names + n
-    seen = dict(zip(names, handles, strict=True))
-    axes[0].legend(seen.values(), seen.keys(), fontsize=8, loc="upper left",
-                   bbox_to_anchor=(1.01, 1.0))
-    axes[0].set_title("Success rate over seeds, Wilson 95% intervals", fontsize=10)
-    return fig
-
-
-#: The paper's success rates (Sec. 4.2.2), starred on the bars.
-PAPER_SUCCESS = {("mixed", "hcnm"): 0.94, ("mixed", "cnm"): 0.80}
-
-
-def _success_bars(ax, summary: pd.DataFrame, row: list[str], le: str, j: int, n: int,
-                  color: str, starred: bool) -> bool:
-    """Learner ``le``'s bars (the ``j``-th of ``n``) over the scenes of ``row``, with
-    their Wilson intervals and the paper's value starred; whether a star is drawn yet."""
-    width = 0.8 / max(n, 1)
-    for i, scene in enumerate(row):
-        r = summary[(summary["scene"] == scene) & (summary["learner"] == le)]
-        if r.empty:
-            continue
-        r = r.iloc[0]
-        x = i + (j - (n - 1) / 2) * width
-        ax.bar(x, r["success_rate"], width * 0.9, color=color, label=label(le))
-        ax.errorbar([x], [r["success_rate"]], yerr=[[r["success_rate"] - r["success_lo"]],
-                                                    [r["success_hi"] - r["success_rate"]]],
-                    fmt="none", color="black", capsize=3)
-        ax.text(x, r["success_hi"] + 0.015, f"{r['successes']}/{r['runs']}", ha="center",
-                va="bottom", fontsize=7)
-        if (scene, le) in PAPER_SUCCESS:
-            ax.plot([x], [PAPER_SUCCESS[(scene, le)]], marker="*", ms=11, color="gold",
-                    mec="black", ls="",
-                    label=None if starred else "paper (mixed: HCNM 94%, single 80%)")
-            starred = True
-    return starred
+    return charts.success_rate(summary, order(summary["scene"], SCENES),
+                               _shown(order(summary["learner"], LEARNERS)), PAPER_SUCCESS,
+                               "paper (mixed: HCNM 94%, single 80%)")
 
 
 def fig_converged_rounds(runs: pd.DataFrame) -> Figure:
@@ -165,30 +80,16 @@ def fig_converged_rounds(runs: pd.DataFrame) -> Figure:
     runs = study(runs)
     scenes, learners = scenes_of(runs), learners_of(runs)
     mr = max_rounds_of(runs) or 1
-    colors = colors_for(learners)
-    fig, axes = _panels(len(scenes), width=min(7.0, max(3.6, 0.2 * (mr + 1) * len(learners))),
-                        ncols=2)
-    width = 0.8 / max(len(learners), 1)
-    for ax, scene in zip(axes, scenes, strict=True):
-        for j, le in enumerate(learners):
-            g = group(runs, scene, le)
-            if g.empty:
-                continue
-            r = converged_rounds(g)
-            counts = [(r == k).sum() for k in range(1, mr + 1)] + [np.isinf(r).sum()]
-            xs = np.arange(1, mr + 2) + (j - (len(learners) - 1) / 2) * width
-            ax.bar(xs, np.asarray(counts) / len(g), width * 0.9, color=colors[le],
-                   label=f"{label(le)} (n={len(g)})")
-        ax.set_xticks(range(1, mr + 2), [str(k) for k in range(1, mr + 1)] + ["never"],
-                      fontsize=7)
-        ax.set_xlabel("converged round")
-        ax.set_ylim(0, 1.05)
-        ax.set_title(scene)
-        ax.legend(fontsize=7)
-        ax.grid(axis="y", alpha=0.3)
-    for ax in axes[::2]:
-        ax.set_ylabel("share of seeds")
-    return fig
+
+    def shares(g: pd.DataFrame) -> tuple[np.ndarray, int] | None:
+        if g.empty:
+            return None
+        r = converged_rounds(g)
+        counts = [(r == k).sum() for k in range(1, mr + 1)] + [np.isinf(r).sum()]
+        return np.asarray(counts) / len(g), len(g)
+
+    panels = {scene: [shares(group(runs, scene, le)) for le in learners] for scene in scenes}
+    return charts.converged_rounds(panels, _shown(learners), mr)
 
 
 def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
@@ -199,26 +100,15 @@ def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
 
     runs = study(runs)
     sets, learners = scene_sets(runs), learners_of(runs)
-    colors = colors_for(learners)
-    fig, axes = _panels(len(sets), width=4.4, height=3.6)
     taus = np.linspace(0.0, 1.0, 101)
-    for ax, (name, scenes) in zip(axes, sets.items(), strict=True):
-        for le in learners:
-            est, lo, hi = profile_band(scores_of(runs, le, scenes, measure), taus)
-            if np.isnan(est).all():
-                continue
-            ax.plot(taus, est, color=colors[le], label=label(le))
-            ax.fill_between(taus, lo, hi, color=colors[le], alpha=0.2, lw=0)
-        ax.set_title(f"{name} ({len(scenes)})", fontsize=10)
-        ax.set_xlabel("SPL tau")
-        ax.set_xlim(0, 1)
-        ax.set_ylim(0, 1.02)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower left")
-    axes[0].set_ylabel("share of seeds with SPL > tau")
-    fig.suptitle("Performance profiles of the evaluation round's SPL, stratified "
-                 "bootstrap 95% bands", fontsize=9)
-    return fig
+
+    def band(le: str, scenes: list[str]) -> charts.Band | None:
+        est, lo, hi = profile_band(scores_of(runs, le, scenes, measure), taus)
+        return None if np.isnan(est).all() else charts.Band(taus, est, lo, hi)
+
+    panels = {f"{name} ({len(scenes)})": [band(le, scenes) for le in learners]
+              for name, scenes in sets.items()}
+    return charts.profiles(panels, _shown(learners))
 
 
 def run_figures(run: pd.Series, uri: str | None = None) -> tuple[Figure, Figure]:
