@@ -25,15 +25,16 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
+from hcnm_lab.config import composition
 from hcnm_lab.config.composition import CONF_DIR
-from hcnm_lab.config.foreign_errors import (
+from hcnm_lab.core.errors import UserError
+from hcnm_lab.core.foreign_errors import (
     CONFIG_VALUE_ERRORS,
     hydra_line,
     omegaconf_line,
     os_error_line,
     worker_death_line,
 )
-from hcnm_lab.core.errors import UserError
 
 #: Config groups ``--help`` leaves out: the tuner's own (``python -m hcnm_lab.tune``).
 TUNER_GROUPS = ("search", "tune")
@@ -432,7 +433,7 @@ def _exit_in_one_line(e: Exception) -> None:
     if died is not None:
         print(f"error: {died}", file=sys.stderr)
         sys.exit(1)
-    line = hydra_line(e)
+    line = hydra_line(e, CONF_DIR, lambda: composition.compose([]))
     if line is None:
         raise e
     print(f"error: {line}", file=sys.stderr)

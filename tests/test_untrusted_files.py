@@ -152,7 +152,7 @@ def test_a_hostile_config_group_file_is_refused_by_name(tmp_path, name):
     """``env=<name>`` with the file on Hydra's search path: Hydra reads it through
     OmegaConf, whose loader is the bounded one once the app has started; the app's line
     is the one a user sees."""
-    from hcnm_lab.config.foreign_errors import hydra_line
+    from hcnm_lab.core.foreign_errors import hydra_line
 
     conf = tmp_path / "conf"
     (conf / "env").mkdir(parents=True)
@@ -161,7 +161,7 @@ def test_a_hostile_config_group_file_is_refused_by_name(tmp_path, name):
     with pytest.raises(Exception) as e:  # noqa: B017, PT011 (Hydra's own, or ours)
         compose(["env=hostile", f"hydra.searchpath=[file://{conf}]"])
     cpu = time.process_time() - t0
-    line = hydra_line(e.value)
+    line = hydra_line(e.value, CONF_DIR, lambda: compose([]))
     assert line is not None and line.startswith(str(conf / "env")), (type(e.value), line)
     assert BY_NAME[name] in line, line
     assert cpu < within(1.0), cpu

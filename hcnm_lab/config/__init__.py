@@ -10,9 +10,8 @@ overrides to checked settings and built objects (a ready :class:`hcnm_lab.runner
 - ``assemble``: overrides -> config -> ``Settings`` -> ``World`` outside a Hydra job; ``one_run``
 - ``experiments``: experiments of several phases (transfer) and readings
 
-Here too: ``plugins`` (the registries filled: built-ins and entry points), ``seedsets``
-(tuning seeds never reported) and ``foreign_errors`` (one line for what Hydra, OmegaConf
-and YAML raise at a user's input). The typed config blocks (:mod:`hcnm_lab.core.schema`)
+Here too: ``plugins`` (the registries filled: built-ins and entry points) and ``seedsets``
+(tuning seeds never reported). The typed config blocks (:mod:`hcnm_lab.core.schema`)
 and Hydra's private API (:mod:`hcnm_lab.core.hydra_internals`) are in ``core``: the
 engine, the sensing and the learners build on the first, the tracking's sweep glue on the
 second, and this pipeline on both, so neither can live here without a cycle between

@@ -2,6 +2,8 @@
 lab outside this package, so the engine, the sensing and the learners can use it.
 
 - ``errors``: one-line errors a user can fix
+- ``foreign_errors``: one line for what Hydra, OmegaConf, YAML, the OS and joblib raise
+  at a user's input (the app prints it)
 - ``files``: files written whole or not at all, every file read through one bounded loader
 - ``registry``: registries by kind (plugins add to them: ``hcnm_lab.config.plugins``)
 - ``schema``: the typed config blocks; each checks its own choices and ranges when built

@@ -13,6 +13,7 @@ import difflib
 import errno
 import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,6 @@ from omegaconf.errors import (
     OmegaConfBaseException,
 )
 
-from hcnm_lab.config.composition import CONF_DIR, compose
 from hcnm_lab.core.errors import UserError, shown
 
 #: OmegaConf errors a config value causes (an interpolation that cannot be resolved, a
@@ -72,20 +72,27 @@ def worker_death_line(e: BaseException) -> str | None:
             "the jobs that finished are stored")
 
 
-def hydra_line(e: BaseException) -> str | None:
+def hydra_line(e: BaseException, conf_dir: str, composed: Callable[[], Any]) -> str | None:
     """One line for an error Hydra raised while reading the command line or the config
-    files, or None for any other error (raised as it is)."""
+    files, or None for any other error (raised as it is).
+
+    Args:
+        e: The error.
+        conf_dir: The app's config folder (a file in it is named as ``group=option``).
+        composed: The app's config composed with no overrides (the keys a misspelt
+            override is matched against); called only for such an override.
+    """
     from hcnm_lab.core.files import FileRefused
 
     if isinstance(e, FileRefused) and not e.key:  # a config file, refused by its size
-        return f"{_choice_of(e.name)}{e}"
+        return f"{_choice_of(e.name, conf_dir)}{e}"
     if isinstance(e, UserError):
         return str(e)
-    line = _config_text_line(e)
-    return line if line is not None else _hydra_error_line(e)
+    line = _config_text_line(e, conf_dir)
+    return line if line is not None else _hydra_error_line(e, composed)
 
 
-def _config_text_line(e: BaseException) -> str | None:
+def _config_text_line(e: BaseException, conf_dir: str) -> str | None:
     """One line for a config file whose text cannot be read: YAML past a bound or that
     does not parse, or bytes that are not UTF-8; else None."""
     import yaml
@@ -94,7 +101,7 @@ def _config_text_line(e: BaseException) -> str | None:
 
     if is_bound(e):
         mark = e.problem_mark
-        return (f"{_choice_of(mark.name)}{mark.name}:{mark.line + 1}:{mark.column + 1}: "
+        return (f"{_choice_of(mark.name, conf_dir)}{mark.name}:{mark.line + 1}:{mark.column + 1}: "
                 f"{yaml_problem(e)}")
     if isinstance(e, yaml.MarkedYAMLError):
         return _syntax_line(e)
@@ -115,7 +122,7 @@ def _syntax_line(e: Any) -> str:
     return f"{where}: YAML syntax error: {shown(e.problem or e.context, quote=False)}{since}"
 
 
-def _hydra_error_line(e: BaseException) -> str | None:
+def _hydra_error_line(e: BaseException, composed: Callable[[], Any]) -> str | None:
     """One line for an error of Hydra's own: an override its grammar rejects, an unknown
     option of a config group, a key the config does not have; else None."""
     from hydra.errors import (
@@ -131,7 +138,7 @@ def _hydra_error_line(e: BaseException) -> str | None:
         return _unknown_option_line(e)
     if isinstance(e, ConfigCompositionException) and isinstance(e.__cause__,
                                                                  OmegaConfBaseException):
-        return _override_line(e)
+        return _override_line(e, composed)
     if isinstance(e, HydraException):
         text = str(e).split("\nConfig search path:")[0].split("\nSee https://hydra.cc")[0]
         return _joined(text)
@@ -151,11 +158,11 @@ def _unknown_option_line(e: Any) -> str:
             f"options: {', '.join(e.options)}{cause}")
 
 
-def _choice_of(path: str) -> str:
+def _choice_of(path: str, conf_dir: str) -> str:
     """``group=option: `` for a config group file (``env=hostile: `` for
     ``<conf>/env/hostile.yaml``) under the app's config folder or a ``file://`` folder of
     ``hydra.searchpath`` on the command line, else "" (the file's path says the rest)."""
-    roots = [Path(CONF_DIR)]
+    roots = [Path(conf_dir)]
     for arg in sys.argv[1:]:
         if arg.lstrip("+").startswith("hydra.searchpath="):
             roots += [Path(m) for m in re.findall(r"file://([^,\]'\"]+)", arg)]
@@ -220,7 +227,7 @@ def _parse_line(override: str, message: str) -> str:
             "https://hydra.cc/docs/advanced/override_grammar/basic)")
 
 
-def _override_line(e: BaseException) -> str:
+def _override_line(e: BaseException, composed: Callable[[], Any]) -> str:
     """``foo=1`` for a key the config does not have: say so, with a close match."""
     cause = e.__cause__
     key = str(getattr(cause, "full_key", "") or "")
@@ -229,7 +236,7 @@ def _override_line(e: BaseException) -> str:
     parent, _, leaf = key.rpartition(".")
     known: list[str] = []
     with contextlib.suppress(Exception):  # the hint is a nicety: never fail over it
-        node = OmegaConf.select(compose([]), parent) if parent else compose([])
+        node = OmegaConf.select(composed(), parent) if parent else composed()
         known = [str(k) for k in node]
     if leaf in known:  # the config has it: an earlier override replaced its parent
         return f"{key}: cannot be set: an earlier override replaced {parent!r}"
