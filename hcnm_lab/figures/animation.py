@@ -94,8 +94,6 @@ def round_gif(scene: Any, tr: Any, out: str | Path, *, dt: float, radius: float,
     return out
 
 
-
-
 def _movers(ax: Any, scene: Any, pos: np.ndarray, heads: np.ndarray) -> list[Any]:
     """Each mover's body on ``ax``, where it is at the round's first tick."""
     movers = []

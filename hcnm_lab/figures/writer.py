@@ -11,6 +11,8 @@ caller to warn about.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -38,31 +40,32 @@ class FigureWriter:
         :class:`~hcnm_lab.core.layout.RunLayout`)."""
         from hcnm_lab.figures.run import RunFigures  # matplotlib: only for a run that draws
 
-        self._guarded(lambda: setattr(self, "_figures", RunFigures(
-            layout.scene, layout.paths, self.steps, title=self.title)))
+        with self._problem_kept():
+            self._figures = RunFigures(layout.scene, layout.paths, self.steps, title=self.title)
 
     def log_round(self, step: int, records: dict[str, float], result: Any) -> None:
         """Draw the round's path, and a learning round's path probabilities."""
         traj = getattr(result, "trajectory", None)
         if self._figures is None or traj is None or len(traj) == 0:
             return
-        tr = np.asarray(traj, dtype=float).reshape(len(traj), -1)
-        evaluation = bool(getattr(result, "evaluation", False))
-        if not self._guarded(lambda: self._figures.add(
-                step, evaluation, tr, getattr(result, "path_probs", None) or {},
-                getattr(result, "states", None))):
-            self._figures = None
+        with self._problem_kept():
+            self._figures.add(step, bool(getattr(result, "evaluation", False)),
+                              np.asarray(traj, dtype=float).reshape(len(traj), -1),
+                              getattr(result, "path_probs", None) or {},
+                              getattr(result, "states", None))
 
     def save(self, folder: str | Path) -> None:
         """Write ``paths.png`` and ``path_probabilities.png`` into ``folder``, if drawn."""
         if self._figures is not None:
-            self._guarded(lambda: self._figures.save(folder))
+            with self._problem_kept():
+                self._figures.save(folder)
 
-    def _guarded(self, call: Any) -> bool:
-        """``call()``; False, with the problem kept, if it raised."""
+    @contextlib.contextmanager
+    def _problem_kept(self) -> Iterator[None]:
+        """A figure that fails is a problem line and no more drawing, never an error:
+        a figure must not cost the run its status."""
         try:
-            call()
-            return True
-        except Exception as e:  # a figure must not cost the run its status
+            yield
+        except Exception as e:
             self.problems.append(f"figures: {type(e).__name__}: {e}")
-            return False
+            self._figures = None
