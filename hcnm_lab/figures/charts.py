@@ -217,15 +217,9 @@ def curves(rows: Sequence[tuple[str, Mapping[str, Sequence[Band | None]]]],
     """Sample-efficiency curves: a row per measure (its name, then per scene and learner
     a line of means with the seeds' range as its band; None: no runs), a dotted line at
     the paper's ``paper_rounds``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     scenes = list(rows[0][1]) if rows else []
-    fig, axes = plt.subplots(len(rows), len(scenes),
-                             figsize=(4.2 * len(scenes), 3.1 * len(rows) + 0.2),
-                             squeeze=False, sharex=True, sharey="row")
+    fig = Figure(figsize=(4.2 * len(scenes), 3.1 * len(rows) + 0.2))
+    axes = fig.subplots(len(rows), len(scenes), squeeze=False, sharex=True, sharey="row")
     for row, (name, panels) in enumerate(rows):
         for j, scene in enumerate(scenes):
             ax = axes[row][j]
