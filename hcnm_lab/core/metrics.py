@@ -28,8 +28,10 @@ RUN = "run/"
 #: Runs stored before :data:`PATHS_TABLE`: a behaviour path's probability, by round.
 PATHS = "paths/"
 #: The artifact of a run's Eq. 4 behaviour-path probabilities: one row per learning
-#: round, sub-task and behaviour path (columns step, subtask, path, p).
+#: round, sub-task and behaviour path, in the columns :data:`PATHS_COLUMNS`.
 PATHS_TABLE = "path_probabilities.parquet"
+#: The columns of :data:`PATHS_TABLE`: the round, the sub-task, the behaviour path, its P.
+PATHS_COLUMNS = ("step", "subtask", "path", "p")
 #: The stored name of the summary's ``eval/*`` means.
 EVAL_MEAN = "eval_mean/"
 #: ``round/leading_p/<branch>``: after the round, the largest Eq. 4 probability among a

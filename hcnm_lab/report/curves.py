@@ -198,11 +198,11 @@ def fig_curves(rounds: pd.DataFrame):
     per learner: the seeds' mean, their range as its band (drawn by
     :func:`hcnm_lab.figures.charts.curves`)."""
     from hcnm_lab.figures import charts
-    from hcnm_lab.report.tables import LEARNERS, colors_for, label, order
+    from hcnm_lab.report.plots import shown
+    from hcnm_lab.report.tables import LEARNERS, order
 
     scenes = list(dict.fromkeys(rounds["scene"]))
     learners = order(rounds["learner"], LEARNERS)
-    colors = colors_for(learners)
 
     def band(w: pd.DataFrame, scene: str, le: str) -> charts.Band | None:
         c = w[(w["scene"] == scene) & (w["learner"] == le)]
@@ -217,8 +217,7 @@ def fig_curves(rounds: pd.DataFrame):
         w = windowed(rounds, measure, None)
         rows.append((name, {scene: [band(w, scene, le) for le in learners]
                             for scene in scenes}))
-    return charts.curves(rows, [charts.Learner(le, label(le), colors[le]) for le in learners],
-                         PAPER_ROUNDS)
+    return charts.curves(rows, shown(learners), PAPER_ROUNDS)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -36,7 +36,7 @@ from hcnm_lab.report.tables import (
 )
 
 
-def _shown(learners: list[str]) -> list[charts.Learner]:
+def shown(learners: list[str]) -> list[charts.Learner]:
     """How each of ``learners`` is shown: its label and colour."""
     colors = colors_for(learners)
     return [charts.Learner(le, label(le), colors[le]) for le in learners]
@@ -48,7 +48,7 @@ def fig_convergence_time(runs: pd.DataFrame) -> Figure:
     runs = study(runs)
     scenes, learners = scenes_of(runs), learners_of(runs)
     panels = {scene: [_dots(group(runs, scene, le)) for le in learners] for scene in scenes}
-    return charts.convergence_time(panels, _shown(learners))
+    return charts.convergence_time(panels, shown(learners))
 
 
 def _dots(g: pd.DataFrame) -> charts.Dots | None:
@@ -70,7 +70,7 @@ def fig_success_rate(summary: pd.DataFrame) -> Figure:
     if "phase" in summary and (summary["phase"] == "").any():
         summary = summary[summary["phase"] == ""]
     return charts.success_rate(summary, order(summary["scene"], SCENES),
-                               _shown(order(summary["learner"], LEARNERS)), PAPER_SUCCESS,
+                               shown(order(summary["learner"], LEARNERS)), PAPER_SUCCESS,
                                "paper (mixed: HCNM 94%, single 80%)")
 
 
@@ -89,7 +89,7 @@ def fig_converged_rounds(runs: pd.DataFrame) -> Figure:
         return np.asarray(counts) / len(g), len(g)
 
     panels = {scene: [shares(group(runs, scene, le)) for le in learners] for scene in scenes}
-    return charts.converged_rounds(panels, _shown(learners), mr)
+    return charts.converged_rounds(panels, shown(learners), mr)
 
 
 def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
@@ -108,7 +108,7 @@ def fig_profiles(runs: pd.DataFrame, measure: str = "eval_spl") -> Figure:
 
     panels = {f"{name} ({len(scenes)})": [band(le, scenes) for le in learners]
               for name, scenes in sets.items()}
-    return charts.profiles(panels, _shown(learners))
+    return charts.profiles(panels, shown(learners))
 
 
 def run_figures(run: pd.Series, uri: str | None = None) -> tuple[Figure, Figure]:

@@ -2,10 +2,11 @@
 
 The layout read here is the one :mod:`hcnm_lab.tracking.mlflow_writer` writes: tags
 ``learner``, ``scene``, ``seed``, ``sweep_id`` (``sweep_parent`` on a sweep's parent run);
-summary metrics ``run/*`` and ``eval_mean/*``; per-round ``round/*``, ``eval/*`` and
-``paths/<sub-task>/<behaviour path>`` with ``step`` = round (the names:
-:mod:`hcnm_lab.core.metrics`); artifacts ``config.yaml`` and
-``trajectories/{round,eval}_NNN.parquet``.
+summary metrics ``run/*`` and ``eval_mean/*``; per-round ``round/*`` and ``eval/*`` with
+``step`` = round (the names: :mod:`hcnm_lab.core.metrics`); artifacts ``config.yaml``,
+``trajectories/{round,eval}_NNN.parquet`` and ``path_probabilities.parquet`` (a run
+stored before that table has its probabilities as ``paths/<sub-task>/<behaviour path>``
+metrics, which :func:`path_history` still reads).
 """
 
 from __future__ import annotations
@@ -574,10 +575,6 @@ def path_history(run_id: str, uri: str | None = None,
     return steps, [by_step[s] for s in steps]
 
 
-#: The columns of a run's ``path_probabilities.parquet``.
-PATHS_COLUMNS = ("step", "subtask", "path", "p")
-
-
 def _paths_table(client: Any, run_id: str) -> pd.DataFrame | None:
     """The run's ``path_probabilities.parquet`` (step, subtask, path, p), or None if it
     stored none (a store that cannot list the run's artifacts raises: a run's figures are
@@ -588,12 +585,12 @@ def _paths_table(client: Any, run_id: str) -> pd.DataFrame | None:
         local = download(client, run_id, metrics.PATHS_TABLE, tmp)
         table = read_parquet(local, f"run {run_id}", "path-probability table",
                              name=metrics.PATHS_TABLE)
-    missing = [c for c in PATHS_COLUMNS if c not in table]
+    missing = [c for c in metrics.PATHS_COLUMNS if c not in table]
     if missing:
         raise FileRefused(f"run {run_id}", metrics.PATHS_TABLE,
                           f"has no column {', '.join(missing)} (a path-probability table has "
-                          f"{', '.join(PATHS_COLUMNS)})")
-    return table[list(PATHS_COLUMNS)]
+                          f"{', '.join(metrics.PATHS_COLUMNS)})")
+    return table[list(metrics.PATHS_COLUMNS)]
 
 
 def _path_metric_history(c: Any, run_id: str, paths: dict[str, list[str]] | None

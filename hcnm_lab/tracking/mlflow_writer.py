@@ -283,10 +283,10 @@ class MlflowWriter:
         step = self._paths[-1][0]
         with self._storing(f"the path probabilities of round {step}"):
             path = self.staging / metrics.PATHS_TABLE
-            pq.write_table(pa.table({"step": pa.array(steps, pa.int64()),
-                                     "subtask": pa.array(subs, pa.string()),
-                                     "path": pa.array(paths, pa.string()),
-                                     "p": pa.array(ps, pa.float64())}), path)
+            columns = (pa.array(steps, pa.int64()), pa.array(subs, pa.string()),
+                       pa.array(paths, pa.string()), pa.array(ps, pa.float64()))
+            pq.write_table(pa.table(dict(zip(metrics.PATHS_COLUMNS, columns, strict=True))),
+                           path)
             self.artifacts.log_artifact(str(path))
             path.unlink()
         self._paths_stored = len(self._paths)
